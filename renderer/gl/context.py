@@ -1,0 +1,121 @@
+"""Creating an OpenGL context: the only place in the package that does.
+
+Headless by default through EGL (Mesa's llvmpipe on a machine without a GPU, the
+vendor driver where there is one); OSMesa when EGL is missing or when
+``RENDERER_GL=osmesa`` is set. ``RENDERER_GL=egl`` uses EGL only.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import moderngl
+
+from ..errors import GLUnavailableError
+
+REQUIRED_GL = 330
+BACKENDS = ("egl", "osmesa")
+_EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri"
+_OSMESA_PACKAGE = "libosmesa6"
+
+
+@dataclass
+class GLContext:
+    """A moderngl context and the backend it came from."""
+
+    ctx: moderngl.Context
+    backend: str
+
+    def release(self) -> None:
+        if self.ctx is not None:
+            try:
+                self.ctx.release()
+            finally:
+                self.ctx = None
+
+
+def requested_backends(backend: str | None = None) -> tuple[str, ...]:
+    """The backends to try, in order, from the argument or ``RENDERER_GL``."""
+    choice = (backend or os.environ.get("RENDERER_GL") or "auto").strip().lower()
+    if choice == "auto":
+        return BACKENDS
+    if choice not in BACKENDS:
+        raise GLUnavailableError(
+            f"unknown OpenGL backend {choice!r} (from {'the argument' if backend else 'RENDERER_GL'}); "
+            f"use one of: auto, {', '.join(BACKENDS)}"
+        )
+    return (choice,)
+
+
+def _create_egl() -> moderngl.Context:
+    try:
+        return moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL)
+    except Exception as exc:  # glcontext raises bare Exceptions with a reason
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise GLUnavailableError(f"EGL: {reason} (install {_EGL_PACKAGES})") from exc
+
+
+def _create_osmesa() -> moderngl.Context:
+    from .osmesa import create_osmesa_context
+
+    try:
+        return create_osmesa_context(require=REQUIRED_GL)
+    except GLUnavailableError:
+        raise
+    except Exception as exc:
+        raise GLUnavailableError(f"OSMesa: {exc} (install {_OSMESA_PACKAGE})") from exc
+
+
+_FACTORIES = {"egl": _create_egl, "osmesa": _create_osmesa}
+
+
+def create_context(backend: str | None = None) -> GLContext:
+    """A new standalone context of OpenGL 3.3 core or later.
+
+    Raises :class:`GLUnavailableError` naming each backend tried, why it failed and
+    the package that provides it.
+    """
+    failures = []
+    for name in requested_backends(backend):
+        try:
+            ctx = _FACTORIES[name]()
+        except GLUnavailableError as exc:
+            failures.append(str(exc))
+            continue
+        ctx.gc_mode = "context_gc"  # dropped GL objects are released by ctx.gc(), with the context current
+        return GLContext(ctx, name)
+    raise GLUnavailableError(
+        "no OpenGL 3.3 context could be created: " + "; ".join(failures)
+        + ". On Debian/Ubuntu: apt-get install " + _EGL_PACKAGES + " " + _OSMESA_PACKAGE
+    )
+
+
+def gl_info(ctx: moderngl.Context) -> dict:
+    """What ``renderer info`` prints: the implementation and the limits that matter."""
+    info = ctx.info
+    return {
+        "vendor": info.get("GL_VENDOR"),
+        "renderer": info.get("GL_RENDERER"),
+        "version": info.get("GL_VERSION"),
+        "glsl": info.get("GL_SHADING_LANGUAGE_VERSION"),
+        "max_texture_size": int(info.get("GL_MAX_TEXTURE_SIZE")),
+        "max_samples": int(info.get("GL_MAX_SAMPLES")),
+        "max_renderbuffer_size": int(info.get("GL_MAX_RENDERBUFFER_SIZE")),
+        "max_viewport_dims": tuple(int(v) for v in info.get("GL_MAX_VIEWPORT_DIMS")),
+    }
+
+
+def collect_garbage(ctx: moderngl.Context) -> int:
+    """Release the GL objects whose Python wrappers were dropped (``gc_mode =
+    "context_gc"`` queues them); call with the context current. Objects already
+    released explicitly are skipped (moderngl queues those too)."""
+    count = 0
+    queue = ctx.objects
+    while queue:
+        obj = queue.popleft()
+        release = getattr(obj, "release", None)
+        if release is not None:
+            release()
+            count += 1
+    return count

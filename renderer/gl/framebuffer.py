@@ -1,0 +1,99 @@
+"""Offscreen render targets: a (multisampled) colour + depth framebuffer, its
+single-sampled resolve target, and a float target for exact eye-space depth."""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from ..errors import SizeError
+
+
+def check_size(width, height, samples, limits: dict) -> tuple[int, int, int]:
+    """Validate a framebuffer size against the GL's limits, before allocating."""
+    for name, v in (("width", width), ("height", height), ("samples", samples)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise SizeError(f"{name} must be an integer, got {v!r}")
+    width, height, samples = int(width), int(height), int(samples)
+    if width <= 0 or height <= 0:
+        raise SizeError(f"image size must be positive, got {width}x{height}")
+    max_rb = limits["max_renderbuffer_size"]
+    max_vw, max_vh = limits["max_viewport_dims"]
+    if width > min(max_rb, max_vw) or height > min(max_rb, max_vh):
+        raise SizeError(
+            f"image size {width}x{height} is beyond this OpenGL's limit of "
+            f"{min(max_rb, max_vw)}x{min(max_rb, max_vh)} (GL_MAX_RENDERBUFFER_SIZE, GL_MAX_VIEWPORT_DIMS)"
+        )
+    if samples < 1:
+        raise SizeError(f"samples must be at least 1 (1 turns multisampling off), got {samples}")
+    if samples > 1 and samples > limits["max_samples"]:
+        raise SizeError(f"samples={samples} is more than this OpenGL supports (GL_MAX_SAMPLES = {limits['max_samples']})")
+    return width, height, samples
+
+
+class ColorTarget:
+    """Where a frame is drawn: RGBA8 colour and a depth buffer, multisampled when
+    ``samples > 1`` and then resolved into a single-sampled copy for readback."""
+
+    def __init__(self, ctx: moderngl.Context, width: int, height: int, samples: int):
+        self.ctx = ctx
+        self.size = (width, height)
+        self.samples = samples
+        ms = samples if samples > 1 else 0
+        self._objects = []
+        color = ctx.renderbuffer(self.size, components=4, samples=ms)
+        depth = ctx.depth_renderbuffer(self.size, samples=ms)
+        self.draw_fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+        self._objects += [self.draw_fbo, color, depth]
+        if ms:
+            resolve = ctx.renderbuffer(self.size, components=4)
+            self.read_fbo = ctx.framebuffer(color_attachments=[resolve])
+            self._objects += [self.read_fbo, resolve]
+        else:
+            self.read_fbo = self.draw_fbo
+
+    def use(self) -> None:
+        self.draw_fbo.use()
+        self.ctx.viewport = (0, 0, *self.size)
+
+    def read(self) -> np.ndarray:
+        """The frame as (H, W, 4) uint8, top row first."""
+        if self.read_fbo is not self.draw_fbo:
+            self.ctx.copy_framebuffer(self.read_fbo, self.draw_fbo)
+        w, h = self.size
+        data = self.read_fbo.read(components=4, alignment=1)
+        return np.frombuffer(data, dtype=np.uint8).reshape(h, w, 4)[::-1].copy()
+
+    def release(self) -> None:
+        for obj in self._objects:
+            obj.release()
+        self._objects = []
+
+
+class DepthTarget:
+    """A single-sampled float32 colour target that receives eye-space depth."""
+
+    BACKGROUND = -1.0
+
+    def __init__(self, ctx: moderngl.Context, width: int, height: int):
+        self.ctx = ctx
+        self.size = (width, height)
+        self._color = ctx.renderbuffer(self.size, components=1, dtype="f4")
+        self._depth = ctx.depth_renderbuffer(self.size)
+        self.fbo = ctx.framebuffer(color_attachments=[self._color], depth_attachment=self._depth)
+
+    def use(self) -> None:
+        self.fbo.use()
+        self.ctx.viewport = (0, 0, *self.size)
+        self.fbo.clear(self.BACKGROUND, self.BACKGROUND, self.BACKGROUND, self.BACKGROUND, depth=1.0)
+
+    def read(self) -> np.ndarray:
+        w, h = self.size
+        data = self.fbo.read(components=1, dtype="f4", alignment=1)
+        depth = np.frombuffer(data, dtype=np.float32).reshape(h, w)[::-1].copy()
+        depth[depth < 0] = np.inf
+        return depth
+
+    def release(self) -> None:
+        for obj in (self.fbo, self._color, self._depth):
+            obj.release()

@@ -1,0 +1,114 @@
+"""Meshes in GPU memory: one set of buffers and one vertex array object per mesh and
+context, created on first use and released when the mesh is garbage collected or the
+context closes."""
+
+from __future__ import annotations
+
+import weakref
+
+import moderngl
+import numpy as np
+
+from ..mesh import Mesh
+
+GL_MODES = {
+    "points": moderngl.POINTS,
+    "lines": moderngl.LINES,
+    "line_strip": moderngl.LINE_STRIP,
+    "line_loop": moderngl.LINE_LOOP,
+    "triangles": moderngl.TRIANGLES,
+    "triangle_strip": moderngl.TRIANGLE_STRIP,
+    "triangle_fan": moderngl.TRIANGLE_FAN,
+}
+
+# Attribute locations shared by every vertex shader (see shaders/mesh.vert).
+LOCATIONS = {"position": 0, "normal": 1, "texcoord": 2, "color": 3}
+
+
+class GpuMesh:
+    """The GL objects of one mesh: its buffers, uploaded once, and its vertex array
+    object (moderngl ties a VAO to a program, so a mesh drawn by several programs has
+    one VAO for each, all sharing the same buffers)."""
+
+    def __init__(self, ctx: moderngl.Context, mesh: Mesh):
+        self.ctx = ctx
+        self.mode = GL_MODES[mesh.mode]
+        self.has_colors = mesh.colors is not None
+        self.has_texcoords = mesh.texcoords is not None
+        self.buffers = [ctx.buffer(mesh.positions.tobytes()), ctx.buffer(mesh.normals.tobytes())]
+        self.content = [(self.buffers[0], "3f", "in_position"), (self.buffers[1], "3f", "in_normal")]
+        if mesh.texcoords is not None:
+            self.buffers.append(ctx.buffer(mesh.texcoords.tobytes()))
+            self.content.append((self.buffers[-1], "2f", "in_texcoord"))
+        if mesh.colors is not None:
+            self.buffers.append(ctx.buffer(np.ascontiguousarray(mesh.colors, np.float32).tobytes()))
+            self.content.append((self.buffers[-1], "4f", "in_color"))
+        self.index_buffer = ctx.buffer(mesh.indices.tobytes()) if mesh.indices is not None else None
+        self.vertices = mesh.element_count
+        self.nbytes = sum(b.size for b in self.buffers) + (self.index_buffer.size if self.index_buffer else 0)
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+
+    def vao(self, program: moderngl.Program) -> moderngl.VertexArray:
+        vao = self._vaos.get(program.glo)
+        if vao is None:
+            vao = self.ctx.vertex_array(program, self.content, index_buffer=self.index_buffer,
+                                        index_element_size=4, skip_errors=True, mode=self.mode)
+            self._vaos[program.glo] = vao
+        return vao
+
+    def draw(self, program: moderngl.Program, instances: int = 1) -> None:
+        self.vao(program).render(self.mode, vertices=self.vertices, instances=instances)
+
+    def release(self) -> None:
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+        for b in self.buffers:
+            b.release()
+        if self.index_buffer is not None:
+            self.index_buffer.release()
+        self.buffers = []
+        self.index_buffer = None
+
+
+class GpuMeshCache:
+    """Maps meshes to their GPU copies for one context. Entries die with their mesh:
+    the GL objects of a collected mesh are queued and released on the next
+    :meth:`collect`, when the context is current."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self._entries: dict[int, GpuMesh] = {}
+        self._dead: list[GpuMesh] = []
+        self.uploads = 0
+
+    def get(self, mesh: Mesh) -> GpuMesh:
+        key = id(mesh)
+        entry = self._entries.get(key)
+        if entry is None:
+            entry = GpuMesh(self.ctx, mesh)
+            self._entries[key] = entry
+            self.uploads += 1
+            weakref.finalize(mesh, self._forget, key)
+        return entry
+
+    def _forget(self, key: int) -> None:
+        entry = self._entries.pop(key, None)
+        if entry is not None:
+            self._dead.append(entry)
+
+    def collect(self) -> int:
+        """Release the GL objects of meshes that no longer exist."""
+        dead, self._dead = self._dead, []
+        for entry in dead:
+            entry.release()
+        return len(dead)
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def release(self) -> None:
+        self.collect()
+        for entry in self._entries.values():
+            entry.release()
+        self._entries.clear()

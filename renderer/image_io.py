@@ -1,0 +1,84 @@
+"""Writing images: PNG files written atomically (a temporary file beside the target,
+then a rename), so an error or an interrupt never leaves a truncated file."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from .errors import RendererError
+
+
+def _atomic_write(path, write) -> Path:
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise RendererError(f"cannot write {path}: folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def to_uint8(image) -> np.ndarray:
+    """(H, W), (H, W, 1|3|4) uint8, or float in [0, 1] (clamped and rounded)."""
+    a = np.asarray(image)
+    if a.ndim == 3 and a.shape[2] == 1:
+        a = a[:, :, 0]
+    if a.ndim not in (2, 3) or (a.ndim == 3 and a.shape[2] not in (3, 4)):
+        raise RendererError(f"an image must be (H, W), (H, W, 3) or (H, W, 4), got shape {a.shape}")
+    if a.shape[0] == 0 or a.shape[1] == 0:
+        raise RendererError(f"an image must not be empty, got shape {a.shape}")
+    if a.dtype == np.uint8:
+        return a
+    if np.issubdtype(a.dtype, np.floating):
+        return np.round(np.clip(np.nan_to_num(a, nan=0.0), 0.0, 1.0) * 255.0).astype(np.uint8)
+    raise RendererError(f"image data must be uint8 or float, got {a.dtype}")
+
+
+def save_png(path, image, compress_level: int = 6) -> Path:
+    """Write an (H, W[, C]) image, top row first, as PNG, atomically."""
+    img = Image.fromarray(np.ascontiguousarray(to_uint8(image)))
+    return _atomic_write(path, lambda f: img.save(f, format="PNG", compress_level=compress_level))
+
+
+def depth_to_uint16(depth, scale: float = 1000.0) -> np.ndarray:
+    """Eye-space depth as 16-bit integers: ``round(depth * scale)`` (millimetres for
+    depth in metres at the default scale, the convention of depth cameras), 0 where
+    nothing was drawn (``inf``). Depths beyond 65535 / scale are an error."""
+    d = np.asarray(depth, dtype=np.float64)
+    if d.ndim != 2:
+        raise RendererError(f"a depth image must be (H, W), got shape {d.shape}")
+    if not (np.isfinite(scale) and scale > 0):
+        raise RendererError(f"depth scale must be positive, got {scale}")
+    finite = np.isfinite(d)
+    q = np.zeros(d.shape, dtype=np.float64)
+    q[finite] = np.round(d[finite] * scale)
+    if finite.any() and q[finite].max() > 65535:
+        raise RendererError(
+            f"depth up to {d[finite].max():.6g} does not fit 16 bits at scale {scale:g} "
+            f"(at most {65535 / scale:.6g}); use a smaller depth scale"
+        )
+    q[finite] = np.maximum(q[finite], 1)  # keep 0 for "no data"
+    return q.astype(np.uint16)
+
+
+def save_depth_png(path, depth, scale: float = 1000.0) -> Path:
+    """Write eye-space depth as a 16-bit greyscale PNG (see :func:`depth_to_uint16`)."""
+    q = depth_to_uint16(depth, scale)
+    img = Image.fromarray(q)
+    return _atomic_write(path, lambda f: img.save(f, format="PNG"))

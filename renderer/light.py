@@ -1,0 +1,73 @@
+"""Lights as plain data. A light sits on a :class:`~renderer.scene.Node` (or directly
+in a :class:`~renderer.scene.Scene`) and is transformed by the model-view in effect
+there, exactly like geometry: positions as points (w = 1), directions as vectors (w = 0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .material import rgb
+
+
+def _vec3(v, name):
+    a = np.asarray(v, dtype=np.float64).reshape(-1)
+    if a.size != 3 or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be 3 finite numbers, got {np.asarray(v).tolist()}")
+    return (float(a[0]), float(a[1]), float(a[2]))
+
+
+@dataclass(eq=False)
+class PointLight:
+    """A light at ``position`` whose contribution is scaled by
+    ``1 / (kc + kl d + kq d^2)`` with ``attenuation = (kc, kl, kq)`` and ``d`` the
+    distance to the lit point (default (1, 0, 0): no falloff)."""
+
+    position: tuple = (0.0, 0.0, 0.0)
+    color: tuple = (1.0, 1.0, 1.0)
+    attenuation: tuple = (1.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        self.position = _vec3(self.position, "light position")
+        self.color = rgb(self.color, "light colour")
+        att = np.asarray(self.attenuation, dtype=np.float64).reshape(-1)
+        if att.size != 3 or not np.all(np.isfinite(att)) or np.any(att < 0) or not np.any(att > 0):
+            raise ValueError(
+                "attenuation must be 3 non-negative numbers (constant, linear, quadratic), "
+                f"not all zero; got {np.asarray(self.attenuation).tolist()}"
+            )
+        self.attenuation = (float(att[0]), float(att[1]), float(att[2]))
+
+    def homogeneous(self) -> np.ndarray:
+        return np.array([*self.position, 1.0])
+
+
+@dataclass(eq=False)
+class DirectionalLight:
+    """A light infinitely far away; ``direction`` points from the scene *toward* the
+    light (OpenGL's w = 0 position). Never attenuated."""
+
+    direction: tuple = (0.0, 0.0, 1.0)
+    color: tuple = (1.0, 1.0, 1.0)
+
+    def __post_init__(self):
+        self.direction = _vec3(self.direction, "light direction")
+        if math.hypot(*self.direction) == 0.0:
+            raise ValueError("a directional light's direction must not be the zero vector")
+        self.color = rgb(self.color, "light colour")
+
+    @property
+    def attenuation(self) -> tuple:
+        return (1.0, 0.0, 0.0)
+
+    def homogeneous(self) -> np.ndarray:
+        return np.array([*self.direction, 0.0])
+
+
+Light = PointLight | DirectionalLight
+
+#: The most lights one scene may hold (the size of the shaders' light arrays).
+MAX_LIGHTS = 64

@@ -1,0 +1,179 @@
+"""Geometry as plain data: vertex arrays plus a primitive mode.
+
+A :class:`Mesh` holds no OpenGL objects; the renderer uploads it once per context
+(one vertex array object per mesh) the first time it is drawn. Its arrays are made
+read-only so that the uploaded copy can never go stale.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import RendererError
+
+PRIMITIVE_MODES = (
+    "points",
+    "lines",
+    "line_strip",
+    "line_loop",
+    "triangles",
+    "triangle_strip",
+    "triangle_fan",
+)
+TRIANGLE_MODES = ("triangles", "triangle_strip", "triangle_fan")
+
+
+class MeshError(RendererError, ValueError):
+    """Mesh data that cannot be drawn (wrong shapes, NaN, indices out of range)."""
+
+
+class Mesh:
+    """Vertex arrays and a primitive mode.
+
+    positions  (N, 3) float
+    normals    (N, 3) float, optional; computed by area-weighted averaging of face
+               normals for triangle modes when missing, (0, 0, 1) for points and lines
+               (OpenGL's default current normal)
+    texcoords  (N, 2) float, optional
+    colors     (N, 3) or (N, 4) float in [0, 1], optional (replace the diffuse colour)
+    indices    (M,) or (M, k) integers, optional; flattened in order
+    mode       one of :data:`PRIMITIVE_MODES`
+    """
+
+    def __init__(
+        self,
+        positions,
+        normals=None,
+        texcoords=None,
+        colors=None,
+        indices=None,
+        mode: str = "triangles",
+        name: str | None = None,
+    ):
+        if mode not in PRIMITIVE_MODES:
+            raise MeshError(f"unknown primitive mode {mode!r}; expected one of {', '.join(PRIMITIVE_MODES)}")
+        self.mode = mode
+        self.name = name
+        self.positions = _array(positions, "positions", (3,), np.float32)
+        n = len(self.positions)
+        if n == 0:
+            raise MeshError("a mesh needs at least one vertex")
+        self.indices = None
+        if indices is not None:
+            idx = np.asarray(indices)
+            if idx.size and not np.issubdtype(idx.dtype, np.integer):
+                if not np.all(np.equal(np.mod(idx, 1), 0)):
+                    raise MeshError("indices must be integers")
+            idx = idx.astype(np.int64).reshape(-1)
+            if idx.size == 0:
+                raise MeshError("indices are empty: the mesh has nothing to draw")
+            if idx.min() < 0 or idx.max() >= n:
+                raise MeshError(f"index out of range: indices must be in 0..{n - 1}, got {idx.min()}..{idx.max()}")
+            self.indices = _freeze(idx.astype(np.uint32))
+        self.texcoords = None if texcoords is None else _array(texcoords, "texcoords", (2,), np.float32, n)
+        self.colors = None
+        if colors is not None:
+            c = np.asarray(colors, dtype=np.float32)
+            if c.ndim != 2 or c.shape[0] != n or c.shape[1] not in (3, 4):
+                raise MeshError(f"colors must have shape ({n}, 3) or ({n}, 4), got {c.shape}")
+            if c.shape[1] == 3:
+                c = np.hstack([c, np.ones((n, 1), np.float32)])
+            self.colors = _freeze(_finite(c, "colors"))
+        if normals is None:
+            if mode in TRIANGLE_MODES:
+                normals = vertex_normals(self.positions, self.triangles())
+            else:
+                normals = np.tile(np.float32([0, 0, 1]), (n, 1))
+        self.normals = _array(normals, "normals", (3,), np.float32, n)
+
+    @property
+    def vertex_count(self) -> int:
+        return len(self.positions)
+
+    @property
+    def element_count(self) -> int:
+        """How many vertices a draw call processes (indices if indexed)."""
+        return len(self.indices) if self.indices is not None else len(self.positions)
+
+    def triangles(self) -> np.ndarray:
+        """The mesh as a (T, 3) array of vertex indices (triangle modes only), with
+        strips and fans unrolled in OpenGL's order."""
+        if self.mode not in TRIANGLE_MODES:
+            raise MeshError(f"mesh mode {self.mode!r} has no triangles")
+        order = self.indices.astype(np.int64) if self.indices is not None else np.arange(len(self.positions))
+        return triangles_from(order, self.mode)
+
+    def bounds(self) -> np.ndarray:
+        """Axis-aligned bounds as a (2, 3) array: minimum row, maximum row."""
+        used = self.positions if self.indices is None else self.positions[self.indices]
+        return np.vstack([used.min(axis=0), used.max(axis=0)]).astype(np.float64)
+
+    def __repr__(self) -> str:
+        label = f" {self.name!r}" if self.name else ""
+        return f"<Mesh{label} {self.mode} vertices={self.vertex_count} elements={self.element_count}>"
+
+
+def triangles_from(order: np.ndarray, mode: str) -> np.ndarray:
+    """Unroll an element order into independent triangles as OpenGL assembles them."""
+    order = np.asarray(order, dtype=np.int64)
+    if mode == "triangles":
+        k = len(order) // 3 * 3
+        return order[:k].reshape(-1, 3)
+    if len(order) < 3:
+        return np.zeros((0, 3), np.int64)
+    if mode == "triangle_strip":
+        i = np.arange(len(order) - 2)
+        a, b, c = order[i], order[i + 1], order[i + 2]
+        odd = (i % 2) == 1  # odd triangles are (i+1, i, i+2) to keep the winding
+        a2 = np.where(odd, b, a)
+        b2 = np.where(odd, a, b)
+        return np.stack([a2, b2, c], axis=1)
+    if mode == "triangle_fan":
+        i = np.arange(1, len(order) - 1)
+        return np.stack([np.full_like(i, order[0]), order[i], order[i + 1]], axis=1)
+    raise MeshError(f"mode {mode!r} has no triangles")
+
+
+def vertex_normals(positions: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Per-vertex normals: the sum of the (area-weighted, i.e. unnormalized cross
+    product) normals of the faces around each vertex, normalized. Vertices on no face,
+    or whose faces cancel, get (0, 0, 1)."""
+    p = np.asarray(positions, dtype=np.float64)
+    t = np.asarray(triangles, dtype=np.int64)
+    acc = np.zeros_like(p)
+    if len(t):
+        fn = np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])
+        for k in range(3):
+            np.add.at(acc, t[:, k], fn)
+    length = np.linalg.norm(acc, axis=1)
+    ok = length > 1e-20
+    out = np.tile([0.0, 0.0, 1.0], (len(p), 1))
+    out[ok] = acc[ok] / length[ok, None]
+    return out.astype(np.float32)
+
+
+def _array(values, name, tail, dtype, count=None) -> np.ndarray:
+    try:
+        a = np.asarray(values, dtype=dtype)
+    except (TypeError, ValueError) as exc:
+        raise MeshError(f"{name} must be numeric: {exc}") from None
+    if a.ndim == 1 and a.size % tail[0] == 0:
+        a = a.reshape(-1, tail[0])
+    if a.ndim != 2 or a.shape[1:] != tail:
+        raise MeshError(f"{name} must have shape (N, {tail[0]}), got {a.shape}")
+    if count is not None and len(a) != count:
+        raise MeshError(f"{name} has {len(a)} rows but the mesh has {count} vertices")
+    return _freeze(_finite(np.ascontiguousarray(a), name))
+
+
+def _finite(a: np.ndarray, name: str) -> np.ndarray:
+    if not np.all(np.isfinite(a)):
+        bad = int(np.argwhere(~np.isfinite(a))[0][0])
+        raise MeshError(f"{name} contain NaN or infinity (first at vertex {bad})")
+    return a
+
+
+def _freeze(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a

@@ -1,0 +1,127 @@
+"""Rendering to images without a window: :class:`OffscreenRenderer`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .camera import Camera
+from .errors import RendererError
+from .gl.context import GLContext, collect_garbage, create_context, gl_info
+from .gl.draw import SceneDrawer
+from .gl.framebuffer import ColorTarget, DepthTarget, check_size
+from .scene import Scene
+
+
+class OffscreenRenderer:
+    """Renders scenes into numpy arrays through a headless OpenGL context.
+
+    >>> with OffscreenRenderer(640, 480) as r:
+    ...     image = r.render(scene, camera)   # (480, 640, 4) uint8, top row first
+
+    ``samples`` is the multisample count (1 turns multisampling off and gives exactly
+    what a single-sampled OpenGL framebuffer holds). ``backend`` is ``"egl"``,
+    ``"osmesa"`` or ``None`` (``RENDERER_GL``, else EGL with OSMesa as fallback).
+    GL objects (programs, mesh buffers, framebuffers) are created once and reused
+    for every frame; :meth:`close` (or leaving the ``with`` block) releases them all.
+    """
+
+    def __init__(self, width: int, height: int, samples: int = 4, backend: str | None = None):
+        # Check what can be checked without a context first: no context for a bad size.
+        check_size(width, height, samples, {"max_renderbuffer_size": 1 << 30, "max_viewport_dims": (1 << 30, 1 << 30),
+                                            "max_samples": 1 << 30})
+        self._gl: GLContext | None = create_context(backend)
+        try:
+            with self._gl.ctx:
+                self.limits = gl_info(self._gl.ctx)
+                self.width, self.height, self.samples = check_size(width, height, samples, self.limits)
+                self._color = ColorTarget(self._gl.ctx, self.width, self.height, self.samples)
+                self._depth: DepthTarget | None = None
+                self._drawer = SceneDrawer(self._gl.ctx)
+        except BaseException:
+            self._gl.release()
+            self._gl = None
+            raise
+
+    # --------------------------------------------------------------------------------
+    @property
+    def backend(self) -> str:
+        return self._context().backend
+
+    @property
+    def ctx(self):
+        """The moderngl context (for advanced use; enter it with ``with`` first)."""
+        return self._context().ctx
+
+    @property
+    def info(self) -> dict:
+        return {"backend": self.backend, **self.limits}
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return (self.width, self.height)
+
+    def _context(self) -> GLContext:
+        if self._gl is None:
+            raise RendererError("this OffscreenRenderer is closed")
+        return self._gl
+
+    # --------------------------------------------------------------------------------
+    def render(self, scene: Scene, camera: Camera | None = None) -> np.ndarray:
+        """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
+        return the frame as an (H, W, 4) uint8 array, top row first, after resolving
+        multisampling."""
+        gl = self._context()
+        with gl.ctx:
+            frame = self._drawer.setup(scene, camera, self.width / self.height)
+            self._color.use()
+            r, g, b = frame.background
+            self._color.draw_fbo.clear(r, g, b, 1.0, depth=1.0)
+            self._drawer.draw(frame, "color")
+            return self._color.read()
+
+    def render_depth(self, scene: Scene, camera: Camera | None = None) -> np.ndarray:
+        """Eye-space depth (distance along the viewing direction, ``-z_eye``) per
+        pixel as float32 (H, W), top row first; ``inf`` where nothing was drawn.
+        Rendered single-sampled, so each value is that of the nearest surface at the
+        pixel centre."""
+        gl = self._context()
+        with gl.ctx:
+            if self._depth is None:
+                self._depth = DepthTarget(gl.ctx, self.width, self.height)
+            frame = self._drawer.setup(scene, camera, self.width / self.height)
+            self._depth.use()
+            self._drawer.draw(frame, "depth")
+            return self._depth.read()
+
+    def close(self) -> None:
+        """Release every GL object and the context. Safe to call twice."""
+        if self._gl is None:
+            return
+        gl, self._gl = self._gl, None
+        try:
+            with gl.ctx:
+                self._drawer.release()
+                self._color.release()
+                if self._depth is not None:
+                    self._depth.release()
+                collect_garbage(gl.ctx)
+        finally:
+            gl.release()
+
+    def __enter__(self) -> "OffscreenRenderer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    def __repr__(self) -> str:
+        state = "closed" if self._gl is None else self._gl.backend
+        return f"<OffscreenRenderer {self.width}x{self.height} samples={self.samples} {state}>"
+
+

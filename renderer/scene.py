@@ -1,0 +1,149 @@
+"""A thin scene graph: a :class:`Scene` of :class:`Node` trees.
+
+Each node has a local transform and may carry a mesh (with its material), a light
+or a camera. World matrices come from one top-down traversal with a
+:class:`~renderer.matrix_stack.MatrixStack`: a node's world matrix is its parent's
+world matrix times its own local matrix.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterator
+
+import numpy as np
+
+from .camera import Camera
+from .light import DirectionalLight, PointLight
+from .material import Material, rgb
+from .matrix_stack import MatrixStack
+from .mesh import Mesh
+
+
+class Node:
+    """One node of the graph."""
+
+    def __init__(self, mesh: Mesh | None = None, material: Material | None = None, matrix=None,
+                 children=(), light: PointLight | DirectionalLight | None = None,
+                 camera: Camera | None = None, name: str | None = None):
+        self.mesh = mesh
+        self.material = material if material is not None or mesh is None else Material(diffuse=(0.8, 0.8, 0.8))
+        self.matrix = np.eye(4) if matrix is None else _matrix(matrix)
+        self.children: list[Node] = list(children)
+        self.light = light
+        self.camera = camera
+        self.name = name
+
+    def add(self, child: "Node") -> "Node":
+        """Append a child and return it."""
+        self.children.append(child)
+        return child
+
+    def __repr__(self) -> str:
+        parts = [p for p in (self.name and repr(self.name), self.mesh and "mesh", self.light and "light",
+                             self.camera and "camera") if p]
+        return f"<Node {' '.join(parts)} children={len(self.children)}>"
+
+
+@dataclass
+class Drawable:
+    node: Node
+    mesh: Mesh
+    material: Material
+    world: np.ndarray
+
+
+@dataclass
+class PlacedLight:
+    light: PointLight | DirectionalLight
+    world: np.ndarray
+
+    def world_homogeneous(self) -> np.ndarray:
+        """Position (w = 1) or direction toward the light (w = 0) in world space."""
+        return self.world @ self.light.homogeneous()
+
+
+class Scene:
+    """The root of a graph, plus what is not geometry: background colour, and the
+    camera a scene file declared (used when :meth:`OffscreenRenderer.render` is given
+    none)."""
+
+    def __init__(self, nodes=(), background=(0.0, 0.0, 0.0), camera: Camera | None = None,
+                 size: tuple[int, int] | None = None, output: str | None = None, name: str | None = None):
+        self.nodes: list[Node] = list(nodes)
+        self.background = rgb(background, "background")
+        self.camera = camera
+        self.size = size
+        self.output = output
+        self.name = name
+
+    def add(self, item, matrix=None, **kwargs) -> Node:
+        """Add a node; a bare Mesh, light or Camera is wrapped in a new node."""
+        if isinstance(item, Node):
+            node = item
+            if matrix is not None:
+                node.matrix = _matrix(matrix)
+        elif isinstance(item, Mesh):
+            node = Node(mesh=item, matrix=matrix, **kwargs)
+        elif isinstance(item, (PointLight, DirectionalLight)):
+            node = Node(light=item, matrix=matrix, **kwargs)
+        elif isinstance(item, Camera):
+            node = Node(camera=item, matrix=matrix, **kwargs)
+        else:
+            raise TypeError(f"cannot add {type(item).__name__} to a scene")
+        self.nodes.append(node)
+        return node
+
+    def traverse(self) -> Iterator[tuple[Node, np.ndarray]]:
+        """Every node with its world matrix, parents before children."""
+        stack = MatrixStack()
+
+        def visit(node: Node):
+            stack.push()
+            stack.mult(node.matrix)
+            yield node, stack.top
+            for child in node.children:
+                yield from visit(child)
+            stack.pop()
+
+        for root in self.nodes:
+            yield from visit(root)
+
+    def collect(self) -> tuple[list[Drawable], list[PlacedLight], list[tuple[Camera, np.ndarray]]]:
+        """One traversal: drawables, lights and cameras with their world matrices."""
+        drawables, lights, cameras = [], [], []
+        for node, world in self.traverse():
+            if node.mesh is not None:
+                drawables.append(Drawable(node, node.mesh, node.material, world))
+            if node.light is not None:
+                lights.append(PlacedLight(node.light, world))
+            if node.camera is not None:
+                cameras.append((node.camera, world))
+        return drawables, lights, cameras
+
+    @property
+    def lights(self) -> list[PlacedLight]:
+        return self.collect()[1]
+
+    def bounds(self) -> np.ndarray | None:
+        """World-space axis-aligned bounds of all geometry, (2, 3), or None if empty."""
+        corners = []
+        for d in self.collect()[0]:
+            lo, hi = d.mesh.bounds()
+            box = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+            corners.append((box @ d.world.T)[:, :3])
+        if not corners:
+            return None
+        allc = np.vstack(corners)
+        return np.vstack([allc.min(axis=0), allc.max(axis=0)])
+
+    def __repr__(self) -> str:
+        d, l, _ = self.collect()
+        return f"<Scene {self.name or ''} drawables={len(d)} lights={len(l)}>"
+
+
+def _matrix(m) -> np.ndarray:
+    a = np.array(m, dtype=np.float64)
+    if a.shape != (4, 4) or not np.all(np.isfinite(a)):
+        raise ValueError(f"a node matrix must be a finite 4x4 matrix, got shape {a.shape}")
+    return a

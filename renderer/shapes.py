@@ -1,0 +1,187 @@
+"""Shapes with correct normals and texture coordinates, as :class:`~renderer.mesh.Mesh`.
+
+Conventions: every shape is centred on the origin; shapes with an axis (sphere poles,
+cylinder, cone, torus) use +y, the OpenGL "up"; texture coordinate (0, 0) is the
+bottom-left of the image. Triangles are wound counter-clockwise seen from outside.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .mesh import Mesh, MeshError
+
+__all__ = ["cube", "sphere", "plane", "cylinder", "cone", "torus", "teapot"]
+
+
+def _positive(name: str, value: float) -> float:
+    value = float(value)
+    if not (math.isfinite(value) and value > 0.0):
+        raise MeshError(f"{name} must be a positive number, got {value}")
+    return value
+
+
+def _count(name: str, value: int, minimum: int) -> int:
+    if int(value) != value or value < minimum:
+        raise MeshError(f"{name} must be an integer >= {minimum}, got {value}")
+    return int(value)
+
+
+def cube(size: float = 1.0) -> Mesh:
+    """An axis-aligned cube of edge ``size`` (as ``glutSolidCube``), 24 vertices so
+    each face has its own normal and a full 0..1 texture square."""
+    h = _positive("cube size", size) / 2.0
+    # (normal, u axis, v axis): u x v = normal, so corners go counter-clockwise.
+    faces = [
+        ((1, 0, 0), (0, 0, -1), (0, 1, 0)),
+        ((-1, 0, 0), (0, 0, 1), (0, 1, 0)),
+        ((0, 1, 0), (1, 0, 0), (0, 0, -1)),
+        ((0, -1, 0), (1, 0, 0), (0, 0, 1)),
+        ((0, 0, 1), (1, 0, 0), (0, 1, 0)),
+        ((0, 0, -1), (-1, 0, 0), (0, 1, 0)),
+    ]
+    pos, nrm, uv, idx = [], [], [], []
+    for n, u, v in faces:
+        n, u, v = (np.array(a, float) for a in (n, u, v))
+        base = len(pos)
+        for su, sv in ((0, 0), (1, 0), (1, 1), (0, 1)):
+            pos.append(h * (n + (2 * su - 1) * u + (2 * sv - 1) * v))
+            nrm.append(n)
+            uv.append((su, sv))
+        idx += [base, base + 1, base + 2, base, base + 2, base + 3]
+    return Mesh(pos, nrm, uv, indices=idx, name="cube")
+
+
+def sphere(radius: float = 1.0, slices: int = 20, stacks: int = 20) -> Mesh:
+    """A UV sphere: ``slices`` around the +y axis, ``stacks`` from pole to pole
+    (poles on +-y). u runs with longitude, v from the south pole (0) to the north (1)."""
+    r = _positive("sphere radius", radius)
+    slices = _count("sphere slices", slices, 3)
+    stacks = _count("sphere stacks", stacks, 2)
+    u = np.linspace(0.0, 1.0, slices + 1)
+    v = np.linspace(0.0, 1.0, stacks + 1)
+    uu, vv = np.meshgrid(u, v)  # rows: stacks, columns: slices
+    theta = uu * 2.0 * math.pi  # longitude
+    phi = vv * math.pi  # from the south pole
+    n = np.stack([np.sin(phi) * np.sin(theta), -np.cos(phi), np.sin(phi) * np.cos(theta)], axis=-1)
+    pos = (r * n).reshape(-1, 3)
+    idx = _grid_indices(stacks, slices)
+    return Mesh(pos, n.reshape(-1, 3), np.stack([uu, vv], -1).reshape(-1, 2), indices=_drop_degenerate(pos, idx), name="sphere")
+
+
+def plane(width: float = 1.0, height: float = 1.0, segments: int = 1) -> Mesh:
+    """A ``width`` x ``height`` rectangle in the xy plane facing +z, split into
+    ``segments`` x ``segments`` quads."""
+    w = _positive("plane width", width)
+    h = _positive("plane height", height)
+    s = _count("plane segments", segments, 1)
+    t = np.linspace(0.0, 1.0, s + 1)
+    uu, vv = np.meshgrid(t, t)
+    pos = np.stack([(uu - 0.5) * w, (vv - 0.5) * h, np.zeros_like(uu)], -1).reshape(-1, 3)
+    nrm = np.tile([0.0, 0.0, 1.0], (len(pos), 1))
+    return Mesh(pos, nrm, np.stack([uu, vv], -1).reshape(-1, 2), indices=_grid_indices(s, s), name="plane")
+
+
+def cylinder(radius: float = 0.5, height: float = 1.0, slices: int = 32, caps: bool = True) -> Mesh:
+    """A cylinder about the y axis from y = -height/2 to +height/2, with flat caps."""
+    r = _positive("cylinder radius", radius)
+    return _lathe([r, r], height, slices, caps=(caps, caps), name="cylinder")
+
+
+def cone(radius: float = 0.5, height: float = 1.0, slices: int = 32, cap: bool = True) -> Mesh:
+    """A cone about the y axis: base of ``radius`` at y = -height/2, apex at +height/2."""
+    r = _positive("cone radius", radius)
+    return _lathe([r, 0.0], height, slices, caps=(cap, False), name="cone")
+
+
+def torus(major_radius: float = 1.0, minor_radius: float = 0.25, rings: int = 48, sides: int = 24) -> Mesh:
+    """A torus around the y axis: a tube of ``minor_radius`` swept around a circle of
+    ``major_radius`` in the xz plane."""
+    R = _positive("torus major radius", major_radius)
+    r = _positive("torus minor radius", minor_radius)
+    rings = _count("torus rings", rings, 3)
+    sides = _count("torus sides", sides, 3)
+    u = np.linspace(0.0, 1.0, rings + 1)
+    v = np.linspace(0.0, 1.0, sides + 1)
+    uu, vv = np.meshgrid(u, v)
+    theta = uu * 2 * math.pi  # around the y axis
+    phi = vv * 2 * math.pi  # around the tube, starting outward, going up
+    ring_dir = np.stack([np.sin(theta), np.zeros_like(theta), np.cos(theta)], -1)
+    n = np.cos(phi)[..., None] * ring_dir + np.sin(phi)[..., None] * np.array([0.0, 1.0, 0.0])
+    pos = R * ring_dir + r * n
+    # rows run around the tube (phi), columns around the axis (theta): with theta
+    # increasing, (d/dtheta) x (d/dphi) points outward.
+    idx = _grid_indices(sides, rings)
+    return Mesh(pos.reshape(-1, 3), n.reshape(-1, 3), np.stack([uu, vv], -1).reshape(-1, 2), indices=idx, name="torus")
+
+
+def teapot(size: float = 1.0, grid: int = 10) -> Mesh:
+    """The Utah teapot tessellated from Newell's Bezier patches, placed and sized as
+    ``glutSolidTeapot(size)`` (y up, spout towards +x)."""
+    from .teapot import tessellate_teapot
+
+    s = _positive("teapot size", size)
+    g = _count("teapot grid", grid, 1)
+    pos, nrm, uv, idx = tessellate_teapot(s, g)
+    return Mesh(pos, nrm, uv, indices=idx, name="teapot")
+
+
+def _grid_indices(rows: int, cols: int) -> np.ndarray:
+    """Two counter-clockwise triangles per cell of a (rows+1) x (cols+1) vertex grid
+    laid out row-major, where the column index is the first surface parameter."""
+    r, c = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+    a = (r * (cols + 1) + c).reshape(-1)
+    b = a + 1
+    d = a + cols + 1
+    e = d + 1
+    return np.stack([a, b, e, a, e, d], axis=1).reshape(-1, 3)
+
+
+def _drop_degenerate(pos: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    p = np.asarray(pos)
+    area = np.linalg.norm(np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]]), axis=1)
+    return tri[area > 1e-12 * max(1.0, float(np.abs(p).max()) ** 2)]
+
+
+def _lathe(radii, height, slices, caps, name) -> Mesh:
+    """Side of a solid of revolution from bottom radius radii[0] to top radii[1]."""
+    h = _positive(f"{name} height", height)
+    slices = _count(f"{name} slices", slices, 3)
+    r0, r1 = radii
+    theta = np.linspace(0.0, 2 * math.pi, slices + 1)
+    sx, sz = np.sin(theta), np.cos(theta)
+    slope = (r0 - r1) / h  # outward normal tilts up when the radius shrinks
+    nlen = math.sqrt(1.0 + slope * slope)
+    pos, nrm, uv, idx = [], [], [], []
+    for k, (y, r) in enumerate(((-h / 2, r0), (h / 2, r1))):
+        for i in range(slices + 1):
+            pos.append((r * sx[i], y, r * sz[i]))
+            nrm.append((sx[i] / nlen, slope / nlen, sz[i] / nlen))
+            uv.append((i / slices, k))
+    for i in range(slices):
+        a, b, d, e = i, i + 1, i + slices + 1, i + slices + 2
+        if r1 > 0:  # a quad: two triangles
+            idx += [(a, b, e), (a, e, d)]
+        else:  # the top row is the apex: one triangle
+            idx.append((a, b, e))
+    if r1 == 0:  # apex normals: average of the two adjacent side directions
+        for i in range(slices + 1):
+            mid = theta[i] - math.pi / slices if i > 0 else theta[i] + math.pi / slices
+            nrm[slices + 1 + i] = (math.sin(mid) / nlen, slope / nlen, math.cos(mid) / nlen)
+    for (y, r, facing), on in zip(((-h / 2, r0, -1.0), (h / 2, r1, 1.0)), caps):
+        if not on or r == 0:
+            continue
+        centre = len(pos)
+        pos.append((0.0, y, 0.0))
+        nrm.append((0.0, facing, 0.0))
+        uv.append((0.5, 0.5))
+        for i in range(slices + 1):
+            pos.append((r * sx[i], y, r * sz[i]))
+            nrm.append((0.0, facing, 0.0))
+            uv.append((0.5 + 0.5 * sx[i], 0.5 + 0.5 * sz[i] * -facing))
+        for i in range(slices):
+            a, b = centre + 1 + i, centre + 2 + i
+            idx.append((centre, a, b) if facing > 0 else (centre, b, a))
+    return Mesh(pos, nrm, uv, indices=idx, name=name)
