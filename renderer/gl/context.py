@@ -98,7 +98,6 @@ def gl_info(ctx: moderngl.Context) -> dict:
         "vendor": info.get("GL_VENDOR"),
         "renderer": info.get("GL_RENDERER"),
         "version": info.get("GL_VERSION"),
-        "glsl": info.get("GL_SHADING_LANGUAGE_VERSION"),
         "max_texture_size": int(info.get("GL_MAX_TEXTURE_SIZE")),
         "max_samples": int(info.get("GL_MAX_SAMPLES")),
         "max_renderbuffer_size": int(info.get("GL_MAX_RENDERBUFFER_SIZE")),
