@@ -140,10 +140,10 @@ def _unbind_egl() -> tuple | None:
 
 def _library_names() -> list[str]:
     """The names or paths to try, in order, when opening libOSMesa."""
-    names = []
     env = os.environ.get("RENDERER_OSMESA_LIBRARY")
-    if env:
-        names.append(env)
+    if env:  # an explicit choice: that library or none
+        return [env]
+    names = []
     found = ctypes.util.find_library("OSMesa")
     if found:
         names.append(found)

@@ -1,0 +1,122 @@
+"""Contexts, backends and shader error reporting."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from renderer import Camera, Material, PointLight, Scene, shapes
+from renderer.errors import GLUnavailableError, ShaderError
+from renderer.gl.shaders import ShaderSource, build_program
+
+from conftest import REPO
+
+
+def _scene():
+    s = Scene(background=(0.1, 0.2, 0.3))
+    s.add(shapes.sphere(0.6, 24, 16), material=Material(diffuse=(0.8, 0.3, 0.1), specular=(1, 1, 1), shininess=30))
+    s.add(PointLight((1, 2, 3), (1, 1, 1)))
+    return s
+
+
+@pytest.mark.parametrize("backend", ["egl", "osmesa"])
+def test_each_backend_renders(make_renderer, backend):
+    try:
+        r = make_renderer(48, 32, samples=1, backend=backend)
+    except GLUnavailableError as exc:
+        pytest.skip(f"{backend} not available here: {exc}")
+    assert r.backend == backend
+    cam = Camera.perspective(40).look_at((0, 0, 3), (0, 0, 0), (0, 1, 0))
+    image = r.render(_scene(), cam)
+    assert tuple(image[0, 0]) == (26, 51, 76, 255)  # the background, 0.1 0.2 0.3
+    assert image[16, 24, 0] > 100  # the sphere is drawn at the centre
+
+
+def test_egl_and_osmesa_give_the_same_pixels(make_renderer):
+    try:
+        a = make_renderer(40, 40, samples=1, backend="egl")
+        b = make_renderer(40, 40, samples=1, backend="osmesa")
+    except GLUnavailableError as exc:
+        pytest.skip(str(exc))
+    cam = Camera.perspective(40).look_at((0, 0, 3), (0, 0, 0), (0, 1, 0))
+    scene = _scene()
+    ia, ib = a.render(scene, cam), b.render(scene, cam)
+    assert np.abs(ia.astype(int) - ib.astype(int)).max() <= 1
+    # two renderers alive in one process, used alternately, each keep their state
+    assert np.array_equal(a.render(scene, cam), ia)
+
+
+def _run(args, **env):
+    e = dict(os.environ)
+    e.update(env)
+    return subprocess.run([sys.executable, "-m", "renderer", *args], capture_output=True, text=True, env=e, cwd=REPO)
+
+
+def test_renderer_info_prints_backend_and_limits(gl_available):
+    out = _run(["info"])
+    assert out.returncode == 0, out.stderr
+    for key in ("backend:", "GL renderer:", "GL version:", "max texture size:", "max samples:", "max renderbuffer size:"):
+        assert key in out.stdout
+
+
+def test_no_egl_falls_back_to_osmesa(gl_available):
+    out = _run(["info"], GLCONTEXT_LINUX_LIBEGL="/nonexistent/libEGL.so.1", RENDERER_GL="auto")
+    if "osmesa" not in out.stdout:
+        pytest.skip("OSMesa not installed")
+    assert "backend:               osmesa" in out.stdout
+
+
+def test_no_opengl_at_all_is_one_clear_line():
+    out = _run(["info"], GLCONTEXT_LINUX_LIBEGL="/nonexistent/libEGL.so.1",
+               RENDERER_OSMESA_LIBRARY="/nonexistent/libOSMesa.so.8", RENDERER_GL="auto")
+    assert out.returncode == 1
+    err = out.stderr.strip()
+    assert "Traceback" not in err and len(err.splitlines()) == 1
+    assert "libegl" in err.lower() and "libosmesa6" in err
+
+
+def test_unknown_backend_is_refused():
+    out = _run(["info"], RENDERER_GL="vulkan")
+    assert out.returncode == 1 and "RENDERER_GL" in out.stderr
+
+
+def test_includes_carry_line_numbers_per_file(tmp_path):
+    (tmp_path / "include").mkdir()
+    (tmp_path / "include" / "util.glsl").write_text("// util\nfloat twice(float x) { return 2.0 * x; }\n")
+    (tmp_path / "a.frag").write_text('#version 330 core\n#include "util.glsl"\nout vec4 c;\nvoid main() { c = vec4(twice(0.5)); }\n')
+    src = ShaderSource("a.frag", {"FOO": 1}, root=tmp_path)
+    assert src.files == ["shaders/a.frag", "shaders/include/util.glsl"]
+    assert "#define FOO 1" in src.text and "#line 1 1" in src.text and "#line 3 0" in src.text
+
+
+def test_compile_error_names_file_and_line(gl_available, tmp_path):
+    from renderer.gl.context import create_context
+
+    (tmp_path / "include").mkdir()
+    (tmp_path / "include" / "bad.glsl").write_text("// a helper\n\nfloat broken() { return undefined_name; }\n")
+    (tmp_path / "ok.vert").write_text("#version 330 core\nvoid main() { gl_Position = vec4(0.0); }\n")
+    (tmp_path / "main.frag").write_text('#version 330 core\nout vec4 c;\n#include "bad.glsl"\nvoid main() { c = vec4(broken()); }\n')
+    (tmp_path / "typo.frag").write_text("#version 330 core\nout vec4 c;\n\nvoid main() { c = vec4(1.0) }\n")
+    gl = create_context()
+    try:
+        with gl.ctx:
+            with pytest.raises(ShaderError) as info:
+                build_program(gl.ctx, "ok.vert", "main.frag", root=tmp_path)
+            assert "shaders/include/bad.glsl:3" in str(info.value)
+            assert "undefined_name" in str(info.value)
+            with pytest.raises(ShaderError) as info:
+                build_program(gl.ctx, "ok.vert", "typo.frag", root=tmp_path)
+            assert "shaders/typo.frag:4" in str(info.value)
+    finally:
+        gl.release()
+
+
+def test_the_shipped_shaders_compile(make_renderer):
+    r = make_renderer(8, 8)
+    with r.ctx:
+        prog = r._drawer._program("color")
+        assert "light_position" in prog and "model_view" in prog
