@@ -401,9 +401,9 @@ class _Parser:
 
     def index_error(self, cmd, idx, n, pile):
         bad = next(i for i in idx if not 0 <= i < n)
-        plural = "" if n == 1 else "s"
+        noun = pile if n == 1 else {"vertex": "vertices", "vertexnormal": "vertexnormals"}[pile]
         valid = f"valid indices are 0..{n - 1}" if n else f"no {pile} has been defined yet"
-        raise self.error(f"{cmd}: index {bad} is out of range: the {pile} pile has {n} {pile}{plural} ({valid})")
+        raise self.error(f"{cmd}: index {bad} is out of range: the {pile} pile has {n} {noun} ({valid})")
 
     def positive(self, cmd: str, what: str, value: float) -> float:
         if value <= 0:
