@@ -741,7 +741,8 @@ class _Parser:
             resolved = self.base_dir / resolved
         resolved = Path(os.path.abspath(resolved))
         if not resolved.is_file():
-            what = "is a directory, not a mesh file" if resolved.is_dir() else "file not found"
+            what = ("is a directory, not a mesh file" if resolved.is_dir()
+                    else "not a regular file" if resolved.exists() else "file not found")
             raise self.error(f"mesh: {what}: {resolved}")
         try:
             mesh = self.cached_mesh(("mesh", str(resolved)), lambda: _load_mesh(resolved))

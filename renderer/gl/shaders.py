@@ -9,7 +9,6 @@ to name the real file and line: ``shaders/mesh.frag:12:5: error: ...``.
 from __future__ import annotations
 
 import re
-from importlib import resources
 from pathlib import Path
 
 import moderngl
@@ -25,10 +24,11 @@ _NV_LOC = re.compile(r"\b(\d+)\((\d+)\)\s*:")
 def shader_root() -> Path:
     """The folder that holds the GLSL files: ``shaders/`` of a source checkout or
     editable install, else the copy installed as package data."""
-    source = Path(__file__).resolve().parents[2] / "shaders"
+    package = Path(__file__).resolve().parents[1]
+    source = package.parent / "shaders"
     if (source / "mesh.vert").is_file():
         return source
-    installed = Path(str(resources.files("renderer.shaders")))
+    installed = package / "shaders"  # pyproject maps shaders/ to the renderer.shaders package
     if (installed / "mesh.vert").is_file():
         return installed
     raise ShaderError(f"the GLSL files are missing: looked in {source} and {installed}; reinstall the package")
