@@ -440,9 +440,6 @@ class _Parser:
         if not np.all(np.isfinite(self.stack.top)):
             raise self.error(f"{cmd}: the transform overflowed (numbers too large to represent)")
 
-    def add_node(self, node: Node):
-        self.nodes.append(node)
-
     def add_mesh(self, mesh: Mesh, matrix: np.ndarray):
         self.flush()
         self.nodes.append(Node(mesh=mesh, material=self.material(), matrix=matrix))

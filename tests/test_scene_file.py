@@ -531,9 +531,21 @@ def test_lenient_warns_and_skips_unknown_commands(tmp_path):
 # ------------------------------------------------------------------------------------
 # fuzz: nothing but SceneError escapes
 
-hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import HealthCheck, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
+try:
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+except ImportError:  # only the fuzz tests need hypothesis
+    st = None
+
+
+def assert_only_scene_error(text, lenient):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            parse_scene(text, lenient=lenient)
+        except SceneError:
+            pass
+
 
 DEMO_LINES = """size 500 500
 camera 0 -2 2 0 0 0 0 1 1 30.0
@@ -574,41 +586,37 @@ ODD_TOKENS = ["nan", "inf", "-inf", "-1", "0", "1e400", "1e39", "1e300", "abc", 
               "99999999999999999999", "1_0", "\u00a0", "+", ".", "e5", "pushTransform", "teapot", "\t", "\r"]
 
 
-@st.composite
-def mutated_demo(draw):
-    lines = draw(st.lists(st.sampled_from(DEMO_LINES), min_size=0, max_size=25))
-    out = []
-    for line in lines:
-        toks = line.split()
-        op = draw(st.integers(0, 5))
-        if op == 1 and toks:
-            del toks[draw(st.integers(0, len(toks) - 1))]
-        elif op == 2:
-            toks.insert(draw(st.integers(0, len(toks))), draw(st.sampled_from(ODD_TOKENS)))
-        elif op == 3 and toks:
-            toks[draw(st.integers(0, len(toks) - 1))] = draw(st.sampled_from(ODD_TOKENS))
-        elif op == 4:
-            toks.append(draw(st.text(max_size=8)))
-        out.append(" ".join(toks))
-    return draw(st.sampled_from(["\n", "\r\n", "\r"])).join(out)
+if st is not None:
+    @st.composite
+    def mutated_demo(draw):
+        lines = draw(st.lists(st.sampled_from(DEMO_LINES), min_size=0, max_size=25))
+        out = []
+        for line in lines:
+            toks = line.split()
+            op = draw(st.integers(0, 5))
+            if op == 1 and toks:
+                del toks[draw(st.integers(0, len(toks) - 1))]
+            elif op == 2:
+                toks.insert(draw(st.integers(0, len(toks))), draw(st.sampled_from(ODD_TOKENS)))
+            elif op == 3 and toks:
+                toks[draw(st.integers(0, len(toks) - 1))] = draw(st.sampled_from(ODD_TOKENS))
+            elif op == 4:
+                toks.append(draw(st.text(max_size=8)))
+            out.append(" ".join(toks))
+        return draw(st.sampled_from(["\n", "\r\n", "\r"])).join(out)
 
 
-def assert_only_scene_error(text, lenient):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            parse_scene(text, lenient=lenient)
-        except SceneError:
-            pass
+    @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(mutated_demo(), st.booleans())
+    def test_fuzz_mutated_demo_lines(text, lenient):
+        assert_only_scene_error(text, lenient)
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(mutated_demo(), st.booleans())
-def test_fuzz_mutated_demo_lines(text, lenient):
-    assert_only_scene_error(text, lenient)
+    @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(st.text(max_size=200), st.booleans())
+    def test_fuzz_random_text(text, lenient):
+        assert_only_scene_error(text, lenient)
+else:
 
-
-@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.text(max_size=200), st.booleans())
-def test_fuzz_random_text(text, lenient):
-    assert_only_scene_error(text, lenient)
+    def test_fuzz_needs_hypothesis():
+        pytest.skip("hypothesis is not installed")
