@@ -253,7 +253,6 @@ class _Parser:
         if "\r" in text:
             text = text.replace("\r\n", "\n").replace("\r", "\n")
         handlers = self.handlers
-        verts_flat = self.verts.flat
         for lineno, line in enumerate(text.split("\n"), 1):
             if len(line) > MAX_LINE_LENGTH:
                 self.lineno = lineno
@@ -272,42 +271,12 @@ class _Parser:
             self.lineno = lineno
             self.ncommands += 1
             try:
-                if cmd == "vertex":  # the hot paths of big HW3 files, inlined
-                    if len(toks) != 4:
-                        raise self.expect_error(cmd, len(toks) - 1)
-                    try:
-                        x, y, z = float(toks[1]), float(toks[2]), float(toks[3])
-                    except ValueError:
-                        x, y, z = self.floats(cmd, toks[1:])
-                    if not (-_F32_MAX <= x <= _F32_MAX and -_F32_MAX <= y <= _F32_MAX and -_F32_MAX <= z <= _F32_MAX):
-                        self.check_coords(cmd, toks[1:], (x, y, z))
-                    if self.maxverts is not None and len(verts_flat) // 3 >= self.maxverts[0]:
-                        raise self.error(f"vertex: more vertices than maxverts {self.maxverts[0]} "
-                                         f"(line {self.maxverts[1]}) allows")
-                    verts_flat += (x, y, z)
-                    self.hw3 = True
-                elif cmd == "tri":
-                    if len(toks) != 4:
-                        raise self.expect_error(cmd, len(toks) - 1)
-                    try:
-                        a, b, c = int(toks[1]), int(toks[2]), int(toks[3])
-                    except ValueError:
-                        a, b, c = self.indices(cmd, toks[1:])
-                    n = len(verts_flat) // 3
-                    if not (0 <= a < n and 0 <= b < n and 0 <= c < n):
-                        self.index_error(cmd, (a, b, c), n, "vertex")
-                    batch = self.batch
-                    if batch is None or batch.key != (self.tver, self.mver):
-                        batch = self.new_batch()
-                    batch.tri += (a, b, c)
-                    self.hw3 = True
-                else:
-                    handler = handlers.get(cmd)
-                    if handler is None:
-                        self.unknown(cmd)
-                        continue
-                    self.raw = line
-                    handler(cmd, toks[1:])
+                handler = handlers.get(cmd)
+                if handler is None:
+                    self.unknown(cmd)
+                    continue
+                self.raw = line
+                handler(cmd, toks[1:])
             except SceneError:
                 raise
             except Exception as exc:  # a bug or an unforeseen input: still report the line
@@ -680,7 +649,7 @@ class _Parser:
         self.maxvertnorms = (self.count(cmd, args), self.lineno)
         self.hw3 = True
 
-    def _cmd_vertex(self, cmd, args):  # the loop inlines this; kept for completeness
+    def _cmd_vertex(self, cmd, args):
         vals = self.numbers(cmd, args, 3)
         self.check_coords(cmd, args, vals)
         if self.maxverts is not None and len(self.verts) >= self.maxverts[0]:
@@ -697,7 +666,7 @@ class _Parser:
         self.vnorms.flat.extend(vals)
         self.hw3 = True
 
-    def _cmd_tri(self, cmd, args):  # the loop inlines this; kept for completeness
+    def _cmd_tri(self, cmd, args):
         if len(args) != 3:
             raise self.expect_error(cmd, len(args))
         idx = self.indices(cmd, args)
