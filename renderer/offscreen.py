@@ -66,20 +66,24 @@ class OffscreenRenderer:
         return self._gl
 
     # --------------------------------------------------------------------------------
-    def render(self, scene: Scene, camera: Camera | None = None) -> np.ndarray:
+    def render(self, scene: Scene, camera: Camera | None = None, object_transform=None) -> np.ndarray:
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
-        multisampling."""
+        multisampling.
+
+        ``object_transform`` (4x4) is applied to geometry between the view and the
+        scene (model-view = view @ object_transform @ world) but not to lights, as the
+        course's HW2 viewer applies its translate/scale controls."""
         gl = self._context()
         with gl.ctx:
-            frame = self._drawer.setup(scene, camera, self.width / self.height)
+            frame = self._drawer.setup(scene, camera, self.width / self.height, object_transform)
             self._color.use()
             r, g, b = frame.background
             self._color.draw_fbo.clear(r, g, b, 1.0, depth=1.0)
             self._drawer.draw(frame, "color")
             return self._color.read()
 
-    def render_depth(self, scene: Scene, camera: Camera | None = None) -> np.ndarray:
+    def render_depth(self, scene: Scene, camera: Camera | None = None, object_transform=None) -> np.ndarray:
         """Eye-space depth (distance along the viewing direction, ``-z_eye``) per
         pixel as float32 (H, W), top row first; ``inf`` where nothing was drawn.
         Rendered single-sampled, so each value is that of the nearest surface at the
@@ -88,7 +92,7 @@ class OffscreenRenderer:
         with gl.ctx:
             if self._depth is None:
                 self._depth = DepthTarget(gl.ctx, self.width, self.height)
-            frame = self._drawer.setup(scene, camera, self.width / self.height)
+            frame = self._drawer.setup(scene, camera, self.width / self.height, object_transform)
             self._depth.use()
             self._drawer.draw(frame, "depth")
             return self._depth.read()

@@ -22,8 +22,10 @@ class FrameSetup:
     """Everything about one frame that does not depend on the object drawn."""
 
     def __init__(self, view: np.ndarray, projection: np.ndarray, drawables: list[Drawable],
-                 lights: list[PlacedLight], background):
+                 lights: list[PlacedLight], background, object_transform: np.ndarray | None = None):
         self.view = view
+        # Geometry's model-view is view @ object_transform @ world; lights' is view @ world.
+        self.object_view = view if object_transform is None else view @ object_transform
         self.projection = projection
         self.drawables = drawables
         self.lights = lights
@@ -75,12 +77,13 @@ class SceneDrawer:
         self.shaders = ShaderLibrary(ctx)
         self.meshes = GpuMeshCache(ctx)
 
-    def setup(self, scene: Scene, camera: Camera | None, aspect: float) -> FrameSetup:
+    def setup(self, scene: Scene, camera: Camera | None, aspect: float,
+              object_transform: np.ndarray | None = None) -> FrameSetup:
         drawables, lights, cameras = scene.collect()
         if len(lights) > MAX_LIGHTS:
             raise RendererError(f"the scene has {len(lights)} lights; at most {MAX_LIGHTS} are supported")
         view, projection = resolve_camera(scene, camera, aspect, drawables, cameras)
-        return FrameSetup(view, projection, drawables, lights, scene.background)
+        return FrameSetup(view, projection, drawables, lights, scene.background, object_transform)
 
     def _light_arrays(self, frame: FrameSetup):
         n = len(frame.lights)
@@ -120,7 +123,7 @@ class SceneDrawer:
             _set(prog, "light_color", col)
             _set(prog, "light_attenuation", att)
         for d in frame.drawables:
-            mv = frame.view @ d.world
+            mv = frame.object_view @ d.world
             _set(prog, "model_view", mv.T)
             try:
                 nm = transforms.normal_matrix(mv)
