@@ -10,7 +10,7 @@ from __future__ import annotations
 from . import shapes, transforms
 from .camera import Camera
 from .errors import GLUnavailableError, RendererError, SceneError, ShaderError, SizeError
-from .light import MAX_LIGHTS, DirectionalLight, PointLight
+from .light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
 from .material import Material
 from .matrix_stack import MatrixStack, MatrixStackError
 from .mesh import Mesh, MeshError
@@ -29,7 +29,7 @@ _LAZY = {
 __all__ = [
     "Camera", "DirectionalLight", "GLUnavailableError", "MAX_LIGHTS", "Material", "MatrixStack",
     "MatrixStackError", "Mesh", "MeshError", "Node", "PointLight", "RendererError", "Scene",
-    "SceneError", "ShaderError", "SizeError", "shapes", "transforms", *_LAZY,
+    "SceneError", "ShaderError", "SizeError", "SpotLight", "shapes", "transforms", *_LAZY,
 ]
 
 

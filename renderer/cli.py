@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from .errors import GLUnavailableError, RendererError, SceneError
+from .material import ILLUMINATIONS, SHADINGS
 
 DEFAULT_SIZE = (640, 480)
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
@@ -53,6 +54,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help="also write eye-space depth as a 16-bit PNG (see --depth-scale; 0 = background)")
     render.add_argument("--depth-scale", type=float, default=1000.0, metavar="S",
                         help="depth PNG value per scene unit (default 1000: millimetres for metres)")
+    render.add_argument("--shading", choices=SHADINGS, help="where lighting is evaluated, for every object (overrides the file)")
+    render.add_argument("--illumination", choices=ILLUMINATIONS,
+                        help="the specular formula, for every object (overrides the file)")
+    render.add_argument("--srgb", action="store_true",
+                        help="encode colours with the sRGB transfer function (default: linear, as OpenGL and the course)")
     render.add_argument("--lenient", action="store_true",
                         help="warn about and skip unknown commands instead of failing, as the course's parser did")
     render.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend (default: RENDERER_GL, else egl then osmesa)")
@@ -78,8 +84,8 @@ def cmd_render(args) -> int:
     scene = load_scene(args.scene, lenient=args.lenient)
     width, height = args.size or scene.size or DEFAULT_SIZE
     out = _output_path(args, scene)
-    with OffscreenRenderer(width, height, samples=args.samples, backend=args.backend) as r:
-        image = r.render(scene)
+    with OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb) as r:
+        image = r.render(scene, shading=args.shading, illumination=args.illumination)
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered before anything is written: an error leaves no file.
     if depth is not None:

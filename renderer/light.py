@@ -67,7 +67,42 @@ class DirectionalLight:
         return np.array([*self.direction, 0.0])
 
 
-Light = PointLight | DirectionalLight
+@dataclass(eq=False)
+class SpotLight:
+    """A point light limited to a cone, as OpenGL defines it: with ``L`` the unit
+    vector from the light to the lit point and ``D`` the unit ``direction``, points
+    with ``L.D < cos(cutoff)`` get nothing, the others are scaled by
+    ``max(L.D, 0)^exponent`` and attenuated like a point light. ``cutoff`` is in
+    degrees, in [0, 90] (180 makes it a point light)."""
+
+    position: tuple = (0.0, 0.0, 0.0)
+    direction: tuple = (0.0, 0.0, -1.0)
+    cutoff: float = 30.0
+    exponent: float = 0.0
+    color: tuple = (1.0, 1.0, 1.0)
+    attenuation: tuple = (1.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        base = PointLight(self.position, self.color, self.attenuation)
+        self.position, self.color, self.attenuation = base.position, base.color, base.attenuation
+        self.direction = _vec3(self.direction, "spot direction")
+        if math.hypot(*self.direction) == 0.0:
+            raise ValueError("a spot light's direction must not be the zero vector")
+        self.cutoff = float(self.cutoff)
+        if not (0.0 <= self.cutoff <= 90.0 or self.cutoff == 180.0):
+            raise ValueError(f"spot cutoff must be in [0, 90] degrees or 180, got {self.cutoff}")
+        self.exponent = float(self.exponent)
+        if not (0.0 <= self.exponent <= 128.0):
+            raise ValueError(f"spot exponent must be in [0, 128] (as in OpenGL), got {self.exponent}")
+
+    def homogeneous(self) -> np.ndarray:
+        return np.array([*self.position, 1.0])
+
+    def homogeneous_direction(self) -> np.ndarray:
+        return np.array([*self.direction, 0.0])
+
+
+Light = PointLight | DirectionalLight | SpotLight
 
 #: The most lights one scene may hold (the size of the shaders' light arrays).
 MAX_LIGHTS = 64

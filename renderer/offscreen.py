@@ -23,12 +23,16 @@ class OffscreenRenderer:
     ``"osmesa"`` or ``None`` (``RENDERER_GL``, else EGL with OSMesa as fallback).
     GL objects (programs, mesh buffers, framebuffers) are created once and reused
     for every frame; :meth:`close` (or leaving the ``with`` block) releases them all.
+
+    Output is linear, as OpenGL and the course produce it; ``srgb=True`` encodes
+    each frame's colours with the exact sRGB transfer function instead.
     """
 
-    def __init__(self, width: int, height: int, samples: int = 4, backend: str | None = None):
+    def __init__(self, width: int, height: int, samples: int = 4, backend: str | None = None, srgb: bool = False):
         # Check what can be checked without a context first: no context for a bad size.
         check_size(width, height, samples, {"max_renderbuffer_size": 1 << 30, "max_viewport_dims": (1 << 30, 1 << 30),
                                             "max_samples": 1 << 30})
+        self.srgb = bool(srgb)
         self._gl: GLContext | None = create_context(backend)
         try:
             with self._gl.ctx:
@@ -66,21 +70,23 @@ class OffscreenRenderer:
         return self._gl
 
     # --------------------------------------------------------------------------------
-    def render(self, scene: Scene, camera: Camera | None = None, object_transform=None) -> np.ndarray:
+    def render(self, scene: Scene, camera: Camera | None = None, object_transform=None, *,
+               shading: str | None = None, illumination: str | None = None) -> np.ndarray:
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
         multisampling.
 
         ``object_transform`` (4x4) is applied to geometry between the view and the
         scene (model-view = view @ object_transform @ world) but not to lights, as the
-        course's HW2 viewer applies its translate/scale controls."""
+        course's HW2 viewer applies its translate/scale controls. ``shading`` and
+        ``illumination`` override every material's for this frame."""
         gl = self._context()
         with gl.ctx:
             frame = self._drawer.setup(scene, camera, self.width / self.height, object_transform)
             self._color.use()
             r, g, b = frame.background
             self._color.draw_fbo.clear(r, g, b, 1.0, depth=1.0)
-            self._drawer.draw(frame, "color")
+            self._drawer.draw(frame, "color", {"shading": shading, "illumination": illumination, "srgb": self.srgb})
             return self._color.read()
 
     def render_depth(self, scene: Scene, camera: Camera | None = None, object_transform=None) -> np.ndarray:

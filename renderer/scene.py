@@ -14,7 +14,7 @@ from typing import Iterator
 import numpy as np
 
 from .camera import Camera
-from .light import DirectionalLight, PointLight
+from .light import DirectionalLight, PointLight, SpotLight
 from .material import Material, rgb
 from .matrix_stack import MatrixStack
 from .mesh import Mesh
@@ -24,7 +24,7 @@ class Node:
     """One node of the graph."""
 
     def __init__(self, mesh: Mesh | None = None, material: Material | None = None, matrix=None,
-                 children=(), light: PointLight | DirectionalLight | None = None,
+                 children=(), light: PointLight | DirectionalLight | SpotLight | None = None,
                  camera: Camera | None = None, name: str | None = None):
         self.mesh = mesh
         self.material = material if material is not None or mesh is None else Material(diffuse=(0.8, 0.8, 0.8))
@@ -55,7 +55,7 @@ class Drawable:
 
 @dataclass
 class PlacedLight:
-    light: PointLight | DirectionalLight
+    light: PointLight | DirectionalLight | SpotLight
     world: np.ndarray
 
     def world_homogeneous(self) -> np.ndarray:
@@ -85,7 +85,7 @@ class Scene:
                 node.matrix = _matrix(matrix)
         elif isinstance(item, Mesh):
             node = Node(mesh=item, matrix=matrix, **kwargs)
-        elif isinstance(item, (PointLight, DirectionalLight)):
+        elif isinstance(item, (PointLight, DirectionalLight, SpotLight)):
             node = Node(light=item, matrix=matrix, **kwargs)
         elif isinstance(item, Camera):
             node = Node(camera=item, matrix=matrix, **kwargs)

@@ -37,7 +37,7 @@ import numpy as np
 
 from .camera import Camera
 from .errors import SceneError
-from .light import MAX_LIGHTS, DirectionalLight, PointLight
+from .light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
 from .material import ILLUMINATIONS, SHADINGS, Material
 from .matrix_stack import MatrixStack
 from .mesh import Mesh
@@ -82,6 +82,7 @@ _EXPECTS = {
     "directional": "6 numbers (direction x y z, colour r g b)",
     "point": "6 numbers (position x y z, colour r g b)",
     "attenuation": "3 numbers (constant linear quadratic)",
+    "spot": "11 numbers (position x y z, direction x y z, cutoff in degrees, exponent, colour r g b)",
     "sphere": "1 number (radius; HW2) or 4 numbers (centre x y z, radius; HW3)",
     "teapot": "1 number (size)",
     "cube": "1 number (size)",
@@ -594,6 +595,19 @@ class _Parser:
         if min(r, g, b) < 0:
             raise self.error(f"point: colour components must not be negative, got {_fmt((r, g, b))}")
         self.add_light(cmd, PointLight(position=(x, y, z), color=(r, g, b), attenuation=self.attenuation))
+
+    def _cmd_spot(self, cmd, args):
+        x, y, z, dx, dy, dz, cutoff, exponent, r, g, b = self.numbers(cmd, args, 11)
+        if dx == 0 and dy == 0 and dz == 0:
+            raise self.error("spot: the direction must not be the zero vector")
+        if not (0 <= cutoff <= 90 or cutoff == 180):
+            raise self.error(f"spot: cutoff must be between 0 and 90 degrees (or 180), got {cutoff:g}")
+        if not 0 <= exponent <= 128:
+            raise self.error(f"spot: exponent must be between 0 and 128, got {exponent:g}")
+        if min(r, g, b) < 0:
+            raise self.error(f"spot: colour components must not be negative, got {_fmt((r, g, b))}")
+        self.add_light(cmd, SpotLight(position=(x, y, z), direction=(dx, dy, dz), cutoff=cutoff, exponent=exponent,
+                                      color=(r, g, b), attenuation=self.attenuation))
 
     def _cmd_attenuation(self, cmd, args):
         kc, kl, kq = self.numbers(cmd, args, 3)

@@ -9,13 +9,25 @@ import numpy as np
 from .. import transforms
 from ..camera import Camera
 from ..errors import RendererError
-from ..light import MAX_LIGHTS
+from ..light import MAX_LIGHTS, SpotLight
+from ..material import ILLUMINATIONS, SHADINGS
 from ..scene import Drawable, PlacedLight, Scene
 from .context import collect_garbage
 from .gpu_mesh import GpuMeshCache
 from .shaders import ShaderLibrary
 
 _F4 = np.float32
+SHADING_CODES = {name: i for i, name in enumerate(SHADINGS)}  # as shaders/include/material.glsl
+ILLUMINATION_CODES = {name: i for i, name in enumerate(ILLUMINATIONS)}
+NO_SPOT = -2.0  # cos(cutoff) below -1: no cone
+
+
+def _override(overrides, name):
+    if overrides is None:
+        return None
+    if isinstance(overrides, dict):
+        return overrides.get(name)
+    return getattr(overrides, name, None)
 
 
 class FrameSetup:
@@ -91,24 +103,39 @@ class SceneDrawer:
         col = np.zeros((MAX_LIGHTS, 3), _F4)
         att = np.zeros((MAX_LIGHTS, 3), _F4)
         att[:, 0] = 1.0
+        spot = np.zeros((MAX_LIGHTS, 4), _F4)
+        spot[:, 3] = NO_SPOT
+        spot_exponent = np.zeros(MAX_LIGHTS, _F4)
         for i, placed in enumerate(frame.lights):
-            h = frame.view @ placed.world_homogeneous()
-            if placed.light.homogeneous()[3] != 0.0:
+            light = placed.light
+            to_eye = frame.view @ placed.world
+            h = to_eye @ light.homogeneous()
+            if light.homogeneous()[3] != 0.0:
                 h = np.append(h[:3] / h[3], 1.0)
             else:
                 h[3] = 0.0
             pos[i] = h
-            col[i] = placed.light.color
-            att[i] = placed.light.attenuation
-        return n, pos, col, att
+            col[i] = light.color
+            att[i] = light.attenuation
+            if isinstance(light, SpotLight) and light.cutoff != 180.0:
+                # OpenGL transforms the spot direction by the model-view's upper 3x3.
+                d = to_eye[:3, :3] @ np.asarray(light.direction)
+                spot[i, :3] = d / np.linalg.norm(d)
+                spot[i, 3] = np.cos(np.radians(light.cutoff))
+                spot_exponent[i] = light.exponent
+        return n, pos, col, att, spot, spot_exponent
 
     def _program(self, kind: str) -> moderngl.Program:
         frag = "depth.frag" if kind == "depth" else "mesh.frag"
         return self.shaders.program("mesh.vert", frag, {"MAX_LIGHTS": MAX_LIGHTS})
 
-    def draw(self, frame: FrameSetup, kind: str = "color") -> None:
+    def draw(self, frame: FrameSetup, kind: str = "color", overrides=None) -> None:
         """Draw every drawable of ``frame`` into the bound framebuffer (already
-        cleared by the caller)."""
+        cleared by the caller).
+
+        ``overrides`` (a dict or an object with these attributes, each optional):
+        ``shading`` and ``illumination`` replace every material's, ``srgb`` encodes
+        the output with the sRGB transfer function."""
         ctx = self.ctx
         self.meshes.collect()
         collect_garbage(ctx)
@@ -116,12 +143,21 @@ class SceneDrawer:
         ctx.disable(moderngl.CULL_FACE)
         prog = self._program(kind)
         _set(prog, "projection", frame.projection.T)
+        shading_override = _override(overrides, "shading")
+        illumination_override = _override(overrides, "illumination")
+        if shading_override is not None and shading_override not in SHADING_CODES:
+            raise RendererError(f"shading must be one of {', '.join(SHADINGS)}, got {shading_override!r}")
+        if illumination_override is not None and illumination_override not in ILLUMINATION_CODES:
+            raise RendererError(f"illumination must be one of {', '.join(ILLUMINATIONS)}, got {illumination_override!r}")
         if kind == "color":
-            n, pos, col, att = self._light_arrays(frame)
+            n, pos, col, att, spot, spot_exponent = self._light_arrays(frame)
             _set_int(prog, "num_lights", n)
             _set(prog, "light_position", pos)
             _set(prog, "light_color", col)
             _set(prog, "light_attenuation", att)
+            _set(prog, "light_spot", spot)
+            _set(prog, "light_spot_exponent", spot_exponent)
+            _set_int(prog, "output_srgb", int(bool(_override(overrides, "srgb"))))
         for d in frame.drawables:
             mv = frame.object_view @ d.world
             _set(prog, "model_view", mv.T)
@@ -138,6 +174,9 @@ class SceneDrawer:
                 _set(prog, "material_specular", m.specular)
                 _set(prog, "material_emission", m.emission)
                 _set(prog, "material_shininess", m.shininess)
+                _set(prog, "material_roughness", m.roughness)
+                _set_int(prog, "shading_mode", SHADING_CODES[shading_override or m.shading])
+                _set_int(prog, "illumination", ILLUMINATION_CODES[illumination_override or m.illumination])
                 _set_int(prog, "use_vertex_color", int(gpu.has_colors))
             gpu.draw(prog)
 

@@ -1,6 +1,7 @@
 // Lights, in eye coordinates (already transformed by the model-view where they
 // were declared). position.w = 0: a directional light whose xyz points toward the
-// light; w = 1: a point light at xyz. attenuation = (kc, kl, kq).
+// light; w = 1: a point or spot light at xyz. attenuation = (kc, kl, kq).
+// spot = (direction from the light, cos(cutoff)); cos(cutoff) < -1 means no cone.
 #ifndef MAX_LIGHTS
 #define MAX_LIGHTS 64
 #endif
@@ -9,3 +10,5 @@ uniform int num_lights;
 uniform vec4 light_position[MAX_LIGHTS];
 uniform vec3 light_color[MAX_LIGHTS];
 uniform vec3 light_attenuation[MAX_LIGHTS];
+uniform vec4 light_spot[MAX_LIGHTS];
+uniform float light_spot_exponent[MAX_LIGHTS];

@@ -1,7 +1,19 @@
-// The material of the object being drawn (see renderer/material.py).
+// The material of the object being drawn (see renderer/material.py), and how it is
+// lit: shading_mode says where the lighting equation runs, illumination which
+// specular formula it uses.
+#define SHADING_FLAT 0
+#define SHADING_GOURAUD 1
+#define SHADING_PHONG 2
+#define ILLUMINATION_PHONG 0
+#define ILLUMINATION_BLINN_PHONG 1
+#define ILLUMINATION_TORRANCE_SPARROW 2
+
 uniform vec3 material_ambient;
 uniform vec3 material_diffuse;
 uniform vec3 material_specular;
 uniform vec3 material_emission;
 uniform float material_shininess;
+uniform float material_roughness;
+uniform int shading_mode;
+uniform int illumination;
 uniform bool use_vertex_color;   // per-vertex colours replace the diffuse colour
