@@ -301,3 +301,58 @@ def test_per_vertex_colours_replace_the_diffuse_colour(make_renderer):
     scene.add(DirectionalLight((0, 0, 1), (0.5, 0.5, 0.5)))
     for shading in ("flat", "gouraud", "phong"):
         assert tuple(r.render(scene, camera(), shading=shading)[32, 32, :3]) == (128, 0, 0)
+
+
+def test_scene_file_shading_state_and_command_line_override(gl_available, tmp_path):
+    import subprocess
+    import sys
+
+    from PIL import Image
+
+    from renderer.scene_file import parse_scene
+
+    text = """size 48 48
+camera 0 0 4 0 0 0 0 1 0 40
+point 1 1 3 1 1 1
+diffuse 0.6 0.6 0.6
+specular 0.5 0.5 0.5
+shininess 20
+shading flat
+illumination phong
+sphere 0 0 0 1
+"""
+    scene = parse_scene(text)
+    mat = scene.collect()[0][0].material
+    assert (mat.shading, mat.illumination) == ("flat", "phong")
+    path = tmp_path / "s.txt"
+    path.write_text(text)
+    outs = {}
+    for extra in ([], ["--shading", "phong"]):
+        out = tmp_path / f"o{len(extra)}.png"
+        res = subprocess.run([sys.executable, "-m", "renderer", "render", str(path), "-o", str(out), *extra],
+                             capture_output=True, text=True)
+        assert res.returncode == 0, res.stderr
+        outs[len(extra)] = np.asarray(Image.open(out)).astype(int)
+    from renderer.offscreen import OffscreenRenderer
+
+    with OffscreenRenderer(48, 48) as r:
+        flat = r.render(scene)[:, :, :3].astype(int)
+        smooth = r.render(scene, shading="phong")[:, :, :3].astype(int)
+    assert np.array_equal(outs[0], flat)  # the file's `shading flat`
+    assert np.array_equal(outs[2], smooth)  # --shading phong overrides it
+    assert np.abs(flat - smooth).max() > 10
+
+
+def test_scene_file_spot_light():
+    from renderer.errors import SceneError
+    from renderer.scene_file import parse_scene
+
+    scene = parse_scene("camera 0 0 4 0 0 0 0 1 0 40\nattenuation 1 0.5 0\nspot 0 0 2 0 0 -1 20 8 1 0.5 0.25\nsphere 0 0 0 1\n")
+    (placed,) = scene.lights
+    light = placed.light
+    assert isinstance(light, SpotLight)
+    assert (light.cutoff, light.exponent, light.attenuation, light.color) == (20, 8, (1, 0.5, 0), (1, 0.5, 0.25))
+    with pytest.raises(SceneError, match="spot expects 11 numbers"):
+        parse_scene("camera 0 0 4 0 0 0 0 1 0 40\nspot 0 0 2 0 0 -1 20 8 1 0.5\n", path="x.txt")
+    with pytest.raises(SceneError, match="x.txt:2: spot: cutoff"):
+        parse_scene("camera 0 0 4 0 0 0 0 1 0 40\nspot 0 0 2 0 0 -1 120 8 1 0.5 1\n", path="x.txt")

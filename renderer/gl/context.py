@@ -118,3 +118,21 @@ def collect_garbage(ctx: moderngl.Context) -> int:
             release()
             count += 1
     return count
+
+
+def create_window_context(loader) -> GLContext:
+    """A moderngl context on a window system's OpenGL context (the viewer's window).
+
+    ``loader`` is an object with ``load_opengl_function(name) -> address``,
+    ``__enter__`` (make the window's context current), ``__exit__`` and ``release``,
+    as moderngl expects of a context it does not own (``renderer.gl.window``
+    supplies one for a GLFW window). The window's context must be current. It is
+    entered for GL work with ``with ctx:``, as the headless contexts are.
+    """
+    try:
+        ctx = moderngl.create_context(require=REQUIRED_GL, context=loader)
+    except Exception as exc:
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise GLUnavailableError(f"window: the OpenGL context is not usable: {reason}") from exc
+    ctx.gc_mode = "context_gc"  # dropped GL objects are released by ctx.gc(), with the context current
+    return GLContext(ctx, "window")

@@ -1,0 +1,54 @@
+"""Render the README's pictures with the project itself.
+
+    python docs/make_images.py            # writes docs/images/*.png
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from renderer import Camera, DirectionalLight, Material, OffscreenRenderer, PointLight, Scene, shapes, transforms as T
+from renderer.material import ILLUMINATIONS, SHADINGS
+
+OUT = Path(__file__).resolve().parent / "images"
+
+
+def shading_grid(cell=(300, 170)) -> Image.Image:
+    """Shading (rows) x illumination (columns): a coarse sphere and a teapot under a
+    point light, so that flat facets, Gouraud's missed highlights and the lobes differ."""
+    scene = Scene(background=(0.12, 0.12, 0.14))
+    mat = Material(ambient=(0.04, 0.04, 0.05), diffuse=(0.7, 0.25, 0.15), specular=(0.6, 0.6, 0.6), shininess=40,
+                   roughness=0.35)
+    scene.add(shapes.sphere(0.8, 16, 12), material=mat, matrix=T.translate(-1.0, 0, 0))
+    teapot_mat = Material(ambient=(0.04, 0.04, 0.05), diffuse=(0.2, 0.35, 0.7), specular=(0.6, 0.6, 0.6),
+                          shininess=40, roughness=0.35)
+    scene.add(shapes.teapot(0.55, grid=6), material=teapot_mat, matrix=T.translate(1.0, -0.15, 0) @ T.rotate((0, 1, 0), -30))
+    scene.add(PointLight((-1.5, 2.5, 3.0), (1.0, 1.0, 1.0)))
+    scene.add(DirectionalLight((1.0, 0.3, 0.5), (0.15, 0.15, 0.2)))
+    camera = Camera.perspective(24).look_at((0, 0.6, 5.5), (0, 0, 0), (0, 1, 0))
+    w, h = cell
+    label_w, label_h = 90, 24
+    grid = Image.new("RGB", (label_w + w * 3, label_h + h * 3), (255, 255, 255))
+    draw = ImageDraw.Draw(grid)
+    with OffscreenRenderer(w, h, samples=4) as r:
+        for i, shading in enumerate(SHADINGS):
+            draw.text((8, label_h + i * h + h // 2 - 6), shading, fill=(0, 0, 0))
+            for j, illumination in enumerate(ILLUMINATIONS):
+                if i == 0:
+                    draw.text((label_w + j * w + 8, 6), illumination, fill=(0, 0, 0))
+                image = r.render(scene, camera, shading=shading, illumination=illumination)
+                grid.paste(Image.fromarray(np.ascontiguousarray(image[:, :, :3])), (label_w + j * w, label_h + i * h))
+    return grid
+
+
+def main() -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
+    shading_grid().save(OUT / "shading_grid.png")
+    print(f"wrote {OUT / 'shading_grid.png'}")
+
+
+if __name__ == "__main__":
+    main()

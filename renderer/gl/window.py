@@ -1,0 +1,231 @@
+"""A GLFW window as a render target: an OpenGL 3.3 core context with a
+double-buffered default framebuffer (drawn into the back buffer, then swapped),
+vsync, and quad-buffered stereo where GLFW and the driver offer it.
+
+The moderngl context on the window's GL context is made by
+:func:`renderer.gl.context.create_window_context`, the package's one place that
+creates contexts; this module only opens the window and hands moderngl a loader that
+resolves GL functions through GLFW and makes the window current when the context is
+entered (``with ctx:``). Every GLFW call must be made on the main thread.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+
+import glfw
+
+from ..errors import GLUnavailableError
+from .context import GLContext, create_window_context
+
+NO_DISPLAY = ("no display: renderer view needs a window system (DISPLAY is not set); "
+              "use `renderer render SCENE` for images")
+
+GL_BACK_LEFT = 0x0402
+GL_BACK_RIGHT = 0x0403
+GL_BACK = 0x0405
+
+_users = 0  # open windows; GLFW is terminated when the last one closes
+
+
+@contextlib.contextmanager
+def _quiet_glfw():
+    """GLFW errors are returned (through :func:`_last_error`) instead of being
+    warned about: a failed attempt at a stereo or multisampled window is expected."""
+    saved = glfw.ERROR_REPORTING
+    glfw.ERROR_REPORTING = "ignore"
+    try:
+        yield
+    finally:
+        glfw.ERROR_REPORTING = saved
+
+
+def _last_error() -> str:
+    try:
+        code, description = glfw.get_error()
+    except Exception:
+        return "unknown GLFW error"
+    if not code:
+        return "unknown GLFW error"
+    if isinstance(description, bytes):
+        description = description.decode("utf-8", "replace")
+    return (description or f"GLFW error {code:#x}").strip().splitlines()[0]
+
+
+def _acquire_glfw() -> None:
+    global _users
+    if _users == 0:
+        if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+            raise GLUnavailableError(NO_DISPLAY)
+        with _quiet_glfw():
+            glfw.get_error()  # clear
+            if not glfw.init():
+                raise GLUnavailableError(
+                    f"no display: the window system cannot be opened ({_last_error()}); "
+                    "use `renderer render SCENE` for images")
+    _users += 1
+
+
+def _release_glfw() -> None:
+    global _users
+    _users = max(0, _users - 1)
+    if _users == 0:
+        glfw.terminate()
+
+
+class _GlfwLoader:
+    """What moderngl needs of a context it did not create: GL function addresses
+    (through ``glfwGetProcAddress``) and a way to make the context current."""
+
+    def __init__(self, handle):
+        self.handle = handle
+
+    def load_opengl_function(self, name: str) -> int:
+        return glfw.get_proc_address(name) or 0
+
+    def __enter__(self):
+        glfw.make_context_current(self.handle)
+
+    def __exit__(self, *exc):
+        pass  # the window's context stays current: GLFW windows expect it
+
+    def release(self):
+        pass
+
+
+class Window:
+    """One GLFW window with its moderngl context.
+
+    ``width`` x ``height`` is the window size in screen coordinates; the framebuffer
+    (what is drawn and read) can be larger on high-DPI displays: use
+    :meth:`framebuffer_size` for viewports. ``stereo=True`` asks for a quad-buffered
+    stereo framebuffer and falls back to an ordinary one (:attr:`stereo` says which
+    was obtained); ``samples > 1`` asks for a multisampled one, with the same fallback.
+    """
+
+    def __init__(self, width: int, height: int, title: str = "renderer", *, samples: int = 1,
+                 stereo: bool = False, visible: bool = True, vsync: bool = True, resizable: bool = True):
+        self._acquired = False
+        self.handle = None
+        self.gl: GLContext | None = None
+        self.stereo, self.samples = False, 1
+        _acquire_glfw()
+        self._acquired = True
+        try:
+            self.handle, self.stereo, self.samples = self._create(width, height, title, samples, stereo,
+                                                                  visible, resizable)
+            glfw.make_context_current(self.handle)
+            glfw.swap_interval(1 if vsync else 0)
+            self.vsync = vsync
+            self.gl = create_window_context(_GlfwLoader(self.handle))
+            self._draw_buffer = None
+        except BaseException:
+            self.destroy()
+            raise
+
+    @staticmethod
+    def _create(width, height, title, samples, stereo, visible, resizable):
+        attempts = []
+        if stereo:
+            attempts.append((True, samples))
+        attempts.append((False, samples))
+        if samples > 1:
+            attempts.append((False, 1))
+        reason = ""
+        with _quiet_glfw():
+            for want_stereo, want_samples in attempts:
+                glfw.default_window_hints()
+                glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
+                glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+                glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+                glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+                glfw.window_hint(glfw.DOUBLEBUFFER, True)
+                glfw.window_hint(glfw.DEPTH_BITS, 24)
+                glfw.window_hint(glfw.SRGB_CAPABLE, False)
+                glfw.window_hint(glfw.SAMPLES, want_samples if want_samples > 1 else 0)
+                glfw.window_hint(glfw.STEREO, bool(want_stereo))
+                glfw.window_hint(glfw.VISIBLE, bool(visible))
+                glfw.window_hint(glfw.RESIZABLE, bool(resizable))
+                glfw.window_hint(glfw.SCALE_TO_MONITOR, True)
+                glfw.window_hint(glfw.COCOA_RETINA_FRAMEBUFFER, True)
+                glfw.get_error()
+                handle = glfw.create_window(int(width), int(height), title, None, None)
+                if handle:
+                    return handle, want_stereo, want_samples
+                reason = _last_error()
+        raise GLUnavailableError(f"window: no OpenGL 3.3 core window could be created ({reason})")
+
+    # --------------------------------------------------------------------------------
+    @property
+    def ctx(self):
+        if self.gl is None:
+            raise GLUnavailableError("this window is closed")
+        return self.gl.ctx
+
+    def make_current(self) -> None:
+        glfw.make_context_current(self.handle)
+
+    def framebuffer_size(self) -> tuple[int, int]:
+        """The default framebuffer's size in pixels (not the window size)."""
+        w, h = glfw.get_framebuffer_size(self.handle)
+        return int(w), int(h)
+
+    def window_size(self) -> tuple[int, int]:
+        """The window's size in screen coordinates (what cursor positions are in)."""
+        w, h = glfw.get_window_size(self.handle)
+        return int(w), int(h)
+
+    def set_title(self, title: str) -> None:
+        glfw.set_window_title(self.handle, title)
+
+    def set_size(self, width: int, height: int) -> None:
+        glfw.set_window_size(self.handle, int(width), int(height))
+
+    def should_close(self) -> bool:
+        return bool(glfw.window_should_close(self.handle))
+
+    def request_close(self) -> None:
+        glfw.set_window_should_close(self.handle, True)
+
+    def swap(self) -> None:
+        glfw.swap_buffers(self.handle)
+
+    @staticmethod
+    def poll() -> None:
+        glfw.poll_events()
+
+    def draw_buffer(self, which: int) -> None:
+        """Select the default framebuffer's colour buffer to draw into
+        (``GL_BACK_LEFT`` / ``GL_BACK_RIGHT`` of a quad-buffered window). Call with
+        the context current, after ``ctx.screen.use()``."""
+        if self._draw_buffer is None:
+            address = glfw.get_proc_address("glDrawBuffer")
+            if not address:
+                raise GLUnavailableError("glDrawBuffer is not available")
+            self._draw_buffer = ctypes.CFUNCTYPE(None, ctypes.c_uint)(address)
+        self._draw_buffer(which)
+
+    def destroy(self) -> None:
+        """Release the GL context and close the window. Safe to call twice."""
+        if not self._acquired:
+            return
+        try:
+            if self.gl is not None:
+                gl, self.gl = self.gl, None
+                if self.handle is not None:
+                    glfw.make_context_current(self.handle)
+                gl.release()
+        finally:
+            if self.handle is not None:
+                handle, self.handle = self.handle, None
+                glfw.destroy_window(handle)
+            self._acquired = False
+            _release_glfw()
+
+    def __repr__(self) -> str:
+        if not self._acquired:
+            return "<Window closed>"
+        w, h = self.framebuffer_size()
+        return f"<Window {w}x{h} stereo={self.stereo} samples={self.samples}>"
