@@ -178,7 +178,7 @@ class FloorRenderer:
         self.lights = arrays["lights"]
         self.view = arrays["view"]
         self.background = arrays["background"]
-        self.u_proj.write(perspective(arrays["fovy"], width / height, arrays["near"], arrays["far"]).T.astype("f4"))
+        self.u_proj.write(perspective(arrays["fovy"], width / height, arrays["near"], arrays["far"]).T.astype("f4", order="C"))
         prog["num_lights"].value = n_lights
 
         ms = samples if samples > 1 else 0

@@ -127,7 +127,13 @@ def build(name: str) -> Spec:
                             specular=(0.5, 0.5, 0.5), shininess=30.0))
         return Spec("W2", objs, TWO_LIGHTS, **_look({}, (9.0, 7.0, 16.0)), near=5.0, far=40.0, fovy=45.0)
     if name == "W4":
-        textured = hasattr(renderer, "Texture")
+        textured, variant = hasattr(renderer, "Texture"), "untextured (renderer.Texture not available)"
+        if textured:
+            try:
+                texture_kwargs(checkerboard(8, 2))
+                variant = "textured, mipmapped 512x512 checkerboard"
+            except Exception as exc:  # the API is being added; fall back rather than fail
+                textured, variant = False, f"untextured (renderer.Texture exists but: {exc})"
         floor_obj = Obj(shapes.plane(12.0, 12.0, 1), transforms.translate(0, -1.0, 0) @ transforms.rotate((1, 0, 0), -90),
                         ambient=(0.05, 0.05, 0.05), diffuse=(0.7, 0.7, 0.7), specular=(0.2, 0.2, 0.2), shininess=20.0,
                         texture=checkerboard() if textured else None)
@@ -139,7 +145,7 @@ def build(name: str) -> Spec:
             lights.append(Light((3.0 * math.cos(a), 1.5 + 0.5 * (k % 2), 3.0 * math.sin(a)), tuple(0.35 * hue),
                                 (1.0, 0.05, 0.02)))
         return Spec("W4", objs, lights, **_look({}, (0.0, 2.0, 5.5), (0, -0.3, 0)), near=0.5, far=30.0,
-                    variant="textured" if textured else "untextured (renderer.Texture not available)")
+                    variant=variant)
     if name == "W5":
         return from_scene_file(W5_SCENE)
     raise ValueError(f"unknown workload {name!r}")

@@ -15,6 +15,7 @@ from .material import Material
 from .matrix_stack import MatrixStack, MatrixStackError
 from .mesh import Mesh, MeshError
 from .scene import Node, Scene
+from .texture import Texture, TextureError, checkerboard
 
 __version__ = "0.1.0"
 
@@ -29,7 +30,8 @@ _LAZY = {
 __all__ = [
     "Camera", "DirectionalLight", "GLUnavailableError", "MAX_LIGHTS", "Material", "MatrixStack",
     "MatrixStackError", "Mesh", "MeshError", "Node", "PointLight", "RendererError", "Scene",
-    "SceneError", "ShaderError", "SizeError", "SpotLight", "shapes", "transforms", *_LAZY,
+    "SceneError", "ShaderError", "SizeError", "SpotLight", "Texture", "TextureError", "checkerboard", "shapes",
+    "transforms", *_LAZY,
 ]
 
 

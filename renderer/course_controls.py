@@ -81,7 +81,11 @@ def left(degrees: float, eye: np.ndarray, up: np.ndarray) -> np.ndarray:
 def up_(degrees: float, eye: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``Transform::up``: eye and up rotated by ``-degrees`` about ``up x eye`` (the
     camera's right-hand axis), so a positive angle moves the eye towards ``up``."""
-    axis = _unit(np.cross(up, eye), "up x eye (up parallel to the eye?)")
+    axis = np.cross(up, eye)
+    n = float(np.linalg.norm(axis))
+    if not n > 1e-12 * float(np.linalg.norm(up)) * float(np.linalg.norm(eye)):
+        return eye, up  # eye at the origin, or along up: no axis to turn about (C++ gives NaN)
+    axis = axis / n
     r = rotation3(-degrees, axis)
     eye = r @ eye
     # Rebuilt from the rotated eye rather than rotated itself, so that it stays
@@ -102,8 +106,6 @@ class CourseControls:
         eye = _vec3(eye, "eye")
         center = _vec3(center, "center")
         up = _vec3(up, "up")
-        if float(np.linalg.norm(eye)) == 0.0:
-            raise ValueError("eye must not be at the origin (the arrows rotate it about the origin)")
         if float(np.linalg.norm(eye - center)) == 0.0:
             raise ValueError("eye and center are the same point")
         # readfile.cpp: upinit = Transform::upvector(up, eye - center)

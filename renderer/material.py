@@ -44,6 +44,8 @@ class Material:
     shading: str = "phong"
     illumination: str = "blinn-phong"
     roughness: float = 0.5
+    texture: object = None  # a renderer.Texture: multiplies ambient, emission and diffuse
+    uv_scale: tuple = (1.0, 1.0)  # texture coordinates are multiplied by this (repeats)
     name: str | None = field(default=None, compare=False)
 
     def __post_init__(self):
@@ -61,8 +63,17 @@ class Material:
         self.roughness = float(self.roughness)
         if not (0.0 < self.roughness <= 1.0):
             raise ValueError(f"roughness must be in (0, 1], got {self.roughness}")
+        if self.texture is not None:
+            from .texture import Texture
+
+            if not isinstance(self.texture, Texture):
+                raise ValueError(f"texture must be a renderer.Texture, got {type(self.texture).__name__}")
+        su, sv = (float(v) for v in np.asarray(self.uv_scale, dtype=np.float64).reshape(2))
+        if not (math.isfinite(su) and math.isfinite(sv)) or su == 0 or sv == 0:
+            raise ValueError(f"uv_scale must be two finite, non-zero numbers, got {self.uv_scale}")
+        self.uv_scale = (su, sv)
 
     def key(self) -> tuple:
         """A hashable summary, equal for materials that draw identically."""
         return (self.ambient, self.diffuse, self.specular, self.emission, self.shininess,
-                self.shading, self.illumination, self.roughness)
+                self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale)

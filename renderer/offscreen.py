@@ -40,7 +40,7 @@ class OffscreenRenderer:
                 self.width, self.height, self.samples = check_size(width, height, samples, self.limits)
                 self._color = ColorTarget(self._gl.ctx, self.width, self.height, self.samples)
                 self._depth: DepthTarget | None = None
-                self._drawer = SceneDrawer(self._gl.ctx)
+                self._drawer = SceneDrawer(self._gl.ctx, self.limits)
         except BaseException:
             self._gl.release()
             self._gl = None

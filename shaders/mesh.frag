@@ -1,8 +1,10 @@
 #version 330 core
 // The colour of a fragment: per-pixel lighting for Phong shading, the interpolated
-// (Gouraud) or held (flat) vertex colours otherwise.
+// (Gouraud) or held (flat) vertex colours otherwise; the texture modulates the
+// primary (ambient + emission + diffuse) colour and the specular is added after.
 #include "material.glsl"
 #include "lighting.glsl"
+#include "texturing.glsl"
 #include "output.glsl"
 
 in vec3 v_position;
@@ -17,6 +19,7 @@ flat in vec3 v_secondary_flat;
 out vec4 frag_color;
 
 void main() {
+    vec3 texel = material_texel(v_texcoord);
     vec3 primary, secondary;
     if (shading_mode == SHADING_PHONG) {
         vec3 diffuse = use_vertex_color ? v_color.rgb : material_diffuse;
@@ -32,5 +35,5 @@ void main() {
         primary = v_primary_flat;
         secondary = v_secondary_flat;
     }
-    frag_color = vec4(encode_output(primary + secondary), 1.0);
+    frag_color = vec4(encode_output(primary * texel + secondary), 1.0);
 }

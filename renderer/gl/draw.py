@@ -13,7 +13,9 @@ from ..light import MAX_LIGHTS, SpotLight
 from ..material import ILLUMINATIONS, SHADINGS
 from ..scene import Drawable, PlacedLight, Scene
 from .context import collect_garbage
-from .gpu_mesh import GpuMeshCache
+from .gpu_mesh import GpuMesh
+from .gpu_texture import GpuTexture
+from .resource_cache import ResourceCache
 from .shaders import ShaderLibrary
 
 _F4 = np.float32
@@ -84,10 +86,15 @@ def fit_depth_range(view: np.ndarray, drawables: list[Drawable], near=None, far=
 class SceneDrawer:
     """Draws scenes with the programs in ``shaders/``; owns the per-context caches."""
 
-    def __init__(self, ctx: moderngl.Context):
+    def __init__(self, ctx: moderngl.Context, limits: dict | None = None):
         self.ctx = ctx
+        if limits is None:
+            from .context import gl_info
+
+            limits = gl_info(ctx)
         self.shaders = ShaderLibrary(ctx)
-        self.meshes = GpuMeshCache(ctx)
+        self.meshes: ResourceCache[GpuMesh] = ResourceCache(lambda mesh: GpuMesh(ctx, mesh))
+        self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: GpuTexture(ctx, tex, limits))
 
     def setup(self, scene: Scene, camera: Camera | None, aspect: float,
               object_transform: np.ndarray | None = None) -> FrameSetup:
@@ -138,6 +145,7 @@ class SceneDrawer:
         the output with the sRGB transfer function."""
         ctx = self.ctx
         self.meshes.collect()
+        self.textures.collect()
         collect_garbage(ctx)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
@@ -178,10 +186,20 @@ class SceneDrawer:
                 _set_int(prog, "shading_mode", SHADING_CODES[shading_override or m.shading])
                 _set_int(prog, "illumination", ILLUMINATION_CODES[illumination_override or m.illumination])
                 _set_int(prog, "use_vertex_color", int(gpu.has_colors))
+                _set(prog, "uv_scale", m.uv_scale)
+                if m.texture is not None and gpu.has_texcoords:
+                    tex = self.textures.get(m.texture)
+                    tex.use(0)
+                    _set_int(prog, "material_texture", 0)
+                    _set_int(prog, "has_texture", 1)
+                    _set_int(prog, "texture_mirrored", int(tex.mirrored))
+                else:
+                    _set_int(prog, "has_texture", 0)
             gpu.draw(prog)
 
     def release(self) -> None:
         self.meshes.release()
+        self.textures.release()
         self.shaders.release()
 
 

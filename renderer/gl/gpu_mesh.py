@@ -1,10 +1,8 @@
 """Meshes in GPU memory: one set of buffers and one vertex array object per mesh and
-context, created on first use and released when the mesh is garbage collected or the
-context closes."""
+context, created on first use (through a :class:`~renderer.gl.resource_cache.ResourceCache`)
+and released when the mesh is garbage collected or the context closes."""
 
 from __future__ import annotations
-
-import weakref
 
 import moderngl
 import numpy as np
@@ -69,46 +67,3 @@ class GpuMesh:
             self.index_buffer.release()
         self.buffers = []
         self.index_buffer = None
-
-
-class GpuMeshCache:
-    """Maps meshes to their GPU copies for one context. Entries die with their mesh:
-    the GL objects of a collected mesh are queued and released on the next
-    :meth:`collect`, when the context is current."""
-
-    def __init__(self, ctx: moderngl.Context):
-        self.ctx = ctx
-        self._entries: dict[int, GpuMesh] = {}
-        self._dead: list[GpuMesh] = []
-        self.uploads = 0
-
-    def get(self, mesh: Mesh) -> GpuMesh:
-        key = id(mesh)
-        entry = self._entries.get(key)
-        if entry is None:
-            entry = GpuMesh(self.ctx, mesh)
-            self._entries[key] = entry
-            self.uploads += 1
-            weakref.finalize(mesh, self._forget, key)
-        return entry
-
-    def _forget(self, key: int) -> None:
-        entry = self._entries.pop(key, None)
-        if entry is not None:
-            self._dead.append(entry)
-
-    def collect(self) -> int:
-        """Release the GL objects of meshes that no longer exist."""
-        dead, self._dead = self._dead, []
-        for entry in dead:
-            entry.release()
-        return len(dead)
-
-    def __len__(self) -> int:
-        return len(self._entries)
-
-    def release(self) -> None:
-        self.collect()
-        for entry in self._entries.values():
-            entry.release()
-        self._entries.clear()

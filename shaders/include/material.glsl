@@ -17,3 +17,10 @@ uniform float material_roughness;
 uniform int shading_mode;
 uniform int illumination;
 uniform bool use_vertex_color;   // per-vertex colours replace the diffuse colour
+
+// The material's texture (GL_MODULATE with a separate specular colour: it multiplies
+// ambient + emission + diffuse; specular is added on top).
+uniform bool has_texture;
+uniform sampler2D material_texture;
+uniform vec2 uv_scale;
+uniform bool texture_mirrored;   // GL_MIRRORED_REPEAT, done here on a clamped texture

@@ -1,0 +1,52 @@
+"""A per-context cache of GPU copies of plain-data objects (meshes, textures).
+
+Entries are keyed by the object's identity and die with it: when the object is
+garbage collected its GL objects are queued, and released on the next
+:meth:`ResourceCache.collect`, which the renderer calls with the context current.
+"""
+
+from __future__ import annotations
+
+import weakref
+from typing import Callable, Generic, TypeVar
+
+T = TypeVar("T")
+
+
+class ResourceCache(Generic[T]):
+    def __init__(self, create: Callable[[object], T]):
+        self._create = create
+        self._entries: dict[int, T] = {}
+        self._dead: list[T] = []
+        self.uploads = 0  # how many GPU copies were ever made
+
+    def get(self, obj) -> T:
+        key = id(obj)
+        entry = self._entries.get(key)
+        if entry is None:
+            entry = self._create(obj)
+            self._entries[key] = entry
+            self.uploads += 1
+            weakref.finalize(obj, self._forget, key)
+        return entry
+
+    def _forget(self, key: int) -> None:
+        entry = self._entries.pop(key, None)
+        if entry is not None:
+            self._dead.append(entry)
+
+    def collect(self) -> int:
+        """Release the GL objects of entries whose object no longer exists."""
+        dead, self._dead = self._dead, []
+        for entry in dead:
+            entry.release()
+        return len(dead)
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def release(self) -> None:
+        self.collect()
+        for entry in self._entries.values():
+            entry.release()
+        self._entries.clear()

@@ -1,0 +1,170 @@
+"""Textures as plain data: an image (and optionally its mipmap levels) plus how to
+sample it. The renderer uploads a texture once per context, the first time a
+material that uses it is drawn, and shares it between materials.
+
+Texture coordinate (0, 0) is the image's bottom-left corner and (1, 1) its top-right,
+as in OBJ and OpenGL practice; images are given top row first, as files store them.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .errors import RendererError
+
+#: Filters: minification/magnification as OpenGL names them.
+FILTERS = {
+    "nearest": ("NEAREST", "NEAREST"),
+    "linear": ("LINEAR", "LINEAR"),
+    "nearest-mipmap": ("NEAREST_MIPMAP_NEAREST", "NEAREST"),
+    "trilinear": ("LINEAR_MIPMAP_LINEAR", "LINEAR"),
+    "anisotropic": ("LINEAR_MIPMAP_LINEAR", "LINEAR"),
+}
+WRAPS = ("repeat", "mirrored-repeat", "clamp-to-edge")
+
+
+class TextureError(RendererError, ValueError):
+    """An image that cannot be a texture (unreadable, wrong shape or type)."""
+
+
+class Texture:
+    """An image to map onto surfaces.
+
+    ``source``: a path to an image file (anything Pillow reads) or an array
+    (H, W), (H, W, 1|3|4) of uint8 or float32. ``levels``: optional list of arrays,
+    the mipmap levels below the base (each half the size of the one before, down to
+    any level); without it mipmaps are generated on upload (``glGenerateMipmap``)
+    for the filters that use them. ``filter``: one of :data:`FILTERS`; ``wrap``: one
+    of :data:`WRAPS`. ``srgb``: whether the colours are sRGB-encoded (sampled through
+    an sRGB format so lighting sees linear values); ``None`` decides from the file
+    (a PNG's sRGB or gAMA chunk, or an sRGB ICC profile) and is False for arrays.
+    ``downscale``: shrink an image larger than the GL's maximum texture size
+    instead of refusing it.
+    """
+
+    def __init__(self, source, *, levels=None, filter: str = "trilinear", wrap: str = "repeat",
+                 srgb: bool | None = None, downscale: bool = False, anisotropy: float | None = None,
+                 name: str | None = None):
+        if filter not in FILTERS:
+            raise TextureError(f"unknown texture filter {filter!r}; use one of {', '.join(FILTERS)}")
+        if wrap not in WRAPS:
+            raise TextureError(f"unknown texture wrap mode {wrap!r}; use one of {', '.join(WRAPS)}")
+        self.filter = filter
+        self.wrap = wrap
+        self.downscale = bool(downscale)
+        self.anisotropy = anisotropy
+        self.path = None
+        file_srgb = False
+        if isinstance(source, (str, Path)):
+            self.path = Path(source)
+            image, file_srgb = _read_image(self.path)
+            name = name or self.path.name
+        else:
+            image = source
+        self.name = name
+        self.image = _as_texture_array(image, "texture image")
+        self.srgb = bool(file_srgb) if srgb is None else bool(srgb)
+        if self.srgb and self.image.dtype != np.uint8:
+            raise TextureError("an sRGB texture must be 8-bit (uint8); float data is always linear")
+        self.levels = None
+        if levels is not None:
+            self.levels = [_as_texture_array(level, f"mipmap level {i + 1}") for i, level in enumerate(levels)]
+            self._check_levels()
+
+    @property
+    def width(self) -> int:
+        return self.image.shape[1]
+
+    @property
+    def height(self) -> int:
+        return self.image.shape[0]
+
+    @property
+    def uses_mipmaps(self) -> bool:
+        return "MIPMAP" in FILTERS[self.filter][0]
+
+    def _check_levels(self) -> None:
+        h, w = self.image.shape[:2]
+        for i, level in enumerate(self.levels, start=1):
+            h, w = max(1, h // 2), max(1, w // 2)
+            if level.shape[:2] != (h, w):
+                raise TextureError(f"mipmap level {i} must be {w}x{h} (half of the level above), got "
+                                   f"{level.shape[1]}x{level.shape[0]}")
+            if level.shape[2:] != self.image.shape[2:] or level.dtype != self.image.dtype:
+                raise TextureError(f"mipmap level {i} must have the base image's channels and type")
+
+    def __repr__(self) -> str:
+        return (f"<Texture {self.name or ''} {self.width}x{self.height}x{self.image.shape[2]} "
+                f"{self.filter} {self.wrap}{' srgb' if self.srgb else ''}>")
+
+
+def checkerboard(size: int = 256, squares: int = 8, color_a=(1.0, 1.0, 1.0), color_b=(0.1, 0.1, 0.1)) -> np.ndarray:
+    """A ``size`` x ``size`` RGB uint8 checkerboard of ``squares`` x ``squares``
+    squares, ``color_a`` in the bottom-left corner."""
+    if size < 1 or squares < 1:
+        raise TextureError("checkerboard size and squares must be positive")
+    idx = (np.arange(size) * squares // size)
+    check = (idx[:, None] + idx[None, :]) % 2  # rows from the top
+    check = check[::-1] if squares % 2 == 0 else check  # keep color_a at the bottom-left
+    a = np.round(np.asarray(color_a, float) * 255).astype(np.uint8)
+    b = np.round(np.asarray(color_b, float) * 255).astype(np.uint8)
+    out = np.where(check[:, :, None] == 0, a, b)
+    return np.ascontiguousarray(out)
+
+
+def _read_image(path: Path):
+    from PIL import Image
+
+    if not path.is_file():
+        what = "is a directory, not an image" if path.is_dir() else "not found"
+        raise TextureError(f"texture image {what}: {path}")
+    try:
+        with Image.open(path) as img:
+            img.load()
+            info = dict(img.info)
+            mode = img.mode
+            if mode in ("I;16", "I;16B", "I;16L", "I"):
+                data = np.asarray(img, dtype=np.float32) / 65535.0
+            elif mode == "F":
+                data = np.asarray(img, dtype=np.float32)
+            else:
+                img = img.convert("RGBA" if ("A" in mode or "transparency" in info) else "RGB")
+                data = np.asarray(img)
+    except Image.DecompressionBombError as exc:
+        raise TextureError(f"texture image {path} is too large to decode safely ({exc})") from None
+    except (OSError, ValueError, SyntaxError) as exc:
+        raise TextureError(f"cannot read texture image {path}: {exc}") from None
+    srgb = "srgb" in info or _gamma_is_srgb(info.get("gamma")) or b"sRGB" in (info.get("icc_profile") or b"")
+    return data, srgb and data.dtype == np.uint8
+
+
+def _gamma_is_srgb(gamma) -> bool:
+    return gamma is not None and abs(float(gamma) - 1 / 2.2) < 0.01
+
+
+def _as_texture_array(image, what: str) -> np.ndarray:
+    a = np.asarray(image)
+    if a.ndim == 2:
+        a = a[:, :, None]
+    if a.ndim != 3 or a.shape[2] not in (1, 3, 4):
+        raise TextureError(f"{what} must be (H, W) or (H, W, 1|3|4), got shape {a.shape}")
+    if a.shape[0] == 0 or a.shape[1] == 0:
+        raise TextureError(f"{what} is empty ({a.shape[1]}x{a.shape[0]})")
+    if a.dtype == np.uint8:
+        pass
+    elif np.issubdtype(a.dtype, np.floating):
+        a = a.astype(np.float32)
+        if not np.all(np.isfinite(a)):
+            raise TextureError(f"{what} contains NaN or infinity")
+    else:
+        raise TextureError(f"{what} must be uint8 or float32, got {a.dtype}")
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+def mip_level_count(width: int, height: int) -> int:
+    return int(math.floor(math.log2(max(width, height)))) + 1
