@@ -34,6 +34,8 @@ class Camera:
         self.bounds = bounds  # frustum (left, right, bottom, top) at the near plane
         self.view = np.eye(4) if view is None else np.array(view, dtype=np.float64)
         self.eye = np.zeros(3)
+        self.center = None  # the look-at point and up vector, when placed with look_at
+        self.up = None
 
     # construction -------------------------------------------------------------------
     @classmethod
@@ -74,12 +76,15 @@ class Camera:
         """Place the camera as ``gluLookAt`` does; returns ``self``."""
         self.view = transforms.look_at(eye, center, up)
         self.eye = np.asarray(eye, dtype=np.float64).reshape(3)
+        self.center = np.asarray(center, dtype=np.float64).reshape(3)
+        self.up = np.asarray(up, dtype=np.float64).reshape(3)
         return self
 
     def set_view(self, view) -> "Camera":
         """Use an arbitrary world-to-eye matrix."""
         self.view = np.array(view, dtype=np.float64)
         self.eye = np.linalg.inv(self.view)[:3, 3]
+        self.center = self.up = None
         return self
 
     # matrices -----------------------------------------------------------------------

@@ -95,7 +95,16 @@ _EXPECTS = {
     "output": "1 name (the image file to write)",
     "maxdepth": "1 number (the ray recursion depth)",
     "mesh": "a file path (OBJ, PLY, STL or glTF)",
+    "texture": "an image path and optionally a filter (nearest, linear, mipmap, trilinear, anisotropic), or none",
+    "texscale": "2 numbers (repeats along u and v)",
+    "vertextex": "5 numbers (position x y z, texture coordinates u v)",
+    "tritex": "3 numbers (vertextex indices, counting from 0)",
+    "vertexnormaltex": "8 numbers (position x y z, normal x y z, texture coordinates u v)",
+    "trinormaltex": "3 numbers (vertexnormaltex indices, counting from 0)",
 }
+# The scene file's filter words and the Texture filters they stand for.
+TEXTURE_FILTERS = {"nearest": "nearest", "linear": "linear", "mipmap": "nearest-mipmap", "trilinear": "trilinear",
+                   "anisotropic": "anisotropic"}
 COMMANDS = tuple(_EXPECTS)
 
 
@@ -183,7 +192,11 @@ class _Pile:
 
 
 class _Batch:
-    __slots__ = ("key", "line", "matrix", "material", "tri", "trinormal")
+    """Consecutive triangles that share a transform and a material. Triangles with
+    texture coordinates (tritex, trinormaltex) and without (tri, trinormal) go in
+    separate batches."""
+
+    __slots__ = ("key", "line", "matrix", "material", "tri", "trinormal", "tritex", "trinormaltex")
 
     def __init__(self, key, line, matrix, material):
         self.key = key
@@ -192,6 +205,8 @@ class _Batch:
         self.material = material
         self.tri: list[int] = []
         self.trinormal: list[int] = []
+        self.tritex: list[int] = []
+        self.trinormaltex: list[int] = []
 
 
 def _short(token: str) -> str:
@@ -213,13 +228,16 @@ class _Parser:
         self.tver = 0  # changes whenever the top of the stack may have changed
         self.mat = {"ambient": (0.2, 0.2, 0.2), "diffuse": (0.0, 0.0, 0.0), "specular": (0.0, 0.0, 0.0),
                     "emission": (0.0, 0.0, 0.0), "shininess": 0.0, "shading": "phong",
-                    "illumination": "blinn-phong", "roughness": 0.5}
+                    "illumination": "blinn-phong", "roughness": 0.5, "texture": None, "uv_scale": (1.0, 1.0)}
+        self._texture_cache: dict[tuple, object] = {}
         self.mver = 0  # changes with every material command
         self._material_cache: dict[tuple, Material] = {}
         self._mesh_cache: dict[tuple, Mesh] = {}
         self.attenuation = (1.0, 0.0, 0.0)
         self.verts = _Pile(3)
         self.vnorms = _Pile(6)
+        self.vtex = _Pile(5)
+        self.vntex = _Pile(8)
         self.maxverts: tuple[int, int] | None = None  # (count, line)
         self.maxvertnorms: tuple[int, int] | None = None
         self.batch: _Batch | None = None
@@ -429,10 +447,16 @@ class _Parser:
         self.nodes.append(Node(light=light, matrix=self.stack.top))
 
     # HW3 triangle batches -------------------------------------------------------------
-    def new_batch(self) -> _Batch:
+    def new_batch(self, textured: bool = False) -> _Batch:
         self.flush()
-        self.batch = _Batch((self.tver, self.mver), self.lineno, self.stack.top, self.material())
+        self.batch = _Batch((self.tver, self.mver, textured), self.lineno, self.stack.top, self.material())
         return self.batch
+
+    def batch_for(self, textured: bool) -> _Batch:
+        batch = self.batch
+        if batch is None or batch.key != (self.tver, self.mver, textured):
+            batch = self.new_batch(textured)
+        return batch
 
     def flush(self):
         batch, self.batch = self.batch, None
@@ -452,9 +476,26 @@ class _Parser:
                 given = q[..., 3:].reshape(-1, 3)
                 pos.append(p.reshape(-1, 3))
                 nrm.append(_unit(given, np.repeat(face, 3, axis=0)))
+            uvs = []
+            if batch.tritex:
+                q = self.vtex.array()[np.array(batch.tritex, dtype=np.int64).reshape(-1, 3)]  # (T, 3, 5)
+                p = q[..., :3]
+                n = _unit(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), (0.0, 0.0, 1.0))
+                pos.append(p.reshape(-1, 3))
+                nrm.append(np.repeat(n, 3, axis=0))
+                uvs.append(q[..., 3:].reshape(-1, 2))
+            if batch.trinormaltex:
+                q = self.vntex.array()[np.array(batch.trinormaltex, dtype=np.int64).reshape(-1, 3)]  # (T, 3, 8)
+                p = q[..., :3]
+                face = _unit(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), (0.0, 0.0, 1.0))
+                pos.append(p.reshape(-1, 3))
+                nrm.append(_unit(q[..., 3:6].reshape(-1, 3), np.repeat(face, 3, axis=0)))
+                uvs.append(q[..., 6:].reshape(-1, 2))
             positions = np.concatenate(pos)
             normals = np.concatenate(nrm)
-            mesh = Mesh(positions, normals, indices=np.arange(len(positions), dtype=np.uint32), name="triangles")
+            texcoords = np.concatenate(uvs) if uvs else None
+            mesh = Mesh(positions, normals, texcoords, indices=np.arange(len(positions), dtype=np.uint32),
+                        name="triangles")
         except SceneError:
             raise
         except Exception as exc:
@@ -687,10 +728,7 @@ class _Parser:
         n = len(self.verts)
         if not all(0 <= i < n for i in idx):
             self.index_error(cmd, idx, n, "vertex")
-        batch = self.batch
-        if batch is None or batch.key != (self.tver, self.mver):
-            batch = self.new_batch()
-        batch.tri.extend(idx)
+        self.batch_for(False).tri.extend(idx)
         self.hw3 = True
 
     def _cmd_trinormal(self, cmd, args):
@@ -700,26 +738,88 @@ class _Parser:
         n = len(self.vnorms)
         if not all(0 <= i < n for i in idx):
             self.index_error(cmd, idx, n, "vertexnormal")
-        batch = self.batch
-        if batch is None or batch.key != (self.tver, self.mver):
-            batch = self.new_batch()
-        batch.trinormal.extend(idx)
+        self.batch_for(False).trinormal.extend(idx)
         self.hw3 = True
 
-    def _cmd_mesh(self, cmd, args):
-        raw = self.raw
-        m = _COMMENT.search(raw, raw.index("mesh") + 4)
-        if m is not None:
-            raw = raw[: m.start()]
-        name = raw.strip()[4:].strip()
+    def _cmd_vertextex(self, cmd, args):
+        vals = self.numbers(cmd, args, 5)
+        self.check_coords(cmd, args, vals)
+        self.vtex.flat.extend(vals)
+
+    def _cmd_vertexnormaltex(self, cmd, args):
+        vals = self.numbers(cmd, args, 8)
+        self.check_coords(cmd, args, vals)
+        self.vntex.flat.extend(vals)
+
+    def _cmd_tritex(self, cmd, args):
+        self._textured_triangle(cmd, args, self.vtex, "vertextex", "tritex")
+
+    def _cmd_trinormaltex(self, cmd, args):
+        self._textured_triangle(cmd, args, self.vntex, "vertexnormaltex", "trinormaltex")
+
+    def _textured_triangle(self, cmd, args, pile, pile_name, slot):
+        if len(args) != 3:
+            raise self.expect_error(cmd, len(args))
+        idx = self.indices(cmd, args)
+        n = len(pile)
+        if not all(0 <= i < n for i in idx):
+            self.index_error(cmd, idx, n, pile_name)
+        getattr(self.batch_for(True), slot).extend(idx)
+
+    def _cmd_texscale(self, cmd, args):
+        su, sv = self.numbers(cmd, args, 2)
+        if su == 0 or sv == 0:
+            raise self.error(f"texscale: repeats must not be zero, got {_fmt((su, sv))}")
+        self.set_mat("uv_scale", (su, sv))
+
+    def _cmd_texture(self, cmd, args):
+        if len(args) == 1 and args[0] == "none":
+            self.set_mat("texture", None)
+            return
+        name = self.rest_of_line(cmd)
+        filter_word = "trilinear"
+        parts = name.rsplit(None, 1)
+        if len(parts) == 2 and parts[1] in TEXTURE_FILTERS:
+            name, filter_word = parts[0].strip(), parts[1]
         if len(name) >= 2 and name[0] == name[-1] and name[0] in "\"'":
             name = name[1:-1]
         if not name:
             raise self.expect_error(cmd, 0)
+        resolved = self.resolve_path(name)
+        key = (str(resolved), filter_word)
+        texture = self._texture_cache.get(key)
+        if texture is None:
+            from .texture import Texture, TextureError
+
+            try:
+                texture = Texture(resolved, filter=TEXTURE_FILTERS[filter_word])
+            except TextureError as exc:
+                raise self.error(f"texture: {exc}") from None
+            self._texture_cache[key] = texture
+        self.set_mat("texture", texture)
+
+    def rest_of_line(self, cmd: str) -> str:
+        """The text after the command word, without a trailing comment: a path may
+        contain spaces."""
+        raw = self.raw
+        m = _COMMENT.search(raw, raw.index(cmd) + len(cmd))
+        if m is not None:
+            raw = raw[: m.start()]
+        return raw.strip()[len(cmd):].strip()
+
+    def resolve_path(self, name: str) -> Path:
         resolved = Path(name).expanduser()
         if not resolved.is_absolute():
             resolved = self.base_dir / resolved
-        resolved = Path(os.path.abspath(resolved))
+        return Path(os.path.abspath(resolved))
+
+    def _cmd_mesh(self, cmd, args):
+        name = self.rest_of_line(cmd)
+        if len(name) >= 2 and name[0] == name[-1] and name[0] in "\"'":
+            name = name[1:-1]
+        if not name:
+            raise self.expect_error(cmd, 0)
+        resolved = self.resolve_path(name)
         if not resolved.is_file():
             what = ("is a directory, not a mesh file" if resolved.is_dir()
                     else "not a regular file" if resolved.exists() else "file not found")

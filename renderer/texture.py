@@ -137,8 +137,22 @@ def _read_image(path: Path):
         raise TextureError(f"texture image {path} is too large to decode safely ({exc})") from None
     except (OSError, ValueError, SyntaxError) as exc:
         raise TextureError(f"cannot read texture image {path}: {exc}") from None
-    srgb = "srgb" in info or _gamma_is_srgb(info.get("gamma")) or b"sRGB" in (info.get("icc_profile") or b"")
+    srgb = "srgb" in info or _gamma_is_srgb(info.get("gamma")) or _icc_is_srgb(info.get("icc_profile"))
     return data, srgb and data.dtype == np.uint8
+
+
+def _icc_is_srgb(profile: bytes | None) -> bool:
+    if not profile:
+        return False
+    try:
+        import io
+
+        from PIL import ImageCms
+
+        description = ImageCms.getProfileDescription(ImageCms.ImageCmsProfile(io.BytesIO(profile)))
+    except Exception:  # no littlecms, or a broken profile: judge by the raw bytes
+        return b"sRGB" in profile
+    return "srgb" in description.lower()
 
 
 def _gamma_is_srgb(gamma) -> bool:

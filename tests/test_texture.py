@@ -1,0 +1,281 @@
+"""Texture mapping against independent expectations: where texels land, the filters'
+formulas, the OpenGL specification's mipmap level selection, wrap modes and
+modulation with lighting."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from renderer import Camera, DirectionalLight, Material, Mesh, Scene, Texture, checkerboard, shapes, transforms as T
+from renderer.errors import SceneError, SizeError
+from renderer.texture import TextureError
+
+W = H = 64
+UNLIT = dict(ambient=(1, 1, 1), diffuse=(0, 0, 0))  # colour = texel exactly
+
+
+def camera():
+    return Camera.orthographic(1, 1, near=0.1, far=10).look_at((0, 0, 3), (0, 0, 0), (0, 1, 0))
+
+
+def textured_quad(texture, uv_scale=(1, 1), texcoords=None, **material):
+    scene = Scene()
+    mesh = shapes.plane(2, 2)  # fills the view; u, v run 0..1 from the bottom-left
+    if texcoords is not None:
+        mesh = Mesh(mesh.positions, mesh.normals, texcoords, indices=mesh.indices)
+    scene.add(mesh, material=Material(texture=texture, uv_scale=uv_scale, **(material or UNLIT)))
+    return scene
+
+
+def test_a_texel_lands_on_the_pixel_the_coordinates_say(make_renderer):
+    rng = np.random.default_rng(3)
+    image = rng.integers(0, 256, (4, 4, 3), dtype=np.uint8)  # top row first, as files are
+    out = make_renderer(W, H).render(textured_quad(Texture(image, filter="nearest")), camera())
+    for row in range(H):
+        for col in range(W):
+            u, v = (col + 0.5) / W, 1 - (row + 0.5) / H
+            texel = image[3 - int(v * 4), int(u * 4)]  # v = 0 is the image's bottom row
+            assert tuple(out[row, col, :3]) == tuple(texel)
+
+
+def test_nearest_versus_linear_at_a_known_magnification(make_renderer):
+    image = np.array([[[0, 0, 0], [255, 255, 255]]], np.uint8)  # 2x1: black | white
+    r = make_renderer(W, H)
+    nearest = r.render(textured_quad(Texture(image, filter="nearest", wrap="clamp-to-edge")), camera())[32, :, 0]
+    linear = r.render(textured_quad(Texture(image, filter="linear", wrap="clamp-to-edge")), camera())[32, :, 0]
+    for col in range(W):
+        u = (col + 0.5) / W
+        assert nearest[col] == (255 if u >= 0.5 else 0)
+        # texel space s = 2u - 0.5 between the two texel centres, clamped at the edges
+        expected = 255 * min(max(2 * u - 0.5, 0.0), 1.0)
+        assert abs(int(linear[col]) - expected) <= 2
+
+
+LEVEL_COLOURS = [(255, 0, 0), (0, 255, 0), (0, 0, 255), (255, 255, 0), (0, 255, 255), (255, 0, 255), (255, 255, 255)]
+
+
+def level_texture(filter="nearest-mipmap"):
+    size = 64
+    base = np.full((size, size, 3), LEVEL_COLOURS[0], np.uint8)
+    levels = []
+    for i in range(1, 7):
+        size //= 2
+        levels.append(np.full((size, size, 3), LEVEL_COLOURS[i], np.uint8))
+    return Texture(base, levels=levels, filter=filter)
+
+
+def spec_level(lam: float) -> int:
+    """OpenGL 4.6 section 8.14.3: the level NEAREST_MIPMAP_NEAREST chooses."""
+    return 0 if lam <= 0.5 else math.ceil(lam + 0.5) - 1
+
+
+@pytest.mark.parametrize("ratio", [1.2, 1.8, 2.5, 3.2, 5.0, 6.5, 12.0])
+def test_mipmap_level_follows_the_specifications_lod_formula(make_renderer, ratio):
+    # A 64x64 texture repeated `ratio` times over a 64x64-pixel quad: `ratio` texels per
+    # pixel along both axes, so the scale factor is rho = ratio and lambda = log2(rho).
+    out = make_renderer(W, H).render(textured_quad(level_texture(), uv_scale=(ratio, ratio)), camera())
+    level = spec_level(math.log2(ratio))
+    colours = {tuple(c) for c in out[4:-4, 4:-4, :3].reshape(-1, 3)}
+    assert colours == {LEVEL_COLOURS[level]}
+
+
+def test_trilinear_blends_the_two_nearest_levels(make_renderer):
+    ratio = 2 ** 1.25  # lambda = 1.25: a quarter of the way from level 1 to level 2
+    out = make_renderer(W, H).render(textured_quad(level_texture("trilinear"), uv_scale=(ratio, ratio)), camera())
+    expected = 0.75 * np.array(LEVEL_COLOURS[1]) + 0.25 * np.array(LEVEL_COLOURS[2])
+    # The specification lets implementations approximate lambda; llvmpipe's weights
+    # come out within a few percent (measured 0.79 / 0.21).
+    assert np.abs(out[32, 32, :3] - expected).max() <= 16
+    assert out[32, 32, 1] > 150 and out[32, 32, 2] > 30  # a blend of exactly levels 1 and 2
+
+
+def high_pass_energy(image: np.ndarray) -> float:
+    g = image[:, :, :3].astype(float).mean(axis=2)
+    lap = 4 * g[1:-1, 1:-1] - g[:-2, 1:-1] - g[2:, 1:-1] - g[1:-1, :-2] - g[1:-1, 2:]
+    return float(lap.var())
+
+
+def receding_floor(filter, size=(200, 150)):
+    from renderer.offscreen import OffscreenRenderer
+
+    scene = Scene(background=(0.5, 0.5, 0.5))
+    tex = Texture(checkerboard(256, 16), filter=filter)
+    scene.add(shapes.plane(200, 200), material=Material(texture=tex, uv_scale=(40, 40), **UNLIT),
+              matrix=T.rotate((1, 0, 0), -90))
+    cam = Camera.perspective(50, near=0.1, far=200).look_at((0, 1, 0), (0, 1, -10), (0, 1, 0))
+    with OffscreenRenderer(*size, samples=1) as r:
+        return r.render(scene, cam)
+
+
+def test_a_receding_checkerboard_has_far_less_high_frequency_energy_with_mipmaps(gl_available):
+    nearest = receding_floor("nearest")
+    trilinear = receding_floor("trilinear")
+    # the far half of the floor: the rows just below the horizon (at the image's middle)
+    far = slice(77, 100)
+    e_nearest = high_pass_energy(nearest[far])
+    e_trilinear = high_pass_energy(trilinear[far])
+    assert e_trilinear < 0.1 * e_nearest, (e_nearest, e_trilinear)
+    # near the camera both show the same crisp checks
+    near = slice(130, 150)
+    # (isotropic mipmapping blurs a floor seen at a grazing angle somewhat even here)
+    assert high_pass_energy(trilinear[near]) > 0.15 * high_pass_energy(nearest[near])
+
+
+def test_anisotropic_filtering_is_set_up_to_the_gl_maximum(make_renderer):
+    r = make_renderer(16, 16)
+    tex = Texture(checkerboard(64, 8), filter="anisotropic")
+    r.render(textured_quad(tex), camera())
+    gpu = r._drawer.textures.get(tex)
+    with r.ctx:
+        assert gpu.texture.anisotropy == r.ctx.max_anisotropy > 1
+    # Far away it keeps at least the contrast of trilinear filtering (Mesa 22's
+    # llvmpipe filters anisotropically only a little, so no stronger claim here).
+    aniso = receding_floor("anisotropic")[80:100].astype(float)
+    tri = receding_floor("trilinear")[80:100].astype(float)
+    assert aniso.std() >= tri.std()
+
+
+@pytest.mark.parametrize("wrap,expected", [
+    # u = -0.75, -0.25, 0.25, 1.25, 1.75 on a red|green 2x1 texture
+    ("repeat", ["R", "G", "R", "R", "G"]),
+    ("mirrored-repeat", ["G", "R", "R", "G", "R"]),
+    ("clamp-to-edge", ["R", "R", "R", "G", "G"]),
+])
+def test_wrap_modes_outside_0_to_1(make_renderer, wrap, expected):
+    image = np.array([[[255, 0, 0], [0, 255, 0]]], np.uint8)
+    # u runs from -1 to 2 across the quad (x = -1..1), v = 0.5
+    uv = np.array([[-1, 0.5], [2, 0.5], [-1, 0.5], [2, 0.5]], float)
+    scene = textured_quad(Texture(image, filter="nearest", wrap=wrap), texcoords=uv)
+    out = make_renderer(W, H).render(scene, camera())
+    for u, want in zip([-0.75, -0.25, 0.25, 1.25, 1.75], expected):
+        col = int((u + 1) / 3 * W)
+        got = "R" if out[32, col, 0] > 128 else "G"
+        assert got == want, f"u={u}"
+
+
+@pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
+def test_texture_modulates_ambient_emission_diffuse_and_specular_is_added(make_renderer, shading):
+    t = np.array([0.8, 0.5, 0.25])
+    image = np.full((2, 2, 3), np.round(t * 255), np.uint8)
+    mat = dict(ambient=(0.1, 0.1, 0.1), emission=(0.05, 0.0, 0.0), diffuse=(0.4, 0.4, 0.4), specular=(0.2, 0.2, 0.2),
+               shininess=1)
+    scene = textured_quad(Texture(image, filter="nearest"), **mat)
+    scene.nodes[0].material.shading = shading
+    scene.add(DirectionalLight((0, 0, 1), (1, 1, 1)))
+    out = make_renderer(W, H).render(scene, camera()).astype(float) / 255
+    # N.L = 1 everywhere; with a directional light and the eye straight above the
+    # centre, N.H = 1 at the centre (with shininess 1 the specular varies slowly)
+    texel = np.round(t * 255) / 255
+    primary = np.array([0.1 + 0.05 + 0.4, 0.1 + 0.4, 0.1 + 0.4])
+    expected = primary * texel + 0.2
+    assert out[31, 31, :3] == pytest.approx(expected, abs=2.5 / 255)
+
+
+def test_srgb_textures_are_decoded_before_lighting(make_renderer):
+    r = make_renderer(8, 8)
+    image = np.full((2, 2, 3), 188, np.uint8)  # sRGB 188 is linear 0.5029
+    linear = r.render(textured_quad(Texture(image, filter="nearest")), camera())[4, 4, 0]
+    decoded = r.render(textured_quad(Texture(image, filter="nearest", srgb=True)), camera())[4, 4, 0]
+    assert linear == 188
+    assert decoded == round(255 * ((188 / 255 + 0.055) / 1.055) ** 2.4)
+
+
+def test_a_texture_is_uploaded_once_and_shared(make_renderer):
+    r = make_renderer(16, 16)
+    tex = Texture(checkerboard(32, 4))
+    scene = Scene()
+    scene.add(shapes.plane(1, 1), material=Material(texture=tex, **UNLIT))
+    scene.add(shapes.plane(1, 1), material=Material(texture=tex, ambient=(0.5, 0.5, 0.5)), matrix=T.translate(0.5, 0, 0))
+    for _ in range(3):
+        r.render(scene, camera())
+    assert r._drawer.textures.uploads == 1
+
+
+def test_an_image_larger_than_the_gl_allows_is_refused_or_downscaled(make_renderer):
+    r = make_renderer(16, 16)
+    r.limits["max_texture_size"] = 32  # as if the GL allowed only 32x32
+    big = checkerboard(64, 2)
+    with pytest.raises(SizeError, match="GL_MAX_TEXTURE_SIZE"):
+        r.render(textured_quad(Texture(big, filter="nearest")), camera())
+    out = r.render(textured_quad(Texture(big, filter="nearest", downscale=True)), camera())
+    assert tuple(out[12, 3, :3]) == (255, 255, 255) and tuple(out[3, 3, :3]) == (26, 26, 26)
+
+
+def test_checkerboard_has_color_a_at_the_bottom_left():
+    board = checkerboard(8, 2, (1, 0, 0), (0, 0, 1))
+    assert tuple(board[-1, 0]) == (255, 0, 0) and tuple(board[0, 0]) == (0, 0, 255)
+
+
+@pytest.mark.parametrize("build,match", [
+    (lambda: Texture(np.zeros((4, 4, 2), np.uint8)), "shape"),
+    (lambda: Texture(np.zeros((4, 4, 3), np.int32)), "uint8 or float32"),
+    (lambda: Texture(np.zeros((4, 4, 3), np.uint8), filter="bicubic"), "filter"),
+    (lambda: Texture(np.zeros((4, 4, 3), np.uint8), wrap="border"), "wrap"),
+    (lambda: Texture(np.zeros((4, 4, 3), np.uint8), levels=[np.zeros((3, 3, 3), np.uint8)]), "must be 2x2"),
+    (lambda: Texture("/nonexistent/x.png"), "not found"),
+])
+def test_bad_textures_are_refused(build, match):
+    with pytest.raises(TextureError, match=match):
+        build()
+
+
+def test_unreadable_and_truncated_images(tmp_path):
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(b"not a png at all")
+    with pytest.raises(TextureError, match="cannot read"):
+        Texture(bad)
+    good = tmp_path / "good.png"
+    Image.fromarray(np.random.default_rng(0).integers(0, 256, (64, 64, 3), dtype=np.uint8)).save(good)
+    truncated = tmp_path / "truncated.png"
+    truncated.write_bytes(good.read_bytes()[:200])
+    with pytest.raises(TextureError, match="cannot read"):
+        Texture(truncated)
+    assert Texture(good).srgb is False  # no sRGB chunk in the file
+    from PIL import ImageCms
+
+    icc = ImageCms.ImageCmsProfile(ImageCms.createProfile("sRGB")).tobytes()
+    Image.fromarray(checkerboard(8, 2)).save(tmp_path / "srgb.png", icc_profile=icc)  # the file says sRGB
+    assert Texture(tmp_path / "srgb.png").srgb is True
+    assert Texture(tmp_path / "srgb.png", srgb=False).srgb is False
+
+
+def test_scene_file_texture_commands(gl_available, tmp_path):
+    from renderer.offscreen import OffscreenRenderer
+    from renderer.scene_file import load_scene
+
+    Image.fromarray(np.array([[[255, 0, 0], [0, 255, 0]], [[0, 0, 255], [255, 255, 255]]], np.uint8)).save(tmp_path / "t.png")
+    (tmp_path / "s.txt").write_text(
+        "size 64 64\ncamera 0 0 3 0 0 0 0 1 0 36.87\nambient 1 1 1\n"
+        "texture t.png nearest\n"
+        "vertextex -1 -1 0 0 0\nvertextex 1 -1 0 1 0\nvertextex 1 1 0 1 1\nvertextex -1 1 0 0 1\n"
+        "tritex 0 1 2\ntritex 0 2 3\n"
+        "texture none\nvertex 0 0 5\nvertex 0.1 0 5\nvertex 0 0.1 5\ntri 0 1 2\n")
+    scene = load_scene(tmp_path / "s.txt")
+    d = scene.collect()[0]
+    assert d[0].material.texture is not None and d[0].material.texture.filter == "nearest"
+    assert d[0].mesh.texcoords is not None and d[1].material.texture is None
+    with OffscreenRenderer(64, 64, samples=1) as r:
+        out = r.render(scene)
+    # fovy 36.87 at distance 3 shows y in [-1, 1]: the quad fills the view
+    assert tuple(out[48, 16, :3]) == (0, 0, 255)  # bottom-left texel
+    assert tuple(out[16, 48, :3]) == (0, 255, 0)  # top-right texel (image row 0, column 1)
+
+
+def test_scene_file_texscale_vertexnormaltex_and_missing_image(tmp_path):
+    from renderer.scene_file import parse_scene
+
+    scene = parse_scene("camera 0 0 3 0 0 0 0 1 0 40\ntexscale 4 2\n"
+                        "vertexnormaltex 0 0 0 0 0 1 0 0\nvertexnormaltex 1 0 0 0 0 1 1 0\nvertexnormaltex 0 1 0 0 0 1 0 1\n"
+                        "trinormaltex 0 1 2\n")
+    d = scene.collect()[0][0]
+    assert d.material.uv_scale == (4, 2) and d.mesh.texcoords.tolist()[1] == [1, 0]
+    with pytest.raises(SceneError) as info:
+        parse_scene("camera 0 0 3 0 0 0 0 1 0 40\n\ntexture missing.png\n", path=str(tmp_path / "m.txt"))
+    msg = str(info.value)
+    assert "m.txt:3:" in msg and "missing.png" in msg and "not found" in msg
+    with pytest.raises(SceneError, match="tritex: index 3 is out of range"):
+        parse_scene("camera 0 0 3 0 0 0 0 1 0 40\nvertextex 0 0 0 0 0\ntritex 0 0 3\n")
