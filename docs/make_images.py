@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
-from renderer import Camera, DirectionalLight, Material, OffscreenRenderer, PointLight, Scene, shapes, transforms as T
+from renderer import (Camera, DirectionalLight, Material, OffscreenRenderer, PointLight, Scene, Texture, checkerboard,
+                      shapes, transforms as T)
 from renderer.material import ILLUMINATIONS, SHADINGS
 
 OUT = Path(__file__).resolve().parent / "images"
@@ -44,10 +45,29 @@ def shading_grid(cell=(300, 170)) -> Image.Image:
     return grid
 
 
+def receding_checkerboard(size=(400, 250)) -> Image.Image:
+    """A checkerboard floor to the horizon with nearest filtering and with mipmaps."""
+    board = checkerboard(256, 16)
+    camera = Camera.perspective(50, near=0.1, far=300).look_at((0, 1, 0), (0, 0.8, -10), (0, 1, 0))
+    w, h = size
+    out = Image.new("RGB", (2 * w + 10, h + 24), (255, 255, 255))
+    draw = ImageDraw.Draw(out)
+    with OffscreenRenderer(w, h, samples=1) as r:
+        for i, (filter_, label) in enumerate((("nearest", "nearest: moire"), ("trilinear", "trilinear mipmaps"))):
+            scene = Scene(background=(0.55, 0.65, 0.85))
+            scene.add(shapes.plane(400, 400), matrix=T.rotate((1, 0, 0), -90),
+                      material=Material(ambient=(1, 1, 1), texture=Texture(board, filter=filter_), uv_scale=(80, 80)))
+            image = r.render(scene, camera)
+            out.paste(Image.fromarray(np.ascontiguousarray(image[:, :, :3])), (i * (w + 10), 24))
+            draw.text((i * (w + 10) + 6, 6), label, fill=(0, 0, 0))
+    return out
+
+
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
-    shading_grid().save(OUT / "shading_grid.png")
-    print(f"wrote {OUT / 'shading_grid.png'}")
+    for name, make in (("shading_grid.png", shading_grid), ("mipmaps.png", receding_checkerboard)):
+        make().save(OUT / name)
+        print(f"wrote {OUT / name}")
 
 
 if __name__ == "__main__":

@@ -826,6 +826,22 @@ class _Parser:
             raise self.error(f"mesh: {what}: {resolved}")
         try:
             mesh = self.cached_mesh(("mesh", str(resolved)), lambda: _load_mesh(resolved))
+            image = getattr(mesh, "base_color_image", None)
+            if image is not None and mesh.texcoords is not None:
+                # the file's own base-colour image, on the current material
+                key = ("mesh-texture", str(resolved))
+                texture = self._texture_cache.get(key)
+                if texture is None:
+                    from .texture import Texture
+
+                    texture = self._texture_cache[key] = Texture(image, srgb=True, name=resolved.name)
+                saved = self.mat["texture"]
+                self.mat["texture"] = texture
+                try:
+                    self.add_mesh(mesh, self.stack.top)
+                finally:
+                    self.mat["texture"] = saved
+                return
         except SceneError as exc:
             raise self.error(f"mesh: {exc.message}: {resolved}") from None
         except Exception as exc:
@@ -873,5 +889,19 @@ def _load_mesh(path: Path) -> Mesh:
         indices.append(np.asarray(p.faces, dtype=np.int64) + offset)
         offset += len(p.vertices)
     texcoords = np.concatenate(uvs) if all(u is not None for u in uvs) else None
-    return Mesh(np.concatenate(positions), _unit(np.concatenate(normals), (0.0, 0.0, 1.0)), texcoords,
+    mesh = Mesh(np.concatenate(positions), _unit(np.concatenate(normals), (0.0, 0.0, 1.0)), texcoords,
                 indices=np.concatenate(indices), name=path.stem)
+    mesh.base_color_image = _base_color_image(parts[0])
+    return mesh
+
+
+def _base_color_image(part) -> np.ndarray | None:
+    """The base-colour image of a trimesh part (OBJ map_Kd, glTF baseColorTexture)."""
+    material = getattr(part.visual, "material", None)
+    image = getattr(material, "image", None) or getattr(material, "baseColorTexture", None)
+    if image is None:
+        return None
+    try:
+        return np.asarray(image.convert("RGBA" if "A" in image.mode else "RGB"))
+    except Exception:
+        return None

@@ -279,3 +279,22 @@ def test_scene_file_texscale_vertexnormaltex_and_missing_image(tmp_path):
     assert "m.txt:3:" in msg and "missing.png" in msg and "not found" in msg
     with pytest.raises(SceneError, match="tritex: index 3 is out of range"):
         parse_scene("camera 0 0 3 0 0 0 0 1 0 40\nvertextex 0 0 0 0 0\ntritex 0 0 3\n")
+
+
+def test_imported_meshes_keep_their_texture_coordinates_and_base_colour_image(gl_available, tmp_path):
+    from renderer.offscreen import OffscreenRenderer
+    from renderer.scene_file import load_scene
+
+    Image.fromarray(checkerboard(64, 4, (1, 0, 0), (0, 0, 1))).save(tmp_path / "tex.png")
+    (tmp_path / "quad.mtl").write_text("newmtl m\nKd 1 1 1\nmap_Kd tex.png\n")
+    (tmp_path / "quad.obj").write_text(
+        "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n"
+        "usemtl m\nf 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n")
+    (tmp_path / "s.txt").write_text("size 64 64\ncamera 0 0 3 0 0 0 0 1 0 36.87\nambient 1 1 1\nmesh quad.obj\n")
+    scene = load_scene(tmp_path / "s.txt")
+    with OffscreenRenderer(64, 64, samples=1) as r:
+        out = r.render(scene)
+    # 4x4 checks of 16 pixels, red at the bottom-left as the OBJ's vt (0, 0) says
+    assert tuple(out[60, 3, :3]) == (255, 0, 0)
+    assert tuple(out[60, 20, :3]) == (0, 0, 255)
+    assert tuple(out[3, 3, :3]) == (0, 0, 255)
