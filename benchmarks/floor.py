@@ -1,8 +1,9 @@
 """The floor: a minimal hand-written moderngl program doing the same work as our
 renderer, against which its overhead is measured.
 
-One EGL standalone context, one program with the lighting equation of
-``shaders/include/blinn_phong.glsl`` (same light count), RGBA8 colour + depth
+One EGL standalone context, one program with the course's Blinn-Phong equation
+(what ``shaders/include/lighting.glsl`` computes for ``illumination blinn-phong`` and
+Phong shading, point and directional lights; same light count), RGBA8 colour + depth
 renderbuffers (multisampled, then resolved with ``ctx.copy_framebuffer`` when
 ``samples > 1``), read back to numpy (H, W, 4) uint8, top row first: the same output
 contract as ``OffscreenRenderer.render``. Per frame it does what any program must:
@@ -66,13 +67,10 @@ uniform sampler2D diffuse_texture;
 #endif
 out vec4 frag_color;
 void main() {
-    vec3 diffuse = material_diffuse;
-#ifdef TEXTURED
-    if (use_texture) diffuse *= texture(diffuse_texture, v_texcoord).rgb;
-#endif
     vec3 N = normalize(v_normal);
     vec3 V = normalize(-v_position);
-    vec3 color = material_ambient + material_emission;
+    vec3 diffuse_sum = vec3(0.0);
+    vec3 specular_sum = vec3(0.0);
     for (int i = 0; i < num_lights; ++i) {
         vec4 lp = light_position[i];
         vec3 L;
@@ -90,9 +88,17 @@ void main() {
         float n_dot_l = max(dot(N, L), 0.0);
         float n_dot_h = max(dot(N, H), 0.0);
         float spec = (material_shininess == 0.0) ? 1.0 : pow(n_dot_h, material_shininess);
-        color += attenuation * light_color[i] * (diffuse * n_dot_l + material_specular * spec);
+        vec3 radiance = attenuation * light_color[i];
+        diffuse_sum += radiance * material_diffuse * n_dot_l;
+        specular_sum += radiance * material_specular * spec;
     }
-    frag_color = vec4(color, 1.0);
+    vec3 primary = material_ambient + material_emission + diffuse_sum;
+#ifdef TEXTURED
+    // As our renderer (and GL_SEPARATE_SPECULAR_COLOR): the texture modulates
+    // ambient + emission + diffuse; the specular is added after.
+    if (use_texture) primary *= texture(diffuse_texture, v_texcoord).rgb;
+#endif
+    frag_color = vec4(primary + specular_sum, 1.0);
 }
 """
 
@@ -192,6 +198,10 @@ class FloorRenderer:
             self.read_fbo = self.fbo
 
     def render(self, view: np.ndarray | None = None) -> np.ndarray:
+        with self.ctx:  # current for this thread (as OffscreenRenderer.render makes it)
+            return self._render(view)
+
+    def _render(self, view: np.ndarray | None) -> np.ndarray:
         ctx, prog = self.ctx, self.prog
         view = self.view if view is None else view
         self.fbo.use()

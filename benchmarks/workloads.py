@@ -197,7 +197,7 @@ def texture_kwargs(image: np.ndarray) -> dict:
 
     Texture = renderer.Texture
     tex = None
-    for kwargs in ({"mipmap": True}, {"mipmaps": True}, {}):
+    for kwargs in ({"filter": "trilinear", "wrap": "repeat"}, {"mipmap": True}, {}):
         try:
             tex = Texture(image, **kwargs)
             break

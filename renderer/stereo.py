@@ -208,13 +208,15 @@ def make_stereo(scene, camera: Camera | None = None, interocular: float | None =
 
 def render_stereo(renderer, scene, camera: Camera | None = None, mode: str = "side-by-side",
                   interocular: float | None = None, convergence: float | None = None,
-                  object_transform=None) -> np.ndarray:
+                  object_transform=None, **options) -> np.ndarray:
     """Render both eyes of ``scene`` with ``renderer`` (an OffscreenRenderer, each eye
     at its full size) and compose them: ``"side-by-side"`` gives (H, 2W, 4),
-    ``"anaglyph"`` (H, W, 4)."""
+    ``"anaglyph"`` (H, W, 4). ``options`` (``shading``, ``illumination``) go to
+    ``renderer.render`` for both eyes."""
     if mode not in MODES:
         raise ValueError(f"stereo mode must be one of {', '.join(MODES)}, got {mode!r}")
     stereo = make_stereo(scene, camera, interocular, convergence)
-    left = renderer.render(scene, stereo.left, object_transform)
-    right = renderer.render(scene, stereo.right, object_transform)
+    options = {k: v for k, v in options.items() if v is not None}
+    left = renderer.render(scene, stereo.left, object_transform, **options)
+    right = renderer.render(scene, stereo.right, object_transform, **options)
     return compose(left, right, mode)

@@ -22,7 +22,6 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import glfw
 import numpy as np
 
 from . import transforms
@@ -31,6 +30,20 @@ from .errors import RendererError
 from .light import MAX_LIGHTS
 from .material import ILLUMINATIONS, SHADINGS
 from .scene import Scene
+
+
+class _LazyGlfw:
+    """``glfw``, imported on first use: ``renderer render`` and ``renderer view
+    --help`` (which import this module for :func:`keys_help`) never load the GLFW
+    library."""
+
+    def __getattr__(self, name):
+        import glfw as module
+
+        return getattr(module, name)
+
+
+glfw = _LazyGlfw()
 
 CONTROLS = ("orbit", "course")
 STEREO_MODES = ("side-by-side", "anaglyph")
@@ -303,15 +316,13 @@ class Viewer:
         glfw.set_framebuffer_size_callback(h, self.on_framebuffer_size)
         glfw.set_window_refresh_callback(h, self.on_refresh)
 
-    _SPECIAL = {glfw.KEY_ESCAPE: "escape", glfw.KEY_LEFT: "left", glfw.KEY_RIGHT: "right",
-                glfw.KEY_UP: "up", glfw.KEY_DOWN: "down", glfw.KEY_HOME: "home",
-                **{getattr(glfw, f"KEY_F{i}"): f"f{i}" for i in range(1, 13)}}
-
     def on_key(self, window, key, scancode, action, mods) -> None:
         """Keys without a character (Escape, arrows, Home, F-keys); the others
         arrive through :meth:`on_char`, whatever the keyboard layout."""
-        if action in (glfw.PRESS, glfw.REPEAT) and key in self._SPECIAL:
-            self.press(self._SPECIAL[key])
+        if action in (glfw.PRESS, glfw.REPEAT):
+            name = _special_keys().get(key)
+            if name is not None:
+                self.press(name)
 
     def on_char(self, window, codepoint) -> None:
         self.press(chr(codepoint))
@@ -481,7 +492,8 @@ class Viewer:
                     self._render_stereo(screen, (r, g, b), fw, fh)
             finally:
                 ctx.wireframe = False
-                screen.color_mask = (True, True, True, True)
+                if screen.color_mask != (True, True, True, True):
+                    self._masked(screen, (True, True, True, True))
             ctx.finish()
         self.frame_ms = (time.perf_counter() - start) * 1000.0
         self.frames += 1
@@ -506,12 +518,17 @@ class Viewer:
             self._draw(right, (half, 0, fw - half, fh))
         else:  # anaglyph: red from the left eye, green and blue from the right
             screen.clear(r, g, b, 1.0, depth=1.0)
-            screen.color_mask = (True, False, False, False)
+            self._masked(screen, (True, False, False, False))
             self._draw(left, (0, 0, fw, fh))
-            screen.color_mask = (False, False, False, False)
+            self._masked(screen, (False, False, False, False))
             screen.clear(depth=1.0)  # depth only: every colour is masked
-            screen.color_mask = (False, True, True, False)
+            self._masked(screen, (False, True, True, False))
             self._draw(right, (0, 0, fw, fh))
+
+    def _masked(self, screen, mask) -> None:
+        # moderngl applies a framebuffer's colour mask when the framebuffer is used
+        screen.color_mask = mask
+        screen.use()
 
     def read_back_buffer(self, buffer: str = "left") -> np.ndarray:
         """The back buffer as (H, W, 4) uint8, top row first: what :meth:`present`
@@ -592,13 +609,16 @@ class Viewer:
         return not self.window.should_close()
 
     def run(self, max_frames: int | None = None) -> None:
-        """The event loop, until Escape, ``q`` or the window's close button (or
-        ``max_frames`` frames have been drawn)."""
+        """The event loop, until Escape, ``q`` or the window's close button. A frame
+        is drawn when something changed; with ``max_frames``, every turn draws one
+        and the loop ends after that many."""
         self._dirty = True
         start = self.frames
         while self.step(wait=0.5):
-            if max_frames is not None and self.frames - start >= max_frames:
-                break
+            if max_frames is not None:
+                if self.frames - start >= max_frames:
+                    break
+                self._dirty = True
 
     def close(self) -> None:
         """Release the GL objects and close the window. Safe to call twice."""
@@ -624,6 +644,18 @@ class Viewer:
 
     def __repr__(self) -> str:
         return f"<Viewer {self.name} {self.controls} stereo={self.stereo}>"
+
+
+_SPECIAL: dict = {}
+
+
+def _special_keys() -> dict:
+    """GLFW key codes of the keys without a character, by the names :meth:`Viewer.press` takes."""
+    if not _SPECIAL:
+        _SPECIAL.update({glfw.KEY_ESCAPE: "escape", glfw.KEY_LEFT: "left", glfw.KEY_RIGHT: "right",
+                         glfw.KEY_UP: "up", glfw.KEY_DOWN: "down", glfw.KEY_HOME: "home",
+                         **{getattr(glfw, f"KEY_F{i}"): f"f{i}" for i in range(1, 13)}})
+    return _SPECIAL
 
 
 def _draw_takes_overrides(drawer) -> bool:

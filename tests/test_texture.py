@@ -31,14 +31,17 @@ def textured_quad(texture, uv_scale=(1, 1), texcoords=None, **material):
     return scene
 
 
-def test_a_texel_lands_on_the_pixel_the_coordinates_say(make_renderer):
+@pytest.mark.parametrize("th,tw", [(4, 4), (3, 5)])  # not only powers of two
+def test_a_texel_lands_on_the_pixel_the_coordinates_say(make_renderer, th, tw):
     rng = np.random.default_rng(3)
-    image = rng.integers(0, 256, (4, 4, 3), dtype=np.uint8)  # top row first, as files are
+    image = rng.integers(0, 256, (th, tw, 3), dtype=np.uint8)  # top row first, as files are
     out = make_renderer(W, H).render(textured_quad(Texture(image, filter="nearest")), camera())
     for row in range(H):
         for col in range(W):
             u, v = (col + 0.5) / W, 1 - (row + 0.5) / H
-            texel = image[3 - int(v * 4), int(u * 4)]  # v = 0 is the image's bottom row
+            if min(abs(u * tw - round(u * tw)), abs(v * th - round(v * th))) < 0.02:
+                continue  # a pixel centre on a texel boundary could go either way
+            texel = image[th - 1 - int(v * th), int(u * tw)]  # v = 0 is the image's bottom row
             assert tuple(out[row, col, :3]) == tuple(texel)
 
 

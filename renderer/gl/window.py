@@ -75,6 +75,34 @@ def _release_glfw() -> None:
         glfw.terminate()
 
 
+_egl = None
+
+
+def _drop_current_egl_context() -> None:
+    """Leave no EGL context current on this thread. libglvnd keeps one current
+    context per thread and refuses ``glXMakeCurrent`` (X error BadAccess, which
+    ends the process) while an EGL context is current -- as one is after a
+    headless context was created and released outside a ``with ctx:`` block."""
+    global _egl
+    if _egl is None:
+        try:  # only if libEGL is already loaded: nothing to undo otherwise
+            _egl = ctypes.CDLL("libEGL.so.1", mode=os.RTLD_NOLOAD | ctypes.RTLD_GLOBAL)
+        except OSError:
+            return
+        _egl.eglGetCurrentContext.restype = ctypes.c_void_p
+        _egl.eglGetCurrentDisplay.restype = ctypes.c_void_p
+        _egl.eglMakeCurrent.argtypes = [ctypes.c_void_p] * 4
+        _egl.eglMakeCurrent.restype = ctypes.c_uint
+    if _egl.eglGetCurrentContext():
+        _egl.eglMakeCurrent(_egl.eglGetCurrentDisplay(), None, None, None)
+
+
+def make_current(handle) -> None:
+    """Make a GLFW window's context current on this thread (the main thread)."""
+    _drop_current_egl_context()
+    glfw.make_context_current(handle)
+
+
 class _GlfwLoader:
     """What moderngl needs of a context it did not create: GL function addresses
     (through ``glfwGetProcAddress``) and a way to make the context current."""
@@ -86,7 +114,7 @@ class _GlfwLoader:
         return glfw.get_proc_address(name) or 0
 
     def __enter__(self):
-        glfw.make_context_current(self.handle)
+        make_current(self.handle)
 
     def __exit__(self, *exc):
         pass  # the window's context stays current: GLFW windows expect it
@@ -116,7 +144,7 @@ class Window:
         try:
             self.handle, self.stereo, self.samples = self._create(width, height, title, samples, stereo,
                                                                   visible, resizable)
-            glfw.make_context_current(self.handle)
+            make_current(self.handle)
             glfw.swap_interval(1 if vsync else 0)
             self.vsync = vsync
             self.gl = create_window_context(_GlfwLoader(self.handle))
@@ -165,7 +193,7 @@ class Window:
         return self.gl.ctx
 
     def make_current(self) -> None:
-        glfw.make_context_current(self.handle)
+        make_current(self.handle)
 
     def framebuffer_size(self) -> tuple[int, int]:
         """The default framebuffer's size in pixels (not the window size)."""
@@ -215,7 +243,7 @@ class Window:
             if self.gl is not None:
                 gl, self.gl = self.gl, None
                 if self.handle is not None:
-                    glfw.make_context_current(self.handle)
+                    make_current(self.handle)
                 gl.release()
         finally:
             if self.handle is not None:
