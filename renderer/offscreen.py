@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from .camera import Camera
@@ -33,6 +35,9 @@ class OffscreenRenderer:
         check_size(width, height, samples, {"max_renderbuffer_size": 1 << 30, "max_viewport_dims": (1 << 30, 1 << 30),
                                             "max_samples": 1 << 30})
         self.srgb = bool(srgb)
+        # One thread at a time: each call makes the context current in the calling
+        # thread and releases it after, so a renderer may move between threads.
+        self._lock = threading.RLock()
         self._gl: GLContext | None = create_context(backend)
         try:
             with self._gl.ctx:
@@ -80,6 +85,10 @@ class OffscreenRenderer:
         scene (model-view = view @ object_transform @ world) but not to lights, as the
         course's HW2 viewer applies its translate/scale controls. ``shading`` and
         ``illumination`` override every material's for this frame."""
+        with self._lock:
+            return self._render_color(scene, camera, object_transform, shading, illumination)
+
+    def _render_color(self, scene, camera, object_transform, shading, illumination) -> np.ndarray:
         gl = self._context()
         with gl.ctx:
             frame = self._drawer.setup(scene, camera, self.width / self.height, object_transform)
@@ -94,6 +103,10 @@ class OffscreenRenderer:
         pixel as float32 (H, W), top row first; ``inf`` where nothing was drawn.
         Rendered single-sampled, so each value is that of the nearest surface at the
         pixel centre."""
+        with self._lock:
+            return self._render_depth(scene, camera, object_transform)
+
+    def _render_depth(self, scene, camera, object_transform) -> np.ndarray:
         gl = self._context()
         with gl.ctx:
             if self._depth is None:
@@ -105,9 +118,15 @@ class OffscreenRenderer:
 
     def close(self) -> None:
         """Release every GL object and the context. Safe to call twice."""
+        with self._lock:
+            self._close()
+
+    def _close(self) -> None:
         if self._gl is None:
             return
         gl, self._gl = self._gl, None
+        if self._drawer.shaders.failed:
+            gl.poolable = False
         try:
             with gl.ctx:
                 self._drawer.release()

@@ -48,3 +48,34 @@ def make_renderer(gl_available):
     yield make
     for r in made:
         r.close()
+
+
+def count_live_gl_objects(ctx, max_name: int | None = None) -> dict:
+    """How many buffers, vertex arrays, textures, renderbuffers, framebuffers and
+    programs exist in ``ctx`` (which must be current, and an EGL context): asks GL
+    itself with glIsBuffer & co. for every name up to ``max_name``. Independent of
+    our own bookkeeping, so it catches objects we forgot."""
+    import ctypes
+
+    egl = ctypes.CDLL("libEGL.so.1")
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    probe = ctx.buffer(reserve=4)  # names are handed out in increasing order
+    top = max_name or probe.glo + 16
+    probe.release()
+    counts = {}
+    for kind in ("Buffer", "VertexArray", "Texture", "Renderbuffer", "Framebuffer", "Program"):
+        fn = ctypes.CFUNCTYPE(ctypes.c_ubyte, ctypes.c_uint)(egl.eglGetProcAddress(f"glIs{kind}".encode()))
+        counts[kind] = sum(1 for name in range(1, top + 1) if fn(name))
+    # A deleted program that is still bound lives on, flagged for deletion, until
+    # another is bound (the GL spec); it is released, so it does not count.
+    get_program = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint, ctypes.POINTER(ctypes.c_int))(
+        egl.eglGetProcAddress(b"glGetProgramiv"))
+    is_program = ctypes.CFUNCTYPE(ctypes.c_ubyte, ctypes.c_uint)(egl.eglGetProcAddress(b"glIsProgram"))
+    GL_DELETE_STATUS = 0x8B80
+    for name in range(1, top + 1):
+        if is_program(name):
+            flag = ctypes.c_int(0)
+            get_program(name, GL_DELETE_STATUS, ctypes.byref(flag))
+            counts["Program"] -= bool(flag.value)
+    return counts

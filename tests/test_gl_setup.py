@@ -112,6 +112,7 @@ def test_compile_error_names_file_and_line(gl_available, tmp_path):
                 build_program(gl.ctx, "ok.vert", "typo.frag", root=tmp_path)
             assert "shaders/typo.frag:4" in str(info.value)
     finally:
+        gl.poolable = False  # moderngl leaves the failed programs behind: destroy, don't reuse
         gl.release()
 
 

@@ -3,11 +3,20 @@
 Headless by default through EGL (Mesa's llvmpipe on a machine without a GPU, the
 vendor driver where there is one); OSMesa when EGL is missing or when
 ``RENDERER_GL=osmesa`` is set. ``RENDERER_GL=egl`` uses EGL only.
+
+Headless contexts are pooled: when a renderer closes, its context (with every GL
+object it made already released) is kept for the next renderer of the same backend,
+up to :data:`POOL_SIZE` idle contexts per backend. Mesa does not give back all the
+memory of a destroyed context (about 40 KB each, with EGL and OSMesa alike), so a
+process that opens and closes renderers for hours would otherwise grow.
+``release_pooled_contexts()`` destroys the idle ones; ``RENDERER_GL_POOL=0`` turns
+pooling off.
 """
 
 from __future__ import annotations
 
 import os
+import threading
 from dataclasses import dataclass
 
 import moderngl
@@ -20,19 +29,54 @@ _EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri"
 _OSMESA_PACKAGE = "libosmesa6"
 
 
+POOL_SIZE = 4
+_pool: dict[str, list[moderngl.Context]] = {}
+_pool_lock = threading.Lock()
+
+
+def _pooling() -> bool:
+    return os.environ.get("RENDERER_GL_POOL", "1").strip() not in ("0", "false", "no", "off")
+
+
 @dataclass
 class GLContext:
     """A moderngl context and the backend it came from."""
 
     ctx: moderngl.Context
     backend: str
+    poolable: bool = False
 
     def release(self) -> None:
-        if self.ctx is not None:
-            try:
-                self.ctx.release()
-            finally:
-                self.ctx = None
+        """Give the context back: to the pool if it is a headless one and the pool
+        has room (the caller has released the GL objects it made), else destroy it."""
+        if self.ctx is None:
+            return
+        ctx, self.ctx = self.ctx, None
+        if self.poolable and _pooling():
+            with _pool_lock:
+                idle = _pool.setdefault(self.backend, [])
+                if len(idle) < POOL_SIZE:
+                    with ctx:
+                        collect_garbage(ctx)
+                        ctx.wireframe = False
+                    idle.append(ctx)
+                    return
+        ctx.release()
+
+
+def release_pooled_contexts() -> int:
+    """Destroy the idle pooled contexts; returns how many there were."""
+    with _pool_lock:
+        contexts = [c for idle in _pool.values() for c in idle]
+        _pool.clear()
+    for ctx in contexts:
+        ctx.release()
+    return len(contexts)
+
+
+def pooled_context_count() -> int:
+    with _pool_lock:
+        return sum(len(idle) for idle in _pool.values())
 
 
 def requested_backends(backend: str | None = None) -> tuple[str, ...]:
@@ -78,13 +122,17 @@ def create_context(backend: str | None = None) -> GLContext:
     """
     failures = []
     for name in requested_backends(backend):
+        with _pool_lock:
+            idle = _pool.get(name)
+            if idle:
+                return GLContext(idle.pop(), name, poolable=True)
         try:
             ctx = _FACTORIES[name]()
         except GLUnavailableError as exc:
             failures.append(str(exc))
             continue
         ctx.gc_mode = "context_gc"  # dropped GL objects are released by ctx.gc(), with the context current
-        return GLContext(ctx, name)
+        return GLContext(ctx, name, poolable=True)
     raise GLUnavailableError(
         "no OpenGL 3.3 context could be created: " + "; ".join(failures)
         + ". On Debian/Ubuntu: apt-get install " + _EGL_PACKAGES + " " + _OSMESA_PACKAGE

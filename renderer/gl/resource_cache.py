@@ -17,6 +17,7 @@ class ResourceCache(Generic[T]):
     def __init__(self, create: Callable[[object], T]):
         self._create = create
         self._entries: dict[int, T] = {}
+        self._finalizers: dict[int, weakref.finalize] = {}
         self._dead: list[T] = []
         self.uploads = 0  # how many GPU copies were ever made
 
@@ -27,10 +28,13 @@ class ResourceCache(Generic[T]):
             entry = self._create(obj)
             self._entries[key] = entry
             self.uploads += 1
-            weakref.finalize(obj, self._forget, key)
+            # The finalizer holds the cache only weakly, so a closed renderer's cache is
+            # not kept alive by the (possibly long-lived) objects it once drew.
+            self._finalizers[key] = weakref.finalize(obj, _forget, weakref.ref(self), key)
         return entry
 
     def _forget(self, key: int) -> None:
+        self._finalizers.pop(key, None)
         entry = self._entries.pop(key, None)
         if entry is not None:
             self._dead.append(entry)
@@ -50,3 +54,12 @@ class ResourceCache(Generic[T]):
         for entry in self._entries.values():
             entry.release()
         self._entries.clear()
+        for finalizer in self._finalizers.values():
+            finalizer.detach()
+        self._finalizers.clear()
+
+
+def _forget(cache_ref, key: int) -> None:
+    cache = cache_ref()
+    if cache is not None:
+        cache._forget(key)

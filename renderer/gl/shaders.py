@@ -113,12 +113,20 @@ class ShaderLibrary:
         self.ctx = ctx
         self.root = root
         self._programs: dict = {}
+        # moderngl does not delete a program whose shaders failed to compile: a context
+        # that saw a failure holds a stray object and should not be reused.
+        self.failed = False
 
     def program(self, vertex: str, fragment: str, defines: dict | None = None) -> moderngl.Program:
         key = (vertex, fragment, tuple(sorted((defines or {}).items())))
         prog = self._programs.get(key)
         if prog is None:
-            prog = self._programs[key] = build_program(self.ctx, vertex, fragment, defines, self.root)
+            try:
+                prog = build_program(self.ctx, vertex, fragment, defines, self.root)
+            except ShaderError:
+                self.failed = True
+                raise
+            self._programs[key] = prog
         return prog
 
     def release(self) -> None:
