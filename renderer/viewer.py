@@ -56,7 +56,7 @@ _COMMON_KEYS = [
     ("i", "next illumination model: phong, blinn-phong, torrance-sparrow, each object's own"),
     ("w", "wireframe on/off"),
     ("l", "all lights on/off"),
-    ("F1 ... F10", "light 1 ... 10 on/off"),
+    ("F1 ... F12", "light 1 ... 12 on/off"),
     ("p", "save a screenshot (PNG of exactly what is shown)"),
     ("h", "print these keys"),
     ("Escape, q", "quit"),
@@ -667,6 +667,7 @@ def _draw_takes_overrides(drawer) -> bool:
         return False
 
 
+_GL_BACK_LEFT = 0x0402
 _GL_BACK_RIGHT = 0x0403
 _GL_READ_FRAMEBUFFER = 0x8CA8
 _GL_PACK_ALIGNMENT = 0x0D05
@@ -689,4 +690,5 @@ def _read_pixels(width: int, height: int, buffer: int) -> bytes:
     fn("glPixelStorei", u, i)(_GL_PACK_ALIGNMENT, 1)
     out = ctypes.create_string_buffer(width * height * 4)
     fn("glReadPixels", i, i, i, i, u, u, ctypes.c_void_p)(0, 0, width, height, _GL_RGBA, _GL_UNSIGNED_BYTE, out)
+    fn("glReadBuffer", u)(_GL_BACK_LEFT)  # as moderngl expects to find it
     return out.raw

@@ -86,7 +86,7 @@ def _drop_current_egl_context() -> None:
     global _egl
     if _egl is None:
         try:  # only if libEGL is already loaded: nothing to undo otherwise
-            _egl = ctypes.CDLL("libEGL.so.1", mode=os.RTLD_NOLOAD | ctypes.RTLD_GLOBAL)
+            _egl = ctypes.CDLL("libEGL.so.1", mode=os.RTLD_NOLOAD | os.RTLD_LOCAL)
         except OSError:
             return
         _egl.eglGetCurrentContext.restype = ctypes.c_void_p
@@ -98,9 +98,25 @@ def _drop_current_egl_context() -> None:
 
 
 def make_current(handle) -> None:
-    """Make a GLFW window's context current on this thread (the main thread)."""
+    """Make a GLFW window's context current on this thread (the main thread).
+
+    Always really rebinds it (releasing it first if GLX believes it is still
+    current): a headless context used meanwhile (OSMesa, which shares Mesa's
+    dispatch table with GLX's driver without telling GLX, or EGL) leaves GLX's
+    record of the current context stale, and ``glXMakeCurrent`` of the context it
+    thinks is current does nothing -- after which drawing or swapping crashes."""
     _drop_current_egl_context()
+    if _same(glfw.get_current_context(), handle):
+        glfw.make_context_current(None)
     glfw.make_context_current(handle)
+
+
+def _same(a, b) -> bool:
+    """Whether two GLFW window pointers are the same window (False for NULL)."""
+    try:
+        return ctypes.addressof(a.contents) == ctypes.addressof(b.contents)
+    except (ValueError, AttributeError):
+        return False
 
 
 class _GlfwLoader:
@@ -179,6 +195,7 @@ class Window:
                 glfw.window_hint(glfw.SCALE_TO_MONITOR, True)
                 glfw.window_hint(glfw.COCOA_RETINA_FRAMEBUFFER, True)
                 glfw.get_error()
+                _drop_current_egl_context()  # GLFW makes the new context current to check it
                 handle = glfw.create_window(int(width), int(height), title, None, None)
                 if handle:
                     return handle, want_stereo, want_samples
@@ -218,6 +235,9 @@ class Window:
         glfw.set_window_should_close(self.handle, True)
 
     def swap(self) -> None:
+        # With the window's context current: another (headless) context may have been
+        # made current since the frame was drawn, and Mesa's swap uses the current one.
+        make_current(self.handle)
         glfw.swap_buffers(self.handle)
 
     @staticmethod
