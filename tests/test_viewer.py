@@ -1,0 +1,537 @@
+"""The interactive viewer, driven in a real GLFW window under Xvfb.
+
+Events go through the callbacks registered with GLFW: each test takes the function
+GLFW would call (``glfw.set_*_callback`` returns the one installed) and calls it
+with the arguments GLFW would pass. The back buffer is read after each frame and
+compared with what the geometry predicts and with ``OffscreenRenderer.render`` of
+the same view (single-sampled on both sides, so equal to within one level).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import select
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from renderer import Material, PointLight, Scene, shapes, transforms
+
+REPO = Path(__file__).resolve().parents[1]
+SPHERES = REPO / "scenes" / "spheres.txt"
+
+
+# --------------------------------------------------------------------------------------
+def _die_with_parent() -> None:
+    """In the Xvfb child: get SIGTERM when the test process dies, even if it crashes
+    (a crash skips the fixture's teardown and would leave the server running)."""
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL(None).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+    except Exception:
+        pass
+
+
+@pytest.fixture(scope="session")
+def xvfb_display():
+    """An Xvfb server on a free display (Xvfb picks it: -displayfd) for the whole
+    session, with DISPLAY set to it; skipped where Xvfb is not installed."""
+    exe = shutil.which("Xvfb")
+    if exe is None:
+        pytest.skip("Xvfb is not installed (apt-get install xvfb)")
+    read_fd, write_fd = os.pipe()
+    proc = subprocess.Popen([exe, "-displayfd", str(write_fd), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
+                            pass_fds=(write_fd,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
+    os.close(write_fd)
+    number = b""
+    deadline = time.monotonic() + 10.0
+    try:
+        while not number.endswith(b"\n") and time.monotonic() < deadline:
+            ready, _, _ = select.select([read_fd], [], [], 0.2)
+            if ready:
+                chunk = os.read(read_fd, 16)
+                if not chunk:
+                    break
+                number += chunk
+    finally:
+        os.close(read_fd)
+    if not number.strip().isdigit():
+        proc.kill()
+        proc.wait()
+        pytest.skip("Xvfb did not start")
+    display = f":{int(number)}"
+    saved = {k: os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY")}
+    os.environ["DISPLAY"] = display
+    os.environ.pop("WAYLAND_DISPLAY", None)
+    try:
+        yield display
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+        proc.terminate()
+        try:
+            proc.wait(5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+@pytest.fixture
+def make_viewer(xvfb_display, gl_available):
+    from renderer.viewer import Viewer
+
+    made = []
+
+    def make(scene, width=160, height=120, **kwargs):
+        kwargs.setdefault("vsync", False)
+        v = Viewer(scene, width, height, **kwargs)
+        made.append(v)
+        return v
+
+    yield make
+    for v in made:
+        v.close()
+
+
+def callback(viewer, kind):
+    """The function GLFW calls for ``kind`` events on the viewer's window."""
+    import glfw
+
+    setter = getattr(glfw, f"set_{kind}_callback")
+    fn = setter(viewer.window.handle, None)
+    setter(viewer.window.handle, fn)
+    assert fn is not None, f"no {kind} callback installed"
+    return fn
+
+
+def emissive(rgb):
+    return Material(ambient=(0, 0, 0), emission=rgb)
+
+
+def marker_scene() -> Scene:
+    """Three small self-lit spheres (red at +x, blue at -x, green at the origin),
+    symmetric about the origin, no camera: the viewer orbits the origin."""
+    scene = Scene(background=(0, 0, 0), name="markers")
+    scene.add(shapes.sphere(0.12), matrix=transforms.translate(1, 0, 0), material=emissive((1, 0, 0)))
+    scene.add(shapes.sphere(0.12), matrix=transforms.translate(-1, 0, 0), material=emissive((0, 0, 1)))
+    scene.add(shapes.sphere(0.12), material=emissive((0, 1, 0)))
+    return scene
+
+
+def centroid(image, channel):
+    """Centre of the pixels where ``channel`` dominates, in window coordinates
+    (x right, y up, pixel centres at +0.5), as transforms.project gives them."""
+    img = image[..., :3].astype(int)
+    others = [c for c in range(3) if c != channel]
+    mask = (img[..., channel] > 100) & (img[..., others[0]] < 60) & (img[..., others[1]] < 60)
+    assert mask.any(), "marker not visible"
+    rows, cols = np.nonzero(mask)
+    h = image.shape[0]
+    return np.array([cols.mean() + 0.5, h - (rows.mean() + 0.5)])
+
+
+def predicted(camera, point, size):
+    w, h = size
+    proj = camera.projection_matrix(w / h, 0.5, 50.0)
+    return transforms.project(point, np.eye(4), camera.view, proj, (0, 0, w, h)).window[:2]
+
+
+def offscreen(scene, camera, size, object_transform=None, **kwargs):
+    from renderer.offscreen import OffscreenRenderer
+
+    with OffscreenRenderer(size[0], size[1], samples=1) as r:
+        return r.render(scene, camera, object_transform, **kwargs)
+
+
+def assert_same_image(a, b, tol=1):
+    assert a.shape[:2] == b.shape[:2]
+    diff = np.abs(a[..., :3].astype(int) - b[..., :3].astype(int))
+    assert diff.max() <= tol, f"max difference {diff.max()} at {np.argwhere(diff > tol)[:3].tolist()}"
+
+
+# --------------------------------------------------------------------------------------
+def test_window_frame_equals_offscreen_render(make_viewer):
+    import glfw
+
+    scene = marker_scene()
+    v = make_viewer(scene)
+    assert v.window.framebuffer_size() == (160, 120)
+    assert v.render_frame() == (0, 0, 160, 120)
+    shown = v.read_back_buffer()
+    assert shown.shape == (120, 160, 4)
+    assert_same_image(shown, offscreen(scene, v.camera(), (160, 120)))
+    # the bounding sphere fills the height: the markers are where the orbit camera puts them
+    for channel, point in ((0, (1, 0, 0)), (2, (-1, 0, 0)), (1, (0, 0, 0))):
+        np.testing.assert_allclose(centroid(shown, channel), predicted(v.camera(), point, (160, 120)), atol=0.75)
+    # the raw read used for a quad-buffered window's right buffer reads the same pixels
+    from renderer.viewer import _GL_BACK_LEFT, _read_pixels
+
+    with v.window.ctx:
+        raw = np.frombuffer(_read_pixels(160, 120, _GL_BACK_LEFT), np.uint8).reshape(120, 160, 4)[::-1]
+    np.testing.assert_array_equal(raw, shown)
+    np.testing.assert_array_equal(v.read_back_buffer(), shown)
+    v.present()
+    assert glfw.get_window_attrib(v.window.handle, glfw.DOUBLEBUFFER)
+
+
+def test_drag_orbits_by_the_trackball_angle(make_viewer):
+    import glfw
+
+    scene = marker_scene()
+    v = make_viewer(scene)
+    v.render_frame()
+    before = centroid(v.read_back_buffer(), 0)
+    d0, pivot = v.orbit.distance, v.orbit.pivot.copy()
+    move, button = callback(v, "cursor_pos"), callback(v, "mouse_button")
+    ww, wh = v.window.window_size()
+    r = min(ww, wh) / 2
+    # From the centre to half the trackball radius right: the sphere point (0, 0, 1)
+    # goes to (sin 30, 0, cos 30): 30 degrees about the eye's y axis.
+    move(v.window.handle, ww / 2, wh / 2)
+    button(v.window.handle, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+    move(v.window.handle, ww / 2 + 0.5 * r, wh / 2)
+    button(v.window.handle, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+    move(v.window.handle, ww / 2 + 0.9 * r, wh / 2)  # released: no effect
+    expected_view = transforms.translate(0, 0, -d0) @ transforms.rotate((0, 1, 0), 30) @ transforms.translate(*-pivot)
+    np.testing.assert_allclose(v.camera().view, expected_view, atol=1e-9)
+
+    v.render_frame()
+    shown = v.read_back_buffer()
+    # red marker at (1, 0, 0) turns to eye-space (cos 30, 0, -sin 30) about the pivot
+    cam = v.camera()
+    eye_point = cam.view @ np.array([1.0, 0, 0, 1])
+    np.testing.assert_allclose(eye_point[:3], [math.cos(math.radians(30)), 0, -d0 - 0.5], atol=1e-9)
+    after = centroid(shown, 0)
+    np.testing.assert_allclose(after, predicted(cam, (1, 0, 0), (160, 120)), atol=0.75)
+    assert after[0] < before[0] - 5  # it moved left, towards the centre
+    assert_same_image(shown, offscreen(scene, cam, (160, 120)))
+
+
+def test_scroll_zooms_and_pan_follows_the_cursor(make_viewer):
+    import glfw
+
+    scene = marker_scene()
+    v = make_viewer(scene)
+    d0 = v.orbit.distance
+    callback(v, "scroll")(v.window.handle, 0.0, 2.0)
+    assert v.orbit.distance == pytest.approx(d0 * 0.81)
+    v.render_frame()
+    shown = v.read_back_buffer()
+    red = centroid(shown, 0)
+    np.testing.assert_allclose(red, predicted(v.camera(), (1, 0, 0), (160, 120)), atol=0.75)
+    assert red[0] - 80 > (predicted(v.orbit.__class__.from_scene(scene).camera(), (1, 0, 0), (160, 120))[0] - 80) * 1.15
+
+    # pan: the pivot's plane follows the cursor, so the green marker (at the pivot)
+    # moves by exactly the drag
+    green = centroid(shown, 1)
+    move, button = callback(v, "cursor_pos"), callback(v, "mouse_button")
+    move(v.window.handle, 50, 50)
+    button(v.window.handle, glfw.MOUSE_BUTTON_RIGHT, glfw.PRESS, 0)
+    move(v.window.handle, 70, 40)
+    button(v.window.handle, glfw.MOUSE_BUTTON_RIGHT, glfw.RELEASE, 0)
+    v.render_frame()
+    moved = centroid(v.read_back_buffer(), 1)
+    np.testing.assert_allclose(moved - green, [20, 10], atol=0.75)  # window y is up, the cursor's down
+
+
+def test_keys_change_shading_wireframe_and_lights(make_viewer):
+    from renderer.scene_file import load_scene
+
+    scene = load_scene(SPHERES)
+    v = make_viewer(scene)
+    char, key = callback(v, "char"), callback(v, "key")
+    cam = v.camera()
+    v.render_frame()
+    lit = v.read_back_buffer()
+    assert_same_image(lit, offscreen(scene, cam, (160, 120)))
+
+    char(v.window.handle, ord("1"))
+    assert v.state.shading == "flat"
+    v.render_frame()
+    assert_same_image(v.read_back_buffer(), offscreen(scene, cam, (160, 120), shading="flat"))
+    char(v.window.handle, ord("0"))
+    assert v.state.shading is None
+
+    char(v.window.handle, ord("i"))
+    assert v.state.illumination == "phong"
+    v.render_frame()
+    assert_same_image(v.read_back_buffer(), offscreen(scene, cam, (160, 120), illumination="phong"))
+    for expected in ("blinn-phong", "torrance-sparrow", None):
+        char(v.window.handle, ord("i"))
+        assert v.state.illumination == expected
+
+    char(v.window.handle, ord("l"))  # all lights off: as the scene without its lights
+    v.render_frame()
+    dark = Scene([n for n in scene.nodes if n.light is None], background=scene.background, camera=scene.camera)
+    unlit = v.read_back_buffer()
+    assert_same_image(unlit, offscreen(dark, cam, (160, 120)))
+    assert unlit[..., :3].astype(int).sum() < lit[..., :3].astype(int).sum() * 0.7
+    char(v.window.handle, ord("l"))
+    import glfw
+
+    key(v.window.handle, glfw.KEY_F1, 0, glfw.PRESS, 0)  # the first light off
+    assert v.state.lights_off == {0}
+    v.render_frame()
+    assert not np.array_equal(v.read_back_buffer(), lit)
+    key(v.window.handle, glfw.KEY_F1, 0, glfw.PRESS, 0)
+    v.render_frame()
+    assert_same_image(v.read_back_buffer(), lit, tol=0)
+
+    char(v.window.handle, ord("w"))
+    assert v.state.wireframe
+    v.render_frame()
+    wire = v.read_back_buffer()
+    background = np.all(wire[..., :3] == 0, axis=-1).mean()
+    assert background > np.all(lit[..., :3] == 0, axis=-1).mean() + 0.2  # mostly empty between the lines
+    char(v.window.handle, ord("w"))
+
+
+def test_arrows_reset_and_quit(make_viewer):
+    import glfw
+
+    v = make_viewer(marker_scene())
+    key, char = callback(v, "key"), callback(v, "char")
+    home = v.camera().view
+    key(v.window.handle, glfw.KEY_LEFT, 0, glfw.PRESS, 0)
+    key(v.window.handle, glfw.KEY_LEFT, 0, glfw.REPEAT, 0)
+    expected = transforms.translate(0, 0, -v.orbit.distance) @ transforms.rotate((0, 1, 0), -10) @ \
+        transforms.translate(*-v.orbit.pivot)
+    np.testing.assert_allclose(v.camera().view, expected, atol=1e-9)
+    char(v.window.handle, ord("r"))
+    np.testing.assert_allclose(v.camera().view, home, atol=1e-12)
+
+    assert not glfw.window_should_close(v.window.handle)
+    char(v.window.handle, ord("q"))
+    assert glfw.window_should_close(v.window.handle)
+    assert not v.step()  # the loop ends
+
+    w = make_viewer(marker_scene())
+    callback(w, "key")(w.window.handle, glfw.KEY_ESCAPE, 0, glfw.PRESS, 0)
+    assert glfw.window_should_close(w.window.handle)
+
+
+def test_screenshot_is_the_offscreen_render_of_the_view(make_viewer, tmp_path):
+    import glfw
+    from PIL import Image
+
+    scene = marker_scene()
+    v = make_viewer(scene, screenshot_dir=tmp_path)
+    move, button = callback(v, "cursor_pos"), callback(v, "mouse_button")
+    move(v.window.handle, 60, 70)
+    button(v.window.handle, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+    move(v.window.handle, 95, 40)
+    button(v.window.handle, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+    v.render_frame()
+    v.present()
+    callback(v, "char")(v.window.handle, ord("p"))
+    path = v.last_screenshot
+    assert path is not None and path.parent == tmp_path and path.name == "markers-001.png"
+    saved = np.asarray(Image.open(path).convert("RGB"))
+    assert saved.shape == (120, 160, 3)
+    assert_same_image(saved, offscreen(scene, v.camera(), (160, 120)))
+    assert v.screenshot().name == "markers-002.png"  # never overwrites
+
+
+def test_resize_uses_the_framebuffer_size(make_viewer):
+    import glfw
+
+    scene = marker_scene()
+    v = make_viewer(scene)
+    v.render_frame()
+    v.present()
+    sizes = []
+    fb_callback = callback(v, "framebuffer_size")
+
+    def spy(window, w, h):
+        sizes.append((w, h))
+        fb_callback(window, w, h)
+
+    glfw.set_framebuffer_size_callback(v.window.handle, spy)
+    glfw.set_window_size(v.window.handle, 240, 100)
+    deadline = time.monotonic() + 3.0
+    while v.window.framebuffer_size() != (240, 100) and time.monotonic() < deadline:
+        glfw.wait_events_timeout(0.05)
+    glfw.poll_events()
+    assert v.window.framebuffer_size() == (240, 100)
+    assert sizes and sizes[-1] == (240, 100)
+    assert v.step()  # the resize asked for a redraw
+    assert v.viewport == (0, 0, 240, 100)
+    v.render_frame()
+    assert v.window.ctx.viewport == (0, 0, 240, 100)
+    shown = v.read_back_buffer()
+    assert shown.shape == (100, 240, 4)
+    assert_same_image(shown, offscreen(scene, v.camera(), (240, 100)))
+
+
+HW2_SCENE = """\
+size 160 120
+camera 0 -4 3 0 0 0 0 1 1 40
+light 1 -1 3 1 1 1 1 1
+ambient 0.1 0.1 0.1 1
+diffuse 0.7 0.4 0.2 1
+specular 0.3 0.3 0.3 1
+shininess 30
+cube 1.2
+pushTransform
+translate 0 0 1
+sphere 0.4
+popTransform
+"""
+
+
+def test_course_controls(make_viewer, tmp_path):
+    import glfw
+
+    course_controls = pytest.importorskip("renderer.course_controls")
+    from renderer.scene_file import load_scene
+
+    path = tmp_path / "hw2.txt"
+    path.write_text(HW2_SCENE)
+    scene = load_scene(path)
+    v = make_viewer(scene, controls="course")
+    ref = course_controls.CourseControls.from_scene(scene)
+    key, char = callback(v, "key"), callback(v, "char")
+
+    def same():
+        np.testing.assert_allclose(v.camera().view, ref.camera().view, atol=1e-12)
+        np.testing.assert_allclose(v.object_transform(), ref.object_transform(), atol=1e-12)
+        v.render_frame()
+        assert_same_image(v.read_back_buffer(), offscreen(scene, ref.camera(), (160, 120), ref.object_transform()))
+
+    same()
+    key(v.window.handle, glfw.KEY_LEFT, 0, glfw.PRESS, 0)
+    ref.press("left")
+    char(v.window.handle, ord("+"))
+    ref.press("+")
+    assert v.course.amount == 6
+    key(v.window.handle, glfw.KEY_UP, 0, glfw.PRESS, 0)
+    ref.press("up")
+    same()
+    for c in "t":
+        char(v.window.handle, ord(c))
+        ref.press(c)
+    key(v.window.handle, glfw.KEY_RIGHT, 0, glfw.PRESS, 0)
+    ref.press("right")
+    char(v.window.handle, ord("s"))
+    ref.press("s")
+    key(v.window.handle, glfw.KEY_DOWN, 0, glfw.PRESS, 0)
+    ref.press("down")
+    assert v.course.mode == "scale" and v.course.tx == pytest.approx(0.06)
+    same()
+    assert "scale" in v.title()
+    # the mouse does nothing in the course's viewer
+    view = v.camera().view
+    callback(v, "scroll")(v.window.handle, 0, 3)
+    np.testing.assert_allclose(v.camera().view, view)
+    char(v.window.handle, ord("r"))
+    ref.press("r")
+    same()
+
+
+@pytest.mark.parametrize("mode", ["side-by-side", "anaglyph"])
+def test_stereo_window_shows_what_render_stereo_writes(make_viewer, mode):
+    from renderer.offscreen import OffscreenRenderer
+    from renderer.stereo import render_stereo
+
+    scene = marker_scene()
+    scene.add(PointLight(position=(0, 2, 3)))
+    v = make_viewer(scene, 120, 90, stereo=mode, interocular=0.25, convergence=2.5)
+    assert not v.quad_buffered  # Mesa offers no quad-buffered visual: the fallback window
+    w = 240 if mode == "side-by-side" else 120
+    assert v.window.framebuffer_size() == (w, 90)
+    v.render_frame()
+    shown = v.read_back_buffer()
+    with OffscreenRenderer(120, 90, samples=1) as r:
+        expected = render_stereo(r, scene, v.camera(), mode, interocular=0.25, convergence=2.5)
+    assert_same_image(shown, expected)
+
+
+# --------------------------------------------------------------------------------------
+def test_view_without_a_display_says_so_in_one_line():
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.run([sys.executable, "-m", "renderer", "view", str(SPHERES)], env=env, cwd=REPO,
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode != 0
+    assert proc.stdout == ""
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "no display" in lines[0] and "renderer render" in lines[0]
+
+
+def test_window_without_a_display_raises_gl_unavailable(monkeypatch):
+    from renderer.errors import GLUnavailableError
+    from renderer.gl import window
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(window, "_users", 0)
+    with pytest.raises(GLUnavailableError) as info:
+        window.Window(64, 64)
+    assert str(info.value) == window.NO_DISPLAY
+
+
+def test_view_help_lists_the_keys(capsys):
+    from renderer.cli import main
+
+    with pytest.raises(SystemExit) as info:
+        main(["view", "--help"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    for text in ("--controls", "--stereo", "trackball", "scroll", "wireframe", "screenshot", "Escape, q",
+                 "amount", "v / t / s"):
+        assert text in out
+
+
+def test_trackball_math():
+    from renderer.viewer import OrbitCamera, trackball_point, trackball_rotation
+
+    np.testing.assert_allclose(trackball_point(50, 50, 100, 100), [0, 0, 1])
+    np.testing.assert_allclose(trackball_point(75, 50, 100, 100), [0.5, 0, math.sqrt(0.75)])
+    np.testing.assert_allclose(trackball_rotation(50, 50, 75, 50, 100, 100), transforms.rotate((0, 1, 0), 30)[:3, :3],
+                               atol=1e-12)
+    # up the screen turns about -x ... the front point goes up
+    r = trackball_rotation(50, 50, 50, 25, 100, 100)
+    assert (r @ [0, 0, 1])[1] > 0.4
+    # a scene camera is kept exactly, pivoting at the depth of the scene's centre
+    from renderer.scene_file import load_scene
+
+    scene = load_scene(SPHERES)
+    orbit = OrbitCamera.from_scene(scene)
+    np.testing.assert_allclose(orbit.camera().view, scene.camera.view, atol=1e-12)
+    orbit.drag(50, 50, 80, 30, 100, 100)
+    orbit.reset()
+    np.testing.assert_allclose(orbit.camera().view, scene.camera.view, atol=1e-12)
+
+
+def test_renderer_view_command_runs_the_loop_until_q(xvfb_display, gl_available, monkeypatch, capsys):
+    from renderer import viewer
+    from renderer.cli import main
+
+    ran = {}
+    run = viewer.Viewer.run
+
+    def run_then_quit(self, max_frames=None):
+        run(self, max_frames=2)  # draws and shows two frames
+        ran["title"] = self.title()
+        ran["size"] = self.window.framebuffer_size()
+        callback(self, "char")(self.window.handle, ord("q"))
+        run(self)  # returns at once: q closed the window
+
+    monkeypatch.setattr(viewer.Viewer, "run", run_then_quit)
+    assert main(["view", str(SPHERES), "--size", "100x80", "--stereo", "side-by-side"]) == 0
+    assert ran["size"] == (200, 80)
+    assert "ms/frame" in ran["title"] and "side-by-side" in ran["title"]
+    assert "press h" in capsys.readouterr().out
