@@ -94,10 +94,16 @@ def requested_backends(backend: str | None = None) -> tuple[str, ...]:
 
 def _create_egl() -> moderngl.Context:
     try:
-        return moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL)
+        ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL)
     except Exception as exc:  # glcontext raises bare Exceptions with a reason
         reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise GLUnavailableError(f"EGL: {reason} (install {_EGL_PACKAGES})") from exc
+    # A new context is left current; leaving a `with` block unbinds it, so that no
+    # context stays current outside the calls that use it (a window system's
+    # context, made current later in this thread, would otherwise clash with it).
+    with ctx:
+        pass
+    return ctx
 
 
 def _create_osmesa() -> moderngl.Context:
