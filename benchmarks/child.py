@@ -161,10 +161,15 @@ def run_turntable(args: dict) -> dict:
     level, workers = args["png_level"], args["workers"]
     out = {"frames": n, "png_level": level, "workers": workers}
     with tempfile.TemporaryDirectory(prefix="bench-turntable-") as tmp, ForeignLoad() as load:
-        t = time.perf_counter()
-        for v in views:
-            r.render(v)
-        out["render_fps"] = n / (time.perf_counter() - t)
+        def render_only():
+            t = time.perf_counter()
+            for v in views:
+                r.render(v)
+            return n / (time.perf_counter() - t)
+
+        # Render-only runs before and after the writing runs, averaged, so that a
+        # drift of the machine's speed does not bias the ratio.
+        first = render_only()
 
         t = time.perf_counter()
         with PngWriter(max_workers=workers, compress_level=level) as writer:
@@ -176,6 +181,9 @@ def run_turntable(args: dict) -> dict:
         for i, v in enumerate(views):
             save_png(os.path.join(tmp, f"sync{i:04d}.png"), r.render(v), compress_level=level)
         out["sync_fps"] = n / (time.perf_counter() - t)
+        last = render_only()
+        out["render_fps"] = (first + last) / 2
+        out["render_fps_runs"] = [first, last]
 
         image = r.render(views[0])
         t = time.perf_counter()
