@@ -7,33 +7,42 @@
 #include "texturing.glsl"
 #include "output.glsl"
 
+#if SHADING == SHADING_PHONG
 in vec3 v_position;
 in vec3 v_normal;
-in vec2 v_texcoord;
-in vec4 v_color;
+#if HAS_VERTEX_COLOR
+in vec3 v_color;
+#endif
+#elif SHADING == SHADING_GOURAUD
 in vec3 v_primary;
 in vec3 v_secondary;
-flat in vec3 v_primary_flat;
-flat in vec3 v_secondary_flat;
+#else
+flat in vec3 v_primary;
+flat in vec3 v_secondary;
+#endif
+#if HAS_TEXTURE
+in vec2 v_texcoord;
+#endif
 
 out vec4 frag_color;
 
 void main() {
-    vec3 texel = material_texel(v_texcoord);
-    vec3 primary, secondary;
-    if (shading_mode == SHADING_PHONG) {
-        vec3 diffuse = use_vertex_color ? v_color.rgb : material_diffuse;
-        vec3 d, s;
-        light_sums(v_position, v_normal, diffuse, material_specular, material_shininess, material_roughness,
-                   illumination, d, s);
-        primary = material_ambient + material_emission + d;
-        secondary = s;
-    } else if (shading_mode == SHADING_GOURAUD) {
-        primary = v_primary;
-        secondary = v_secondary;
-    } else {
-        primary = v_primary_flat;
-        secondary = v_secondary_flat;
-    }
-    frag_color = vec4(encode_output(primary * texel + secondary), 1.0);
+#if SHADING == SHADING_PHONG
+#if HAS_VERTEX_COLOR
+    vec3 diffuse = v_color;
+#else
+    vec3 diffuse = material_diffuse;
+#endif
+    vec3 d, s;
+    light_sums(v_position, v_normal, diffuse, material_specular, material_shininess, material_roughness, d, s);
+    vec3 primary = material_ambient + material_emission + d;
+    vec3 secondary = s;
+#else
+    vec3 primary = v_primary;
+    vec3 secondary = v_secondary;
+#endif
+#if HAS_TEXTURE
+    primary *= material_texel(v_texcoord);
+#endif
+    frag_color = vec4(encode_output(primary + secondary), 1.0);
 }

@@ -116,8 +116,16 @@ def test_compile_error_names_file_and_line(gl_available, tmp_path):
         gl.release()
 
 
-def test_the_shipped_shaders_compile(make_renderer):
+@pytest.mark.parametrize("features_on", [False, True])
+def test_the_shipped_shader_variants_compile(make_renderer, features_on):
+    from renderer.material import ILLUMINATIONS, SHADINGS
+
     r = make_renderer(8, 8)
     with r.ctx:
-        prog = r._drawer._program("color")
-        assert "light_position" in prog and "model_view" in prog
+        for shading in SHADINGS:
+            for illumination in ILLUMINATIONS:
+                on = features_on
+                prog = r._drawer._program("color", (shading, illumination, on, on, on, on))
+                assert "model_view" in prog and "num_lights" in prog
+                assert ("material_texture" in prog) == on
+        assert "model_view" in r._drawer._program("depth")

@@ -91,7 +91,7 @@ def test_many_frames_in_one_renderer_keep_memory_and_gl_objects_bounded(make_ren
     assert growth < 2.0
     with r.ctx:
         assert count_live_gl_objects(r.ctx) == before  # nothing made per frame is left behind
-    assert len(r._drawer.meshes) == 2 and len(r._drawer.shaders._programs) == 1
+    assert len(r._drawer.meshes) == 2 and len(r._drawer.shaders) == 2  # one variant and its spot-light twin
 
 
 def test_dropped_meshes_release_their_gl_objects(make_renderer):
@@ -110,8 +110,8 @@ def test_dropped_meshes_release_their_gl_objects(make_renderer):
     assert r._drawer.meshes.uploads == 50
     with r.ctx:
         after = count_live_gl_objects(r.ctx)
-    # only the program compiled on the first frame remains
-    assert after == {**before, "Program": before["Program"] + 1}
+    # only the programs compiled on the first frame remain (a variant and its spot twin)
+    assert after == {**before, "Program": before["Program"] + len(r._drawer.shaders)}
 
 
 def test_several_renderers_alive_at_once_each_render_correctly(gl_available):

@@ -269,10 +269,13 @@ def test_64_lights_in_one_frame_without_recompiling(make_renderer):
     image = r.render(quad_scene(m, lights), camera())
     for row, col in [(10, 10), (32, 32), (50, 20)]:
         assert pixels(image, row, col) == pytest.approx(shade(world_of(row, col), UP, m, lights), abs=2 / 255)
-    for n in (0, 1, 5, 63):  # adding and removing lights, other shadings: still one program
-        for shading in ("flat", "gouraud", "phong"):
-            r.render(quad_scene(m, lights[:n]), camera(), shading=shading)
-    assert len(r._drawer.shaders._programs) == 1
+    compiled = len(r._drawer.shaders)
+    spot = SpotLight((0, 0, 1), (0, 0, -1), 40, 2, (0.1, 0.1, 0.1))
+    for n in (0, 1, 5, 63):  # adding, removing and changing lights (spot lights too) compiles nothing
+        r.render(quad_scene(m, lights[:n]), camera())
+        r.render(quad_scene(m, lights[:n] + [spot]), camera())
+        lights[0].color = (0.1 * n, 0, 0)
+    assert len(r._drawer.shaders) == compiled
     with pytest.raises(RendererError, match="at most 64"):
         r.render(quad_scene(m, lights + [lights[0]]), camera())
 

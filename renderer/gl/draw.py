@@ -95,6 +95,8 @@ class SceneDrawer:
         self.shaders = ShaderLibrary(ctx)
         self.meshes: ResourceCache[GpuMesh] = ResourceCache(lambda mesh: GpuMesh(ctx, mesh))
         self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: GpuTexture(ctx, tex, limits))
+        self._uniform_cache: dict[int, _Uniforms] = {}
+        self._material_cache: dict[int, tuple] = {}
 
     def setup(self, scene: Scene, camera: Camera | None, aspect: float,
               object_transform: np.ndarray | None = None) -> FrameSetup:
@@ -132,9 +134,22 @@ class SceneDrawer:
                 spot_exponent[i] = light.exponent
         return n, pos, col, att, spot, spot_exponent
 
-    def _program(self, kind: str) -> moderngl.Program:
-        frag = "depth.frag" if kind == "depth" else "mesh.frag"
-        return self.shaders.program("mesh.vert", frag, {"MAX_LIGHTS": MAX_LIGHTS})
+    def _program(self, kind: str, features: tuple = ()) -> moderngl.Program:
+        """The program for a variant. ``features`` is (shading, illumination,
+        textured, vertex_colors, spot, srgb) for colour programs."""
+        if kind == "depth":
+            return self.shaders.program("depth.vert", "depth.frag")
+        shading, illumination, textured, colors, spot, srgb = features
+        defines = {
+            "MAX_LIGHTS": MAX_LIGHTS, "SHADING": SHADING_CODES[shading], "ILLUMINATION": ILLUMINATION_CODES[illumination],
+            "HAS_TEXTURE": int(textured), "HAS_VERTEX_COLOR": int(colors), "HAS_SPOT": int(spot), "OUTPUT_SRGB": int(srgb),
+        }
+        key = ("mesh.vert", "mesh.frag", tuple(sorted(defines.items())))
+        if key not in self.shaders:
+            # Compile the variant with and without spot-light code together, so that
+            # adding or removing a spot light later never compiles a program.
+            self.shaders.program("mesh.vert", "mesh.frag", {**defines, "HAS_SPOT": 1 - int(spot)})
+        return self.shaders.program("mesh.vert", "mesh.frag", defines)
 
     def draw(self, frame: FrameSetup, kind: str = "color", overrides=None) -> None:
         """Draw every drawable of ``frame`` into the bound framebuffer (already
@@ -149,67 +164,132 @@ class SceneDrawer:
         collect_garbage(ctx)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
-        prog = self._program(kind)
-        _set(prog, "projection", frame.projection.T)
         shading_override = _override(overrides, "shading")
         illumination_override = _override(overrides, "illumination")
         if shading_override is not None and shading_override not in SHADING_CODES:
             raise RendererError(f"shading must be one of {', '.join(SHADINGS)}, got {shading_override!r}")
         if illumination_override is not None and illumination_override not in ILLUMINATION_CODES:
             raise RendererError(f"illumination must be one of {', '.join(ILLUMINATIONS)}, got {illumination_override!r}")
+        srgb = bool(_override(overrides, "srgb"))
+        drawables = frame.drawables
+        if not drawables:
+            return
+        model_views, normal_matrices = _matrices(frame.object_view, drawables)
+        projection = _bytes(frame.projection.T)
+        lights = None
         if kind == "color":
             n, pos, col, att, spot, spot_exponent = self._light_arrays(frame)
-            _set_int(prog, "num_lights", n)
-            _set(prog, "light_position", pos)
-            _set(prog, "light_color", col)
-            _set(prog, "light_attenuation", att)
-            _set(prog, "light_spot", spot)
-            _set(prog, "light_spot_exponent", spot_exponent)
-            _set_int(prog, "output_srgb", int(bool(_override(overrides, "srgb"))))
-        for d in frame.drawables:
-            mv = frame.object_view @ d.world
-            _set(prog, "model_view", mv.T)
-            try:
-                nm = transforms.normal_matrix(mv)
-            except ValueError:
-                nm = np.linalg.pinv(mv[:3, :3]).T
-            _set(prog, "normal_matrix", nm.T)
+            has_spot = bool((spot[:n, 3] >= -1.0).any())
+            lights = (n, _bytes(pos), _bytes(col), _bytes(att), _bytes(spot), _bytes(spot_exponent))
+        ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
+        last_material = None
+        last_program = None
+        for i, d in enumerate(drawables):
             gpu = self.meshes.get(d.mesh)
+            m = d.material
             if kind == "color":
-                m = d.material
-                _set(prog, "material_ambient", m.ambient)
-                _set(prog, "material_diffuse", m.diffuse)
-                _set(prog, "material_specular", m.specular)
-                _set(prog, "material_emission", m.emission)
-                _set(prog, "material_shininess", m.shininess)
-                _set(prog, "material_roughness", m.roughness)
-                _set_int(prog, "shading_mode", SHADING_CODES[shading_override or m.shading])
-                _set_int(prog, "illumination", ILLUMINATION_CODES[illumination_override or m.illumination])
-                _set_int(prog, "use_vertex_color", int(gpu.has_colors))
-                _set(prog, "uv_scale", m.uv_scale)
-                if m.texture is not None and gpu.has_texcoords:
+                textured = m.texture is not None and gpu.has_texcoords
+                features = (shading_override or m.shading, illumination_override or m.illumination, textured,
+                            gpu.has_colors, has_spot, srgb)
+                prog = self._program("color", features)
+            else:
+                prog = self._program("depth")
+            u = ready.get(prog.glo)
+            if u is None:
+                u = ready[prog.glo] = self._uniforms(prog)
+                u.write("projection", projection)
+                if lights is not None:
+                    u.set("num_lights", lights[0])
+                    for name, data in zip(("light_position", "light_color", "light_attenuation", "light_spot",
+                                           "light_spot_exponent"), lights[1:]):
+                        u.write(name, data)
+            u.write("model_view", model_views[i])
+            u.write("normal_matrix", normal_matrices[i])
+            if kind == "color" and (m is not last_material or prog is not last_program):
+                for name, data in self._material_bytes(m):
+                    u.write(name, data)
+                if textured:
                     tex = self.textures.get(m.texture)
                     tex.use(0)
-                    _set_int(prog, "material_texture", 0)
-                    _set_int(prog, "has_texture", 1)
-                    _set_int(prog, "texture_mirrored", int(tex.mirrored))
-                else:
-                    _set_int(prog, "has_texture", 0)
+                    u.set("material_texture", 0)
+                    u.set("texture_mirrored", int(tex.mirrored))
+                last_material, last_program = m, prog
             gpu.draw(prog)
+
+    def _uniforms(self, prog: moderngl.Program) -> "_Uniforms":
+        u = self._uniform_cache.get(prog.glo)
+        if u is None or u.program is not prog:
+            u = self._uniform_cache[prog.glo] = _Uniforms(prog)
+        return u
+
+    def _material_bytes(self, m) -> list:
+        key = m.key()
+        cached = self._material_cache.get(id(m))
+        if cached is None or cached[0] != key or cached[1] is not m:
+            data = [("material_ambient", _bytes(m.ambient)), ("material_diffuse", _bytes(m.diffuse)),
+                    ("material_specular", _bytes(m.specular)), ("material_emission", _bytes(m.emission)),
+                    ("material_shininess", _bytes(m.shininess)), ("material_roughness", _bytes(m.roughness)),
+                    ("uv_scale", _bytes(m.uv_scale))]
+            if len(self._material_cache) > 4096:
+                self._material_cache.clear()
+            cached = self._material_cache[id(m)] = (key, m, data)
+        return cached[2]
 
     def release(self) -> None:
         self.meshes.release()
         self.textures.release()
         self.shaders.release()
+        self._uniform_cache.clear()
+        self._material_cache.clear()
 
 
-def _set(prog: moderngl.Program, name: str, value) -> None:
-    member = prog.get(name, None)
-    if member is not None:
-        member.write(np.ascontiguousarray(value, dtype=_F4).tobytes())
+class _Uniforms:
+    """A program's uniforms, looked up once; writes to uniforms the program does not
+    have (optimized out, or not in this variant) are skipped."""
+
+    def __init__(self, program: moderngl.Program):
+        self.program = program
+        self._members: dict = {}
+
+    def _get(self, name: str):
+        try:
+            return self._members[name]
+        except KeyError:
+            member = self._members[name] = self.program.get(name, None)
+            return member
+
+    def write(self, name: str, data: bytes) -> None:
+        member = self._get(name)
+        if member is not None:
+            member.write(data)
+
+    def set(self, name: str, value: int) -> None:
+        member = self._get(name)
+        if member is not None:
+            member.value = value
 
 
-def _set_int(prog: moderngl.Program, name: str, value: int) -> None:
-    member = prog.get(name, None)
-    if member is not None:
-        member.value = int(value)
+def _bytes(value) -> bytes:
+    return np.ascontiguousarray(value, dtype=_F4).tobytes()
+
+
+def _matrices(object_view: np.ndarray, drawables) -> tuple[list[bytes], list[bytes]]:
+    """Model-view and normal matrices of every drawable, column-major float32 bytes,
+    computed in one batch."""
+    worlds = np.array([d.world for d in drawables])
+    mv = object_view @ worlds  # (N, 4, 4)
+    upper = mv[:, :3, :3]
+    try:
+        normal = np.linalg.inv(upper).transpose(0, 2, 1)
+    except np.linalg.LinAlgError:  # a singular one among them: take each alone
+        normal = np.array([_normal_matrix(a) for a in upper])
+    mv_t = np.ascontiguousarray(mv.transpose(0, 2, 1), dtype=_F4)  # column-major per matrix
+    nm_t = np.ascontiguousarray(normal.transpose(0, 2, 1), dtype=_F4)
+    return [m.tobytes() for m in mv_t], [m.tobytes() for m in nm_t]
+
+
+def _normal_matrix(upper: np.ndarray) -> np.ndarray:
+    try:
+        return transforms.normal_matrix(upper)
+    except ValueError:
+        return np.linalg.pinv(upper).T

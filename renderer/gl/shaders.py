@@ -129,6 +129,12 @@ class ShaderLibrary:
             self._programs[key] = prog
         return prog
 
+    def __contains__(self, key) -> bool:
+        return key in self._programs
+
+    def __len__(self) -> int:
+        return len(self._programs)
+
     def release(self) -> None:
         for prog in self._programs.values():
             prog.release()

@@ -34,7 +34,7 @@ float phong_power(float x, float shininess) {
 }
 
 void light_sums(vec3 position, vec3 normal, vec3 diffuse, vec3 specular, float shininess, float roughness,
-                int model, out vec3 diffuse_sum, out vec3 specular_sum) {
+                out vec3 diffuse_sum, out vec3 specular_sum) {
     vec3 N = normalize(normal);
     vec3 V = normalize(-position);
     diffuse_sum = vec3(0.0);
@@ -52,32 +52,34 @@ void light_sums(vec3 position, vec3 normal, vec3 diffuse, vec3 specular, float s
             L = to_light / d;
             vec3 k = light_attenuation[i];
             attenuation = 1.0 / (k.x + k.y * d + k.z * d * d);
+#if HAS_SPOT
             vec4 spot = light_spot[i];
             if (spot.w >= -1.0) {
                 float c = dot(-L, spot.xyz);
                 if (c < spot.w) continue;
                 attenuation *= phong_power(max(c, 0.0), light_spot_exponent[i]);
             }
+#endif
         }
         float n_dot_l = max(dot(N, L), 0.0);
         vec3 radiance = attenuation * light_color[i];
         diffuse_sum += radiance * diffuse * n_dot_l;
         vec3 spec;
-        if (model == ILLUMINATION_PHONG) {
-            vec3 R = reflect(-L, N);
-            spec = specular * phong_power(max(dot(R, V), 0.0), shininess);
-        } else if (model == ILLUMINATION_BLINN_PHONG) {
-            vec3 H = normalize(L + V);
-            spec = specular * phong_power(max(dot(N, H), 0.0), shininess);
-        } else {
-            if (n_dot_l <= 0.0) continue;
-            vec3 H = normalize(L + V);
-            float n_dot_v = max(dot(N, V), 1e-4);
-            float n_dot_h = max(dot(N, H), 0.0);
-            float v_dot_h = max(dot(V, H), 0.0);
-            vec3 F = specular + (vec3(1.0) - specular) * pow(1.0 - v_dot_h, 5.0);
-            spec = PI * F * ggx_distribution(n_dot_h, alpha) * smith_visibility(n_dot_l, n_dot_v, alpha) * n_dot_l;
-        }
+#if ILLUMINATION == ILLUMINATION_PHONG
+        vec3 R = reflect(-L, N);
+        spec = specular * phong_power(max(dot(R, V), 0.0), shininess);
+#elif ILLUMINATION == ILLUMINATION_BLINN_PHONG
+        vec3 H = normalize(L + V);
+        spec = specular * phong_power(max(dot(N, H), 0.0), shininess);
+#else
+        if (n_dot_l <= 0.0) continue;
+        vec3 H = normalize(L + V);
+        float n_dot_v = max(dot(N, V), 1e-4);
+        float n_dot_h = max(dot(N, H), 0.0);
+        float v_dot_h = max(dot(V, H), 0.0);
+        vec3 F = specular + (vec3(1.0) - specular) * pow(1.0 - v_dot_h, 5.0);
+        spec = PI * F * ggx_distribution(n_dot_h, alpha) * smith_visibility(n_dot_l, n_dot_v, alpha) * n_dot_l;
+#endif
         specular_sum += radiance * spec;
     }
 }
