@@ -111,7 +111,8 @@ def test_dropped_meshes_release_their_gl_objects(make_renderer):
     with r.ctx:
         after = count_live_gl_objects(r.ctx)
     # only the programs compiled on the first frame remain (a variant and its spot twin)
-    assert after == {**before, "Program": before["Program"] + len(r._drawer.shaders)}
+    assert after == {**before, "Program": before["Program"] + len(r._drawer.shaders),
+                     "Buffer": before["Buffer"] + 1}  # and the lights' uniform buffer
 
 
 def test_several_renderers_alive_at_once_each_render_correctly(gl_available):

@@ -22,6 +22,7 @@ _F4 = np.float32
 SHADING_CODES = {name: i for i, name in enumerate(SHADINGS)}  # as shaders/include/material.glsl
 ILLUMINATION_CODES = {name: i for i, name in enumerate(ILLUMINATIONS)}
 NO_SPOT = -2.0  # cos(cutoff) below -1: no cone
+LIGHTS_BINDING = 0  # the uniform-buffer binding point of the Lights block
 
 
 def _override(overrides, name):
@@ -97,6 +98,7 @@ class SceneDrawer:
         self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: GpuTexture(ctx, tex, limits))
         self._uniform_cache: dict[int, _Uniforms] = {}
         self._material_cache: dict[int, tuple] = {}
+        self._light_buffer: moderngl.Buffer | None = None
 
     def setup(self, scene: Scene, camera: Camera | None, aspect: float,
               object_transform: np.ndarray | None = None) -> FrameSetup:
@@ -106,15 +108,14 @@ class SceneDrawer:
         view, projection = resolve_camera(scene, camera, aspect, drawables, cameras)
         return FrameSetup(view, projection, drawables, lights, scene.background, object_transform)
 
-    def _light_arrays(self, frame: FrameSetup):
-        n = len(frame.lights)
-        pos = np.zeros((MAX_LIGHTS, 4), _F4)
-        col = np.zeros((MAX_LIGHTS, 3), _F4)
-        att = np.zeros((MAX_LIGHTS, 3), _F4)
-        att[:, 0] = 1.0
-        spot = np.zeros((MAX_LIGHTS, 4), _F4)
+    def _light_block(self, frame: FrameSetup) -> tuple[int, bool, bytes]:
+        """The Lights uniform block (shaders/include/lights.glsl, std140): four
+        arrays of MAX_LIGHTS vec4s, in eye space. Returns (count, any spot, bytes)."""
+        block = np.zeros((4, MAX_LIGHTS, 4), _F4)
+        position, color, attenuation, spot = block
+        attenuation[:, 0] = 1.0
         spot[:, 3] = NO_SPOT
-        spot_exponent = np.zeros(MAX_LIGHTS, _F4)
+        any_spot = False
         for i, placed in enumerate(frame.lights):
             light = placed.light
             to_eye = frame.view @ placed.world
@@ -123,20 +124,22 @@ class SceneDrawer:
                 h = np.append(h[:3] / h[3], 1.0)
             else:
                 h[3] = 0.0
-            pos[i] = h
-            col[i] = light.color
-            att[i] = light.attenuation
+            position[i] = h
+            color[i, :3] = light.color
+            attenuation[i, :3] = light.attenuation
             if isinstance(light, SpotLight) and light.cutoff != 180.0:
                 # OpenGL transforms the spot direction by the model-view's upper 3x3.
                 d = to_eye[:3, :3] @ np.asarray(light.direction)
                 spot[i, :3] = d / np.linalg.norm(d)
                 spot[i, 3] = np.cos(np.radians(light.cutoff))
-                spot_exponent[i] = light.exponent
-        return n, pos, col, att, spot, spot_exponent
+                color[i, 3] = light.exponent
+                any_spot = True
+        return len(frame.lights), any_spot, block.tobytes()
 
     def _program(self, kind: str, features: tuple = ()) -> moderngl.Program:
         """The program for a variant. ``features`` is (shading, illumination,
-        textured, vertex_colors, spot, srgb) for colour programs."""
+        texture (0 none, 1 sampled, 2 mirrored), vertex_colors, spot, srgb) for colour
+        programs."""
         if kind == "depth":
             return self.shaders.program("depth.vert", "depth.frag")
         shading, illumination, textured, colors, spot, srgb = features
@@ -176,11 +179,13 @@ class SceneDrawer:
             return
         model_views, normal_matrices = _matrices(frame.object_view, drawables)
         projection = _bytes(frame.projection.T)
-        lights = None
+        num_lights = 0
         if kind == "color":
-            n, pos, col, att, spot, spot_exponent = self._light_arrays(frame)
-            has_spot = bool((spot[:n, 3] >= -1.0).any())
-            lights = (n, _bytes(pos), _bytes(col), _bytes(att), _bytes(spot), _bytes(spot_exponent))
+            num_lights, has_spot, block = self._light_block(frame)
+            if self._light_buffer is None:
+                self._light_buffer = ctx.buffer(reserve=len(block))
+            self._light_buffer.write(block)
+            self._light_buffer.bind_to_uniform_block(LIGHTS_BINDING)
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None
         last_program = None
@@ -188,7 +193,10 @@ class SceneDrawer:
             gpu = self.meshes.get(d.mesh)
             m = d.material
             if kind == "color":
-                textured = m.texture is not None and gpu.has_texcoords
+                # 0: none, 1: the sampler's wrap mode, 2: mirrored repeat (in the shader)
+                textured = 0
+                if m.texture is not None and gpu.has_texcoords:
+                    textured = 2 if m.texture.wrap == "mirrored-repeat" else 1
                 features = (shading_override or m.shading, illumination_override or m.illumination, textured,
                             gpu.has_colors, has_spot, srgb)
                 prog = self._program("color", features)
@@ -198,11 +206,9 @@ class SceneDrawer:
             if u is None:
                 u = ready[prog.glo] = self._uniforms(prog)
                 u.write("projection", projection)
-                if lights is not None:
-                    u.set("num_lights", lights[0])
-                    for name, data in zip(("light_position", "light_color", "light_attenuation", "light_spot",
-                                           "light_spot_exponent"), lights[1:]):
-                        u.write(name, data)
+                if kind == "color":
+                    u.set("num_lights", num_lights)
+                    u.bind_block("Lights", LIGHTS_BINDING)
             u.write("model_view", model_views[i])
             u.write("normal_matrix", normal_matrices[i])
             if kind == "color" and (m is not last_material or prog is not last_program):
@@ -212,7 +218,6 @@ class SceneDrawer:
                     tex = self.textures.get(m.texture)
                     tex.use(0)
                     u.set("material_texture", 0)
-                    u.set("texture_mirrored", int(tex.mirrored))
                 last_material, last_program = m, prog
             gpu.draw(prog)
 
@@ -241,6 +246,9 @@ class SceneDrawer:
         self.shaders.release()
         self._uniform_cache.clear()
         self._material_cache.clear()
+        if self._light_buffer is not None:
+            self._light_buffer.release()
+            self._light_buffer = None
 
 
 class _Uniforms:
@@ -267,6 +275,11 @@ class _Uniforms:
         member = self._get(name)
         if member is not None:
             member.value = value
+
+    def bind_block(self, name: str, binding: int) -> None:
+        member = self._get(name)
+        if member is not None and member.binding != binding:
+            member.binding = binding
 
 
 def _bytes(value) -> bytes:

@@ -50,19 +50,19 @@ void light_sums(vec3 position, vec3 normal, vec3 diffuse, vec3 specular, float s
             vec3 to_light = lp.xyz - position;
             float d = length(to_light);
             L = to_light / d;
-            vec3 k = light_attenuation[i];
+            vec3 k = light_attenuation[i].xyz;
             attenuation = 1.0 / (k.x + k.y * d + k.z * d * d);
 #if HAS_SPOT
             vec4 spot = light_spot[i];
             if (spot.w >= -1.0) {
                 float c = dot(-L, spot.xyz);
                 if (c < spot.w) continue;
-                attenuation *= phong_power(max(c, 0.0), light_spot_exponent[i]);
+                attenuation *= phong_power(max(c, 0.0), light_color[i].w);
             }
 #endif
         }
         float n_dot_l = max(dot(N, L), 0.0);
-        vec3 radiance = attenuation * light_color[i];
+        vec3 radiance = attenuation * light_color[i].rgb;
         diffuse_sum += radiance * diffuse * n_dot_l;
         vec3 spec;
 #if ILLUMINATION == ILLUMINATION_PHONG

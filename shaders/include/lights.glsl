@@ -11,11 +11,11 @@
 #define HAS_SPOT 0
 #endif
 
+// One uniform buffer (std140), written once per frame and shared by every program.
 uniform int num_lights;
-uniform vec4 light_position[MAX_LIGHTS];
-uniform vec3 light_color[MAX_LIGHTS];
-uniform vec3 light_attenuation[MAX_LIGHTS];
-#if HAS_SPOT
-uniform vec4 light_spot[MAX_LIGHTS];
-uniform float light_spot_exponent[MAX_LIGHTS];
-#endif
+layout(std140) uniform Lights {
+    vec4 light_position[MAX_LIGHTS];
+    vec4 light_color[MAX_LIGHTS];        // rgb; w: the spot exponent
+    vec4 light_attenuation[MAX_LIGHTS];  // kc, kl, kq
+    vec4 light_spot[MAX_LIGHTS];         // direction from the light, cos(cutoff)
+};

@@ -34,5 +34,4 @@ uniform float material_roughness;
 // ambient + emission + diffuse; specular is added on top).
 uniform sampler2D material_texture;
 uniform vec2 uv_scale;
-uniform bool texture_mirrored;   // GL_MIRRORED_REPEAT, done here on a clamped texture
 #endif

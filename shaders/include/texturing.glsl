@@ -1,12 +1,16 @@
-// Sampling the material's texture at interpolated texture coordinates. The level of
-// detail comes from the derivatives of the unwrapped coordinates, so mirroring
-// (which folds them) does not disturb mipmap selection at the folds.
+// Sampling the material's texture at interpolated texture coordinates.
+// HAS_TEXTURE 1: the sampler's own wrap mode (repeat or clamp to edge);
+// HAS_TEXTURE 2: mirrored repeat, folded here on a clamp-to-edge texture, with the
+// level of detail taken from the derivatives of the unfolded coordinates so that
+// mipmap selection is undisturbed at the folds.
 #if HAS_TEXTURE
 vec3 material_texel(vec2 texcoord) {
     vec2 st = texcoord * uv_scale;
-    vec2 dx = dFdx(st);
-    vec2 dy = dFdy(st);
-    vec2 coord = texture_mirrored ? vec2(1.0) - abs(mod(st, vec2(2.0)) - vec2(1.0)) : st;
-    return textureGrad(material_texture, coord, dx, dy).rgb;
+#if HAS_TEXTURE == 2
+    vec2 coord = vec2(1.0) - abs(mod(st, vec2(2.0)) - vec2(1.0));
+    return textureGrad(material_texture, coord, dFdx(st), dFdy(st)).rgb;
+#else
+    return texture(material_texture, st).rgb;
+#endif
 }
 #endif
