@@ -27,6 +27,13 @@ class MatrixStack:
         """The current matrix (a copy; change it through the methods)."""
         return self._stack[-1].copy()
 
+    def peek(self) -> np.ndarray:
+        """The current matrix itself, read-only (no copy: for traversals that only
+        read it)."""
+        top = self._stack[-1]
+        top.setflags(write=False)
+        return top
+
     @property
     def depth(self) -> int:
         """How many entries the stack holds (1 when nothing is pushed)."""
@@ -37,7 +44,7 @@ class MatrixStack:
 
     def push(self) -> "MatrixStack":
         """Duplicate the top entry."""
-        self._stack.append(self._stack[-1].copy())
+        self._stack.append(np.array(self._stack[-1]))
         return self
 
     def pop(self) -> np.ndarray:
@@ -57,6 +64,11 @@ class MatrixStack:
     def mult(self, m) -> "MatrixStack":
         """``top = top @ m`` (``glMultMatrix``)."""
         self._stack[-1] = self._stack[-1] @ _as_matrix(m)
+        return self
+
+    def push_mult(self, m: np.ndarray) -> "MatrixStack":
+        """``push()`` then ``mult(m)`` in one step, for a trusted 4x4 float array."""
+        self._stack.append(self._stack[-1] @ m)
         return self
 
     def translate(self, x: float, y: float, z: float) -> "MatrixStack":

@@ -99,9 +99,8 @@ class Scene:
         stack = MatrixStack()
 
         def visit(node: Node):
-            stack.push()
-            stack.mult(node.matrix)
-            yield node, stack.top
+            stack.push_mult(node.matrix)
+            yield node, stack.peek()  # each entry is a fresh array, never changed after
             for child in node.children:
                 yield from visit(child)
             stack.pop()

@@ -99,6 +99,7 @@ class SceneDrawer:
         self._uniform_cache: dict[int, _Uniforms] = {}
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
+        self._variants: dict[tuple, moderngl.Program] = {}
 
     def setup(self, scene: Scene, camera: Camera | None, aspect: float,
               object_transform: np.ndarray | None = None) -> FrameSetup:
@@ -142,6 +143,9 @@ class SceneDrawer:
         programs."""
         if kind == "depth":
             return self.shaders.program("depth.vert", "depth.frag")
+        prog = self._variants.get(features)
+        if prog is not None:
+            return prog
         shading, illumination, textured, colors, spot, srgb = features
         defines = {
             "MAX_LIGHTS": MAX_LIGHTS, "SHADING": SHADING_CODES[shading], "ILLUMINATION": ILLUMINATION_CODES[illumination],
@@ -152,7 +156,8 @@ class SceneDrawer:
             # Compile the variant with and without spot-light code together, so that
             # adding or removing a spot light later never compiles a program.
             self.shaders.program("mesh.vert", "mesh.frag", {**defines, "HAS_SPOT": 1 - int(spot)})
-        return self.shaders.program("mesh.vert", "mesh.frag", defines)
+        prog = self._variants[features] = self.shaders.program("mesh.vert", "mesh.frag", defines)
+        return prog
 
     def draw(self, frame: FrameSetup, kind: str = "color", overrides=None) -> None:
         """Draw every drawable of ``frame`` into the bound framebuffer (already
@@ -231,10 +236,10 @@ class SceneDrawer:
         key = m.key()
         cached = self._material_cache.get(id(m))
         if cached is None or cached[0] != key or cached[1] is not m:
-            data = [("material_ambient", _bytes(m.ambient)), ("material_diffuse", _bytes(m.diffuse)),
-                    ("material_specular", _bytes(m.specular)), ("material_emission", _bytes(m.emission)),
-                    ("material_shininess", _bytes(m.shininess)), ("material_roughness", _bytes(m.roughness)),
-                    ("uv_scale", _bytes(m.uv_scale))]
+            # shaders/include/material.glsl: four vec4s, one uniform write per material
+            packed = np.array([[*m.ambient, m.shininess], [*m.diffuse, m.roughness], [*m.specular, m.uv_scale[0]],
+                               [*m.emission, m.uv_scale[1]]])
+            data = [("material_data", _bytes(packed))]
             if len(self._material_cache) > 4096:
                 self._material_cache.clear()
             cached = self._material_cache[id(m)] = (key, m, data)
@@ -246,6 +251,7 @@ class SceneDrawer:
         self.shaders.release()
         self._uniform_cache.clear()
         self._material_cache.clear()
+        self._variants.clear()
         if self._light_buffer is not None:
             self._light_buffer.release()
             self._light_buffer = None

@@ -22,16 +22,18 @@
 #define HAS_VERTEX_COLOR 0
 #endif
 
-uniform vec3 material_ambient;
-uniform vec3 material_diffuse;   // replaced by the per-vertex colour when HAS_VERTEX_COLOR
-uniform vec3 material_specular;
-uniform vec3 material_emission;
-uniform float material_shininess;
-uniform float material_roughness;
+// Packed in four vec4s, so that a material is one uniform write.
+uniform vec4 material_data[4];
+#define material_ambient (material_data[0].rgb)
+#define material_shininess (material_data[0].a)
+#define material_diffuse (material_data[1].rgb)   // replaced by per-vertex colours when HAS_VERTEX_COLOR
+#define material_roughness (material_data[1].a)
+#define material_specular (material_data[2].rgb)
+#define material_emission (material_data[3].rgb)
+#define uv_scale vec2(material_data[2].a, material_data[3].a)
 
 #if HAS_TEXTURE
 // The material's texture (GL_MODULATE with a separate specular colour: it multiplies
 // ambient + emission + diffuse; specular is added on top).
 uniform sampler2D material_texture;
-uniform vec2 uv_scale;
 #endif
