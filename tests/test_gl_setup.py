@@ -129,3 +129,20 @@ def test_the_shipped_shader_variants_compile(make_renderer, features_on):
                 assert "model_view" in prog and "num_lights" in prog
                 assert ("material_texture" in prog) == on
         assert "model_view" in r._drawer._program("depth")
+
+
+def test_link_error_names_both_files(gl_available, tmp_path):
+    from renderer.gl.context import create_context
+
+    (tmp_path / "a.vert").write_text("#version 330 core\nout vec3 v_x;\nvoid main() { v_x = vec3(1.0); gl_Position = vec4(0.0); }\n")
+    (tmp_path / "b.frag").write_text("#version 330 core\nin vec4 v_x;\nout vec4 c;\nvoid main() { c = v_x; }\n")
+    gl = create_context()
+    try:
+        with gl.ctx:
+            with pytest.raises(ShaderError) as info:
+                build_program(gl.ctx, "a.vert", "b.frag", root=tmp_path)
+        msg = str(info.value)
+        assert "link" in msg and "shaders/a.vert" in msg and "shaders/b.frag" in msg and "v_x" in msg
+    finally:
+        gl.poolable = False
+        gl.release()

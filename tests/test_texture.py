@@ -301,3 +301,13 @@ def test_imported_meshes_keep_their_texture_coordinates_and_base_colour_image(gl
     assert tuple(out[60, 3, :3]) == (255, 0, 0)
     assert tuple(out[60, 20, :3]) == (0, 0, 255)
     assert tuple(out[3, 3, :3]) == (0, 0, 255)
+
+
+def test_decompression_bombs_are_refused(tmp_path, monkeypatch):
+    import PIL.Image
+
+    path = tmp_path / "bomb.png"
+    Image.fromarray(np.zeros((64, 64, 3), np.uint8)).save(path)
+    monkeypatch.setattr(PIL.Image, "MAX_IMAGE_PIXELS", 1000)  # Pillow refuses beyond twice its limit
+    with pytest.raises(TextureError, match="too large to decode safely"):
+        Texture(path)
