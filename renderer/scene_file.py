@@ -411,11 +411,14 @@ class _Parser:
             raise self.expect_error(cmd, len(args))
 
     # state ----------------------------------------------------------------------------
-    def material(self) -> Material:
-        key = tuple(self.mat.values())
+    def material(self, **changes) -> Material:
+        """The Material of the current state (with ``changes`` on top), shared by
+        every object created under the same state."""
+        state = {**self.mat, **changes} if changes else self.mat
+        key = tuple(state.values())
         m = self._material_cache.get(key)
         if m is None:
-            m = self._material_cache[key] = Material(**self.mat)
+            m = self._material_cache[key] = Material(**state)
         return m
 
     def set_mat(self, field, value):
@@ -428,9 +431,9 @@ class _Parser:
         if not np.all(np.isfinite(self.stack.top)):
             raise self.error(f"{cmd}: the transform overflowed (numbers too large to represent)")
 
-    def add_mesh(self, mesh: Mesh, matrix: np.ndarray):
+    def add_mesh(self, mesh: Mesh, matrix: np.ndarray, material: Material | None = None):
         self.flush()
-        self.nodes.append(Node(mesh=mesh, material=self.material(), matrix=matrix))
+        self.nodes.append(Node(mesh=mesh, material=material or self.material(), matrix=matrix))
         self.ngeometry += 1
 
     def cached_mesh(self, key, build) -> Mesh:
@@ -463,34 +466,21 @@ class _Parser:
         if batch is None:
             return
         try:
-            pos, nrm = [], []
-            if batch.tri:
-                p = self.verts.array()[np.array(batch.tri, dtype=np.int64).reshape(-1, 3)]  # (T, 3, 3)
-                n = _unit(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), (0.0, 0.0, 1.0))
-                pos.append(p.reshape(-1, 3))
-                nrm.append(np.repeat(n, 3, axis=0))
-            if batch.trinormal:
-                q = self.vnorms.array()[np.array(batch.trinormal, dtype=np.int64).reshape(-1, 3)]  # (T, 3, 6)
+            # (triangle indices, pile, columns of given normals, columns of texcoords)
+            parts = [(batch.tri, self.verts, None, None), (batch.trinormal, self.vnorms, slice(3, 6), None),
+                     (batch.tritex, self.vtex, None, slice(3, 5)),
+                     (batch.trinormaltex, self.vntex, slice(3, 6), slice(6, 8))]
+            pos, nrm, uvs = [], [], []
+            for indices, pile, normal_columns, uv_columns in parts:
+                if not indices:
+                    continue
+                q = pile.array()[np.array(indices, dtype=np.int64).reshape(-1, 3)]  # (T, 3, pile width)
                 p = q[..., :3]
-                face = _unit(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), (0.0, 0.0, 1.0))
-                given = q[..., 3:].reshape(-1, 3)
+                face = np.repeat(_unit(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), (0.0, 0.0, 1.0)), 3, axis=0)
                 pos.append(p.reshape(-1, 3))
-                nrm.append(_unit(given, np.repeat(face, 3, axis=0)))
-            uvs = []
-            if batch.tritex:
-                q = self.vtex.array()[np.array(batch.tritex, dtype=np.int64).reshape(-1, 3)]  # (T, 3, 5)
-                p = q[..., :3]
-                n = _unit(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), (0.0, 0.0, 1.0))
-                pos.append(p.reshape(-1, 3))
-                nrm.append(np.repeat(n, 3, axis=0))
-                uvs.append(q[..., 3:].reshape(-1, 2))
-            if batch.trinormaltex:
-                q = self.vntex.array()[np.array(batch.trinormaltex, dtype=np.int64).reshape(-1, 3)]  # (T, 3, 8)
-                p = q[..., :3]
-                face = _unit(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), (0.0, 0.0, 1.0))
-                pos.append(p.reshape(-1, 3))
-                nrm.append(_unit(q[..., 3:6].reshape(-1, 3), np.repeat(face, 3, axis=0)))
-                uvs.append(q[..., 6:].reshape(-1, 2))
+                nrm.append(face if normal_columns is None else _unit(q[..., normal_columns].reshape(-1, 3), face))
+                if uv_columns is not None:
+                    uvs.append(q[..., uv_columns].reshape(-1, 2))
             positions = np.concatenate(pos)
             normals = np.concatenate(nrm)
             texcoords = np.concatenate(uvs) if uvs else None
@@ -722,23 +712,11 @@ class _Parser:
         self.hw3 = True
 
     def _cmd_tri(self, cmd, args):
-        if len(args) != 3:
-            raise self.expect_error(cmd, len(args))
-        idx = self.indices(cmd, args)
-        n = len(self.verts)
-        if not all(0 <= i < n for i in idx):
-            self.index_error(cmd, idx, n, "vertex")
-        self.batch_for(False).tri.extend(idx)
+        self._triangle(cmd, args, self.verts, "vertex", "tri")
         self.hw3 = True
 
     def _cmd_trinormal(self, cmd, args):
-        if len(args) != 3:
-            raise self.expect_error(cmd, len(args))
-        idx = self.indices(cmd, args)
-        n = len(self.vnorms)
-        if not all(0 <= i < n for i in idx):
-            self.index_error(cmd, idx, n, "vertexnormal")
-        self.batch_for(False).trinormal.extend(idx)
+        self._triangle(cmd, args, self.vnorms, "vertexnormal", "trinormal")
         self.hw3 = True
 
     def _cmd_vertextex(self, cmd, args):
@@ -752,19 +730,21 @@ class _Parser:
         self.vntex.flat.extend(vals)
 
     def _cmd_tritex(self, cmd, args):
-        self._textured_triangle(cmd, args, self.vtex, "vertextex", "tritex")
+        self._triangle(cmd, args, self.vtex, "vertextex", "tritex")
 
     def _cmd_trinormaltex(self, cmd, args):
-        self._textured_triangle(cmd, args, self.vntex, "vertexnormaltex", "trinormaltex")
+        self._triangle(cmd, args, self.vntex, "vertexnormaltex", "trinormaltex")
 
-    def _textured_triangle(self, cmd, args, pile, pile_name, slot):
+    def _triangle(self, cmd, args, pile, pile_name, slot):
+        """A tri/trinormal/tritex/trinormaltex line: three indices into ``pile``,
+        added to the current batch (batches with texture coordinates are separate)."""
         if len(args) != 3:
             raise self.expect_error(cmd, len(args))
         idx = self.indices(cmd, args)
         n = len(pile)
         if not all(0 <= i < n for i in idx):
             self.index_error(cmd, idx, n, pile_name)
-        getattr(self.batch_for(True), slot).extend(idx)
+        getattr(self.batch_for(textured=slot in ("tritex", "trinormaltex")), slot).extend(idx)
 
     def _cmd_texscale(self, cmd, args):
         su, sv = self.numbers(cmd, args, 2)
@@ -835,12 +815,7 @@ class _Parser:
                     from .texture import Texture
 
                     texture = self._texture_cache[key] = Texture(image, srgb=True, name=resolved.name)
-                saved = self.mat["texture"]
-                self.mat["texture"] = texture
-                try:
-                    self.add_mesh(mesh, self.stack.top)
-                finally:
-                    self.mat["texture"] = saved
+                self.add_mesh(mesh, self.stack.top, self.material(texture=texture))
                 return
         except SceneError as exc:
             raise self.error(f"mesh: {exc.message}: {resolved}") from None
