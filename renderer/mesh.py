@@ -54,6 +54,7 @@ class Mesh:
             raise MeshError(f"unknown primitive mode {mode!r}; expected one of {', '.join(PRIMITIVE_MODES)}")
         self.mode = mode
         self.name = name
+        self._bounds = self._corners = None
         self.positions = _array(positions, "positions", (3,), np.float32)
         n = len(self.positions)
         if n == 0:
@@ -104,9 +105,22 @@ class Mesh:
         return triangles_from(order, self.mode)
 
     def bounds(self) -> np.ndarray:
-        """Axis-aligned bounds as a (2, 3) array: minimum row, maximum row."""
-        used = self.positions if self.indices is None else self.positions[self.indices]
-        return np.vstack([used.min(axis=0), used.max(axis=0)]).astype(np.float64)
+        """Axis-aligned bounds as a (2, 3) array: minimum row, maximum row (computed
+        once: the arrays are read-only)."""
+        if self._bounds is None:
+            used = self.positions if self.indices is None else self.positions[self.indices]
+            self._bounds = np.vstack([used.min(axis=0), used.max(axis=0)]).astype(np.float64)
+            self._bounds.setflags(write=False)
+        return self._bounds
+
+    def corners(self) -> np.ndarray:
+        """The eight corners of :meth:`bounds` as homogeneous points, (8, 4)."""
+        if self._corners is None:
+            lo, hi = self.bounds()
+            self._corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                                      for z in (lo[2], hi[2])])
+            self._corners.setflags(write=False)
+        return self._corners
 
     def __repr__(self) -> str:
         label = f" {self.name!r}" if self.name else ""

@@ -128,9 +128,7 @@ class Scene:
         """World-space axis-aligned bounds of all geometry, (2, 3), or None if empty."""
         corners = []
         for d in self.collect()[0]:
-            lo, hi = d.mesh.bounds()
-            box = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-            corners.append((box @ d.world.T)[:, :3])
+            corners.append((d.mesh.corners() @ d.world.T)[:, :3])
         if not corners:
             return None
         allc = np.vstack(corners)

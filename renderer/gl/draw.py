@@ -72,9 +72,7 @@ def fit_depth_range(view: np.ndarray, drawables: list[Drawable], near=None, far=
     """Near and far planes that enclose the scene's bounding boxes in eye space."""
     zs = []
     for d in drawables:
-        lo, hi = d.mesh.bounds()
-        box = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-        zs.append(-(box @ (view @ d.world).T)[:, 2])
+        zs.append(-(d.mesh.corners() @ (view @ d.world).T)[:, 2])
     if not zs:
         return near or 0.1, far or 100.0
     depth = np.concatenate(zs)
