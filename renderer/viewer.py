@@ -302,7 +302,6 @@ class Viewer:
         except BaseException:
             self.window.destroy()
             raise
-        self._draw_overrides = _draw_takes_overrides(self.drawer)
         self._install_callbacks()
 
     # callbacks ----------------------------------------------------------------------
@@ -464,10 +463,7 @@ class Viewer:
         ctx = self.window.ctx
         ctx.viewport = viewport
         frame = self._frame(camera, viewport[2] / viewport[3])
-        if self._draw_overrides:
-            self.drawer.draw(frame, "color", self.overrides())
-        else:
-            self.drawer.draw(frame, "color")
+        self.drawer.draw(frame, "color", self.overrides())
 
     def render_frame(self) -> tuple[int, int, int, int]:
         """Draw the current view into the back buffer (not shown until
@@ -656,15 +652,6 @@ def _special_keys() -> dict:
                          glfw.KEY_UP: "up", glfw.KEY_DOWN: "down", glfw.KEY_HOME: "home",
                          **{getattr(glfw, f"KEY_F{i}"): f"f{i}" for i in range(1, 13)}})
     return _SPECIAL
-
-
-def _draw_takes_overrides(drawer) -> bool:
-    import inspect
-
-    try:
-        return "overrides" in inspect.signature(drawer.draw).parameters
-    except (TypeError, ValueError):
-        return False
 
 
 _GL_BACK_LEFT = 0x0402

@@ -180,7 +180,7 @@ class SceneDrawer:
         drawables = frame.drawables
         if not drawables:
             return
-        model_views, normal_matrices = _matrices(frame.object_view, drawables)
+        model_views, normal_matrices = _matrices(frame.object_view, drawables, normals=kind == "color")
         projection = _bytes(frame.projection.T)
         num_lights = 0
         if kind == "color":
@@ -213,7 +213,8 @@ class SceneDrawer:
                     u.set("num_lights", num_lights)
                     u.bind_block("Lights", LIGHTS_BINDING)
             u.write("model_view", model_views[i])
-            u.write("normal_matrix", normal_matrices[i])
+            if normal_matrices is not None:
+                u.write("normal_matrix", normal_matrices[i])
             if kind == "color" and (m is not last_material or prog is not last_program):
                 for name, data in self._material_bytes(m):
                     u.write(name, data)
@@ -290,17 +291,19 @@ def _bytes(value) -> bytes:
     return np.ascontiguousarray(value, dtype=_F4).tobytes()
 
 
-def _matrices(object_view: np.ndarray, drawables) -> tuple[list[bytes], list[bytes]]:
-    """Model-view and normal matrices of every drawable, column-major float32 bytes,
-    computed in one batch."""
+def _matrices(object_view: np.ndarray, drawables, normals: bool = True) -> tuple[list[bytes], list[bytes] | None]:
+    """Model-view and (when ``normals``) normal matrices of every drawable,
+    column-major float32 bytes, computed in one batch."""
     worlds = np.array([d.world for d in drawables])
     mv = object_view @ worlds  # (N, 4, 4)
+    mv_t = np.ascontiguousarray(mv.transpose(0, 2, 1), dtype=_F4)  # column-major per matrix
+    if not normals:
+        return [m.tobytes() for m in mv_t], None
     upper = mv[:, :3, :3]
     try:
         normal = np.linalg.inv(upper).transpose(0, 2, 1)
     except np.linalg.LinAlgError:  # a singular one among them: take each alone
         normal = np.array([_normal_matrix(a) for a in upper])
-    mv_t = np.ascontiguousarray(mv.transpose(0, 2, 1), dtype=_F4)  # column-major per matrix
     nm_t = np.ascontiguousarray(normal.transpose(0, 2, 1), dtype=_F4)
     return [m.tobytes() for m in mv_t], [m.tobytes() for m in nm_t]
 
