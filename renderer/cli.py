@@ -122,7 +122,7 @@ def _output_path(args, scene) -> Path:
 
 
 def cmd_render(args) -> int:
-    from .image_io import save_depth_png, save_png
+    from .image_io import depth_to_uint16, save_png, save_uint16_png
     from .offscreen import OffscreenRenderer
     from .scene_file import load_scene
 
@@ -141,19 +141,16 @@ def cmd_render(args) -> int:
         else:
             image = r.render(scene, shading=args.shading, illumination=args.illumination)
         depth = r.render_depth(scene) if args.depth else None
-    # Everything is rendered before anything is written: an error leaves no file.
-    if depth is not None:
-        from .image_io import depth_to_uint16
-
-        depth_to_uint16(depth, args.depth_scale)  # fail before writing either file
+    # Everything is rendered and converted before anything is written: an error leaves no file.
+    depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
     save_png(out, image[:, :, :3])
     if stereo:
         print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
               f"samples={args.samples})")
     else:
         print(f"wrote {out} ({width}x{height}, samples={args.samples})")
-    if depth is not None:
-        save_depth_png(args.depth, depth, args.depth_scale)
+    if depth_png is not None:
+        save_uint16_png(args.depth, depth_png)
         print(f"wrote {args.depth} (16-bit depth, {args.depth_scale:g} per unit)")
     return EXIT_OK
 

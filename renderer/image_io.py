@@ -86,6 +86,12 @@ def depth_to_uint16(depth, scale: float = 1000.0) -> np.ndarray:
 
 def save_depth_png(path, depth, scale: float = 1000.0) -> Path:
     """Write eye-space depth as a 16-bit greyscale PNG (see :func:`depth_to_uint16`)."""
-    q = depth_to_uint16(depth, scale)
-    img = Image.fromarray(q)
+    return save_uint16_png(path, depth_to_uint16(depth, scale))
+
+
+def save_uint16_png(path, values: np.ndarray) -> Path:
+    """Write an (H, W) uint16 array as a 16-bit greyscale PNG, atomically."""
+    if values.dtype != np.uint16 or values.ndim != 2:
+        raise RendererError(f"expected an (H, W) uint16 array, got {values.dtype} {values.shape}")
+    img = Image.fromarray(values)
     return _atomic_write(path, lambda f: img.save(f, format="PNG"))
