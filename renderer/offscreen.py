@@ -8,7 +8,7 @@ import numpy as np
 
 from .camera import Camera
 from .errors import RendererError
-from .gl.context import GLContext, collect_garbage, create_context, gl_info
+from .gl.context import GLContext, create_context, gl_info
 from .gl.draw import SceneDrawer
 from .gl.framebuffer import ColorTarget, DepthTarget, check_size
 from .scene import Scene
@@ -133,9 +133,8 @@ class OffscreenRenderer:
                 self._color.release()
                 if self._depth is not None:
                     self._depth.release()
-                collect_garbage(gl.ctx)
         finally:
-            gl.release()
+            gl.release()  # collects what is left, then pools or destroys the context
 
     def __enter__(self) -> "OffscreenRenderer":
         return self
