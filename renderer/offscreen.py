@@ -32,8 +32,7 @@ class OffscreenRenderer:
 
     def __init__(self, width: int, height: int, samples: int = 4, backend: str | None = None, srgb: bool = False):
         # Check what can be checked without a context first: no context for a bad size.
-        check_size(width, height, samples, {"max_renderbuffer_size": 1 << 30, "max_viewport_dims": (1 << 30, 1 << 30),
-                                            "max_samples": 1 << 30})
+        check_size(width, height, samples, None)
         self.srgb = bool(srgb)
         # One thread at a time: each call makes the context current in the calling
         # thread and releases it after, so a renderer may move between threads.
