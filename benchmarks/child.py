@@ -148,8 +148,8 @@ def run_frames(args: dict) -> dict:
 
 
 def run_turntable(args: dict) -> dict:
-    from renderer.image_io import save_png
-    from renderer.png_writer import PngWriter
+    from renderer.io.images import save_png
+    from renderer.io.png_writer import PngWriter
     from workloads import build
 
     spec = build(args["workload"])

@@ -365,7 +365,7 @@ def report(a, results, turntables, notes, machine, started, elapsed) -> str:
         L.append("")
         L.append(f"{a.turntable_frames} frames of {a.turntable_workload} with the camera orbiting, written to PNG files "
                  f"(compress level {a.png_level}) in a temporary folder: render only; render with "
-                 f"`renderer.png_writer.PngWriter(max_workers={a.png_workers})` (encoding overlapped with rendering); "
+                 f"`renderer.io.png_writer.PngWriter(max_workers={a.png_workers})` (encoding overlapped with rendering); "
                  f"render then `save_png` in the loop. Target: with PngWriter >= {TURNTABLE_TARGET} x render only.")
         L.append("")
         L.append("| size | render only fps | PngWriter fps | ratio | save_png in loop fps | one PNG encode+write ms | PNG KiB | target | pass/fail |")

@@ -154,7 +154,7 @@ def build(name: str) -> Spec:
 def from_scene_file(path) -> Spec:
     """A Spec equivalent to what ``renderer render PATH`` draws (for the floor and
     pyrender runs of W5)."""
-    from renderer.gl.draw import fit_depth_range  # preparation only, not timed
+    from renderer.scene.framing import fit_depth_range  # preparation only, not timed
 
     scene = renderer.load_scene(path)
     drawables, placed, _ = scene.collect()

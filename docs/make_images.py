@@ -12,7 +12,7 @@ from PIL import Image, ImageDraw
 
 from renderer import (Camera, DirectionalLight, Material, OffscreenRenderer, PointLight, Scene, Texture, checkerboard,
                       shapes, transforms as T)
-from renderer.material import ILLUMINATIONS, SHADINGS
+from renderer.scene.material import ILLUMINATIONS, SHADINGS
 
 OUT = Path(__file__).resolve().parent / "images"
 

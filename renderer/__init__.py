@@ -2,47 +2,61 @@
 
 The pure-math parts (``transforms``, ``MatrixStack``, meshes, shapes, materials,
 lights, cameras, the scene graph and the scene-file reader) need no OpenGL;
-:class:`OffscreenRenderer` is the one thing that creates a context.
+:class:`OffscreenRenderer` is the one thing that creates a context. The layers
+(``math``, ``io``, ``scene``, ``loaders``, ``controls``, ``gl``, ``render``,
+``viewer``, ``cli``) are described in ``docs/architecture.md``.
 """
 
 from __future__ import annotations
 
-from . import shapes, transforms
-from .camera import Camera
-from .errors import GLUnavailableError, RendererError, SceneError, ShaderError, SizeError
-from .light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
-from .material import Material
-from .matrix_stack import MatrixStack, MatrixStackError
-from .mesh import Mesh, MeshError
-from .scene import Node, Scene
-from .texture import Texture, TextureError, checkerboard
+from .errors import (ArgumentError, ArgumentTypeError, GLUnavailableError, MatrixStackError, MeshError,
+                     RendererError, SceneError, ShaderError, SizeError, TextureError)
+from .math import transforms
+from .math.matrix_stack import MatrixStack
+from .scene import shapes
+from .scene.camera import Camera
+from .scene.graph import Node, Scene
+from .scene.light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
+from .scene.material import Material
+from .scene.mesh import Mesh
+from .scene.texture import Texture, checkerboard
 
 __version__ = "0.1.0"
 
+# Loaded on first use, so that ``import renderer`` stays cheap and needs no OpenGL:
+# name -> (module, attribute; None for the module itself).
 _LAZY = {
-    "load_scene": ("renderer.scene_file", "load_scene"),
-    "parse_scene": ("renderer.scene_file", "parse_scene"),
-    "OffscreenRenderer": ("renderer.offscreen", "OffscreenRenderer"),
-    "save_png": ("renderer.image_io", "save_png"),
-    "save_depth_png": ("renderer.image_io", "save_depth_png"),
+    "load_scene": ("renderer.loaders.scene_file", "load_scene"),
+    "parse_scene": ("renderer.loaders.scene_file", "parse_scene"),
+    "OffscreenRenderer": ("renderer.render.offscreen", "OffscreenRenderer"),
+    "RenderOptions": ("renderer.render.options", "RenderOptions"),
+    "save_png": ("renderer.io.images", "save_png"),
+    "save_depth_png": ("renderer.io.images", "save_depth_png"),
+    "PngWriter": ("renderer.io.png_writer", "PngWriter"),
+    "stereo": ("renderer.render.stereo", None),
+    "png_writer": ("renderer.io.png_writer", None),
 }
 
 __all__ = [
-    "Camera", "DirectionalLight", "GLUnavailableError", "MAX_LIGHTS", "Material", "MatrixStack",
-    "MatrixStackError", "Mesh", "MeshError", "Node", "PointLight", "RendererError", "Scene",
-    "SceneError", "ShaderError", "SizeError", "SpotLight", "Texture", "TextureError", "checkerboard", "shapes",
-    "transforms", *_LAZY,
+    "ArgumentError", "ArgumentTypeError", "Camera", "DirectionalLight", "GLUnavailableError", "MAX_LIGHTS",
+    "Material", "MatrixStack", "MatrixStackError", "Mesh", "MeshError", "Node", "PointLight", "RendererError",
+    "Scene", "SceneError", "ShaderError", "SizeError", "SpotLight", "Texture", "TextureError", "checkerboard",
+    "shapes", "transforms", *_LAZY,
 ]
 
 
 def __getattr__(name: str):
-    # The scene-file reader and the GL renderer load on first use, so that
-    # ``import renderer`` stays cheap and needs no OpenGL.
     if name in _LAZY:
         import importlib
 
         module, attr = _LAZY[name]
-        value = getattr(importlib.import_module(module), attr)
+        value = importlib.import_module(module)
+        if attr is not None:
+            value = getattr(value, attr)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'renderer' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))

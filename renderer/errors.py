@@ -1,7 +1,9 @@
-"""Error types raised by the renderer.
+"""Every error type the renderer raises on purpose, in one place.
 
 Every error a user can cause derives from :class:`RendererError`, so callers (and the
-command line) can catch one type and print one clear line.
+command line) can catch one type and print one clear line. Errors about a bad
+argument also derive from the built-in type Python code expects for it
+(``ValueError``, ``TypeError``, ``IndexError``), so ``except ValueError`` keeps working.
 """
 
 from __future__ import annotations
@@ -11,16 +13,36 @@ class RendererError(Exception):
     """Base class of every error the renderer raises on purpose."""
 
 
+class ArgumentError(RendererError, ValueError):
+    """A value that is not allowed for the argument named in the message."""
+
+
+class ArgumentTypeError(RendererError, TypeError):
+    """A value of the wrong type for the argument named in the message."""
+
+
 class GLUnavailableError(RendererError):
     """No usable OpenGL implementation could be found or started."""
 
 
 class ShaderError(RendererError):
-    """A GLSL shader failed to compile or link."""
+    """A GLSL shader failed to compile or link (the message names the stage, file and line)."""
 
 
-class SizeError(RendererError, ValueError):
+class SizeError(ArgumentError):
     """A framebuffer or texture size that is impossible or beyond the GL's limits."""
+
+
+class MeshError(ArgumentError):
+    """Mesh data that cannot be drawn (wrong shapes, NaN, indices out of range)."""
+
+
+class TextureError(ArgumentError):
+    """An image that cannot be a texture (unreadable, wrong shape or type)."""
+
+
+class MatrixStackError(RendererError, IndexError):
+    """Popping the last entry of a :class:`~renderer.math.matrix_stack.MatrixStack`."""
 
 
 class SceneError(RendererError):

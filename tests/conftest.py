@@ -36,7 +36,7 @@ def gl_available():
 @pytest.fixture
 def make_renderer(gl_available):
     """Factory for OffscreenRenderers that are closed after the test."""
-    from renderer.offscreen import OffscreenRenderer
+    from renderer.render.offscreen import OffscreenRenderer
 
     made = []
 

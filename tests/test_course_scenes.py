@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from renderer.scene_file import load_scene
+from renderer.loaders.scene_file import load_scene
 
 
 def within(a, b, levels):
@@ -23,7 +23,7 @@ def within(a, b, levels):
 
 
 def render_file(path, samples=1):
-    from renderer.offscreen import OffscreenRenderer
+    from renderer.render.offscreen import OffscreenRenderer
 
     scene = load_scene(path)
     w, h = scene.size or (640, 480)

@@ -11,7 +11,7 @@ import pytest
 
 from renderer import Camera, Material, PointLight, Scene, shapes
 from renderer.errors import GLUnavailableError, ShaderError
-from renderer.gl.shaders import ShaderSource, build_program
+from renderer.gl.programs import ShaderSource, build_program
 
 from conftest import REPO
 
@@ -105,11 +105,11 @@ def test_compile_error_names_file_and_line(gl_available, tmp_path):
     try:
         with gl.ctx:
             with pytest.raises(ShaderError) as info:
-                build_program(gl.ctx, "ok.vert", "main.frag", root=tmp_path)
+                build_program(gl.ctx, {"vertex": "ok.vert", "fragment": "main.frag"}, root=tmp_path)
             assert "shaders/include/bad.glsl:3" in str(info.value)
             assert "undefined_name" in str(info.value)
             with pytest.raises(ShaderError) as info:
-                build_program(gl.ctx, "ok.vert", "typo.frag", root=tmp_path)
+                build_program(gl.ctx, {"vertex": "ok.vert", "fragment": "typo.frag"}, root=tmp_path)
             assert "shaders/typo.frag:4" in str(info.value)
     finally:
         gl.poolable = False  # moderngl leaves the failed programs behind: destroy, don't reuse
@@ -118,17 +118,18 @@ def test_compile_error_names_file_and_line(gl_available, tmp_path):
 
 @pytest.mark.parametrize("features_on", [False, True])
 def test_the_shipped_shader_variants_compile(make_renderer, features_on):
-    from renderer.material import ILLUMINATIONS, SHADINGS
+    from renderer.render.variants import DepthVariant, MeshVariant
+    from renderer.scene.material import ILLUMINATIONS, SHADINGS
 
     r = make_renderer(8, 8)
     with r.ctx:
         for shading in SHADINGS:
             for illumination in ILLUMINATIONS:
                 on = features_on
-                prog = r._drawer._program("color", (shading, illumination, on, on, on, on))
+                prog = r._frames.drawer.program(MeshVariant(shading, illumination, "sampled" if on else "none", on, on, on))
                 assert "model_view" in prog and "num_lights" in prog
                 assert ("material_texture" in prog) == on
-        assert "model_view" in r._drawer._program("depth")
+        assert "model_view" in r._frames.drawer.program(DepthVariant())
 
 
 def test_link_error_names_both_files(gl_available, tmp_path):
@@ -140,7 +141,7 @@ def test_link_error_names_both_files(gl_available, tmp_path):
     try:
         with gl.ctx:
             with pytest.raises(ShaderError) as info:
-                build_program(gl.ctx, "a.vert", "b.frag", root=tmp_path)
+                build_program(gl.ctx, {"vertex": "a.vert", "fragment": "b.frag"}, root=tmp_path)
         msg = str(info.value)
         assert "link" in msg and "shaders/a.vert" in msg and "shaders/b.frag" in msg and "v_x" in msg
     finally:

@@ -8,7 +8,7 @@ import pytest
 from PIL import Image
 
 from renderer.errors import RendererError
-from renderer.image_io import depth_to_uint16, save_depth_png, save_png
+from renderer.io.images import depth_to_uint16, save_depth_png, save_png
 
 
 def test_save_png_round_trips_and_leaves_no_temporary_file(tmp_path):

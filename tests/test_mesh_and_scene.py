@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from renderer import Camera, DirectionalLight, Material, Mesh, MeshError, Node, PointLight, Scene, shapes, transforms as T
-from renderer.mesh import triangles_from, vertex_normals
+from renderer.scene.mesh import triangles_from, vertex_normals
 
 
 def test_missing_normals_are_area_weighted_face_normals():

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from renderer.errors import RendererError
-from renderer.image_io import save_png
-from renderer.png_writer import PngWriter
+from renderer.io.images import save_png
+from renderer.io.png_writer import PngWriter
 
 
 def _images(n, h=24, w=32):
@@ -77,7 +77,7 @@ def test_bad_images_fail_at_write(tmp_path):
 
 def test_queue_is_bounded(tmp_path, monkeypatch):
     """With every worker stuck, write() blocks once max_pending images are queued."""
-    import renderer.png_writer as module
+    import renderer.io.png_writer as module
 
     gate = threading.Event()
     in_flight, peak = [0], [0]

@@ -37,7 +37,7 @@ def scene_and_camera(angle=0.0):
 
 
 def render_once(angle=0.0, size=(48, 40), samples=1):
-    from renderer.offscreen import OffscreenRenderer
+    from renderer.render.offscreen import OffscreenRenderer
 
     scene, camera = scene_and_camera(angle)
     with OffscreenRenderer(*size, samples=samples) as r:
@@ -46,7 +46,7 @@ def render_once(angle=0.0, size=(48, 40), samples=1):
 
 def test_create_render_close_cycles_keep_memory_bounded(gl_available, request):
     from renderer.gl.context import POOL_SIZE, pooled_context_count
-    from renderer.offscreen import OffscreenRenderer
+    from renderer.render.offscreen import OffscreenRenderer
 
     cycles = 1000 if request.config.getoption("--soak") else 150
     scene, camera = scene_and_camera()
@@ -91,7 +91,7 @@ def test_many_frames_in_one_renderer_keep_memory_and_gl_objects_bounded(make_ren
     assert growth < 2.0
     with r.ctx:
         assert count_live_gl_objects(r.ctx) == before  # nothing made per frame is left behind
-    assert len(r._drawer.meshes) == 2 and len(r._drawer.shaders) == 2  # one variant and its spot-light twin
+    assert len(r._frames.drawer.meshes) == 2 and len(r._frames.drawer.programs) == 2  # one variant and its spot-light twin
 
 
 def test_dropped_meshes_release_their_gl_objects(make_renderer):
@@ -106,17 +106,17 @@ def test_dropped_meshes_release_their_gl_objects(make_renderer):
         del scene
         gc.collect()
     r.render(Scene(), camera)
-    assert len(r._drawer.meshes) == 0
-    assert r._drawer.meshes.uploads == 50
+    assert len(r._frames.drawer.meshes) == 0
+    assert r._frames.drawer.meshes.uploads == 50
     with r.ctx:
         after = count_live_gl_objects(r.ctx)
     # only the programs compiled on the first frame remain (a variant and its spot twin)
-    assert after == {**before, "Program": before["Program"] + len(r._drawer.shaders),
+    assert after == {**before, "Program": before["Program"] + len(r._frames.drawer.programs),
                      "Buffer": before["Buffer"] + 1}  # and the lights' uniform buffer
 
 
 def test_several_renderers_alive_at_once_each_render_correctly(gl_available):
-    from renderer.offscreen import OffscreenRenderer
+    from renderer.render.offscreen import OffscreenRenderer
 
     expected = {a: render_once(a) for a in (0, 40, 80)}
     renderers = {a: OffscreenRenderer(48, 40, samples=1) for a in expected}
@@ -131,7 +131,7 @@ def test_several_renderers_alive_at_once_each_render_correctly(gl_available):
 
 
 def test_renderers_in_several_threads(gl_available):
-    from renderer.offscreen import OffscreenRenderer
+    from renderer.render.offscreen import OffscreenRenderer
 
     angles = (0, 30, 60, 90)
     expected = {a: render_once(a) for a in angles}
@@ -219,7 +219,7 @@ def test_ctrl_c_during_a_render_leaves_no_file(gl_available, tmp_path, shared_di
     ("v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "NaN|no triangles"),
 ])
 def test_bad_meshes_are_scene_errors(tmp_path, content, match):
-    from renderer.scene_file import parse_scene
+    from renderer.loaders.scene_file import parse_scene
 
     (tmp_path / "m.obj").write_text(content)
     with pytest.raises(SceneError, match=match) as info:

@@ -215,17 +215,17 @@ def test_a_mesh_is_uploaded_once_and_shared_by_nodes(make_renderer):
         scene.add(sphere, material=WHITE, matrix=T.translate(x, 0, 0))
     for _ in range(3):
         r.render(scene, ortho_camera())
-    assert r._drawer.meshes.uploads == 1
+    assert r._frames.drawer.meshes.uploads == 1
     # a mesh that is dropped has its GL objects released on the next frame
     scene.add(shapes.cube(0.1), material=WHITE)
     r.render(scene, ortho_camera())
-    assert len(r._drawer.meshes) == 2
+    assert len(r._frames.drawer.meshes) == 2
     scene.nodes.pop()
     import gc
 
     gc.collect()
     r.render(scene, ortho_camera())
-    assert len(r._drawer.meshes) == 1
+    assert len(r._frames.drawer.meshes) == 1
 
 
 def test_non_uniform_scale_lights_correctly(make_renderer):
@@ -257,14 +257,14 @@ def test_camera_from_intrinsics_matches_opencv_projection(make_renderer):
 
 @pytest.mark.parametrize("size", [(0, 10), (10, -1), (100000, 10)])
 def test_impossible_sizes_are_refused(gl_available, size):
-    from renderer.offscreen import OffscreenRenderer
+    from renderer.render.offscreen import OffscreenRenderer
 
     with pytest.raises(SizeError):
         OffscreenRenderer(*size)
 
 
 def test_too_many_samples_is_refused(gl_available):
-    from renderer.offscreen import OffscreenRenderer
+    from renderer.render.offscreen import OffscreenRenderer
 
     with pytest.raises(SizeError, match="GL_MAX_SAMPLES"):
         OffscreenRenderer(16, 16, samples=1024)

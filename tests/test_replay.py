@@ -21,11 +21,12 @@ from hypothesis import strategies as st
 from PIL import Image
 
 from renderer import transforms
-from renderer.course_controls import CourseControls
+from renderer.controls.course import CourseControls
 from renderer.errors import SceneError
-from renderer.keyscript import ESC, Action, load_keyscript, parse_keyscript
-from renderer.replay import add_replay_parser, cmd_replay, output_name, replay
-from renderer.scene_file import SceneWarning, parse_scene
+from renderer.loaders.keyscript import ESC, Action, load_keyscript, parse_keyscript
+from renderer.cli.replay import add_replay_parser, cmd_replay
+from renderer.render.replay import output_name, replay
+from renderer.loaders.scene_file import SceneWarning, parse_scene
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "cse167x"
 HW2 = SHARED / "hw2"
@@ -361,8 +362,8 @@ def test_replay_of_input_txt_matches_the_grader_images(grader_run):
 def test_replay_differs_from_the_grader_images_only_in_the_teapot(grader_run):
     """Outside the teapot (where our teapot is drawn, grown by 3 pixels for the
     other tessellation's silhouette) every image matches to within 2 levels."""
-    from renderer.offscreen import OffscreenRenderer
-    from renderer.scene_file import load_scene
+    from renderer.render.offscreen import OffscreenRenderer
+    from renderer.loaders.scene_file import load_scene
 
     scene = load_scene(HW2 / "demo.txt")
     no_teapot = load_scene(HW2 / "demo.txt")

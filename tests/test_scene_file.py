@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from renderer import DirectionalLight, PointLight, SceneError
-from renderer.light import MAX_LIGHTS
-from renderer.scene_file import MAX_LINE_LENGTH, SceneWarning, load_scene, parse_scene
+from renderer.scene.light import MAX_LIGHTS
+from renderer.loaders.scene_file import MAX_LINE_LENGTH, SceneWarning, load_scene, parse_scene
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "cse167x"
 HW2 = SHARED / "hw2"
@@ -30,13 +30,13 @@ def shared(rel: str) -> Path:
 
 def teapot_available() -> bool:
     try:
-        import renderer.teapot  # noqa: F401
+        import renderer.scene.teapot  # noqa: F401
     except Exception:
         return False
     return True
 
 
-needs_teapot = pytest.mark.skipif(not teapot_available(), reason="renderer.teapot is not importable yet")
+needs_teapot = pytest.mark.skipif(not teapot_available(), reason="renderer.scene.teapot is not importable yet")
 
 
 # hand-made matrices, independent of renderer.transforms

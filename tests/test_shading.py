@@ -269,19 +269,19 @@ def test_64_lights_in_one_frame_without_recompiling(make_renderer):
     image = r.render(quad_scene(m, lights), camera())
     for row, col in [(10, 10), (32, 32), (50, 20)]:
         assert pixels(image, row, col) == pytest.approx(shade(world_of(row, col), UP, m, lights), abs=2 / 255)
-    compiled = len(r._drawer.shaders)
+    compiled = len(r._frames.drawer.programs)
     spot = SpotLight((0, 0, 1), (0, 0, -1), 40, 2, (0.1, 0.1, 0.1))
     for n in (0, 1, 5, 63):  # adding, removing and changing lights (spot lights too) compiles nothing
         r.render(quad_scene(m, lights[:n]), camera())
         r.render(quad_scene(m, lights[:n] + [spot]), camera())
         lights[0].color = (0.1 * n, 0, 0)
-    assert len(r._drawer.shaders) == compiled
+    assert len(r._frames.drawer.programs) == compiled
     with pytest.raises(RendererError, match="at most 64"):
         r.render(quad_scene(m, lights + [lights[0]]), camera())
 
 
 def test_srgb_output_uses_the_exact_transfer_function(gl_available):
-    from renderer.offscreen import OffscreenRenderer
+    from renderer.render.offscreen import OffscreenRenderer
 
     scene = quad_scene(Material(ambient=(0, 0, 0), emission=(0.5, 0.002, 0.2)), [])
     with OffscreenRenderer(8, 8, samples=1) as linear, OffscreenRenderer(8, 8, samples=1, srgb=True) as srgb:
@@ -312,7 +312,7 @@ def test_scene_file_shading_state_and_command_line_override(gl_available, tmp_pa
 
     from PIL import Image
 
-    from renderer.scene_file import parse_scene
+    from renderer.loaders.scene_file import parse_scene
 
     text = """size 48 48
 camera 0 0 4 0 0 0 0 1 0 40
@@ -336,7 +336,7 @@ sphere 0 0 0 1
                              capture_output=True, text=True)
         assert res.returncode == 0, res.stderr
         outs[len(extra)] = np.asarray(Image.open(out)).astype(int)
-    from renderer.offscreen import OffscreenRenderer
+    from renderer.render.offscreen import OffscreenRenderer
 
     with OffscreenRenderer(48, 48) as r:
         flat = r.render(scene)[:, :, :3].astype(int)
@@ -348,7 +348,7 @@ sphere 0 0 0 1
 
 def test_scene_file_spot_light():
     from renderer.errors import SceneError
-    from renderer.scene_file import parse_scene
+    from renderer.loaders.scene_file import parse_scene
 
     scene = parse_scene("camera 0 0 4 0 0 0 0 1 0 40\nattenuation 1 0.5 0\nspot 0 0 2 0 0 -1 20 8 1 0.5 0.25\nsphere 0 0 0 1\n")
     (placed,) = scene.lights

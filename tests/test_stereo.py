@@ -23,7 +23,7 @@ import pytest
 from PIL import Image
 
 from renderer import Camera, Material, Mesh, Scene, shapes, transforms
-from renderer.stereo import (EyeCamera, StereoCamera, anaglyph, default_convergence, make_stereo, render_stereo,
+from renderer.render.stereo import (EyeCamera, StereoCamera, anaglyph, default_convergence, make_stereo, render_stereo,
                              side_by_side)
 
 W, H = 240, 160

@@ -1,4 +1,4 @@
-"""Tests for renderer.teapot (Newell's Utah teapot, pure numpy)."""
+"""Tests for renderer.scene.teapot (Newell's Utah teapot, pure numpy)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from renderer import teapot as tp
+from renderer.scene import teapot as tp
 
 OBJ_PATH = Path(__file__).resolve().parents[1].parent / "shared" / "cse167x" / "hw2" / "teapot.obj"
 

@@ -12,7 +12,7 @@ from PIL import Image
 
 from renderer import Camera, DirectionalLight, Material, Mesh, Scene, Texture, checkerboard, shapes, transforms as T
 from renderer.errors import SceneError, SizeError
-from renderer.texture import TextureError
+from renderer.scene.texture import TextureError
 
 W = H = 64
 UNLIT = dict(ambient=(1, 1, 1), diffuse=(0, 0, 0))  # colour = texel exactly
@@ -103,7 +103,7 @@ def high_pass_energy(image: np.ndarray) -> float:
 
 
 def receding_floor(filter, size=(200, 150)):
-    from renderer.offscreen import OffscreenRenderer
+    from renderer.render.offscreen import OffscreenRenderer
 
     scene = Scene(background=(0.5, 0.5, 0.5))
     tex = Texture(checkerboard(256, 16), filter=filter)
@@ -132,7 +132,7 @@ def test_anisotropic_filtering_is_set_up_to_the_gl_maximum(make_renderer):
     r = make_renderer(16, 16)
     tex = Texture(checkerboard(64, 8), filter="anisotropic")
     r.render(textured_quad(tex), camera())
-    gpu = r._drawer.textures.get(tex)
+    gpu = r._frames.drawer.textures.get(tex)
     with r.ctx:
         assert gpu.texture.anisotropy == r.ctx.max_anisotropy > 1
     # Far away it keeps at least the contrast of trilinear filtering (Mesa 22's
@@ -195,7 +195,7 @@ def test_a_texture_is_uploaded_once_and_shared(make_renderer):
     scene.add(shapes.plane(1, 1), material=Material(texture=tex, ambient=(0.5, 0.5, 0.5)), matrix=T.translate(0.5, 0, 0))
     for _ in range(3):
         r.render(scene, camera())
-    assert r._drawer.textures.uploads == 1
+    assert r._frames.drawer.textures.uploads == 1
 
 
 def test_an_image_larger_than_the_gl_allows_is_refused_or_downscaled(make_renderer):
@@ -247,8 +247,8 @@ def test_unreadable_and_truncated_images(tmp_path):
 
 
 def test_scene_file_texture_commands(gl_available, tmp_path):
-    from renderer.offscreen import OffscreenRenderer
-    from renderer.scene_file import load_scene
+    from renderer.render.offscreen import OffscreenRenderer
+    from renderer.loaders.scene_file import load_scene
 
     Image.fromarray(np.array([[[255, 0, 0], [0, 255, 0]], [[0, 0, 255], [255, 255, 255]]], np.uint8)).save(tmp_path / "t.png")
     (tmp_path / "s.txt").write_text(
@@ -269,7 +269,7 @@ def test_scene_file_texture_commands(gl_available, tmp_path):
 
 
 def test_scene_file_texscale_vertexnormaltex_and_missing_image(tmp_path):
-    from renderer.scene_file import parse_scene
+    from renderer.loaders.scene_file import parse_scene
 
     scene = parse_scene("camera 0 0 3 0 0 0 0 1 0 40\ntexscale 4 2\n"
                         "vertexnormaltex 0 0 0 0 0 1 0 0\nvertexnormaltex 1 0 0 0 0 1 1 0\nvertexnormaltex 0 1 0 0 0 1 0 1\n"
@@ -285,8 +285,8 @@ def test_scene_file_texscale_vertexnormaltex_and_missing_image(tmp_path):
 
 
 def test_imported_meshes_keep_their_texture_coordinates_and_base_colour_image(gl_available, tmp_path):
-    from renderer.offscreen import OffscreenRenderer
-    from renderer.scene_file import load_scene
+    from renderer.render.offscreen import OffscreenRenderer
+    from renderer.loaders.scene_file import load_scene
 
     Image.fromarray(checkerboard(64, 4, (1, 0, 0), (0, 0, 1))).save(tmp_path / "tex.png")
     (tmp_path / "quad.mtl").write_text("newmtl m\nKd 1 1 1\nmap_Kd tex.png\n")

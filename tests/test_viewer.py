@@ -149,7 +149,7 @@ def predicted(camera, point, size):
 
 
 def offscreen(scene, camera, size, object_transform=None, **kwargs):
-    from renderer.offscreen import OffscreenRenderer
+    from renderer.render.offscreen import OffscreenRenderer
 
     with OffscreenRenderer(size[0], size[1], samples=1) as r:
         return r.render(scene, camera, object_transform, **kwargs)
@@ -176,10 +176,10 @@ def test_window_frame_equals_offscreen_render(make_viewer):
     for channel, point in ((0, (1, 0, 0)), (2, (-1, 0, 0)), (1, (0, 0, 0))):
         np.testing.assert_allclose(centroid(shown, channel), predicted(v.camera(), point, (160, 120)), atol=0.75)
     # the raw read used for a quad-buffered window's right buffer reads the same pixels
-    from renderer.viewer import _GL_BACK_LEFT, _read_pixels
+    from renderer.gl.window import GL_BACK_LEFT, read_pixels
 
     with v.window.ctx:
-        raw = np.frombuffer(_read_pixels(160, 120, _GL_BACK_LEFT), np.uint8).reshape(120, 160, 4)[::-1]
+        raw = np.frombuffer(read_pixels(160, 120, GL_BACK_LEFT), np.uint8).reshape(120, 160, 4)[::-1]
     np.testing.assert_array_equal(raw, shown)
     np.testing.assert_array_equal(v.read_back_buffer(), shown)
     v.present()
@@ -247,7 +247,7 @@ def test_scroll_zooms_and_pan_follows_the_cursor(make_viewer):
 
 
 def test_keys_change_shading_wireframe_and_lights(make_viewer):
-    from renderer.scene_file import load_scene
+    from renderer.loaders.scene_file import load_scene
 
     scene = load_scene(SPHERES)
     v = make_viewer(scene)
@@ -394,8 +394,8 @@ popTransform
 def test_course_controls(make_viewer, tmp_path):
     import glfw
 
-    course_controls = pytest.importorskip("renderer.course_controls")
-    from renderer.scene_file import load_scene
+    course_controls = pytest.importorskip("renderer.controls.course")
+    from renderer.loaders.scene_file import load_scene
 
     path = tmp_path / "hw2.txt"
     path.write_text(HW2_SCENE)
@@ -442,8 +442,8 @@ def test_course_controls(make_viewer, tmp_path):
 
 @pytest.mark.parametrize("mode", ["side-by-side", "anaglyph"])
 def test_stereo_window_shows_what_render_stereo_writes(make_viewer, mode):
-    from renderer.offscreen import OffscreenRenderer
-    from renderer.stereo import render_stereo
+    from renderer.render.offscreen import OffscreenRenderer
+    from renderer.render.stereo import render_stereo
 
     scene = marker_scene()
     scene.add(PointLight(position=(0, 2, 3)))
@@ -506,7 +506,7 @@ def test_trackball_math():
     r = trackball_rotation(50, 50, 50, 25, 100, 100)
     assert (r @ [0, 0, 1])[1] > 0.4
     # a scene camera is kept exactly, pivoting at the depth of the scene's centre
-    from renderer.scene_file import load_scene
+    from renderer.loaders.scene_file import load_scene
 
     scene = load_scene(SPHERES)
     orbit = OrbitCamera.from_scene(scene)

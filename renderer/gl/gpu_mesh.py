@@ -7,7 +7,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..mesh import Mesh
+from ..scene.mesh import Mesh
 
 GL_MODES = {
     "points": moderngl.POINTS,
@@ -18,9 +18,6 @@ GL_MODES = {
     "triangle_strip": moderngl.TRIANGLE_STRIP,
     "triangle_fan": moderngl.TRIANGLE_FAN,
 }
-
-# Attribute locations shared by every vertex shader (see shaders/mesh.vert).
-LOCATIONS = {"position": 0, "normal": 1, "texcoord": 2, "color": 3}
 
 
 class GpuMesh:
@@ -43,7 +40,6 @@ class GpuMesh:
             self.content.append((self.buffers[-1], "4f", "in_color"))
         self.index_buffer = ctx.buffer(mesh.indices.tobytes()) if mesh.indices is not None else None
         self.vertices = mesh.element_count
-        self.nbytes = sum(b.size for b in self.buffers) + (self.index_buffer.size if self.index_buffer else 0)
         self._vaos: dict[int, moderngl.VertexArray] = {}
 
     def vao(self, program: moderngl.Program) -> moderngl.VertexArray:

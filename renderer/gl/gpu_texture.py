@@ -8,8 +8,16 @@ import moderngl
 import numpy as np
 
 from ..errors import SizeError
-from ..texture import FILTERS, Texture
+from ..scene.texture import Texture
 
+# The GL minification and magnification filters of each Texture filter.
+GL_FILTERS = {
+    "nearest": (moderngl.NEAREST, moderngl.NEAREST),
+    "linear": (moderngl.LINEAR, moderngl.LINEAR),
+    "nearest-mipmap": (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST),
+    "trilinear": (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR),
+    "anisotropic": (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR),
+}
 GL_SRGB8 = 0x8C41
 GL_SRGB8_ALPHA8 = 0x8C43
 
@@ -43,7 +51,6 @@ class GpuTexture:
                                    dtype=dtype, internal_format=internal)
         if components == 1:
             self.texture.swizzle = "RRR1"
-        minify, magnify = FILTERS[texture.filter]
         if texture.uses_mipmaps:
             if levels:
                 self.texture.build_mipmaps(0, len(levels))  # allocate the chain, then overwrite it
@@ -52,7 +59,7 @@ class GpuTexture:
                     self.texture.write(ldata.tobytes(), level=i, alignment=1)
             else:
                 self.texture.build_mipmaps()
-        self.texture.filter = (getattr(moderngl, minify), getattr(moderngl, magnify))
+        self.texture.filter = GL_FILTERS[texture.filter]
         if texture.filter == "anisotropic":
             wanted = texture.anisotropy or ctx.max_anisotropy
             self.texture.anisotropy = float(min(wanted, ctx.max_anisotropy))

@@ -16,6 +16,7 @@ import ctypes
 import os
 
 import glfw
+import numpy as np
 
 from ..errors import GLUnavailableError
 from .context import GLContext, create_window_context
@@ -26,6 +27,10 @@ NO_DISPLAY = ("no display: renderer view needs a window system (DISPLAY is not s
 GL_BACK_LEFT = 0x0402
 GL_BACK_RIGHT = 0x0403
 GL_BACK = 0x0405
+_GL_READ_FRAMEBUFFER = 0x8CA8
+_GL_PACK_ALIGNMENT = 0x0D05
+_GL_RGBA = 0x1908
+_GL_UNSIGNED_BYTE = 0x1401
 
 _users = 0  # open windows; GLFW is terminated when the last one closes
 
@@ -139,6 +144,107 @@ class _GlfwLoader:
         pass
 
 
+_KEY_NAMES: dict[int, str] = {}
+
+
+def key_names() -> dict[int, str]:
+    """GLFW key codes of the keys without a character, by the names the viewer's
+    key table uses (``"escape"``, ``"left"``, ``"home"``, ``"f1"`` ...)."""
+    if not _KEY_NAMES:
+        _KEY_NAMES.update({glfw.KEY_ESCAPE: "escape", glfw.KEY_LEFT: "left", glfw.KEY_RIGHT: "right",
+                           glfw.KEY_UP: "up", glfw.KEY_DOWN: "down", glfw.KEY_HOME: "home",
+                           **{getattr(glfw, f"KEY_F{i}"): f"f{i}" for i in range(1, 13)}})
+    return _KEY_NAMES
+
+
+_BUTTON_NAMES = {glfw.MOUSE_BUTTON_LEFT: "left", glfw.MOUSE_BUTTON_RIGHT: "right", glfw.MOUSE_BUTTON_MIDDLE: "middle"}
+
+
+class WindowEvents:
+    """What a window reports, in words rather than GLFW codes; a viewer subclasses
+    it. Keys with a character arrive through :meth:`on_char` whatever the keyboard
+    layout; the others (Escape, arrows, Home, F-keys) through :meth:`on_key`, by
+    name, when pressed or repeated."""
+
+    def on_key(self, name: str) -> None: ...
+    def on_char(self, char: str) -> None: ...
+    def on_mouse_button(self, button: str, pressed: bool, shift: bool) -> None: ...
+    def on_cursor_pos(self, x: float, y: float) -> None: ...
+    def on_scroll(self, dx: float, dy: float) -> None: ...
+    def on_framebuffer_size(self, width: int, height: int) -> None: ...
+    def on_refresh(self) -> None: ...
+
+
+def read_pixels(width: int, height: int, buffer: int) -> bytes:
+    """glReadPixels of one colour buffer of the default framebuffer (moderngl reads
+    only the left one), RGBA bytes, bottom row first; the window's context must be current."""
+    def fn(name, *argtypes):
+        address = glfw.get_proc_address(name)
+        if not address:
+            raise GLUnavailableError(f"{name} is not available")
+        return ctypes.CFUNCTYPE(None, *argtypes)(address)
+
+    u, i = ctypes.c_uint, ctypes.c_int
+    fn("glBindFramebuffer", u, u)(_GL_READ_FRAMEBUFFER, 0)
+    fn("glReadBuffer", u)(buffer)
+    fn("glPixelStorei", u, i)(_GL_PACK_ALIGNMENT, 1)
+    out = ctypes.create_string_buffer(width * height * 4)
+    fn("glReadPixels", i, i, i, i, u, u, ctypes.c_void_p)(0, 0, width, height, _GL_RGBA, _GL_UNSIGNED_BYTE, out)
+    fn("glReadBuffer", u)(GL_BACK_LEFT)  # as moderngl expects to find it
+    return out.raw
+
+
+class ScreenTarget:
+    """The window's default framebuffer as a render target: its back buffer (left
+    or right, for quad-buffered stereo), viewports within it, colour masks, and
+    readback of what :meth:`Window.swap` will show. Use inside ``with window.ctx:``."""
+
+    def __init__(self, window: "Window"):
+        self.window = window
+
+    @property
+    def _screen(self):
+        return self.window.ctx.screen
+
+    def use(self, viewport: tuple[int, int, int, int]) -> None:
+        self._screen.use()
+        self.window.ctx.viewport = viewport
+
+    def set_viewport(self, viewport: tuple[int, int, int, int]) -> None:
+        self.window.ctx.viewport = viewport
+
+    def clear(self, rgb) -> None:
+        r, g, b = rgb
+        self._screen.clear(r, g, b, 1.0, depth=1.0)
+
+    def clear_depth(self) -> None:
+        self._screen.clear(depth=1.0)
+
+    def color_mask(self, red: bool, green: bool, blue: bool, alpha: bool) -> None:
+        # moderngl applies a framebuffer's colour mask when the framebuffer is used
+        self._screen.color_mask = (red, green, blue, alpha)
+        self._screen.use()
+
+    def select(self, buffer: str) -> None:
+        """Draw into the ``"left"`` or ``"right"`` back buffer (quad-buffered stereo)."""
+        self.window.draw_buffer(GL_BACK_RIGHT if buffer == "right" else GL_BACK_LEFT)
+
+    def finish(self) -> None:
+        """Leave the masks as moderngl expects them and wait for the frame to be drawn."""
+        if self._screen.color_mask != (True, True, True, True):
+            self.color_mask(True, True, True, True)
+        self.window.ctx.finish()
+
+    def read(self, buffer: str = "left") -> np.ndarray:
+        """A back buffer as (H, W, 4) uint8, top row first."""
+        fw, fh = self.window.framebuffer_size()
+        if buffer == "right":
+            data = read_pixels(fw, fh, GL_BACK_RIGHT)
+        else:
+            data = self._screen.read(viewport=(0, 0, fw, fh), components=4, alignment=1)
+        return np.frombuffer(data, dtype=np.uint8).reshape(fh, fw, 4)[::-1].copy()
+
+
 class Window:
     """One GLFW window with its moderngl context.
 
@@ -165,6 +271,7 @@ class Window:
             self.vsync = vsync
             self.gl = create_window_context(_GlfwLoader(self.handle))
             self._draw_buffer = None
+            self.screen = ScreenTarget(self)
         except BaseException:
             self.destroy()
             raise
@@ -243,6 +350,36 @@ class Window:
     @staticmethod
     def poll() -> None:
         glfw.poll_events()
+
+    @staticmethod
+    def wait(timeout: float) -> None:
+        """Wait up to ``timeout`` seconds for an event, then handle what came."""
+        glfw.wait_events_timeout(timeout)
+
+    def cursor_pos(self) -> tuple[float, float]:
+        x, y = glfw.get_cursor_pos(self.handle)
+        return float(x), float(y)
+
+    def set_events(self, events: WindowEvents) -> None:
+        """Send this window's events to ``events`` (GLFW's callbacks translated)."""
+        h = self.handle
+        names = key_names()
+
+        def key(window, code, scancode, action, mods):
+            if action in (glfw.PRESS, glfw.REPEAT) and code in names:
+                events.on_key(names[code])
+
+        def button(window, code, action, mods):
+            if code in _BUTTON_NAMES and action in (glfw.PRESS, glfw.RELEASE):
+                events.on_mouse_button(_BUTTON_NAMES[code], action == glfw.PRESS, bool(mods & glfw.MOD_SHIFT))
+
+        glfw.set_key_callback(h, key)
+        glfw.set_char_callback(h, lambda window, codepoint: events.on_char(chr(codepoint)))
+        glfw.set_mouse_button_callback(h, button)
+        glfw.set_cursor_pos_callback(h, lambda window, x, y: events.on_cursor_pos(float(x), float(y)))
+        glfw.set_scroll_callback(h, lambda window, dx, dy: events.on_scroll(float(dx), float(dy)))
+        glfw.set_framebuffer_size_callback(h, lambda window, w, h_: events.on_framebuffer_size(int(w), int(h_)))
+        glfw.set_window_refresh_callback(h, lambda window: events.on_refresh())
 
     def draw_buffer(self, which: int) -> None:
         """Select the default framebuffer's colour buffer to draw into

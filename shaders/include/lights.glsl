@@ -5,7 +5,7 @@
 // The arrays always hold MAX_LIGHTS entries and num_lights says how many are used,
 // so adding or removing lights never needs another program.
 #ifndef MAX_LIGHTS
-#define MAX_LIGHTS 64
+#error MAX_LIGHTS is set by the program's variant key (renderer/scene/light.py holds the number)
 #endif
 #ifndef HAS_SPOT
 #define HAS_SPOT 0

@@ -2,13 +2,17 @@
 // lighting equation runs (SHADING) and which formula it uses (ILLUMINATION) are
 // compiled in, like the other features of a program variant (HAS_TEXTURE,
 // HAS_VERTEX_COLOR, HAS_SPOT, OUTPUT_SRGB): a program does only the work its
-// materials need. renderer/gl/draw.py chooses the variant and sets these.
+// materials need. renderer/render/variants.py names the variant (MeshVariant.defines()
+// gives these symbols), renderer/render/passes.py chooses it per object.
 #define SHADING_FLAT 0
 #define SHADING_GOURAUD 1
 #define SHADING_PHONG 2
 #define ILLUMINATION_PHONG 0
 #define ILLUMINATION_BLINN_PHONG 1
 #define ILLUMINATION_TORRANCE_SPARROW 2
+#define TEXTURE_NONE 0
+#define TEXTURE_SAMPLED 1
+#define TEXTURE_MIRRORED 2
 #ifndef SHADING
 #define SHADING SHADING_PHONG
 #endif

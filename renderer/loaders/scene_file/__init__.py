@@ -35,14 +35,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .camera import Camera
-from .errors import SceneError
-from .light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
-from .material import ILLUMINATIONS, SHADINGS, Material
-from .matrix_stack import MatrixStack
-from .mesh import Mesh
-from .scene import Node, Scene
-from . import transforms
+from ...scene.camera import Camera
+from ...errors import SceneError
+from ...scene.light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
+from ...scene.material import ILLUMINATIONS, SHADINGS, Material
+from ...math.matrix_stack import MatrixStack
+from ...scene.mesh import Mesh
+from ...scene.graph import Node, Scene
+from ...math import transforms
 
 __all__ = ["load_scene", "parse_scene", "SceneWarning", "MAX_LINE_LENGTH"]
 
@@ -650,7 +650,7 @@ class _Parser:
 
     def _cmd_sphere(self, cmd, args):
         vals = self.numbers(cmd, args, 1, 4)
-        from . import shapes
+        from ...scene import shapes
 
         r = self.positive(cmd, "radius", vals[-1])
         if len(vals) == 1:
@@ -670,7 +670,7 @@ class _Parser:
         (s,) = self.numbers(cmd, args, 1)
         s = self.positive(cmd, "size", s)
         self.hw2 = True
-        from . import shapes
+        from ...scene import shapes
 
         try:
             mesh = self.cached_mesh(("teapot", s), lambda: shapes.teapot(s))
@@ -682,7 +682,7 @@ class _Parser:
         (s,) = self.numbers(cmd, args, 1)
         s = self.positive(cmd, "size", s)
         self.hw2 = True
-        from . import shapes
+        from ...scene import shapes
 
         self.add_mesh(self.cached_mesh(("cube", s), lambda: shapes.cube(s)), self.stack.top)
 
@@ -769,7 +769,7 @@ class _Parser:
         key = (str(resolved), filter_word)
         texture = self._texture_cache.get(key)
         if texture is None:
-            from .texture import Texture, TextureError
+            from ...scene.texture import Texture, TextureError
 
             try:
                 texture = Texture(resolved, filter=TEXTURE_FILTERS[filter_word])
@@ -812,7 +812,7 @@ class _Parser:
                 key = ("mesh-texture", str(resolved))
                 texture = self._texture_cache.get(key)
                 if texture is None:
-                    from .texture import Texture
+                    from ...scene.texture import Texture
 
                     texture = self._texture_cache[key] = Texture(image, srgb=True, name=resolved.name)
                 self.add_mesh(mesh, self.stack.top, self.material(texture=texture))

@@ -35,7 +35,7 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import SceneError
+from ..errors import SceneError
 
 __all__ = ["Action", "parse_keyscript", "load_keyscript", "SPECIAL_KEYS", "ESC"]
 

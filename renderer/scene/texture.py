@@ -8,26 +8,18 @@ as in OBJ and OpenGL practice; images are given top row first, as files store th
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 
-from .errors import RendererError
+from ..errors import TextureError
+from ..io.images import read_image
 
-#: Filters: minification/magnification as OpenGL names them.
-FILTERS = {
-    "nearest": ("NEAREST", "NEAREST"),
-    "linear": ("LINEAR", "LINEAR"),
-    "nearest-mipmap": ("NEAREST_MIPMAP_NEAREST", "NEAREST"),
-    "trilinear": ("LINEAR_MIPMAP_LINEAR", "LINEAR"),
-    "anisotropic": ("LINEAR_MIPMAP_LINEAR", "LINEAR"),
-}
+#: Filters, by name; the ones that sample mipmaps are in :data:`MIPMAP_FILTERS`.
+#: (The GL layer, ``renderer.gl.gpu_texture``, says which GL filters each one means.)
+FILTERS = ("nearest", "linear", "nearest-mipmap", "trilinear", "anisotropic")
+MIPMAP_FILTERS = frozenset(("nearest-mipmap", "trilinear", "anisotropic"))
 WRAPS = ("repeat", "mirrored-repeat", "clamp-to-edge")
-
-
-class TextureError(RendererError, ValueError):
-    """An image that cannot be a texture (unreadable, wrong shape or type)."""
 
 
 class Texture:
@@ -60,7 +52,7 @@ class Texture:
         file_srgb = False
         if isinstance(source, (str, Path)):
             self.path = Path(source)
-            image, file_srgb = _read_image(self.path)
+            image, file_srgb = read_image(self.path, "texture image")
             name = name or self.path.name
         else:
             image = source
@@ -84,7 +76,7 @@ class Texture:
 
     @property
     def uses_mipmaps(self) -> bool:
-        return "MIPMAP" in FILTERS[self.filter][0]
+        return self.filter in MIPMAP_FILTERS
 
     def _check_levels(self) -> None:
         h, w = self.image.shape[:2]
@@ -115,50 +107,6 @@ def checkerboard(size: int = 256, squares: int = 8, color_a=(1.0, 1.0, 1.0), col
     return np.ascontiguousarray(out)
 
 
-def _read_image(path: Path):
-    from PIL import Image
-
-    if not path.is_file():
-        what = "is a directory, not an image" if path.is_dir() else "not found"
-        raise TextureError(f"texture image {what}: {path}")
-    try:
-        with Image.open(path) as img:
-            img.load()
-            info = dict(img.info)
-            mode = img.mode
-            if mode in ("I;16", "I;16B", "I;16L", "I"):
-                data = np.asarray(img, dtype=np.float32) / 65535.0
-            elif mode == "F":
-                data = np.asarray(img, dtype=np.float32)
-            else:
-                img = img.convert("RGBA" if ("A" in mode or "transparency" in info) else "RGB")
-                data = np.asarray(img)
-    except Image.DecompressionBombError as exc:
-        raise TextureError(f"texture image {path} is too large to decode safely ({exc})") from None
-    except (OSError, ValueError, SyntaxError) as exc:
-        raise TextureError(f"cannot read texture image {path}: {exc}") from None
-    srgb = "srgb" in info or _gamma_is_srgb(info.get("gamma")) or _icc_is_srgb(info.get("icc_profile"))
-    return data, srgb and data.dtype == np.uint8
-
-
-def _icc_is_srgb(profile: bytes | None) -> bool:
-    if not profile:
-        return False
-    try:
-        import io
-
-        from PIL import ImageCms
-
-        description = ImageCms.getProfileDescription(ImageCms.ImageCmsProfile(io.BytesIO(profile)))
-    except Exception:  # no littlecms, or a broken profile: judge by the raw bytes
-        return b"sRGB" in profile
-    return "srgb" in description.lower()
-
-
-def _gamma_is_srgb(gamma) -> bool:
-    return gamma is not None and abs(float(gamma) - 1 / 2.2) < 0.01
-
-
 def _as_texture_array(image, what: str) -> np.ndarray:
     a = np.asarray(image)
     if a.ndim == 2:
@@ -178,7 +126,3 @@ def _as_texture_array(image, what: str) -> np.ndarray:
     a = np.ascontiguousarray(a)
     a.setflags(write=False)
     return a
-
-
-def mip_level_count(width: int, height: int) -> int:
-    return int(math.floor(math.log2(max(width, height)))) + 1

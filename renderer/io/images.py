@@ -1,5 +1,6 @@
-"""Writing images: PNG files written atomically (a temporary file beside the target,
-then a rename), so an error or an interrupt never leaves a truncated file."""
+"""Image files: decoding them into arrays, and writing PNG files atomically (a
+temporary file beside the target, then a rename), so an error or an interrupt never
+leaves a truncated file."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from .errors import RendererError
+from ..errors import RendererError, TextureError
 
 
 def _atomic_write(path, write) -> Path:
@@ -95,3 +96,52 @@ def save_uint16_png(path, values: np.ndarray) -> Path:
         raise RendererError(f"expected an (H, W) uint16 array, got {values.dtype} {values.shape}")
     img = Image.fromarray(values)
     return _atomic_write(path, lambda f: img.save(f, format="PNG"))
+
+
+def read_image(path: Path, what: str = "image"):
+    """Decode an image file into an array, top row first: 8-bit images as uint8
+    RGB or RGBA, integer greyscale (Pillow modes I;16 and I) divided by 65535 into
+    float32, float greyscale as float32. Returns ``(array, srgb)``, ``srgb`` saying whether the
+    file declares sRGB colours (sRGB or gAMA chunk, sRGB ICC profile). Raises
+    :class:`TextureError` (``what`` names the image in the message)."""
+    from PIL import Image
+
+    if not path.is_file():
+        problem = "is a directory, not an image" if path.is_dir() else "not found"
+        raise TextureError(f"{what} {problem}: {path}")
+    try:
+        with Image.open(path) as img:
+            img.load()
+            info = dict(img.info)
+            mode = img.mode
+            if mode in ("I;16", "I;16B", "I;16L", "I"):
+                data = np.asarray(img, dtype=np.float32) / 65535.0
+            elif mode == "F":
+                data = np.asarray(img, dtype=np.float32)
+            else:
+                img = img.convert("RGBA" if ("A" in mode or "transparency" in info) else "RGB")
+                data = np.asarray(img)
+    except Image.DecompressionBombError as exc:
+        raise TextureError(f"{what} {path} is too large to decode safely ({exc})") from None
+    except (OSError, ValueError, SyntaxError) as exc:
+        raise TextureError(f"cannot read {what} {path}: {exc}") from None
+    srgb = "srgb" in info or _gamma_is_srgb(info.get("gamma")) or _icc_is_srgb(info.get("icc_profile"))
+    return data, srgb and data.dtype == np.uint8
+
+
+def _icc_is_srgb(profile: bytes | None) -> bool:
+    if not profile:
+        return False
+    try:
+        import io
+
+        from PIL import ImageCms
+
+        description = ImageCms.getProfileDescription(ImageCms.ImageCmsProfile(io.BytesIO(profile)))
+    except Exception:  # no littlecms, or a broken profile: judge by the raw bytes
+        return b"sRGB" in profile
+    return "srgb" in description.lower()
+
+
+def _gamma_is_srgb(gamma) -> bool:
+    return gamma is not None and abs(float(gamma) - 1 / 2.2) < 0.01

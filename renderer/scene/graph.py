@@ -16,7 +16,7 @@ import numpy as np
 from .camera import Camera
 from .light import DirectionalLight, PointLight, SpotLight
 from .material import Material, rgb
-from .matrix_stack import MatrixStack
+from ..math.matrix_stack import MatrixStack
 from .mesh import Mesh
 
 

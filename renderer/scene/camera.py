@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from . import transforms
+from ..math import transforms
 
 
 class Camera:

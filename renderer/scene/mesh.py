@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import RendererError
+from ..errors import MeshError
 
 PRIMITIVE_MODES = (
     "points",
@@ -21,10 +21,6 @@ PRIMITIVE_MODES = (
     "triangle_fan",
 )
 TRIANGLE_MODES = ("triangles", "triangle_strip", "triangle_fan")
-
-
-class MeshError(RendererError, ValueError):
-    """Mesh data that cannot be drawn (wrong shapes, NaN, indices out of range)."""
 
 
 class Mesh:

@@ -35,8 +35,8 @@ import math
 
 import numpy as np
 
-from . import transforms
-from .camera import Camera
+from ..math import transforms
+from ..scene.camera import Camera
 
 __all__ = ["CourseControls", "MODES", "AMOUNT_INIT"]
 

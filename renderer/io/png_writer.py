@@ -21,8 +21,8 @@ from __future__ import annotations
 import threading
 from concurrent.futures import Future, ThreadPoolExecutor
 
-from .errors import RendererError
-from .image_io import save_png, to_uint8
+from ..errors import RendererError
+from .images import save_png, to_uint8
 
 __all__ = ["PngWriter"]
 

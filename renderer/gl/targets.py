@@ -6,33 +6,6 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..errors import SizeError
-
-
-def check_size(width, height, samples, limits: dict | None) -> tuple[int, int, int]:
-    """Validate a framebuffer size against the GL's limits, before allocating;
-    ``limits=None`` checks only what needs no context (whole, positive numbers)."""
-    for name, v in (("width", width), ("height", height), ("samples", samples)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-            raise SizeError(f"{name} must be an integer, got {v!r}")
-    width, height, samples = int(width), int(height), int(samples)
-    if width <= 0 or height <= 0:
-        raise SizeError(f"image size must be positive, got {width}x{height}")
-    if samples < 1:
-        raise SizeError(f"samples must be at least 1 (1 turns multisampling off), got {samples}")
-    if limits is None:
-        return width, height, samples
-    max_rb = limits["max_renderbuffer_size"]
-    max_vw, max_vh = limits["max_viewport_dims"]
-    if width > min(max_rb, max_vw) or height > min(max_rb, max_vh):
-        raise SizeError(
-            f"image size {width}x{height} is beyond this OpenGL's limit of "
-            f"{min(max_rb, max_vw)}x{min(max_rb, max_vh)} (GL_MAX_RENDERBUFFER_SIZE, GL_MAX_VIEWPORT_DIMS)"
-        )
-    if samples > 1 and samples > limits["max_samples"]:
-        raise SizeError(f"samples={samples} is more than this OpenGL supports (GL_MAX_SAMPLES = {limits['max_samples']})")
-    return width, height, samples
-
 
 class ColorTarget:
     """Where a frame is drawn: RGBA8 colour and a depth buffer, multisampled when
@@ -58,6 +31,11 @@ class ColorTarget:
     def use(self) -> None:
         self.draw_fbo.use()
         self.ctx.viewport = (0, 0, *self.size)
+
+    def clear(self, rgb) -> None:
+        """Clear colour (opaque ``rgb``) and depth."""
+        r, g, b = rgb
+        self.draw_fbo.clear(r, g, b, 1.0, depth=1.0)
 
     def read(self) -> np.ndarray:
         """The frame as (H, W, 4) uint8, top row first."""

@@ -5,11 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import transforms
-from .errors import RendererError
-
-
-class MatrixStackError(RendererError, IndexError):
-    """Popping the last entry of a :class:`MatrixStack`."""
+from ..errors import MatrixStackError
 
 
 class MatrixStack:

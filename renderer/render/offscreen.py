@@ -6,12 +6,17 @@ import threading
 
 import numpy as np
 
-from .camera import Camera
-from .errors import RendererError
-from .gl.context import GLContext, create_context, gl_info
-from .gl.draw import SceneDrawer
-from .gl.framebuffer import ColorTarget, DepthTarget, check_size
-from .scene import Scene
+from ..errors import RendererError
+from ..gl.context import GLContext, create_context, gl_info
+from ..gl.targets import ColorTarget, DepthTarget
+from ..scene.camera import Camera
+from ..scene.graph import Scene
+from .frame_renderer import FrameRenderer
+from .options import RenderOptions
+from .passes import ColorPass, DepthPass
+from .sizes import check_size
+
+_DEPTH_PASS = DepthPass()
 
 
 class OffscreenRenderer:
@@ -44,7 +49,7 @@ class OffscreenRenderer:
                 self.width, self.height, self.samples = check_size(width, height, samples, self.limits)
                 self._color = ColorTarget(self._gl.ctx, self.width, self.height, self.samples)
                 self._depth: DepthTarget | None = None
-                self._drawer = SceneDrawer(self._gl.ctx, self.limits)
+                self._frames = FrameRenderer(self._gl, self.limits)
         except BaseException:
             self._gl.release()
             self._gl = None
@@ -84,18 +89,15 @@ class OffscreenRenderer:
         scene (model-view = view @ object_transform @ world) but not to lights, as the
         course's HW2 viewer applies its translate/scale controls. ``shading`` and
         ``illumination`` override every material's for this frame."""
+        options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb)
         with self._lock:
-            return self._render_color(scene, camera, object_transform, shading, illumination)
-
-    def _render_color(self, scene, camera, object_transform, shading, illumination) -> np.ndarray:
-        gl = self._context()
-        with gl.ctx:
-            frame = self._drawer.setup(scene, camera, self.width / self.height, object_transform)
-            self._color.use()
-            r, g, b = frame.background
-            self._color.draw_fbo.clear(r, g, b, 1.0, depth=1.0)
-            self._drawer.draw(frame, "color", {"shading": shading, "illumination": illumination, "srgb": self.srgb})
-            return self._color.read()
+            gl = self._context()
+            with gl.ctx:
+                frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
+                self._color.use()
+                self._color.clear(frame.background)
+                self._frames.draw(frame, ColorPass(options))
+                return self._color.read()
 
     def render_depth(self, scene: Scene, camera: Camera | None = None, object_transform=None) -> np.ndarray:
         """Eye-space depth (distance along the viewing direction, ``-z_eye``) per
@@ -103,17 +105,14 @@ class OffscreenRenderer:
         Rendered single-sampled, so each value is that of the nearest surface at the
         pixel centre."""
         with self._lock:
-            return self._render_depth(scene, camera, object_transform)
-
-    def _render_depth(self, scene, camera, object_transform) -> np.ndarray:
-        gl = self._context()
-        with gl.ctx:
-            if self._depth is None:
-                self._depth = DepthTarget(gl.ctx, self.width, self.height)
-            frame = self._drawer.setup(scene, camera, self.width / self.height, object_transform)
-            self._depth.use()
-            self._drawer.draw(frame, "depth")
-            return self._depth.read()
+            gl = self._context()
+            with gl.ctx:
+                if self._depth is None:
+                    self._depth = DepthTarget(gl.ctx, self.width, self.height)
+                frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
+                self._depth.use()
+                self._frames.draw(frame, _DEPTH_PASS)
+                return self._depth.read()
 
     def close(self) -> None:
         """Release every GL object and the context. Safe to call twice."""
@@ -124,11 +123,11 @@ class OffscreenRenderer:
         if self._gl is None:
             return
         gl, self._gl = self._gl, None
-        if self._drawer.shaders.failed:
+        if self._frames.failed:
             gl.poolable = False
         try:
             with gl.ctx:
-                self._drawer.release()
+                self._frames.release()
                 self._color.release()
                 if self._depth is not None:
                     self._depth.release()

@@ -25,9 +25,10 @@ import math
 
 import numpy as np
 
-from . import transforms
-from .camera import Camera
-from .errors import RendererError
+from ..math import transforms
+from ..scene.camera import Camera
+from ..errors import RendererError
+from ..scene.framing import scene_camera
 
 MODES = ("side-by-side", "anaglyph")
 DEFAULT_IOD_RATIO = 30.0  # interocular = convergence / 30 unless given
@@ -160,20 +161,6 @@ def compose(left: np.ndarray, right: np.ndarray, mode: str) -> np.ndarray:
 
 
 # ------------------------------------------------------------------------------------
-def scene_camera(scene) -> Camera:
-    """The camera a frame of ``scene`` is seen through when none is given: the
-    scene's own, else its first camera node (placed by the node's world matrix)."""
-    if scene.camera is not None:
-        return scene.camera
-    _, _, cameras = scene.collect()
-    if not cameras:
-        raise RendererError("nothing to look through: pass a Camera, or give the scene one (a `camera` line)")
-    camera, world = cameras[0]
-    placed = Camera(camera.kind, fovy=camera.fovy, aspect=camera.aspect, near=camera.near, far=camera.far,
-                    xmag=camera.xmag, ymag=camera.ymag, bounds=camera.bounds)
-    return placed.set_view(camera.view @ np.linalg.inv(world))
-
-
 def default_convergence(scene, camera: Camera) -> float:
     """The depth of the scene's centre of interest along the viewing axis: the
     camera's look-at centre where it records one, else the centre of the scene's

@@ -1,0 +1,48 @@
+"""Argument types and shared options of the command line, and its exit codes."""
+
+from __future__ import annotations
+
+import argparse
+import re
+
+EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def size(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    if not m:
+        raise argparse.ArgumentTypeError(f"size must be WIDTHxHEIGHT, e.g. 640x480, got {text!r}")
+    w, h = int(m.group(1)), int(m.group(2))
+    if w <= 0 or h <= 0:
+        raise argparse.ArgumentTypeError(f"size must be positive, got {text!r}")
+    return w, h
+
+
+def positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
+    return v
+
+
+def positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (v > 0.0 and v != float("inf")):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return v
+
+
+def add_stereo_arguments(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--stereo", choices=("side-by-side", "anaglyph"),
+                   help=f"{what} the left and right eyes (off-axis frusta) side by side (each eye at the "
+                        "full size, so twice as wide) or as a red-cyan anaglyph")
+    p.add_argument("--interocular", type=positive_float, metavar="D",
+                   help="distance between the eyes, in scene units (default: convergence / 30)")
+    p.add_argument("--convergence", type=positive_float, metavar="Z",
+                   help="depth of zero parallax, in scene units (default: the depth of the scene's centre)")

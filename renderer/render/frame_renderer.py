@@ -1,0 +1,35 @@
+"""Drawing frames of scenes in one OpenGL context, into whatever target is bound:
+the piece the offscreen renderer and the viewer's window share."""
+
+from __future__ import annotations
+
+from ..gl.context import GLContext, gl_info
+from ..gl.draw import SceneDrawer
+from .frame import Frame, setup_frame
+
+
+class FrameRenderer:
+    """Owns the GL caches of one context (programs, mesh buffers, textures) and
+    executes passes (:mod:`renderer.render.passes`) on frames. Call its methods
+    with the context current (``with gl.ctx:``)."""
+
+    def __init__(self, gl: GLContext, limits: dict | None = None):
+        self.gl = gl
+        self.limits = limits if limits is not None else gl_info(gl.ctx)
+        self.drawer = SceneDrawer(gl.ctx, self.limits)
+
+    @staticmethod
+    def frame(scene, camera, aspect: float, object_transform=None) -> Frame:
+        return setup_frame(scene, camera, aspect, object_transform)
+
+    def draw(self, frame: Frame, render_pass) -> None:
+        self.drawer.draw(frame, render_pass)
+
+    @property
+    def failed(self) -> bool:
+        """Whether a program failed to compile in this context (moderngl then
+        leaves a stray object behind, so the context must not be pooled)."""
+        return self.drawer.programs.failed
+
+    def release(self) -> None:
+        self.drawer.release()
