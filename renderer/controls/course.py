@@ -35,7 +35,9 @@ import math
 
 import numpy as np
 
+from ..errors import ArgumentError
 from ..math import transforms
+from ..math.checks import vector
 from ..scene.camera import Camera
 
 __all__ = ["CourseControls", "MODES", "AMOUNT_INIT"]
@@ -45,17 +47,10 @@ AMOUNT_INIT = 5  # variables.h: int amountinit = 5
 STEP = 0.01  # main.cpp: tx -= amount * 0.01, ...
 
 
-def _vec3(v, name) -> np.ndarray:
-    a = np.asarray(v, dtype=np.float64).reshape(-1)
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be 3 finite numbers, got {v!r}")
-    return a
-
-
 def _unit(v: np.ndarray, name: str) -> np.ndarray:
     n = float(np.linalg.norm(v))
     if not (n > 0.0 and math.isfinite(n)):
-        raise ValueError(f"{name} must not be zero")
+        raise ArgumentError(f"{name} must not be zero")
     return v / n
 
 
@@ -103,11 +98,11 @@ class CourseControls:
 
     def __init__(self, eye, up, center=(0.0, 0.0, 0.0), fovy: float = 90.0, near: float | None = 0.1,
                  far: float | None = 99.0, aspect: float | None = None):
-        eye = _vec3(eye, "eye")
-        center = _vec3(center, "center")
-        up = _vec3(up, "up")
+        eye = vector(eye, "eye")
+        center = vector(center, "center")
+        up = vector(up, "up")
         if float(np.linalg.norm(eye - center)) == 0.0:
-            raise ValueError("eye and center are the same point")
+            raise ArgumentError("eye and center are the same point")
         # readfile.cpp: upinit = Transform::upvector(up, eye - center)
         self.eye_init = eye
         self.up_init = upvector(up, eye - center)
@@ -131,7 +126,7 @@ class CourseControls:
         through the origin, as in every HW2 scene of the course)."""
         cam = getattr(scene, "camera", None)
         if cam is None:
-            raise ValueError("the scene has no camera (a `camera` line) to start the controls from")
+            raise ArgumentError("the scene has no camera (a `camera` line) to start the controls from")
         view = np.asarray(cam.view, dtype=np.float64)
         eye = np.asarray(getattr(cam, "eye", None), dtype=np.float64).reshape(3)
         forward = -view[2, :3]

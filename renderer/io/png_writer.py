@@ -21,7 +21,7 @@ from __future__ import annotations
 import threading
 from concurrent.futures import Future, ThreadPoolExecutor
 
-from ..errors import RendererError
+from ..errors import ArgumentError, RendererError
 from .images import save_png, to_uint8
 
 __all__ = ["PngWriter"]
@@ -39,13 +39,13 @@ class PngWriter:
 
     def __init__(self, max_workers: int = 2, compress_level: int = 6, max_pending: int | None = None):
         if isinstance(max_workers, bool) or not isinstance(max_workers, int) or max_workers < 1:
-            raise ValueError(f"max_workers must be an integer >= 1, got {max_workers!r}")
+            raise ArgumentError(f"max_workers must be an integer >= 1, got {max_workers!r}")
         if isinstance(compress_level, bool) or not isinstance(compress_level, int) or not 0 <= compress_level <= 9:
-            raise ValueError(f"compress_level must be an integer from 0 to 9, got {compress_level!r}")
+            raise ArgumentError(f"compress_level must be an integer from 0 to 9, got {compress_level!r}")
         if max_pending is None:
             max_pending = 2 * max_workers
         if isinstance(max_pending, bool) or not isinstance(max_pending, int) or max_pending < 1:
-            raise ValueError(f"max_pending must be an integer >= 1, got {max_pending!r}")
+            raise ArgumentError(f"max_pending must be an integer >= 1, got {max_pending!r}")
         self.max_workers = max_workers
         self.compress_level = compress_level
         self.max_pending = max_pending

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import transforms
-from ..errors import MatrixStackError
+from ..errors import ArgumentError, MatrixStackError
 
 
 class MatrixStack:
@@ -78,7 +78,10 @@ class MatrixStack:
 
 
 def _as_matrix(m) -> np.ndarray:
-    a = np.array(m, dtype=np.float64)
+    try:
+        a = np.array(m, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"expected a 4x4 matrix of numbers, got {type(m).__name__}") from None
     if a.shape != (4, 4):
-        raise ValueError(f"expected a 4x4 matrix, got shape {a.shape}")
+        raise ArgumentError(f"expected a 4x4 matrix, got shape {a.shape}")
     return a

@@ -17,6 +17,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..errors import ArgumentError
+from .checks import vector
+
 __all__ = [
     "identity",
     "translate",
@@ -33,19 +36,10 @@ __all__ = [
 ]
 
 
-def _vec3(v, name: str) -> np.ndarray:
-    a = np.asarray(v, dtype=np.float64).reshape(-1)
-    if a.shape != (3,):
-        raise ValueError(f"{name} must have 3 components, got {a.size}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {a.tolist()}")
-    return a
-
-
 def _finite(*values: float) -> None:
     for v in values:
         if not math.isfinite(v):
-            raise ValueError(f"matrix parameters must be finite, got {v}")
+            raise ArgumentError(f"matrix parameters must be finite, got {v}")
 
 
 def identity() -> np.ndarray:
@@ -70,10 +64,10 @@ def scale(x: float, y: float, z: float) -> np.ndarray:
 def rotate(axis, degrees: float) -> np.ndarray:
     """``glRotate(degrees, x, y, z)``: counter-clockwise about ``axis`` (normalized here)
     when looking from the tip of the axis towards the origin."""
-    a = _vec3(axis, "rotation axis")
+    a = vector(axis, "rotation axis")
     n = np.linalg.norm(a)
     if n == 0.0:
-        raise ValueError("rotation axis must not be the zero vector")
+        raise ArgumentError("rotation axis must not be the zero vector")
     _finite(degrees)
     x, y, z = a / n
     t = math.radians(degrees)
@@ -93,21 +87,21 @@ def look_at(eye, center, up) -> np.ndarray:
 
     ``up`` need not be orthogonal to the view direction, only not parallel to it.
     """
-    eye = _vec3(eye, "eye")
-    center = _vec3(center, "center")
-    up = _vec3(up, "up")
+    eye = vector(eye, "eye")
+    center = vector(center, "center")
+    up = vector(up, "up")
     f = center - eye
     fn = np.linalg.norm(f)
     if fn == 0.0:
-        raise ValueError("look_at: eye and center are the same point")
+        raise ArgumentError("look_at: eye and center are the same point")
     un = np.linalg.norm(up)
     if un == 0.0:
-        raise ValueError("look_at: up vector is the zero vector")
+        raise ArgumentError("look_at: up vector is the zero vector")
     f = f / fn
     s = np.cross(f, up / un)
     sn = np.linalg.norm(s)
     if sn < 1e-12:
-        raise ValueError("look_at: up vector is parallel to the viewing direction")
+        raise ArgumentError("look_at: up vector is parallel to the viewing direction")
     s = s / sn
     u = np.cross(s, f)
     m = np.eye(4)
@@ -121,11 +115,11 @@ def perspective(fovy_degrees: float, aspect: float, near: float, far: float) -> 
     """``gluPerspective``: ``fovy_degrees`` is the vertical field of view."""
     _finite(fovy_degrees, aspect, near, far)
     if not 0.0 < fovy_degrees < 180.0:
-        raise ValueError(f"perspective: fovy must be in (0, 180) degrees, got {fovy_degrees}")
+        raise ArgumentError(f"perspective: fovy must be in (0, 180) degrees, got {fovy_degrees}")
     if aspect <= 0.0:
-        raise ValueError(f"perspective: aspect must be positive, got {aspect}")
+        raise ArgumentError(f"perspective: aspect must be positive, got {aspect}")
     if near <= 0.0 or far <= 0.0 or near == far:
-        raise ValueError(f"perspective: need 0 < near != far, got near={near}, far={far}")
+        raise ArgumentError(f"perspective: need 0 < near != far, got near={near}, far={far}")
     f = 1.0 / math.tan(math.radians(fovy_degrees) / 2.0)
     m = np.zeros((4, 4))
     m[0, 0] = f / aspect
@@ -140,7 +134,7 @@ def ortho(left: float, right: float, bottom: float, top: float, near: float, far
     """``glOrtho``."""
     _finite(left, right, bottom, top, near, far)
     if left == right or bottom == top or near == far:
-        raise ValueError("ortho: left/right, bottom/top and near/far must differ")
+        raise ArgumentError("ortho: left/right, bottom/top and near/far must differ")
     m = np.eye(4)
     m[0, 0] = 2.0 / (right - left)
     m[1, 1] = 2.0 / (top - bottom)
@@ -155,9 +149,9 @@ def frustum(left: float, right: float, bottom: float, top: float, near: float, f
     """``glFrustum``."""
     _finite(left, right, bottom, top, near, far)
     if near <= 0.0 or far <= 0.0 or near == far:
-        raise ValueError(f"frustum: need 0 < near != far, got near={near}, far={far}")
+        raise ArgumentError(f"frustum: need 0 < near != far, got near={near}, far={far}")
     if left == right or bottom == top:
-        raise ValueError("frustum: left/right and bottom/top must differ")
+        raise ArgumentError("frustum: left/right and bottom/top must differ")
     m = np.zeros((4, 4))
     m[0, 0] = 2.0 * near / (right - left)
     m[1, 1] = 2.0 * near / (top - bottom)
@@ -189,12 +183,12 @@ def normal_matrix(m) -> np.ndarray:
     3x3 block (returned as 3x3)."""
     a = np.asarray(m, dtype=np.float64)
     if a.shape not in ((4, 4), (3, 3)):
-        raise ValueError(f"normal_matrix expects a 4x4 or 3x3 matrix, got shape {a.shape}")
+        raise ArgumentError(f"normal_matrix expects a 4x4 or 3x3 matrix, got shape {a.shape}")
     upper = a[:3, :3]
     try:
         return np.linalg.inv(upper).T
     except np.linalg.LinAlgError:
-        raise ValueError("normal_matrix: matrix is singular (a scale of zero?)") from None
+        raise ArgumentError("normal_matrix: matrix is singular (a scale of zero?)") from None
 
 
 class Projection(NamedTuple):
@@ -223,12 +217,12 @@ def project(points, model, view, proj, viewport_) -> Projection:
     if p.shape[1] == 3:
         p = np.hstack([p, np.ones((p.shape[0], 1))])
     elif p.shape[1] != 4:
-        raise ValueError(f"points must have 3 or 4 components, got {p.shape[1]}")
+        raise ArgumentError(f"points must have 3 or 4 components, got {p.shape[1]}")
     vp = np.asarray(viewport_, dtype=np.float64)
     if vp.shape == (4,):
         vp = viewport(*vp)
     elif vp.shape != (4, 4):
-        raise ValueError("viewport must be (x, y, width, height) or a 4x4 matrix")
+        raise ArgumentError("viewport must be (x, y, width, height) or a 4x4 matrix")
     eye = p @ (np.asarray(view, float) @ np.asarray(model, float)).T
     clip = eye @ np.asarray(proj, float).T
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..math import transforms
 from ..scene.camera import Camera
-from ..errors import RendererError
+from ..errors import ArgumentError
 from ..scene.framing import scene_camera
 
 MODES = ("side-by-side", "anaglyph")
@@ -45,7 +45,7 @@ class EyeCamera(Camera):
 
     def __init__(self, base: Camera, offset: float, convergence: float):
         if base.kind not in ("perspective", "frustum"):
-            raise ValueError(f"stereo needs a perspective or frustum camera, not {base.kind!r}")
+            raise ArgumentError(f"stereo needs a perspective or frustum camera, not {base.kind!r}")
         super().__init__("frustum", aspect=base.aspect, near=base.near, far=base.far,
                          fovy=base.fovy if base.kind == "perspective" else 45.0)
         self.base = base
@@ -73,7 +73,7 @@ class EyeCamera(Camera):
         n = self.near if near is None else near
         f = self.far if far is None else far
         if n is None or f is None:
-            raise ValueError("near and far are not known: pass them or let the renderer fit them")
+            raise ArgumentError("near and far are not known: pass them or let the renderer fit them")
         left, right, bottom, top = self.frustum_bounds(aspect, n)
         return transforms.frustum(left, right, bottom, top, n, f)
 
@@ -92,9 +92,9 @@ class StereoCamera:
     def __init__(self, camera: Camera, interocular: float, convergence: float):
         interocular, convergence = float(interocular), float(convergence)
         if not (math.isfinite(interocular) and interocular >= 0.0):
-            raise ValueError(f"interocular distance must be finite and not negative, got {interocular}")
+            raise ArgumentError(f"interocular distance must be finite and not negative, got {interocular}")
         if not (math.isfinite(convergence) and convergence > 0.0):
-            raise ValueError(f"convergence distance must be positive, got {convergence}")
+            raise ArgumentError(f"convergence distance must be positive, got {convergence}")
         self.camera = camera
         self.interocular = interocular
         self.convergence = convergence
@@ -127,9 +127,9 @@ class StereoCamera:
 # ------------------------------------------------------------------------------------
 def _check_pair(left: np.ndarray, right: np.ndarray) -> None:
     if left.shape != right.shape:
-        raise ValueError(f"left and right images differ in shape: {left.shape} vs {right.shape}")
+        raise ArgumentError(f"left and right images differ in shape: {left.shape} vs {right.shape}")
     if left.ndim != 3 or left.shape[2] not in (3, 4):
-        raise ValueError(f"expected (H, W, 3|4) images, got {left.shape}")
+        raise ArgumentError(f"expected (H, W, 3|4) images, got {left.shape}")
 
 
 def side_by_side(left: np.ndarray, right: np.ndarray) -> np.ndarray:
@@ -157,7 +157,7 @@ def compose(left: np.ndarray, right: np.ndarray, mode: str) -> np.ndarray:
         return side_by_side(left, right)
     if mode == "anaglyph":
         return anaglyph(left, right)
-    raise ValueError(f"stereo mode must be one of {', '.join(MODES)}, got {mode!r}")
+    raise ArgumentError(f"stereo mode must be one of {', '.join(MODES)}, got {mode!r}")
 
 
 # ------------------------------------------------------------------------------------
@@ -201,7 +201,7 @@ def render_stereo(renderer, scene, camera: Camera | None = None, mode: str = "si
     ``"anaglyph"`` (H, W, 4). ``options`` (``shading``, ``illumination``) go to
     ``renderer.render`` for both eyes."""
     if mode not in MODES:
-        raise ValueError(f"stereo mode must be one of {', '.join(MODES)}, got {mode!r}")
+        raise ArgumentError(f"stereo mode must be one of {', '.join(MODES)}, got {mode!r}")
     stereo = make_stereo(scene, camera, interocular, convergence)
     options = {k: v for k, v in options.items() if v is not None}
     left = renderer.render(scene, stereo.left, object_transform, **options)

@@ -13,10 +13,11 @@ from typing import Iterator
 
 import numpy as np
 
+from ..errors import ArgumentError, ArgumentTypeError
+from ..math.matrix_stack import MatrixStack
 from .camera import Camera
 from .light import DirectionalLight, PointLight, SpotLight
 from .material import Material, rgb
-from ..math.matrix_stack import MatrixStack
 from .mesh import Mesh
 
 
@@ -26,16 +27,24 @@ class Node:
     def __init__(self, mesh: Mesh | None = None, material: Material | None = None, matrix=None,
                  children=(), light: PointLight | DirectionalLight | SpotLight | None = None,
                  camera: Camera | None = None, name: str | None = None):
+        _check_type("mesh", mesh, Mesh, "a renderer.Mesh")
+        _check_type("material", material, Material, "a renderer.Material")
+        _check_type("light", light, (PointLight, DirectionalLight, SpotLight),
+                    "a PointLight, DirectionalLight or SpotLight")
+        _check_type("camera", camera, Camera, "a renderer.Camera")
         self.mesh = mesh
         self.material = material if material is not None or mesh is None else Material(diffuse=(0.8, 0.8, 0.8))
         self.matrix = np.eye(4) if matrix is None else _matrix(matrix)
         self.children: list[Node] = list(children)
+        for child in self.children:
+            _check_type("children", child, Node, "Nodes")
         self.light = light
         self.camera = camera
         self.name = name
 
     def add(self, child: "Node") -> "Node":
         """Append a child and return it."""
+        _check_type("child", child, Node, "a Node")
         self.children.append(child)
         return child
 
@@ -66,16 +75,28 @@ class PlacedLight:
 class Scene:
     """The root of a graph, plus what is not geometry: background colour, and the
     camera a scene file declared (used when :meth:`OffscreenRenderer.render` is given
-    none)."""
+    none).
+
+    What a scene file said about itself is kept too: ``size`` (width, height),
+    ``output`` (the image name), ``dialect`` (``"hw2"`` or ``"hw3"``), ``source`` (the
+    file's path) and ``maxdepth`` (the ray tracer's recursion depth)."""
 
     def __init__(self, nodes=(), background=(0.0, 0.0, 0.0), camera: Camera | None = None,
-                 size: tuple[int, int] | None = None, output: str | None = None, name: str | None = None):
+                 size: tuple[int, int] | None = None, output: str | None = None, name: str | None = None,
+                 dialect: str | None = None, source: str | None = None, maxdepth: int | None = None):
         self.nodes: list[Node] = list(nodes)
         self.background = rgb(background, "background")
+        if camera is not None and not isinstance(camera, Camera):
+            raise ArgumentTypeError(f"camera must be a renderer.Camera or None, got {type(camera).__name__}")
         self.camera = camera
         self.size = size
         self.output = output
         self.name = name
+        if dialect not in (None, "hw2", "hw3"):
+            raise ArgumentError(f"dialect must be 'hw2', 'hw3' or None, got {dialect!r}")
+        self.dialect = dialect
+        self.source = source
+        self.maxdepth = maxdepth
 
     def add(self, item, matrix=None, **kwargs) -> Node:
         """Add a node; a bare Mesh, light or Camera is wrapped in a new node."""
@@ -90,7 +111,7 @@ class Scene:
         elif isinstance(item, Camera):
             node = Node(camera=item, matrix=matrix, **kwargs)
         else:
-            raise TypeError(f"cannot add {type(item).__name__} to a scene")
+            raise ArgumentTypeError(f"cannot add {type(item).__name__} to a scene: add a Node, Mesh, light or Camera")
         self.nodes.append(node)
         return node
 
@@ -139,8 +160,16 @@ class Scene:
         return f"<Scene {self.name or ''} drawables={len(d)} lights={len(l)}>"
 
 
+def _check_type(name: str, value, types, expected: str) -> None:
+    if value is not None and not isinstance(value, types):
+        raise ArgumentTypeError(f"{name} must be {expected}, got {type(value).__name__}")
+
+
 def _matrix(m) -> np.ndarray:
-    a = np.array(m, dtype=np.float64)
+    try:
+        a = np.array(m, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"matrix must be a finite 4x4 matrix of numbers, got {type(m).__name__}") from None
     if a.shape != (4, 4) or not np.all(np.isfinite(a)):
-        raise ValueError(f"a node matrix must be a finite 4x4 matrix, got shape {a.shape}")
+        raise ArgumentError(f"matrix must be a finite 4x4 matrix, got shape {a.shape}")
     return a

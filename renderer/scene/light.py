@@ -10,14 +10,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ArgumentError
+from ..math.checks import number, numbers, vector
 from .material import rgb
 
 
-def _vec3(v, name):
-    a = np.asarray(v, dtype=np.float64).reshape(-1)
-    if a.size != 3 or not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be 3 finite numbers, got {np.asarray(v).tolist()}")
-    return (float(a[0]), float(a[1]), float(a[2]))
+def _floats3(v, name) -> tuple[float, float, float]:
+    return tuple(float(x) for x in vector(v, name))
 
 
 @dataclass(eq=False)
@@ -31,11 +30,12 @@ class PointLight:
     attenuation: tuple = (1.0, 0.0, 0.0)
 
     def __post_init__(self):
-        self.position = _vec3(self.position, "light position")
-        self.color = rgb(self.color, "light colour")
-        att = np.asarray(self.attenuation, dtype=np.float64).reshape(-1)
+        self.position = _floats3(self.position, "position")
+        self.color = rgb(self.color, "color")
+        expected = "3 non-negative numbers (constant, linear, quadratic), not all zero"
+        att = numbers(self.attenuation, "attenuation", expected)
         if att.size != 3 or not np.all(np.isfinite(att)) or np.any(att < 0) or not np.any(att > 0):
-            raise ValueError(
+            raise ArgumentError(
                 "attenuation must be 3 non-negative numbers (constant, linear, quadratic), "
                 f"not all zero; got {np.asarray(self.attenuation).tolist()}"
             )
@@ -54,10 +54,10 @@ class DirectionalLight:
     color: tuple = (1.0, 1.0, 1.0)
 
     def __post_init__(self):
-        self.direction = _vec3(self.direction, "light direction")
+        self.direction = _floats3(self.direction, "direction")
         if math.hypot(*self.direction) == 0.0:
-            raise ValueError("a directional light's direction must not be the zero vector")
-        self.color = rgb(self.color, "light colour")
+            raise ArgumentError("a directional light's direction must not be the zero vector")
+        self.color = rgb(self.color, "color")
 
     @property
     def attenuation(self) -> tuple:
@@ -85,15 +85,15 @@ class SpotLight:
     def __post_init__(self):
         base = PointLight(self.position, self.color, self.attenuation)
         self.position, self.color, self.attenuation = base.position, base.color, base.attenuation
-        self.direction = _vec3(self.direction, "spot direction")
+        self.direction = _floats3(self.direction, "direction")
         if math.hypot(*self.direction) == 0.0:
-            raise ValueError("a spot light's direction must not be the zero vector")
-        self.cutoff = float(self.cutoff)
+            raise ArgumentError("a spot light's direction must not be the zero vector")
+        self.cutoff = number(self.cutoff, "cutoff", "a number of degrees in [0, 90], or 180")
         if not (0.0 <= self.cutoff <= 90.0 or self.cutoff == 180.0):
-            raise ValueError(f"spot cutoff must be in [0, 90] degrees or 180, got {self.cutoff}")
-        self.exponent = float(self.exponent)
+            raise ArgumentError(f"spot cutoff must be in [0, 90] degrees or 180, got {self.cutoff}")
+        self.exponent = number(self.exponent, "exponent", "a number in [0, 128]")
         if not (0.0 <= self.exponent <= 128.0):
-            raise ValueError(f"spot exponent must be in [0, 128] (as in OpenGL), got {self.exponent}")
+            raise ArgumentError(f"spot exponent must be in [0, 128] (as in OpenGL), got {self.exponent}")
 
     def homogeneous(self) -> np.ndarray:
         return np.array([*self.position, 1.0])

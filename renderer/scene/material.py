@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from ..errors import ArgumentError, ArgumentTypeError
+from ..math.checks import choice, number, numbers, vector
 
 SHADINGS = ("flat", "gouraud", "phong")
 ILLUMINATIONS = ("phong", "blinn-phong", "torrance-sparrow")
@@ -13,15 +15,12 @@ ILLUMINATIONS = ("phong", "blinn-phong", "torrance-sparrow")
 
 def rgb(value, name: str = "colour") -> tuple[float, float, float]:
     """Validate an RGB triple (an RGBA quadruple's alpha is dropped)."""
-    a = np.asarray(value, dtype=np.float64).reshape(-1)
+    a = numbers(value, name, "3 numbers (r g b)")
     if a.size == 4:
         a = a[:3]
-    if a.size != 3:
-        raise ValueError(f"{name} must have 3 components (r g b), got {a.size}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+    a = vector(a, name, 3, what="3 numbers (r g b)")
     if np.any(a < 0):
-        raise ValueError(f"{name} must not be negative, got {a.tolist()}")
+        raise ArgumentError(f"{name} must not be negative, got {a.tolist()}")
     return (float(a[0]), float(a[1]), float(a[2]))
 
 
@@ -53,25 +52,23 @@ class Material:
         self.diffuse = rgb(self.diffuse, "diffuse")
         self.specular = rgb(self.specular, "specular")
         self.emission = rgb(self.emission, "emission")
-        self.shininess = float(self.shininess)
-        if not math.isfinite(self.shininess) or self.shininess < 0:
-            raise ValueError(f"shininess must be a non-negative number, got {self.shininess}")
-        if self.shading not in SHADINGS:
-            raise ValueError(f"shading must be one of {', '.join(SHADINGS)}, got {self.shading!r}")
-        if self.illumination not in ILLUMINATIONS:
-            raise ValueError(f"illumination must be one of {', '.join(ILLUMINATIONS)}, got {self.illumination!r}")
-        self.roughness = float(self.roughness)
+        self.shininess = number(self.shininess, "shininess", "a non-negative number")
+        if self.shininess < 0:
+            raise ArgumentError(f"shininess must be a non-negative number, got {self.shininess}")
+        choice(self.shading, "shading", SHADINGS)
+        choice(self.illumination, "illumination", ILLUMINATIONS)
+        self.roughness = number(self.roughness, "roughness", "a number in (0, 1]")
         if not (0.0 < self.roughness <= 1.0):
-            raise ValueError(f"roughness must be in (0, 1], got {self.roughness}")
+            raise ArgumentError(f"roughness must be in (0, 1], got {self.roughness}")
         if self.texture is not None:
             from .texture import Texture
 
             if not isinstance(self.texture, Texture):
-                raise ValueError(f"texture must be a renderer.Texture, got {type(self.texture).__name__}")
-        su, sv = (float(v) for v in np.asarray(self.uv_scale, dtype=np.float64).reshape(2))
-        if not (math.isfinite(su) and math.isfinite(sv)) or su == 0 or sv == 0:
-            raise ValueError(f"uv_scale must be two finite, non-zero numbers, got {self.uv_scale}")
-        self.uv_scale = (su, sv)
+                raise ArgumentTypeError(f"texture must be a renderer.Texture, got {type(self.texture).__name__}")
+        su, sv = vector(self.uv_scale, "uv_scale", 2, what="two finite, non-zero numbers")
+        if su == 0 or sv == 0:
+            raise ArgumentError(f"uv_scale must be two finite, non-zero numbers, got {self.uv_scale}")
+        self.uv_scale = (float(su), float(sv))
 
     def key(self) -> tuple:
         """A hashable summary, equal for materials that draw identically."""

@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ArgumentError
+
 __all__ = ["teapot_patches", "tessellate_teapot", "TEAPOT_VERTICES", "TEAPOT_PATCH_INDICES"]
 
 # fmt: off
@@ -255,10 +257,10 @@ def tessellate_teapot(size: float = 1.0, grid: int = 10):
     """
     size = float(size)
     if not np.isfinite(size) or size <= 0.0:
-        raise ValueError(f"size must be a positive finite number, got {size!r}")
+        raise ArgumentError(f"size must be a positive finite number, got {size!r}")
     grid = int(grid)
     if grid < 1:
-        raise ValueError(f"grid must be >= 1, got {grid!r}")
+        raise ArgumentError(f"grid must be >= 1, got {grid!r}")
 
     t, pos, nrm = _newell_surface(grid)
     n = grid + 1
