@@ -1,4 +1,5 @@
-"""Creating an OpenGL context: the only place in the package that does.
+"""Creating an OpenGL context: the only place in the package that does (through
+the platforms of :mod:`renderer.gl.platforms`).
 
 Headless by default through EGL (Mesa's llvmpipe on a machine without a GPU, the
 vendor driver where there is one); OSMesa when EGL is missing or when
@@ -22,11 +23,12 @@ from dataclasses import dataclass
 import moderngl
 
 from ..errors import GLUnavailableError
+from .osmesa import OSMesaPlatform
+from .platforms import EGL_PACKAGES, OSMESA_PACKAGE, EGLPlatform, Platform, WindowPlatform
 
 REQUIRED_GL = 330
-BACKENDS = ("egl", "osmesa")
-_EGL_PACKAGES = "libegl1 libegl-mesa0 libgl1-mesa-dri"
-_OSMESA_PACKAGE = "libosmesa6"
+HEADLESS: dict[str, Platform] = {"egl": EGLPlatform(), "osmesa": OSMesaPlatform()}
+BACKENDS = tuple(HEADLESS)  # tried in this order
 
 
 POOL_SIZE = 4
@@ -92,34 +94,6 @@ def requested_backends(backend: str | None = None) -> tuple[str, ...]:
     return (choice,)
 
 
-def _create_egl() -> moderngl.Context:
-    try:
-        ctx = moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL)
-    except Exception as exc:  # glcontext raises bare Exceptions with a reason
-        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise GLUnavailableError(f"EGL: {reason} (install {_EGL_PACKAGES})") from exc
-    # A new context is left current; leaving a `with` block unbinds it, so that no
-    # context stays current outside the calls that use it (a window system's
-    # context, made current later in this thread, would otherwise clash with it).
-    with ctx:
-        pass
-    return ctx
-
-
-def _create_osmesa() -> moderngl.Context:
-    from .osmesa import create_osmesa_context
-
-    try:
-        return create_osmesa_context(require=REQUIRED_GL)
-    except GLUnavailableError:
-        raise
-    except Exception as exc:
-        raise GLUnavailableError(f"OSMesa: {exc} (install {_OSMESA_PACKAGE})") from exc
-
-
-_FACTORIES = {"egl": _create_egl, "osmesa": _create_osmesa}
-
-
 def create_context(backend: str | None = None) -> GLContext:
     """A new standalone context of OpenGL 3.3 core or later.
 
@@ -133,15 +107,14 @@ def create_context(backend: str | None = None) -> GLContext:
             if idle:
                 return GLContext(idle.pop(), name, poolable=True)
         try:
-            ctx = _FACTORIES[name]()
+            ctx = HEADLESS[name].open(REQUIRED_GL)
         except GLUnavailableError as exc:
             failures.append(str(exc))
             continue
-        ctx.gc_mode = "context_gc"  # dropped GL objects are released by ctx.gc(), with the context current
         return GLContext(ctx, name, poolable=True)
     raise GLUnavailableError(
         "no OpenGL 3.3 context could be created: " + "; ".join(failures)
-        + ". On Debian/Ubuntu: apt-get install " + _EGL_PACKAGES + " " + _OSMESA_PACKAGE
+        + ". On Debian/Ubuntu: apt-get install " + EGL_PACKAGES + " " + OSMESA_PACKAGE
     )
 
 
@@ -175,18 +148,7 @@ def collect_garbage(ctx: moderngl.Context) -> int:
 
 
 def create_window_context(loader) -> GLContext:
-    """A moderngl context on a window system's OpenGL context (the viewer's window).
-
-    ``loader`` is an object with ``load_opengl_function(name) -> address``,
-    ``__enter__`` (make the window's context current), ``__exit__`` and ``release``,
-    as moderngl expects of a context it does not own (``renderer.gl.window``
-    supplies one for a GLFW window). The window's context must be current. It is
-    entered for GL work with ``with ctx:``, as the headless contexts are.
-    """
-    try:
-        ctx = moderngl.create_context(require=REQUIRED_GL, context=loader)
-    except Exception as exc:
-        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise GLUnavailableError(f"window: the OpenGL context is not usable: {reason}") from exc
-    ctx.gc_mode = "context_gc"  # dropped GL objects are released by ctx.gc(), with the context current
-    return GLContext(ctx, "window")
+    """A moderngl context on a window system's OpenGL context (the viewer's window;
+    see :class:`~renderer.gl.platforms.WindowPlatform`). It is entered for GL work
+    with ``with ctx:``, as the headless contexts are."""
+    return GLContext(WindowPlatform(loader).open(REQUIRED_GL), "window")

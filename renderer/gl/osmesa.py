@@ -55,13 +55,13 @@ import ctypes.util
 import os
 import threading
 import weakref
-from collections import deque
 
 import moderngl
 
 from ..errors import GLUnavailableError
+from .platforms import OSMESA_PACKAGE, reason, wrap
 
-__all__ = ["OSMesaContext", "create_osmesa_context", "osmesa_available"]
+__all__ = ["OSMesaContext", "OSMesaPlatform", "create_osmesa_context", "osmesa_available"]
 
 # From GL/osmesa.h (Mesa).
 OSMESA_RGBA = 0x1908  # == GL_RGBA
@@ -335,39 +335,30 @@ class OSMesaContext:
         return f"<OSMesaContext {state}>"
 
 
+class OSMesaPlatform:
+    name = "osmesa"
+    headless = True
+
+    def open(self, require: int) -> moderngl.Context:
+        loader = OSMesaContext(require)  # GLUnavailableError naming the package when missing
+        try:
+            ctx = wrap(require, True, context=loader)
+        except Exception as exc:
+            loader.release()
+            raise GLUnavailableError(f"OSMesa: moderngl could not start: {reason(exc)} "
+                                     f"(install {OSMESA_PACKAGE})") from None
+        ctx.extra = {"osmesa": loader}
+        return ctx
+
+
 def create_osmesa_context(require: int = 330) -> moderngl.Context:
     """A standalone :class:`moderngl.Context` rendered by OSMesa.
 
     Like ``moderngl.create_standalone_context(require=require)``: no default
-    framebuffer (``ctx.screen`` and ``ctx.fbo`` are None) and not made moderngl's
-    global default context.  ``ctx.release()`` destroys the OSMesa context too.
-    The loader is kept in ``ctx.extra["osmesa"]``.
+    framebuffer (``ctx.screen`` and ``ctx.fbo`` are None). ``ctx.release()``
+    destroys the OSMesa context too. The loader is kept in ``ctx.extra["osmesa"]``.
 
     Raises :class:`GLUnavailableError` when libOSMesa is missing, no context of at
     least version ``require`` can be created, or moderngl cannot start on it.
     """
-    loader = OSMesaContext(require)
-    from moderngl import mgl  # the C extension moderngl itself uses
-
-    ctx = moderngl.Context.__new__(moderngl.Context)
-    try:
-        ctx.mglo, ctx.version_code = mgl.create_context(context=loader)
-    except Exception as exc:
-        loader.release()
-        raise GLUnavailableError(f"OSMesa: moderngl could not start: {exc}") from None
-    ctx._info = None
-    ctx._extensions = None
-    ctx.extra = {"osmesa": loader}
-    ctx._gc_mode = None
-    ctx._objects = deque()
-    ctx._screen = None
-    ctx.fbo = None
-
-    if ctx.version_code < require:
-        version = ctx.version_code
-        ctx.release()
-        raise GLUnavailableError(
-            f"OSMesa gives OpenGL {version // 100}.{version % 100 // 10}, "
-            f"{require // 100}.{require % 100 // 10} is required"
-        )
-    return ctx
+    return OSMesaPlatform().open(require)
