@@ -229,8 +229,10 @@ def test_a_mesh_is_uploaded_once_and_shared_by_nodes(make_renderer):
 
 
 def test_non_uniform_scale_lights_correctly(make_renderer):
-    """A sphere squashed along x: with the inverse transpose, the normal at the
-    silhouette-facing point is still the true surface normal."""
+    """Normals go through the inverse transpose of the model-view, so a plane keeps
+    its true normal under any scale. Rules out transforming normals by the
+    model-view itself: that passes where the scale is along the normal (the first
+    case) and fails the second, where N.L is 0.949 (242) and M n gives 0.316 (81)."""
     r = make_renderer(64, 64)
     mat = Material(ambient=(0, 0, 0), diffuse=(1, 1, 1))
     scene = Scene()
@@ -239,6 +241,22 @@ def test_non_uniform_scale_lights_correctly(make_renderer):
     image = r.render(scene, ortho_camera())
     # A plane scaled along its own normal keeps its normal: rotate by 45 degrees -> N.L = cos 45
     assert image[32, 32, 0] == round(255 * math.cos(math.radians(45)))
+
+    # The plane tilted 45 degrees about y, then stretched 3x along world x (not its
+    # normal). The true normal is the cross product of the transformed tangents;
+    # the wrong one, M n, leans towards x instead of away from it.
+    model = T.scale(3, 1, 1) @ T.rotate((0, 1, 0), 45)
+    scene = Scene()
+    scene.add(shapes.plane(0.5, 1), material=mat, matrix=model)
+    scene.add(DirectionalLight((0, 0, 1), (1, 1, 1)))
+    image = r.render(scene, ortho_camera())
+    tangent_u, tangent_v = model[:3, :3] @ [1.0, 0, 0], model[:3, :3] @ [0, 1.0, 0]
+    normal = np.cross(tangent_u, tangent_v)
+    normal /= np.linalg.norm(normal)
+    wrong = model[:3, :3] @ [0, 0, 1.0]
+    wrong /= np.linalg.norm(wrong)
+    assert abs(normal[2] - wrong[2]) > 0.5  # the two readings are far apart here
+    assert image[32, 32, 0] == round(255 * normal[2])  # N.L with L = +z: 0.949 -> 242
 
 
 def test_camera_from_intrinsics_matches_opencv_projection(make_renderer):
