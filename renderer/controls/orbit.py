@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pyrr import matrix33, quaternion
 
 from ..math import transforms
 from ..scene.camera import Camera
@@ -38,13 +39,20 @@ def trackball_rotation(x0, y0, x1, y1, width, height) -> np.ndarray:
     s = float(np.linalg.norm(axis))
     if s < 1e-12:
         return np.eye(3)
-    angle = math.degrees(math.atan2(s, float(np.dot(p0, p1))))
-    return transforms.rotate(axis, angle)[:3, :3]
+    angle = math.atan2(s, float(np.dot(p0, p1)))
+    return quaternion_matrix(quaternion.create_from_axis_rotation(axis / s, angle))
+
+
+def quaternion_matrix(q) -> np.ndarray:
+    """The 3x3 rotation (column vectors, as ``transforms.rotate``) of a unit
+    quaternion in pyrr's (x, y, z, w) order."""
+    return np.asarray(matrix33.create_from_quaternion(q), dtype=np.float64)
 
 
 class OrbitCamera:
     """A camera orbiting a pivot: view = translate(0, 0, -distance) @ rotation @
-    translate(-pivot). Pure numpy.
+    translate(-pivot). Pure numpy; the orientation is kept as a unit quaternion
+    (pyrr), so any number of drags compose without drifting from a rotation.
 
     Started from the scene's own camera where it has one (the same view exactly,
     pivoting about the point of its line of sight at the depth of the scene's
@@ -90,7 +98,12 @@ class OrbitCamera:
         pivot, distance, rotation = self._home
         self.pivot = pivot.copy()
         self.distance = distance
-        self.rotation = rotation.copy()
+        self.orientation = quaternion.create_from_matrix(rotation)
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """The view's 3x3 rotation (world to eye)."""
+        return quaternion_matrix(self.orientation)
 
     def view_matrix(self) -> np.ndarray:
         r = np.eye(4)
@@ -102,10 +115,10 @@ class OrbitCamera:
         return cam.set_view(self.view_matrix())
 
     def rotate(self, eye_rotation) -> None:
-        """Turn the scene about the pivot by a 3x3 rotation given in eye space."""
-        r = np.asarray(eye_rotation, dtype=np.float64)[:3, :3] @ self.rotation
-        u, _, vt = np.linalg.svd(r)  # keep it a rotation however many drags follow
-        self.rotation = u @ vt
+        """Turn the scene about the pivot by a 3x3 rotation given in eye space
+        (applied after the current one)."""
+        turn = quaternion.create_from_matrix(np.asarray(eye_rotation, dtype=np.float64)[:3, :3])
+        self.orientation = quaternion.normalize(quaternion.cross(turn, self.orientation))
 
     def drag(self, x0, y0, x1, y1, width, height) -> None:
         """A trackball drag in a window of ``width`` x ``height`` screen units."""
@@ -115,7 +128,8 @@ class OrbitCamera:
         """Move the view so that the pivot's plane follows a cursor moved by
         (dx, dy) screen units (y down) in a window ``height`` units tall."""
         per_unit = 2.0 * self.distance * math.tan(math.radians(self.fovy) / 2.0) / height
-        right, up = self.rotation[0], self.rotation[1]
+        rotation = self.rotation
+        right, up = rotation[0], rotation[1]
         self.pivot = self.pivot - dx * per_unit * right + dy * per_unit * up
 
     def zoom(self, steps: float) -> None:
