@@ -90,7 +90,8 @@ def test_includes_carry_line_numbers_per_file(tmp_path):
     (tmp_path / "a.frag").write_text('#version 330 core\n#include "util.glsl"\nout vec4 c;\nvoid main() { c = vec4(twice(0.5)); }\n')
     src = ShaderSource("a.frag", {"FOO": 1}, root=tmp_path)
     assert src.files == ["shaders/a.frag", "shaders/include/util.glsl"]
-    assert "#define FOO 1" in src.text and "#line 1 1" in src.text and "#line 3 0" in src.text
+    # file k's line n is numbered k * LINE_STRIDE + n (source string k): see renderer/gl/programs.py
+    assert "#define FOO 1" in src.text and "#line 10001 1" in src.text and "#line 3 0" in src.text
 
 
 def test_compile_error_names_file_and_line(gl_available, tmp_path):

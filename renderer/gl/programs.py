@@ -3,10 +3,16 @@
 A program is given as a mapping of stage -> file name: ``vertex`` and ``fragment``
 (optionally ``tess_control``, ``tess_evaluation`` and ``geometry`` between them), or
 ``compute`` alone. Shader files may ``#include "name.glsl"`` other files (looked up
-beside the including file, then in ``shaders/include/``). The assembled source
-carries ``#line`` directives with a source-string number per file, unique across
-all the stages of a program, so a driver's compile log names its file, and so its
-stage, without guessing: ``fragment stage, shaders/mesh.frag:12:5: error: ...``.
+beside the including file, then in ``shaders/include/``).
+
+The assembled source carries ``#line`` directives that give every file of a program
+its own range of line numbers: file ``k`` (counted across all the stages) has its
+line ``n`` numbered ``k * LINE_STRIDE + n``, and source-string number ``k``. A
+driver's log is rewritten from those numbers to ``shaders/file:line``, so an error
+names its file, and so its stage: ``geometry stage, shaders/x.geom:6:39: error ...``.
+Line numbers are what drivers report reliably: Mesa 22 reports source-string 0 for
+some errors (an undeclared identifier) whatever the ``#line`` said, but keeps the
+line.
 """
 
 from __future__ import annotations
@@ -30,6 +36,7 @@ _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
 # Mesa: "0:12(5): error: ..."; NVIDIA: "0(12) : error C0000: ..."
 _MESA_LOC = re.compile(r"\b(\d+):(\d+)\((\d+)\)")
 _NV_LOC = re.compile(r"\b(\d+)\((\d+)\)\s*:")
+LINE_STRIDE = 10_000  # lines per file in a program's numbering; no shader file is that long
 _LOG_NOISE = {"GLSL Compiler failed", "GLSL Linker failed", "compute_shader", *_MODERNGL_ARGUMENT.values()}
 
 
@@ -68,7 +75,7 @@ class ShaderSource:
         for key, value in sorted((defines or {}).items()):
             out.append(f"#define {key} {value}".rstrip())
         index = self._register(path)
-        out.append(f"#line 2 {index}")
+        out.append(self._line(2, index))
         out += self._expand(path, lines[1:], index, first_line=2, active=(path,))
         self.text = "\n".join(out) + "\n"
 
@@ -80,6 +87,10 @@ class ShaderSource:
     def file(self, index: int) -> str | None:
         k = index - self.first_index
         return self.files[k] if 0 <= k < len(self.files) else None
+
+    @staticmethod
+    def _line(line: int, index: int) -> str:
+        return f"#line {index * LINE_STRIDE + line} {index}"
 
     def _display(self, path: Path) -> str:
         try:
@@ -93,6 +104,8 @@ class ShaderSource:
 
     def _expand(self, path: Path, lines: list[str], index: int, first_line: int, active: tuple) -> list[str]:
         out = []
+        if len(lines) >= LINE_STRIDE - 1:
+            raise ShaderError(f"{self._display(path)}: longer than {LINE_STRIDE - 2} lines")
         for offset, line in enumerate(lines):
             m = _INCLUDE.match(line)
             if not m:
@@ -105,9 +118,9 @@ class ShaderSource:
             if target in active:
                 raise ShaderError(f"{self._display(path)}:{lineno}: {m.group(1)!r} includes itself")
             child = self._register(target)
-            out.append(f"#line 1 {child}")
+            out.append(self._line(1, child))
             out += self._expand(target, target.read_text(encoding="utf-8").splitlines(), child, 1, active + (target,))
-            out.append(f"#line {lineno + 1} {index}")
+            out.append(self._line(lineno + 1, index))
         return out
 
     def _resolve(self, including: Path, name: str) -> Path | None:
@@ -124,18 +137,21 @@ class ShaderSource:
 
 
 def rewrite_log(log: str, sources: list[ShaderSource]) -> str:
-    """Replace the source-string numbers in a driver's log with file names."""
+    """Replace the (source-string, line) locations in a driver's log with file
+    names and their own line numbers (see LINE_STRIDE)."""
 
-    def name(k: str) -> str | None:
-        return next((f for f in (s.file(int(k)) for s in sources) if f is not None), None)
+    def where(number: str) -> str | None:
+        k, line = divmod(int(number), LINE_STRIDE)
+        name = next((f for f in (s.file(k) for s in sources) if f is not None), None)
+        return f"{name}:{line}" if name else None
 
     def mesa(m):
-        f = name(m.group(1))
-        return f"{f}:{m.group(2)}:{m.group(3)}" if f else m.group(0)
+        w = where(m.group(2))
+        return f"{w}:{m.group(3)}" if w else m.group(0)
 
     def nv(m):
-        f = name(m.group(1))
-        return f"{f}:{m.group(2)}:" if f else m.group(0)
+        w = where(m.group(2))
+        return f"{w}:" if w else m.group(0)
 
     return _NV_LOC.sub(nv, _MESA_LOC.sub(mesa, log))
 
