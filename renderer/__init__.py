@@ -35,6 +35,12 @@ _LAZY = {
     "PngWriter": ("renderer.io.png_writer", "PngWriter"),
     "stereo": ("renderer.render.stereo", None),
     "png_writer": ("renderer.io.png_writer", None),
+    "render_many": ("renderer.render.batch", "render_many"),
+    "camera_paths": ("renderer.scene.camera_paths", None),
+    "Orbit": ("renderer.scene.camera_paths", "Orbit"),
+    "KeyframePath": ("renderer.scene.camera_paths", "KeyframePath"),
+    "RandomViews": ("renderer.scene.camera_paths", "RandomViews"),
+    "VideoWriter": ("renderer.io.video", "VideoWriter"),
 }
 
 __all__ = [

@@ -11,6 +11,7 @@ from ..render.options import DEFAULT_SIZE
 from ..scene.material import ILLUMINATIONS, SHADINGS
 from ..viewer.keys import keys_help
 from .arguments import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, add_stereo_arguments, positive_int, size
+from .batch import add_many_parsers, many_commands
 from .replay import add_replay_parser, cmd_replay
 
 
@@ -45,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_stereo_arguments(render, "write")
 
     add_replay_parser(sub)
+    add_many_parsers(sub)  # batch, turntable, dataset
 
     info = sub.add_parser("info", help="print the OpenGL backend, implementation and limits")
     info.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend to query")
@@ -158,6 +160,8 @@ def cmd_view(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        if args.command in many_commands():
+            return many_commands()[args.command](args)
         if args.command == "render":
             return cmd_render(args)
         if args.command == "view":

@@ -1,0 +1,159 @@
+"""``renderer batch JOBS``: the jobs of a JSON Lines file, on local worker processes
+or a Dask cluster; and what ``turntable`` and ``dataset`` share with it (the
+worker options, running jobs with progress, the summary line)."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from pathlib import Path
+
+from ..errors import RendererError
+from ..render.options import DEFAULT_SIZE
+from ..scene.material import ILLUMINATIONS, SHADINGS
+from .arguments import EXIT_FAILURE, EXIT_OK, positive_int, size
+
+
+def add_many_parsers(subparsers) -> None:
+    """Add the subcommands ``batch``, ``turntable`` and ``dataset``."""
+    from .dataset import add_dataset_parser
+    from .turntable import add_turntable_parser
+
+    add_batch_parser(subparsers)
+    add_turntable_parser(subparsers)
+    add_dataset_parser(subparsers)
+
+
+def many_commands() -> dict:
+    """Command name -> handler of the subcommands :func:`add_many_parsers` adds."""
+    from .dataset import cmd_dataset
+    from .turntable import cmd_turntable
+
+    return {"batch": cmd_batch, "turntable": cmd_turntable, "dataset": cmd_dataset}
+
+
+def add_worker_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--workers", type=positive_int, metavar="N",
+                   help="worker processes, each with one OpenGL context for the whole run "
+                        "(default: one per core; 1 renders in this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="render on a Dask cluster instead (tcp://host:8786; needs cse167-renderer[dask]); "
+                        "paths must be the same on the workers")
+    p.add_argument("--overwrite", action="store_true",
+                   help="render every frame again (default: frames whose files are complete are skipped)")
+    p.add_argument("--quiet", action="store_true", help="no progress; only errors and the summary line")
+
+
+def add_render_arguments(p: argparse.ArgumentParser) -> None:
+    """The frame options of ``renderer render`` that a whole run shares."""
+    p.add_argument("--size", type=size, metavar="WxH", help="image size (default: the scene's `size`, else 640x480)")
+    p.add_argument("--samples", type=positive_int, default=4, metavar="N", help="multisample count (default 4)")
+    p.add_argument("--shading", choices=SHADINGS, help="where lighting is evaluated, for every object")
+    p.add_argument("--illumination", choices=ILLUMINATIONS, help="the specular formula, for every object")
+    p.add_argument("--srgb", action="store_true", help="encode colours with the sRGB transfer function")
+    p.add_argument("--lenient", action="store_true", help="warn about and skip unknown scene-file commands")
+    p.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend")
+
+
+def render_options(args) -> dict:
+    """The job fields of :func:`add_render_arguments`' options."""
+    job = {"samples": args.samples, "srgb": args.srgb, "lenient": args.lenient}
+    for name in ("size", "shading", "illumination", "backend"):
+        if getattr(args, name) is not None:
+            job[name] = list(args.size) if name == "size" else getattr(args, name)
+    return job
+
+
+def load_cli_scene(args):
+    """The scene of ``args.scene`` (a file, or ``module:function``) and the image size."""
+    from ..render.batch import _load_scene, _scene_source
+
+    factory_path()
+    kind, source = _scene_source(args.scene, None)
+    scene = _load_scene({"scene_kind": kind, "scene": source, "scene_args": {}, "lenient": args.lenient})
+    width, height = args.size or getattr(scene, "size", None) or DEFAULT_SIZE
+    return scene, (width, height)
+
+
+def factory_path(*folders) -> None:
+    """Put the current folder (and ``folders``) on ``sys.path``, as ``python -m``
+    does, so that ``module:function`` scene factories beside the user's files import
+    under the ``renderer`` script too; spawned workers inherit the path."""
+    for folder in (Path.cwd(), *folders):
+        text = str(Path(folder).absolute())
+        if text not in sys.path:
+            sys.path.insert(0, text)
+
+
+def run_jobs(jobs, args, base_dir=None, command: str = "batch"):
+    """Run ``jobs`` with the options of :func:`add_worker_arguments`: progress on
+    stderr (a bar on a terminal, log lines otherwise, none with ``--quiet``), each
+    failure on stderr as it happens, and the summary line on stdout at the end."""
+    from ..render.batch import connect_scheduler, render_many
+    from ..render.progress import make_progress
+
+    client = None
+    executor, workers = None, args.workers
+    if args.scheduler:
+        client = connect_scheduler(args.scheduler)
+        executor = client.get_executor()
+        workers = sum(client.nthreads().values()) or None
+    bar = {}
+
+    def on_result(r):
+        if r.status == "failed":
+            bar["p"].write(f"renderer: {r.describe()}")
+
+    def make(total, initial):
+        p = make_progress("quiet" if args.quiet else "auto", total=total, initial=initial, stream=sys.stderr)
+        bar["p"] = p
+        return p
+
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        result = render_many(jobs, executor, workers=workers, overwrite=args.overwrite, base_dir=base_dir,
+                             progress=make, on_result=on_result)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        if client is not None:
+            client.close()
+    print(f"renderer {command}: {result.summary()}", flush=True)
+    return result
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def add_batch_parser(subparsers):
+    p = subparsers.add_parser(
+        "batch", help="render the jobs of a JSON Lines file (resumable, in parallel, or on a Dask cluster)",
+        description="Render every job of a JSON Lines file, one job a line: {\"scene\": FILE or \"module:function\", "
+                    "\"camera\": {...} or \"path\": {\"kind\": \"orbit\"|\"keyframes\"|\"random\", ...}, "
+                    "\"size\": [w, h], \"samples\": N, \"outputs\": [\"color\", \"depth\"], "
+                    "\"output\": \"out/{name}_{frame:04d}.png\"}. Relative paths are taken from the jobs file's "
+                    "folder. Frames whose files are complete are skipped, so a rerun resumes; a failing job "
+                    "is reported and the others go on. Exit status 0 if every frame is there, 1 if any failed.")
+    p.add_argument("jobs", metavar="JOBS", help="jobs file (JSON Lines)")
+    add_worker_arguments(p)
+    return p
+
+
+def cmd_batch(args) -> int:
+    from ..render.batch import read_jobs
+
+    path = Path(args.jobs)
+    jobs = read_jobs(path)
+    factory_path(path.parent)
+    if not jobs:
+        raise RendererError(f"{path}: no jobs")
+    labelled = []
+    for label, job in jobs:
+        if isinstance(job, dict) and "output" not in job:
+            from ..render.batch import JobError
+
+            job = JobError("a job in a jobs file needs an output (a file name pattern)")
+        labelled.append((label, job))
+    result = run_jobs(labelled, args, base_dir=path.parent, command="batch")
+    return EXIT_OK if result.ok else EXIT_FAILURE

@@ -1,0 +1,71 @@
+"""``renderer dataset SCENE --views N --out DIR``: seeded random views of a scene,
+their images (and depth) and a ``transforms.json`` that instant-ngp and nerfstudio
+train from."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .arguments import EXIT_FAILURE, EXIT_OK, positive_float, positive_int
+
+
+def add_dataset_parser(subparsers):
+    p = subparsers.add_parser(
+        "dataset", help="render random views and a transforms.json (NeRF, instant-ngp, nerfstudio)",
+        description="Render VIEWS views from seeded random directions about the scene's centre (uniform over a "
+                    "sphere, or with --hemisphere the half above the plane across the up axis), all looking at "
+                    "the centre from a radius that fits the scene, to DIR/images/0000.png ... (and "
+                    "DIR/depth/0000.png with --depth), and write DIR/transforms.json with every view's "
+                    "intrinsics and camera-to-world matrix. A rerun skips the views already there.")
+    p.add_argument("scene", metavar="SCENE", help="scene file, or a Python scene factory module:function")
+    p.add_argument("--views", type=positive_int, required=True, metavar="N", help="number of views")
+    p.add_argument("--out", required=True, metavar="DIR", help="dataset folder")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0): the same seed, the same views")
+    p.add_argument("--hemisphere", action="store_true", help="views from above only (about the scene's up axis)")
+    p.add_argument("--min-elevation", type=float, metavar="DEG", help="lowest view elevation (degrees)")
+    p.add_argument("--max-elevation", type=float, metavar="DEG", help="highest view elevation (degrees)")
+    p.add_argument("--radius", type=positive_float, metavar="R", help="distance from the centre (default: fitted)")
+    p.add_argument("--fovy", type=positive_float, metavar="DEG", help="vertical field of view (default: the scene's)")
+    p.add_argument("--depth", action="store_true", help="also write 16-bit depth PNGs (see --depth-scale)")
+    p.add_argument("--depth-scale", type=positive_float, default=1000.0, metavar="S",
+                   help="depth PNG value per scene unit (default 1000)")
+    p.add_argument("--outputs", metavar="NAMES",
+                   help="comma-separated per-pixel outputs (default: color, and depth with --depth)")
+    from .batch import add_render_arguments, add_worker_arguments
+
+    add_render_arguments(p)
+    add_worker_arguments(p)
+    return p
+
+
+FOLDERS = {"color": "images"}  # other outputs get a folder of their own name
+
+
+def cmd_dataset(args) -> int:
+    from ..loaders.nerf import write_transforms
+    from ..scene.camera_paths import RandomViews
+    from .batch import load_cli_scene, render_options, run_jobs
+
+    scene, (width, height) = load_cli_scene(args)
+    views = RandomViews(args.views, seed=args.seed, hemisphere=args.hemisphere, min_elevation=args.min_elevation,
+                        max_elevation=args.max_elevation, radius=args.radius, fovy=args.fovy)
+    outputs = [o.strip() for o in args.outputs.split(",") if o.strip()] if args.outputs else ["color"]
+    if args.depth and "depth" not in outputs:
+        outputs.append("depth")
+    if "color" not in outputs:
+        outputs.insert(0, "color")  # transforms.json lists images
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = {o: f"{FOLDERS.get(o, o)}/{{frame:04d}}.png" for o in outputs}
+    job = {"scene": args.scene, "path": views.to_dict(), "outputs": outputs,
+           "output": {o: str(out / n) for o, n in names.items()}, "depth_scale": args.depth_scale,
+           **render_options(args), "size": [width, height]}
+    result = run_jobs([("dataset", job)], args, command="dataset")
+    cameras = views.cameras(scene, width / height)
+    there = [r.frame for r in result if r.ok]
+    write_transforms(out / "transforms.json", [cameras[i] for i in there],
+                     [names["color"].format(frame=i) for i in there], width, height,
+                     depth_files=[names["depth"].format(frame=i) for i in there] if "depth" in outputs else None,
+                     depth_scale=args.depth_scale if "depth" in outputs else None, bounds=scene.bounds())
+    print(f"wrote {out / 'transforms.json'} ({len(there)} views, {width}x{height})")
+    return EXIT_OK if result.ok else EXIT_FAILURE

@@ -1,0 +1,848 @@
+"""Many renders: jobs, the workers that render them, and :func:`render_many`.
+
+A **job** is plain data (one line of a JSON Lines file, or a dict)::
+
+    {"scene": "scenes/spheres.txt", "size": [320, 240], "samples": 4,
+     "path": {"kind": "orbit", "frames": 36},
+     "outputs": ["color", "depth"], "output": "out/spheres_{frame:04d}.png"}
+
+- ``scene``: a scene file, or a Python scene factory ``"module:function"`` (called
+  with ``scene_args``, a dict, and returning a :class:`~renderer.scene.graph.Scene`).
+- ``camera`` (one frame; see :func:`~renderer.scene.camera_paths.camera_from_dict`)
+  or ``path`` (a camera path, one frame per camera; see
+  :func:`~renderer.scene.camera_paths.path_from_dict`), with ``frames`` an optional
+  list of the path's frames to render; neither: the scene's own camera.
+- ``size`` (``[w, h]`` or ``"WxH"``; default the scene's, else 640x480),
+  ``samples`` (default 4), ``shading``, ``illumination``, ``srgb``, ``lenient``,
+  ``backend``: as ``renderer render``'s options; ``depth_scale`` (default 1000).
+- ``outputs``: the per-pixel outputs to write, a list of names from
+  :data:`OUTPUTS` (``"color"``, ``"depth"``; default ``["color"]``).
+- ``output``: the file name pattern, with ``{frame}`` (the path's frame number),
+  ``{job}`` (the job's index), ``{name}`` (the scene's name) and ``{output}`` (the
+  output's name) in :meth:`str.format` syntax; without ``{output}``, outputs other
+  than colour get ``.NAME`` before the extension (``0001.png``, ``0001.depth.png``).
+  Or a dict, one pattern per output. Without ``output`` (Python only) the images
+  come back in the results instead.
+
+The unit of work is one frame of one job (a *task*). Each worker keeps its
+renderers (one OpenGL context per image size and sample count, made once) and its
+last scenes between tasks, so the meshes of a scene are uploaded once per worker.
+A frame whose output files all exist complete (a PNG that decodes to its end, of
+the job's size where the job gives one) is skipped, so running a batch again
+resumes it; files are written atomically, so an interrupted batch leaves whole
+files or none. A failing job is reported, with its error, in its results; it
+never stops the others.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import math
+import os
+import re
+import signal
+import threading
+import time
+from collections import OrderedDict, deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..errors import ArgumentError, RendererError
+from ..scene.camera_paths import camera_from_dict, path_from_dict
+from ..scene.material import ILLUMINATIONS, SHADINGS
+from .options import DEFAULT_SIZE
+
+JOB_FIELDS = ("scene", "scene_args", "camera", "path", "frames", "size", "samples", "outputs", "output",
+              "depth_scale", "shading", "illumination", "srgb", "lenient", "backend", "name")
+_FACTORY = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
+_PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
+
+
+class JobError(ArgumentError):
+    """A job that cannot be run as written (the message names the job and field)."""
+
+
+# -------------------------------------------------------------------------------------
+# per-pixel outputs
+
+
+@dataclass(frozen=True)
+class OutputKind:
+    """One per-pixel output a job can ask for.
+
+    ``render(renderer, scene, camera, task)`` draws it (an array);
+    ``encode(array, task)`` turns it into what is written, and may raise (every
+    output of a frame is encoded before any is written, so an error leaves no file);
+    ``write(path, encoded)`` writes it atomically; ``complete(path, size)`` says
+    whether a file already there is whole (and of ``size``, where not ``None``)."""
+
+    name: str
+    render: Callable
+    encode: Callable
+    write: Callable
+    complete: Callable
+
+
+def png_complete(path, size=None) -> bool:
+    """Whether ``path`` is a whole PNG (it ends with its IEND chunk, and every chunk's
+    checksum holds), ``size`` (w, h) pixels where ``size`` is given."""
+    from PIL import Image
+
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            if f.tell() < len(_PNG_END) + 8:
+                return False
+            f.seek(-len(_PNG_END), os.SEEK_END)
+            if f.read() != _PNG_END:
+                return False
+        with Image.open(path) as im:
+            if im.format != "PNG" or (size is not None and tuple(im.size) != tuple(size)):
+                return False
+            im.verify()
+        return True
+    except Exception:  # unreadable, truncated, corrupt: not complete
+        return False
+
+
+def _render_color(r, scene, camera, task):
+    return r.render(scene, camera, shading=task.get("shading"), illumination=task.get("illumination"))
+
+
+def _encode_color(image, task):
+    return np.ascontiguousarray(image[:, :, :3])
+
+
+def _write_png(path, data):
+    from ..io.images import save_png
+
+    save_png(path, data)
+
+
+def _render_depth(r, scene, camera, task):
+    return r.render_depth(scene, camera)
+
+
+def _encode_depth(depth, task):
+    from ..io.images import depth_to_uint16
+
+    return depth_to_uint16(depth, task.get("depth_scale", 1000.0))
+
+
+def _write_uint16(path, data):
+    from ..io.images import save_uint16_png
+
+    save_uint16_png(path, data)
+
+
+#: The outputs a job may name in ``outputs``; more kinds plug in with :func:`register_output`.
+OUTPUTS: dict[str, OutputKind] = {
+    "color": OutputKind("color", _render_color, _encode_color, _write_png, png_complete),
+    "depth": OutputKind("depth", _render_depth, _encode_depth, _write_uint16, png_complete),
+}
+
+
+def register_output(kind: OutputKind) -> None:
+    """Make ``kind.name`` an output jobs can ask for (in every process that imports
+    the module that registers it: a worker imports it through ``scene`` factories or
+    its own start-up)."""
+    OUTPUTS[kind.name] = kind
+
+
+# -------------------------------------------------------------------------------------
+# jobs
+
+
+def read_jobs(path) -> list[tuple[str, object]]:
+    """The jobs of a JSON Lines file, as ``(label, job)``, ``label`` its file and line
+    (``jobs.jsonl:3``); ``job`` is the line's dict, or a :class:`JobError` for a line
+    that is not a JSON object. Blank lines and lines starting with ``#`` are skipped."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise RendererError(f"jobs file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RendererError(f"cannot read jobs file {path}: {exc}") from None
+    jobs = []
+    for n, line in enumerate(text.splitlines(), 1):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        label = f"{path.name}:{n}"
+        try:
+            job = json.loads(s)
+        except json.JSONDecodeError as exc:
+            jobs.append((label, JobError(f"not valid JSON ({exc.msg} at column {exc.colno})")))
+            continue
+        if not isinstance(job, dict):
+            jobs.append((label, JobError(f"a job must be a JSON object, got {type(job).__name__}")))
+            continue
+        jobs.append((label, job))
+    return jobs
+
+
+def _size(value):
+    if value is None:
+        return None
+    if isinstance(value, str):
+        m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", value)
+        if not m:
+            raise JobError(f"size must be [w, h] or \"WxH\", got {value!r}")
+        value = (int(m.group(1)), int(m.group(2)))
+    if (not isinstance(value, (list, tuple)) or len(value) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in value)):
+        raise JobError(f"size must be two positive whole numbers [w, h], got {value!r}")
+    return (int(value[0]), int(value[1]))
+
+
+def _scene_source(scene, base: Path | None) -> tuple[str, str]:
+    """``("file", absolute path)`` or ``("factory", "module:function")``."""
+    if not isinstance(scene, (str, os.PathLike)) or not str(scene):
+        raise JobError(f"scene must be a scene file or \"module:function\", got {scene!r}")
+    text = str(scene)
+    p = Path(text)
+    if not p.is_absolute() and base is not None:
+        p = base / p
+    if _FACTORY.match(text) and not p.exists():
+        return "factory", text
+    return "file", str(p.absolute())
+
+
+def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = None) -> dict:
+    """A job checked and made explicit (absolute paths, defaults filled in), as the
+    tasks carry it. Raises :class:`JobError` naming the field."""
+    if not isinstance(job, dict):
+        raise JobError(f"a job must be a dict, got {type(job).__name__}")
+    unknown = [k for k in job if k not in JOB_FIELDS]
+    if unknown:
+        raise JobError(f"unknown field {unknown[0]!r} (known: {', '.join(JOB_FIELDS)})")
+    if "scene" not in job:
+        raise JobError("a job needs a scene (a scene file or \"module:function\")")
+    base = Path(base_dir) if base_dir is not None else None
+    kind, source = _scene_source(job["scene"], base)
+    args = job.get("scene_args")
+    if args is not None and (kind != "factory" or not isinstance(args, dict)):
+        raise JobError("scene_args must be a dict, and only go with a scene factory (\"module:function\")")
+    samples = job.get("samples", 4)
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+        raise JobError(f"samples must be a whole number >= 1, got {samples!r}")
+    outputs = job.get("outputs", ["color"])
+    if isinstance(outputs, str):
+        outputs = [outputs]
+    if not isinstance(outputs, list) or not outputs or not all(isinstance(o, str) for o in outputs):
+        raise JobError(f"outputs must be a list of output names, got {outputs!r}")
+    for o in outputs:
+        if o not in OUTPUTS:
+            raise JobError(f"unknown output {o!r}: this renderer writes {', '.join(OUTPUTS)}")
+    if len(set(outputs)) != len(outputs):
+        raise JobError(f"outputs lists an output twice: {outputs!r}")
+    depth_scale = job.get("depth_scale", 1000.0)
+    if isinstance(depth_scale, bool) or not isinstance(depth_scale, (int, float)) or not (
+            math.isfinite(depth_scale) and depth_scale > 0):
+        raise JobError(f"depth_scale must be a positive number, got {depth_scale!r}")
+    for name, choices in (("shading", SHADINGS), ("illumination", ILLUMINATIONS), ("backend", ("egl", "osmesa"))):
+        v = job.get(name)
+        if v is not None and v not in choices:
+            raise JobError(f"{name} must be one of {', '.join(choices)}, got {v!r}")
+    for name in ("srgb", "lenient"):
+        if not isinstance(job.get(name, False), bool):
+            raise JobError(f"{name} must be true or false, got {job[name]!r}")
+    size = _size(job.get("size"))
+    if "camera" in job and "path" in job:
+        raise JobError("give a camera or a path, not both")
+    frames = [0]
+    camera = path = None
+    try:
+        if job.get("camera") is not None:
+            cam = job["camera"]
+            camera_from_dict(cam, *(size or DEFAULT_SIZE))  # checked here, made again by the worker
+            camera = cam
+        if job.get("path") is not None:
+            p = path_from_dict(job["path"])
+            path = p.to_dict()
+            frames = list(range(len(p)))
+    except ArgumentError as exc:
+        raise JobError(str(exc)) from None
+    if job.get("frames") is not None:
+        wanted = job["frames"]
+        if path is None:
+            raise JobError("frames goes with a path")
+        if not isinstance(wanted, list) or not all(isinstance(f, int) and not isinstance(f, bool) for f in wanted):
+            raise JobError(f"frames must be a list of frame numbers, got {wanted!r}")
+        bad = [f for f in wanted if not 0 <= f < len(frames)]
+        if bad:
+            raise JobError(f"frames: {bad[0]} is not a frame of this path (0 to {len(frames) - 1})")
+        frames = list(dict.fromkeys(wanted))
+    name = job.get("name")
+    if name is not None and not isinstance(name, str):
+        raise JobError(f"name must be a string, got {name!r}")
+    scene_name = Path(source).stem if kind == "file" else source.rsplit(":", 1)[1]
+    out = {
+        "index": index, "label": label or name or f"job {index}", "scene_kind": kind, "scene": source,
+        "scene_args": args or {}, "size": size, "samples": samples, "camera": camera, "path": path, "frames": frames,
+        "outputs": outputs, "depth_scale": float(depth_scale), "shading": job.get("shading"),
+        "illumination": job.get("illumination"), "srgb": job.get("srgb", False), "lenient": job.get("lenient", False),
+        "backend": job.get("backend"), "name": scene_name,
+    }
+    out["patterns"] = _patterns(job.get("output"), outputs, base)
+    if out["patterns"] is not None:
+        for kind_, pattern in out["patterns"].items():
+            if len(frames) > 1 and "{frame" not in pattern:
+                raise JobError(f"output {pattern!r} must contain {{frame}}: this path has {len(frames)} frames")
+            try:
+                _format(pattern, index, 0, scene_name, kind_)
+            except (KeyError, IndexError, ValueError) as exc:
+                raise JobError(f"output {pattern!r}: cannot fill in {exc} (use {{frame}}, {{job}}, {{name}}, "
+                               "{output})") from None
+    return out
+
+
+def _patterns(output, outputs: list[str], base: Path | None) -> dict[str, str] | None:
+    if output is None:
+        return None
+
+    def absolute(p: str) -> str:
+        q = Path(p)
+        if not q.is_absolute() and base is not None:
+            q = base / q
+        return str(q.absolute())
+
+    if isinstance(output, dict):
+        missing = [o for o in outputs if o not in output]
+        if missing:
+            raise JobError(f"output has no pattern for {missing[0]!r}")
+        extra = [o for o in output if o not in outputs]
+        if extra:
+            raise JobError(f"output names {extra[0]!r}, which is not in outputs")
+        patterns = dict(output)
+    elif isinstance(output, str):
+        patterns = {}
+        for o in outputs:
+            if "{output" in output or o == "color":
+                patterns[o] = output
+            else:
+                stem, dot, ext = output.rpartition(".")
+                patterns[o] = f"{stem}.{o}.{ext}" if dot and "/" not in ext else f"{output}.{o}"
+    else:
+        raise JobError(f"output must be a file name pattern or a dict of them, got {output!r}")
+    for o, p in patterns.items():
+        if not isinstance(p, str) or not p.lower().endswith(".png"):
+            raise JobError(f"output for {o!r} must be a .png file name pattern, got {p!r}")
+    return {o: absolute(p) for o, p in patterns.items()}
+
+
+def _format(pattern: str, job: int, frame: int, name: str, output: str) -> str:
+    return pattern.format(frame=frame, job=job, name=name, output=output)
+
+
+# -------------------------------------------------------------------------------------
+# results
+
+
+@dataclass
+class FrameResult:
+    """What became of one frame of one job: ``status`` is ``"done"``, ``"skipped"``
+    (its files were already complete) or ``"failed"`` (``error`` says why).
+    ``files`` maps output names to the files written (or found); ``images`` maps
+    them to arrays when the job had no ``output`` (colour (H, W, 4) uint8, depth
+    (H, W) float32)."""
+
+    job: int
+    frame: int
+    status: str
+    label: str = ""
+    files: dict = field(default_factory=dict)
+    images: dict | None = None
+    error: str | None = None
+    seconds: float = 0.0
+    of: int = 1  # frames in the job
+
+    @property
+    def ok(self) -> bool:
+        return self.status != "failed"
+
+    def describe(self) -> str:
+        where = f"{self.label} frame {self.frame}" if self.of > 1 else self.label
+        return f"{where}: {self.error}" if self.error else f"{where}: {self.status}"
+
+
+class BatchResult(list):
+    """The :class:`FrameResult` of every frame, in job order (then frame order),
+    with counts, the wall time and :meth:`summary`."""
+
+    def __init__(self, results, elapsed: float, workers: int | str):
+        super().__init__(results)
+        self.elapsed = elapsed
+        self.workers = workers
+
+    def _count(self, status: str) -> int:
+        return sum(1 for r in self if r.status == status)
+
+    done = property(lambda self: self._count("done"))
+    skipped = property(lambda self: self._count("skipped"))
+    failed = property(lambda self: self._count("failed"))
+
+    @property
+    def ok(self) -> bool:
+        """Whether every frame was rendered or already there."""
+        return self.failed == 0
+
+    @property
+    def frames_per_second(self) -> float:
+        return self.done / self.elapsed if self.elapsed > 0 else 0.0
+
+    def failures(self) -> list[FrameResult]:
+        return [r for r in self if r.status == "failed"]
+
+    def job(self, index: int) -> list[FrameResult]:
+        """The results of job ``index``'s frames."""
+        return [r for r in self if r.job == index]
+
+    def summary(self) -> str:
+        who = self.workers if isinstance(self.workers, str) else \
+            f"{self.workers} worker{'s' * (self.workers != 1)}"
+        return (f"{self.done} done, {self.skipped} skipped, {self.failed} failed in {self.elapsed:.1f} s "
+                f"({self.frames_per_second:.2f} frames/s, {who})")
+
+
+# -------------------------------------------------------------------------------------
+# planning: jobs -> tasks
+
+
+@dataclass
+class Plan:
+    tasks: list[dict]
+    finished: list[FrameResult]  # skipped, and failed before rendering
+    order: list[tuple[int, int]]  # every (job, frame), in job order
+
+
+def plan(jobs, base_dir=None, overwrite: bool = False) -> Plan:
+    """Check the jobs, expand them into frames, and set aside the frames whose files
+    are complete (unless ``overwrite``). ``jobs`` holds dicts, or ``(label, dict)``
+    pairs as :func:`read_jobs` gives them (a :class:`JobError` in place of the dict
+    is reported as that job's failure)."""
+    tasks, finished, order = [], [], []
+    claimed: dict[str, str] = {}
+    for index, item in enumerate(jobs):
+        label, job = item if isinstance(item, tuple) else (None, item)
+        try:
+            if isinstance(job, BaseException):
+                raise job
+            spec = normalize_job(job, index, base_dir, label)
+        except JobError as exc:
+            label = label or f"job {index}"
+            finished.append(FrameResult(index, 0, "failed", label, error=str(exc)))
+            order.append((index, 0))
+            continue
+        # Two jobs (or two frames of one) writing one file would race: the later one fails.
+        files_of: dict[int, dict] = {}
+        clash = None
+        if spec["patterns"] is not None:
+            mine: dict[str, str] = {}
+            for f in spec["frames"]:
+                files = {o: _format(p, index, f, spec["name"], o) for o, p in spec["patterns"].items()}
+                for o, path in files.items():
+                    other = claimed.get(path) or mine.get(path)
+                    if other is not None and clash is None:
+                        clash = f"frame {f} writes {path}, which {other} also writes"
+                    mine.setdefault(path, f"frame {f} of this job")
+                files_of[f] = files
+        if clash is not None:
+            finished.append(FrameResult(index, 0, "failed", spec["label"], error=clash))
+            order.append((index, 0))
+            continue
+        for files in files_of.values():
+            for path in files.values():
+                claimed[path] = spec["label"]
+        for f in spec["frames"]:
+            order.append((index, f))
+            files = files_of.get(f)
+            todo = list(spec["outputs"])
+            if files is not None and not overwrite:
+                todo = [o for o in todo if not OUTPUTS[o].complete(files[o], spec["size"])]
+                if not todo:
+                    finished.append(FrameResult(index, f, "skipped", spec["label"], files=files,
+                                                of=len(spec["frames"])))
+                    continue
+            tasks.append({**spec, "frame": f, "files": files, "todo": todo, "of": len(spec["frames"])})
+    return Plan(tasks, finished, order)
+
+
+# -------------------------------------------------------------------------------------
+# the worker side: one task
+
+
+class _WorkerState(threading.local):
+    """A thread's renderers (by size, samples, backend, sRGB) and recent scenes."""
+
+    MAX_RENDERERS = 2
+    MAX_SCENES = 4
+
+    def __init__(self):
+        self.renderers: OrderedDict = OrderedDict()
+        self.scenes: OrderedDict = OrderedDict()
+
+    def renderer(self, width, height, samples, backend, srgb):
+        from .offscreen import OffscreenRenderer
+
+        key = (width, height, samples, backend, srgb)
+        r = self.renderers.pop(key, None)
+        if r is None:
+            while len(self.renderers) >= self.MAX_RENDERERS:
+                _, old = self.renderers.popitem(last=False)
+                old.close()
+            r = OffscreenRenderer(width, height, samples=samples, backend=backend, srgb=srgb)
+            global _MADE
+            with _MADE_LOCK:
+                _MADE += 1
+        self.renderers[key] = r
+        return r
+
+    def scene(self, task):
+        if task["scene_kind"] == "file":
+            path = task["scene"]
+            try:
+                st = os.stat(path)
+                key = ("file", path, task["lenient"], st.st_mtime_ns, st.st_size)
+            except OSError:
+                key = None  # let the loader say what is wrong
+        else:
+            key = ("factory", task["scene"], json.dumps(task["scene_args"], sort_keys=True, default=repr))
+        if key is not None and key in self.scenes:
+            self.scenes.move_to_end(key)
+            return self.scenes[key]
+        scene = _load_scene(task)
+        if key is not None:
+            self.scenes[key] = scene
+            while len(self.scenes) > self.MAX_SCENES:
+                self.scenes.popitem(last=False)
+        return scene
+
+    def close(self):
+        while self.renderers:
+            self.renderers.popitem()[1].close()
+        self.scenes.clear()
+
+
+_STATE = _WorkerState()
+_MADE = 0
+_MADE_LOCK = threading.Lock()
+
+
+def renderers_made() -> int:
+    """How many renderers (OpenGL contexts) the tasks run in this process have made."""
+    return _MADE
+
+
+def _load_scene(task):
+    if task["scene_kind"] == "file":
+        from ..loaders.scene_file import load_scene
+
+        return load_scene(task["scene"], lenient=task["lenient"])
+    import importlib
+
+    from ..scene.graph import Scene
+
+    module_name, func_name = task["scene"].rsplit(":", 1)
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise JobError(f"scene factory {task['scene']}: cannot import {module_name} ({exc})") from None
+    factory = getattr(module, func_name, None)
+    if not callable(factory):
+        raise JobError(f"scene factory {task['scene']}: {module_name} has no function {func_name}")
+    scene = factory(**task["scene_args"])
+    if not isinstance(scene, Scene):
+        raise JobError(f"scene factory {task['scene']} returned {type(scene).__name__}, not a Scene")
+    return scene
+
+
+_TERMINATING = False
+
+
+def run_task(task: dict) -> FrameResult:
+    """Render one frame of one job (a task of :func:`plan`) and write its files, in
+    this process, with this thread's cached renderer and scene. Errors come back in
+    the result; only an interrupt propagates."""
+    start = time.perf_counter()
+    result = FrameResult(task["index"], task["frame"], "failed", task["label"], of=task.get("of", 1))
+    try:
+        scene = _STATE.scene(task)
+        width, height = task["size"] or getattr(scene, "size", None) or DEFAULT_SIZE
+        r = _STATE.renderer(width, height, task["samples"], task["backend"], task["srgb"])
+        if task["path"] is not None:
+            camera = path_from_dict(task["path"]).camera(task["frame"], scene, width / height)
+        elif task["camera"] is not None:
+            camera = camera_from_dict(task["camera"], width, height)
+        else:
+            camera = None
+        arrays = {o: OUTPUTS[o].render(r, scene, camera, task) for o in task["todo"]}
+        files = task["files"]
+        if files is None:
+            result.images = arrays
+        else:
+            encoded = {o: OUTPUTS[o].encode(a, task) for o, a in arrays.items()}
+            for o, data in encoded.items():
+                Path(files[o]).parent.mkdir(parents=True, exist_ok=True)
+                OUTPUTS[o].write(files[o], data)
+            result.files = dict(files)
+        result.status = "done"
+    except SystemExit:
+        if _TERMINATING:  # a worker told to stop: the atomic write has cleaned up; go
+            os._exit(128 + signal.SIGTERM)
+        raise
+    except RendererError as exc:
+        result.error = str(exc)
+    except Exception as exc:  # a scene factory's own error, a disk full ...: reported, not fatal
+        result.error = f"{type(exc).__name__}: {exc}"
+    result.seconds = time.perf_counter() - start
+    return result
+
+
+def _worker_init(lp_threads: int | None) -> None:
+    """Start-up of a pool worker: Ctrl-C is the parent's to handle (it lets running
+    frames finish); SIGTERM stops the worker after removing any partial file."""
+    if lp_threads and "LP_NUM_THREADS" not in os.environ:
+        os.environ["LP_NUM_THREADS"] = str(lp_threads)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def terminate(signum, frame):
+        global _TERMINATING
+        _TERMINATING = True
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, terminate)
+
+
+# -------------------------------------------------------------------------------------
+# running: executors
+
+
+class InlineExecutor(cf.Executor):
+    """Runs each task at once in the calling thread (one worker, no processes)."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        f = cf.Future()
+        try:
+            f.set_result(fn(*args, **kwargs))
+        except Exception as exc:
+            f.set_exception(exc)
+        return f
+
+
+def cores() -> int:
+    """The cores this process may run on (its affinity mask, where the OS has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def default_workers() -> int:
+    return cores()
+
+
+def llvmpipe_threads(workers: int) -> int:
+    """The ``LP_NUM_THREADS`` a pool of ``workers`` gives each worker where the
+    environment sets none: the cores shared out, at least 1 (see benchmarks/BATCH.md)."""
+    return max(1, cores() // max(1, workers))
+
+
+def render_many(jobs, executor: cf.Executor | None = None, *, workers: int | None = None, overwrite: bool = False,
+                base_dir=None, progress=None, on_result: Callable | None = None,
+                max_in_flight: int | None = None) -> BatchResult:
+    """Render ``jobs`` (dicts as described in this module, ``(label, dict)`` pairs,
+    or the path of a JSON Lines jobs file, whose folder relative paths are then
+    taken from) and return a :class:`BatchResult`, in job order.
+
+    ``executor``: any :class:`concurrent.futures.Executor`; the frames are submitted
+    to it as :func:`run_task` calls (a ``dask.distributed.Client``'s
+    ``get_executor()`` runs them on a cluster, whose workers keep their renderers
+    between tasks). Without one, ``workers`` processes (default: one per core)
+    started with the ``spawn`` method render them, each with one OpenGL context
+    kept for the whole batch and ``LP_NUM_THREADS`` set to its share of the cores
+    (unless set already); ``workers=1`` renders in this process. A worker process
+    that dies (a driver crash) fails the frame it was rendering and is replaced.
+
+    ``overwrite`` renders frames whose files are already complete. ``progress``:
+    ``None``/``False`` (none), ``True``/``"auto"`` (a bar on a terminal, log lines
+    otherwise), ``"bar"``, ``"log"``, an object with ``update(n)``, ``write(text)``
+    and ``close()``, or a function of ``(total, initial)`` making one.
+    ``on_result(FrameResult)`` is called, in this thread, as each frame finishes.
+    """
+    from .progress import make_progress
+
+    if isinstance(jobs, (str, os.PathLike)):
+        base_dir = Path(jobs).parent if base_dir is None else base_dir
+        jobs = read_jobs(jobs)
+    start = time.perf_counter()
+    p = plan(list(jobs), base_dir=base_dir, overwrite=overwrite)
+    results: dict[tuple[int, int], FrameResult] = {}
+    own_pool = executor is None
+    if own_pool:
+        n = workers if workers is not None else default_workers()
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ArgumentError(f"workers must be a whole number >= 1, got {n!r}")
+        n = max(1, min(n, len(p.tasks)))
+    else:
+        n = workers or "executor"
+    bar = make_progress(progress, total=len(p.order), initial=sum(r.status == "skipped" for r in p.finished))
+
+    def finish(r: FrameResult) -> None:
+        results[(r.job, r.frame)] = r
+        if r.status != "skipped":
+            bar.update(1)
+        if on_result is not None:
+            on_result(r)
+
+    try:
+        for r in p.finished:
+            finish(r)
+        if p.tasks:
+            if own_pool and n == 1:
+                try:
+                    _run_on(InlineExecutor(), p.tasks, finish, 1)
+                finally:
+                    _STATE.close()  # this thread's renderers were the run's own
+            elif own_pool:
+                _run_on_pool(p.tasks, finish, n, max_in_flight or 2 * n)
+            else:
+                _run_on(executor, p.tasks, finish, max_in_flight or 256)
+    finally:
+        bar.close()
+    ordered = [results[k] for k in p.order if k in results]
+    return BatchResult(ordered, time.perf_counter() - start, n)
+
+
+def _failed(task, error: str) -> FrameResult:
+    return FrameResult(task["index"], task["frame"], "failed", task["label"], error=error, of=task.get("of", 1))
+
+
+def _run_on(executor, tasks, finish, window: int) -> None:
+    """Submit ``tasks`` to ``executor``, at most ``window`` at a time."""
+    queue = deque(tasks)
+    running: dict[cf.Future, dict] = {}
+    try:
+        while queue or running:
+            while queue and len(running) < window:
+                task = queue.popleft()
+                running[executor.submit(run_task, task)] = task
+            done, _ = cf.wait(list(running), return_when=cf.FIRST_COMPLETED)
+            for f in done:
+                task = running.pop(f)
+                exc = f.exception()
+                finish(f.result() if exc is None else _failed(task, f"{type(exc).__name__}: {exc}"))
+    except BaseException:
+        for f in running:
+            f.cancel()
+        raise
+
+
+def _run_on_pool(tasks, finish, workers: int, window: int) -> None:
+    """A spawn process pool of ``workers``; a frame in flight when a worker dies is
+    retried alone, and fails if its worker dies again."""
+    import multiprocessing
+    from concurrent.futures.process import BrokenProcessPool
+
+    ctx = multiprocessing.get_context("spawn")
+
+    def new_pool():
+        return cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init,
+                                      initargs=(llvmpipe_threads(workers),))
+
+    pool = new_pool()
+    queue = deque(tasks)
+    suspects: deque = deque()
+    running: dict[cf.Future, dict] = {}
+    try:
+        while queue or suspects or running:
+            if suspects:  # after a crash, one frame at a time until the culprit is found
+                if not running:
+                    task = suspects.popleft()
+                    running[pool.submit(run_task, task)] = task
+            else:
+                while queue and len(running) < window:
+                    task = queue.popleft()
+                    running[pool.submit(run_task, task)] = task
+            done, _ = cf.wait(list(running), return_when=cf.FIRST_COMPLETED)
+            broken = False
+            for f in done:
+                task = running.pop(f)
+                exc = f.exception()
+                if isinstance(exc, BrokenProcessPool):
+                    broken = True
+                    if task.get("_alone"):
+                        finish(_failed(task, "the worker process died while rendering this frame "
+                                             "(a crash in the OpenGL driver or the scene factory?)"))
+                    else:
+                        suspects.append({**task, "_alone": True})
+                elif exc is not None:
+                    finish(_failed(task, f"{type(exc).__name__}: {exc}"))
+                else:
+                    finish(f.result())
+            if broken:
+                for f, task in running.items():  # all of them died with the pool
+                    suspects.append({**task, "_alone": True})
+                running.clear()
+                pool.shutdown(wait=False, cancel_futures=True)
+                pool = new_pool()
+                try:  # can a worker start at all? (not if it dies importing the caller's script)
+                    pool.submit(_ping).result()
+                except BrokenProcessPool:
+                    for task in [*suspects, *queue]:
+                        finish(_failed(task, "the worker processes die as they start (a script that calls "
+                                             "render_many needs `if __name__ == '__main__':`, as spawned "
+                                             "workers import it again)"))
+                    suspects.clear(), queue.clear()
+    except BaseException:
+        # Interrupted: start nothing new, let the frames being rendered finish (their
+        # files are written whole), then stop; a second interrupt stops the workers
+        # at once (each removes its partial file as it goes).
+        try:
+            pool.shutdown(wait=True, cancel_futures=True)
+        except BaseException:
+            _terminate(pool)
+            raise
+        raise
+    else:
+        pool.shutdown(wait=True)
+
+
+def _ping() -> bool:
+    return True
+
+
+def _terminate(pool) -> None:
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        try:
+            proc.terminate()
+        except Exception:
+            pass
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+# -------------------------------------------------------------------------------------
+# Dask
+
+
+class DaskUnavailableError(RendererError):
+    """``--scheduler`` without Dask installed."""
+
+
+def connect_scheduler(address: str, timeout: float = 30.0):
+    """A ``dask.distributed.Client`` connected to the scheduler at ``address``
+    (imported only here: Dask is the optional extra ``cse167-renderer[dask]``)."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise DaskUnavailableError("a Dask scheduler needs dask.distributed: pip install 'cse167-renderer[dask]'") \
+            from None
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, TimeoutError) as exc:
+        raise RendererError(f"cannot connect to the Dask scheduler at {address}: {exc}") from None

@@ -1,0 +1,318 @@
+"""Many renders: jobs files, ``renderer batch``, resume, interrupts, worker crashes,
+``render_many`` with any executor, progress, and the turntable's orbit."""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from conftest import REPO
+from renderer.math import transforms
+from renderer.render.batch import OUTPUTS, OutputKind, png_complete, register_output, render_many
+
+SCENES = REPO / "scenes"
+TESTS = REPO / "tests"
+
+
+def run(*args, cwd=None, **kwargs):
+    return subprocess.run([sys.executable, "-m", "renderer", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd or REPO, env=cli_env(), **kwargs)
+
+
+def cli_env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), str(TESTS), env.get("PYTHONPATH", "")])
+    return env
+
+
+def write_jobs(path: Path, jobs) -> Path:
+    path.write_text("".join((j if isinstance(j, str) else json.dumps(j)) + "\n" for j in jobs))
+    return path
+
+
+def no_temporary_files(folder: Path) -> bool:
+    return not [p for p in folder.rglob("*") if p.name.startswith(".") and ".tmp" in p.name]
+
+
+# -------------------------------------------------------------------------------------
+
+
+def test_good_and_bad_jobs_then_a_rerun_skips_what_is_done_and_redoes_a_truncated_file(gl_available, tmp_path):
+    jobs = write_jobs(tmp_path / "jobs.jsonl", [
+        {"scene": str(SCENES / "spheres.txt"), "size": [80, 60], "samples": 1, "output": "out/spheres.png",
+         "outputs": ["color", "depth"]},
+        {"scene": str(SCENES / "teapot_room.txt"), "size": [80, 60], "path": {"kind": "orbit", "frames": 4},
+         "output": "out/teapot_{frame:02d}.png"},
+        {"scene": "nowhere.txt", "output": "out/nowhere.png"},
+        {"scene": str(SCENES / "spheres.txt"), "outputs": ["normals"], "output": "out/n.png"},
+        "{this is not json",
+        {"scene": str(SCENES / "spheres.txt"), "sampels": 4, "output": "out/typo.png"},
+        {"scene": "batch_scenes:raises", "output": "out/raises.png"},
+    ])
+    res = run("batch", jobs, "--workers", "2")
+    assert res.returncode == 1, res.stderr  # some failed
+    out = tmp_path / "out"
+    good = ["spheres.png", "spheres.depth.png"] + [f"teapot_{i:02d}.png" for i in range(4)]
+    assert sorted(p.name for p in out.iterdir()) == sorted(good)
+    assert all(png_complete(out / name) for name in good)
+    err = res.stderr
+    assert "Traceback" not in err
+    assert "jobs.jsonl:3: " in err and "nowhere.txt" in err and "not found" in err
+    assert "jobs.jsonl:4: unknown output 'normals': this renderer writes color, depth" in err
+    assert "jobs.jsonl:5: not valid JSON" in err
+    assert "jobs.jsonl:6: unknown field 'sampels'" in err
+    assert "jobs.jsonl:7: ValueError: this factory always fails" in err
+    summary = res.stdout.strip().splitlines()[-1]
+    assert summary.startswith("renderer batch: 5 done, 0 skipped, 5 failed in ") and "frames/s" in summary
+
+    before = {name: (out / name).read_bytes() for name in good}
+    stamps = {name: (out / name).stat().st_mtime_ns for name in good}
+    victim = out / "teapot_02.png"
+    victim.write_bytes(before["teapot_02.png"][:-20])  # cut short, as a crash or a full disk would leave it
+    assert not png_complete(victim)
+    res = run("batch", jobs, "--workers", "2")
+    assert res.returncode == 1
+    assert "renderer batch: 1 done, 4 skipped, 5 failed" in res.stdout  # counted in frames
+    assert victim.read_bytes() == before["teapot_02.png"]  # rendered again, the same bytes
+    for name in good:
+        if name != "teapot_02.png":
+            assert (out / name).stat().st_mtime_ns == stamps[name]  # not touched
+
+    # Only the good jobs: the exit status says all is well; --overwrite renders all again.
+    ok = write_jobs(tmp_path / "ok.jsonl", json.loads("[" + ",".join(jobs.read_text().splitlines()[:2]) + "]"))
+    res = run("batch", ok, "--workers", "1", "--quiet")
+    assert res.returncode == 0 and "0 done, 5 skipped, 0 failed" in res.stdout and res.stderr == ""
+    res = run("batch", ok, "--workers", "1", "--overwrite")
+    assert res.returncode == 0 and "5 done, 0 skipped, 0 failed" in res.stdout
+
+
+def test_a_missing_or_empty_jobs_file_is_one_line_and_exit_2(tmp_path):
+    res = run("batch", tmp_path / "none.jsonl")
+    assert res.returncode == 2 and "jobs file not found" in res.stderr and "Traceback" not in res.stderr
+    (tmp_path / "empty.jsonl").write_text("\n# nothing here\n")
+    res = run("batch", tmp_path / "empty.jsonl")
+    assert res.returncode == 2 and "no jobs" in res.stderr
+
+
+def test_batch_images_are_byte_identical_to_renderer_render(gl_available, tmp_path):
+    cases = [("spheres.txt", "96x72", 4, True), ("teapot_room.txt", "90x60", 1, False),
+             ("teapot_room.txt", "64x64", 4, False)]
+    jobs, singles = [], []
+    for k, (scene, size, samples, depth) in enumerate(cases):
+        w, h = map(int, size.split("x"))
+        job = {"scene": str(SCENES / scene), "size": [w, h], "samples": samples, "output": f"batch/{k}.png"}
+        args = ["render", SCENES / scene, "-o", tmp_path / f"single_{k}.png", "--size", size, "--samples", samples]
+        if depth:
+            job["outputs"] = ["color", "depth"]
+            args += ["--depth", tmp_path / f"single_{k}.depth.png"]
+        jobs.append(job)
+        res = run(*args)
+        assert res.returncode == 0, res.stderr
+    jobs.append({"scene": str(SCENES / "spheres.txt"), "size": [96, 72], "shading": "flat",
+                 "illumination": "phong", "srgb": True, "output": "batch/x.png"})
+    res = run("render", SCENES / "spheres.txt", "-o", tmp_path / "single_x.png", "--size", "96x72", "--shading",
+              "flat", "--illumination", "phong", "--srgb")
+    assert res.returncode == 0, res.stderr
+    res = run("batch", write_jobs(tmp_path / "jobs.jsonl", jobs), "--workers", "2")
+    assert res.returncode == 0, res.stderr
+    for k in range(len(cases)):
+        assert (tmp_path / "batch" / f"{k}.png").read_bytes() == (tmp_path / f"single_{k}.png").read_bytes()
+    assert (tmp_path / "batch" / "0.depth.png").read_bytes() == (tmp_path / "single_0.depth.png").read_bytes()
+    assert (tmp_path / "batch" / "x.png").read_bytes() == (tmp_path / "single_x.png").read_bytes()
+
+
+def test_render_many_returns_images_in_job_order_on_any_executor(gl_available, make_renderer):
+    from renderer.loaders.scene_file import load_scene
+    from renderer.scene.camera_paths import Orbit
+
+    jobs = [{"scene": str(SCENES / "teapot_room.txt"), "size": [48, 36], "samples": 1,
+             "path": {"kind": "orbit", "frames": 3}, "outputs": ["color", "depth"]},
+            {"scene": str(SCENES / "spheres.txt"), "size": [40, 30], "samples": 1,
+             "camera": {"eye": [0, -5, 4], "center": [0, 0, 0.5], "up": [0, 0, 1], "fovy": 50}},
+            {"scene": "batch_scenes:not_a_scene"}]
+    scene = load_scene(SCENES / "teapot_room.txt")
+    r = make_renderer(48, 36, samples=1)
+    want = []
+    for cam in Orbit(3).cameras(scene, 48 / 36):
+        want.append((r.render(scene, cam), r.render_depth(scene, cam)))
+    spheres = load_scene(SCENES / "spheres.txt")
+    from renderer.scene.camera_paths import camera_from_dict
+
+    r2 = make_renderer(40, 30, samples=1)
+    want_spheres = r2.render(spheres, camera_from_dict(jobs[1]["camera"]))
+    for executor in (None, cf.ThreadPoolExecutor(2)):
+        res = render_many(jobs, executor, workers=1)
+        assert [(x.job, x.frame, x.status) for x in res] == [(0, 0, "done"), (0, 1, "done"), (0, 2, "done"),
+                                                              (1, 0, "done"), (2, 0, "failed")]
+        for x, (color, depth) in zip(res[:3], want):
+            assert np.array_equal(x.images["color"], color)
+            assert np.array_equal(x.images["depth"], depth)
+        assert np.array_equal(res[3].images["color"], want_spheres)
+        assert "returned int, not a Scene" in res[4].error
+        assert res.done == 4 and res.failed == 1 and not res.ok
+        if executor is not None:
+            executor.shutdown()
+
+
+def test_relative_paths_in_a_jobs_file_are_taken_from_its_folder(gl_available, tmp_path):
+    folder = tmp_path / "project"
+    folder.mkdir()
+    (folder / "scene.txt").write_text((SCENES / "spheres.txt").read_text())
+    jobs = write_jobs(folder / "jobs.jsonl", [{"scene": "scene.txt", "size": [32, 24], "output": "renders/a.png"}])
+    res = run("batch", jobs, "--workers", "1", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert png_complete(folder / "renders" / "a.png", (32, 24))
+
+
+def test_jobs_writing_one_file_are_refused(gl_available, tmp_path):
+    jobs = [{"scene": str(SCENES / "spheres.txt"), "size": [16, 16], "output": str(tmp_path / "same.png")},
+            {"scene": str(SCENES / "teapot_room.txt"), "size": [16, 16], "output": str(tmp_path / "same.png")},
+            {"scene": str(SCENES / "spheres.txt"), "path": {"kind": "orbit", "frames": 3},
+             "output": str(tmp_path / "f.png")}]
+    res = render_many(jobs, workers=1)
+    assert [x.status for x in res] == ["done", "failed", "failed"]
+    assert "which job 0 also writes" in res[1].error
+    assert "must contain {frame}: this path has 3 frames" in res[2].error
+
+
+def test_an_interrupted_batch_leaves_no_partial_files(gl_available, tmp_path):
+    jobs = write_jobs(tmp_path / "jobs.jsonl", [
+        {"scene": str(SCENES / "teapot_room.txt"), "size": [400, 300], "path": {"kind": "orbit", "frames": 80},
+         "output": "out/{frame:04d}.png"}])
+    out = tmp_path / "out"
+    for how in ("ctrl-c", "sigterm"):
+        proc = subprocess.Popen([sys.executable, "-m", "renderer", "batch", str(jobs), "--workers", "2"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=cli_env(),
+                                start_new_session=True)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and len(list(out.glob("*.png"))) < 3 + (how == "sigterm") * 10:
+            time.sleep(0.05)
+        if how == "ctrl-c":
+            os.killpg(proc.pid, signal.SIGINT)  # what a terminal sends the whole group
+        else:
+            proc.send_signal(signal.SIGTERM)  # to the batch process alone, as a job scheduler would
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130, err
+        assert "interrupted" in err and "Traceback" not in err
+        files = sorted(out.glob("*.png"))
+        assert 3 <= len(files) < 80
+        assert all(png_complete(f, (400, 300)) for f in files)
+        assert no_temporary_files(tmp_path)
+    res = run("batch", jobs, "--workers", "2", "--quiet")  # and the rest resumes
+    assert res.returncode == 0 and f"{80 - len(files)} done, {len(files)} skipped" in res.stdout
+
+
+def test_a_worker_that_dies_fails_its_frame_and_the_others_go_on(gl_available, tmp_path):
+    jobs = [{"scene": str(SCENES / "spheres.txt"), "size": [32, 24], "path": {"kind": "orbit", "frames": 3},
+             "output": str(tmp_path / "a_{frame}.png")},
+            {"scene": "batch_scenes:crash", "output": str(tmp_path / "crash.png")},
+            {"scene": str(SCENES / "teapot_room.txt"), "size": [32, 24], "path": {"kind": "orbit", "frames": 3},
+             "output": str(tmp_path / "b_{frame}.png")}]
+    res = render_many(jobs, workers=2)
+    assert [(x.job, x.status) for x in res] == [(0, "done")] * 3 + [(1, "failed")] + [(2, "done")] * 3
+    assert "worker process died" in res[3].error
+    assert not (tmp_path / "crash.png").exists() and no_temporary_files(tmp_path)
+
+
+def test_more_outputs_plug_in(gl_available, tmp_path):
+    def render_inverse(r, scene, camera, task):
+        return 255 - r.render(scene, camera)[:, :, :3]
+
+    def write(path, data):
+        from renderer.io.images import save_png
+
+        save_png(path, data)
+
+    register_output(OutputKind("inverse", render_inverse, lambda a, task: a, write, png_complete))
+    try:
+        res = render_many([{"scene": str(SCENES / "spheres.txt"), "size": [32, 24], "outputs": ["color", "inverse"],
+                            "output": str(tmp_path / "{output}.png")}], workers=1)
+        assert res.ok, res[0].error
+        color = np.asarray(Image.open(tmp_path / "color.png"))
+        assert np.array_equal(np.asarray(Image.open(tmp_path / "inverse.png")), 255 - color)
+    finally:
+        del OUTPUTS["inverse"]
+
+
+def test_progress_is_log_lines_off_a_terminal_and_nothing_when_quiet(gl_available, tmp_path, monkeypatch):
+    import io
+
+    from renderer.render import progress
+
+    stream = io.StringIO()
+    p = progress.make_progress("auto", total=10, initial=2, stream=stream)
+    assert isinstance(p, progress.LogProgress)
+    p.interval = 0.0
+    for _ in range(3):
+        p.update()
+    lines = stream.getvalue().splitlines()
+    assert len(lines) == 3 and lines[-1].startswith("renderer: 5/10 frames (50 %), ") and "frames/s" in lines[-1]
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    bar = progress.make_progress("auto", total=4, stream=Tty())
+    assert isinstance(bar, progress.BarProgress)  # tqdm, on a terminal
+    bar.update(4)
+    bar.close()
+    assert isinstance(progress.make_progress(None, total=4), progress.NoProgress)
+
+    monkeypatch.setattr(progress, "LOG_INTERVAL", 0.0)
+    job = {"scene": str(SCENES / "spheres.txt"), "size": [24, 16], "path": {"kind": "orbit", "frames": 3},
+           "output": str(tmp_path / "{frame}.png")}
+    jobs = write_jobs(tmp_path / "jobs.jsonl", [job])
+    res = run("batch", jobs, "--workers", "1", "--quiet")
+    assert res.returncode == 0 and res.stderr == "" and len(res.stdout.splitlines()) == 1
+
+
+def test_dask_and_tqdm_are_imported_only_when_used():
+    code = ("import sys, renderer.render.batch, renderer.cli; "
+            "print(sorted(m for m in ('dask', 'distributed', 'tqdm', 'imageio', 'imageio_ffmpeg') if m in sys.modules))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=cli_env())
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "[]"
+
+
+def test_turntable_projected_centre_follows_the_orbit(gl_available, tmp_path):
+    """Two markers either side of the scene's centre: in every frame each is drawn where
+    the orbit's camera projects it, and the centre projects to the image's middle."""
+    import batch_scenes
+    from renderer.scene.camera_paths import Orbit
+
+    w, h, frames = 160, 120, 8
+    res = run("turntable", "batch_scenes:markers", "--frames", frames, "--size", f"{w}x{h}", "--samples", "4",
+              "--elevation", "20", "--workers", "1", "--out-dir", tmp_path / "tt")
+    assert res.returncode == 0, res.stderr
+    assert f"renderer turntable: {frames} done" in res.stdout
+    scene = batch_scenes.markers()
+    cams = Orbit(frames, elevation=20).cameras(scene, w / h)
+    xs = []
+    for i, cam in enumerate(cams):
+        img = np.asarray(Image.open(tmp_path / "tt" / f"frame_{i:04d}.png")).astype(float)
+        proj = cam.projection_matrix(w / h, 0.1, 100.0)
+        centre = transforms.project((0, 0, 0), np.eye(4), cam.view, proj, (0, 0, w, h)).window
+        assert np.allclose(centre[:2], (w / 2, h / 2))
+        for channel, x in ((0, 1.0), (1, -1.0)):
+            weight = img[:, :, channel] * (img[:, :, 2 - 2 * channel] < 40) * (img[:, :, 1 - channel] < 40)
+            if weight.sum() < 255 * 4:
+                continue  # hidden behind the other marker
+            rows, cols = np.indices(weight.shape)
+            got = np.array([(cols * weight).sum() / weight.sum() + 0.5, h - ((rows * weight).sum() / weight.sum()
+                                                                              + 0.5)])
+            want = transforms.project((x, 0, 0), np.eye(4), cam.view, proj, (0, 0, w, h)).window[:2]
+            assert np.allclose(got, want, atol=0.75), (i, channel, got, want)
+            if channel == 0:
+                xs.append(got[0] - w / 2)
+    # the red marker swings from one side of the centre to the other and back
+    assert max(xs) > 10 and min(xs) < -10
