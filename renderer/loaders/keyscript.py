@@ -17,8 +17,9 @@ defined on an earlier line. The program is not reset between saves.
 :func:`parse_keyscript` turns such text into a list of :class:`Action` s. Where
 the grader printed a message and went on (an unknown command, a key it cannot
 read), this reader raises a :class:`~renderer.errors.SceneError` naming the file
-and the line; ``lenient=True`` warns (:class:`~renderer.scene_file.SceneWarning`)
-and skips instead, as the grader did.
+and the line; ``lenient=True`` warns
+(:class:`~renderer.loaders.scene_file.SceneWarning`) and skips instead, as the
+grader did.
 
 One extension: ``#`` after a space also starts a comment (as in this project's
 scene files). The grader would have pressed a ``#`` key, which the HW2 viewer
@@ -36,6 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import SceneError
+from .scene_file import SceneWarning
 
 __all__ = ["Action", "parse_keyscript", "load_keyscript", "SPECIAL_KEYS", "ESC"]
 
@@ -110,7 +112,7 @@ def parse_keyscript(text: str, path: str = "<string>", lenient: bool = False) ->
         def problem(message: str) -> None:
             if not lenient:
                 raise SceneError(message, path, lineno)
-            warnings.warn(f"{path}:{lineno}: {message}; skipped", _warning_class(), stacklevel=3)
+            warnings.warn(f"{path}:{lineno}: {message}; skipped", SceneWarning, stacklevel=3)
 
         cmd, args = words[0], words[1:]
         if cmd == "alias":
@@ -181,9 +183,3 @@ def _key(word: str, lineno: int) -> tuple[Action | None, str]:
         return Action("press", word, ord(word), False, lineno), ""
     return None, (f"unknown key {word!r}: not an alias defined above, a 'N' special key code, "
                   "a \"N\" key code or a single character")
-
-
-def _warning_class():
-    from .scene_file import SceneWarning
-
-    return SceneWarning

@@ -1,0 +1,355 @@
+"""The scene-file commands: one handler each, and the :data:`COMMANDS` table.
+
+Each entry of :data:`COMMANDS` names a command's handler, the checker of its
+arguments (from :mod:`.tokens`) and what it expects, in the words of the
+``"<cmd> expects <what>, got N"`` messages. The reader calls
+``handler(state, line, checked)``: the :class:`~.state.State` to change, the
+:class:`~.tokens.Line` (for messages) and what the checker returned. Adding a
+scene-file command means adding one entry to :data:`COMMANDS` (and its handler
+here, unless an existing one fits).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ...errors import SceneError, TextureError
+from ...math import transforms
+from ...scene import shapes
+from ...scene.camera import Camera
+from ...scene.light import DirectionalLight, PointLight, SpotLight
+from ...scene.material import ILLUMINATIONS, SHADINGS
+from ...scene.texture import Texture
+from ..meshes import load_mesh
+from .state import HW2_FAR, HW2_NEAR, TRIANGLES, State
+from .tokens import (Line, colour, coordinates, count, fmt, indices, no_arguments, numbers, rest_of_line, unquote,
+                     word)
+
+# The scene file's filter words and the Texture filters they stand for.
+TEXTURE_FILTERS = {"nearest": "nearest", "linear": "linear", "mipmap": "nearest-mipmap", "trilinear": "trilinear",
+                   "anisotropic": "anisotropic"}
+# The plural of a pile's name, in messages.
+_PLURALS = {"vertex": "vertices", "vertexnormal": "vertexnormals"}
+
+
+# the image and the camera ---------------------------------------------------------------
+def size(state: State, line: Line, wh):
+    w, h = wh
+    if w != int(w) or h != int(h) or w <= 0 or h <= 0:
+        raise line.error(f"size: width and height must be positive integers, got {fmt((w, h))}")
+    state.size = (int(w), int(h))
+
+
+def output(state: State, line: Line, name: str):
+    state.output = name
+
+
+def maxdepth(state: State, line: Line, depth: int):
+    state.maxdepth = depth
+
+
+def camera(state: State, line: Line, v):
+    eye, center, up, fovy = np.array(v[0:3]), np.array(v[3:6]), np.array(v[6:9]), v[9]
+    if not 0.0 < fovy < 180.0:
+        raise line.error(f"degenerate camera: fovy must be between 0 and 180 degrees, got {fovy:g}")
+    view = center - eye
+    vn = float(np.linalg.norm(view))
+    if vn == 0.0:
+        raise line.error(f"degenerate camera: eye and center are the same point ({fmt(eye)})")
+    un = float(np.linalg.norm(up))
+    if un == 0.0:
+        raise line.error("degenerate camera: the up vector is zero")
+    if not (math.isfinite(vn) and math.isfinite(un)):
+        raise line.error("degenerate camera: coordinates too large")
+    if np.linalg.norm(np.cross(view / vn, up / un)) < 1e-12:
+        raise line.error(f"degenerate camera: the up vector ({fmt(up)}) is parallel to the viewing direction")
+    try:
+        cam = Camera.perspective(fovy, aspect=None, near=HW2_NEAR, far=HW2_FAR).look_at(eye, center, up)
+    except ValueError as exc:
+        raise line.error(f"degenerate camera: {exc}") from None
+    if not np.all(np.isfinite(cam.view)):
+        raise line.error("degenerate camera: the view matrix is not finite (coordinates too large?)")
+    state.camera = cam
+
+
+def background(state: State, line: Line, rgb):
+    state.background = rgb
+
+
+# transforms ---------------------------------------------------------------------------
+def translate(state: State, line: Line, xyz):
+    state.transform(line, transforms.translate(*xyz))
+
+
+def rotate(state: State, line: Line, v):
+    x, y, z, deg = v
+    n = math.sqrt(x * x + y * y + z * z)
+    if n == 0.0:
+        raise line.error("rotate: the axis must not be the zero vector (rotate x y z degrees)")
+    if not math.isfinite(n):  # huge axis: normalize first
+        m = max(abs(x), abs(y), abs(z))
+        x, y, z = x / m, y / m, z / m
+    state.transform(line, transforms.rotate((x, y, z), deg))
+
+
+def scale(state: State, line: Line, xyz):
+    if 0 in xyz:
+        raise line.error(f"scale: a zero factor flattens everything to nothing, got {fmt(xyz)}")
+    state.transform(line, transforms.scale(*xyz))
+
+
+def push_transform(state: State, line: Line, _):
+    state.stack.push()
+
+
+def pop_transform(state: State, line: Line, _):
+    if state.stack.depth == 1:
+        raise line.error("popTransform without a matching pushTransform: the transform stack is empty")
+    state.pop()
+
+
+# materials ----------------------------------------------------------------------------
+def material_field(state: State, line: Line, value):
+    """ambient, diffuse, specular, emission, shading, illumination: the material
+    field of the command's name."""
+    state.set_material(line.cmd, value)
+
+
+def shininess(state: State, line: Line, v):
+    (s,) = v
+    if s < 0:
+        raise line.error(f"shininess: must be >= 0, got {s:g}")
+    state.set_material("shininess", s)
+
+
+def roughness(state: State, line: Line, v):
+    (r,) = v
+    if not 0.0 < r <= 1.0:
+        raise line.error(f"roughness: must be in (0, 1], got {r:g}")
+    state.set_material("roughness", r)
+
+
+def texscale(state: State, line: Line, v):
+    su, sv = v
+    if su == 0 or sv == 0:
+        raise line.error(f"texscale: repeats must not be zero, got {fmt((su, sv))}")
+    state.set_material("uv_scale", (su, sv))
+
+
+def texture(state: State, line: Line, name: str):
+    if name == "none":
+        state.set_material("texture", None)
+        return
+    filter_word = "trilinear"
+    parts = name.rsplit(None, 1)
+    if len(parts) == 2 and parts[1] in TEXTURE_FILTERS:
+        name, filter_word = parts[0].strip(), parts[1]
+    name = unquote(name)
+    if not name:
+        raise line.expect_error(0)
+    resolved = state.resolve(name)
+    try:
+        image = state.cached(("texture", str(resolved), filter_word),
+                             lambda: Texture(resolved, filter=TEXTURE_FILTERS[filter_word]))
+    except TextureError as exc:
+        raise line.error(f"texture: {exc}") from None
+    state.set_material("texture", image)
+
+
+# lights -------------------------------------------------------------------------------
+def light(state: State, line: Line, v):
+    """HW2's light: w = 0 a directional light, else a point light at (x, y, z) / w."""
+    x, y, z, w, r, g, b, _a = v
+    line.check_colour((r, g, b))
+    if w == 0:
+        if x == 0 and y == 0 and z == 0:
+            raise line.error("light: a directional light (w = 0) needs a non-zero direction")
+        lamp = DirectionalLight(direction=(x, y, z), color=(r, g, b))
+    else:
+        pos = (x / w, y / w, z / w)
+        if not all(map(math.isfinite, pos)):
+            raise line.error(f"light: position {fmt((x, y, z))} / w = {w:g} is too large")
+        lamp = PointLight(position=pos, color=(r, g, b), attenuation=(1.0, 0.0, 0.0))
+    state.add_light(line, lamp)
+
+
+def directional(state: State, line: Line, v):
+    x, y, z, r, g, b = v
+    if x == 0 and y == 0 and z == 0:
+        raise line.error("directional: the direction must not be the zero vector")
+    line.check_colour((r, g, b))
+    state.add_light(line, DirectionalLight(direction=(x, y, z), color=(r, g, b)))
+
+
+def point(state: State, line: Line, v):
+    x, y, z, r, g, b = v
+    line.check_colour((r, g, b))
+    state.add_light(line, PointLight(position=(x, y, z), color=(r, g, b), attenuation=state.attenuation))
+
+
+def spot(state: State, line: Line, v):
+    x, y, z, dx, dy, dz, cutoff, exponent, r, g, b = v
+    if dx == 0 and dy == 0 and dz == 0:
+        raise line.error("spot: the direction must not be the zero vector")
+    if not (0 <= cutoff <= 90 or cutoff == 180):
+        raise line.error(f"spot: cutoff must be between 0 and 90 degrees (or 180), got {cutoff:g}")
+    if not 0 <= exponent <= 128:
+        raise line.error(f"spot: exponent must be between 0 and 128, got {exponent:g}")
+    line.check_colour((r, g, b))
+    state.add_light(line, SpotLight(position=(x, y, z), direction=(dx, dy, dz), cutoff=cutoff, exponent=exponent,
+                                    color=(r, g, b), attenuation=state.attenuation))
+
+
+def attenuation(state: State, line: Line, k):
+    if min(k) < 0 or not any(k):
+        raise line.error("attenuation: constant, linear and quadratic terms must be non-negative "
+                         f"and not all zero, got {fmt(k)}")
+    state.attenuation = tuple(k)
+
+
+# shapes and meshes --------------------------------------------------------------------
+def sphere(state: State, line: Line, v):
+    """HW2's ``sphere r`` at the origin, or HW3's ``sphere x y z r``."""
+    r = line.positive("radius", v[-1])
+    if len(v) == 1:
+        state.dialects.add("hw2")
+        state.add_mesh(state.cached(("sphere", r), lambda: shapes.sphere(r, 20, 20)), state.stack.top)
+        return
+    state.dialects.add("hw3")
+    mesh = state.cached(("sphere-hw3", r), lambda: shapes.sphere(r, 64, 32))
+    matrix = state.stack.top @ transforms.translate(*v[:3])
+    if not np.all(np.isfinite(matrix)):
+        raise line.error("sphere: the centre is too far away (the transform overflowed)")
+    state.add_mesh(mesh, matrix)
+
+
+def teapot(state: State, line: Line, v):
+    s = line.positive("size", v[0])
+    try:
+        mesh = state.cached(("teapot", s), lambda: shapes.teapot(s))
+    except ImportError as exc:
+        raise line.error(f"teapot: the teapot geometry is not available ({exc})") from None
+    state.add_mesh(mesh, state.stack.top)
+
+
+def cube(state: State, line: Line, v):
+    s = line.positive("size", v[0])
+    state.add_mesh(state.cached(("cube", s), lambda: shapes.cube(s)), state.stack.top)
+
+
+def mesh(state: State, line: Line, name: str):
+    """A mesh file, with its own base-colour image (if it has one and texture
+    coordinates) as the texture of the current material."""
+    name = unquote(name)
+    if not name:
+        raise line.expect_error(0)
+    resolved = state.resolve(name)
+    if not resolved.is_file():
+        what = ("is a directory, not a mesh file" if resolved.is_dir()
+                else "not a regular file" if resolved.exists() else "file not found")
+        raise line.error(f"mesh: {what}: {resolved}")
+    material = None
+    try:
+        loaded, image = state.cached(("mesh", str(resolved)), lambda: load_mesh(resolved))
+        if image is not None and loaded.texcoords is not None:
+            base_colour = state.cached(("mesh-texture", str(resolved)),
+                                       lambda: Texture(image, srgb=True, name=resolved.name))
+            material = state.material(texture=base_colour)
+    except SceneError as exc:
+        raise line.error(f"mesh: {exc.message}: {resolved}") from None
+    except Exception as exc:
+        raise line.error(f"mesh: cannot read {resolved}: {type(exc).__name__}: {exc}") from None
+    state.add_mesh(loaded, state.stack.top, material)
+
+
+# HW3 vertices and triangles -----------------------------------------------------------
+def max_vertices(state: State, line: Line, n: int):
+    """maxverts, maxvertnorms: the most rows of the vertex or vertexnormal pile."""
+    pile = "vertex" if line.cmd == "maxverts" else "vertexnormal"
+    state.piles[pile].limit = (n, line.number, line.cmd)
+
+
+def vertex(state: State, line: Line, values):
+    """vertex, vertexnormal, vertextex, vertexnormaltex: a row of the pile of the
+    command's name."""
+    pile = state.piles[line.cmd]
+    if pile.limit is not None and len(pile) >= pile.limit[0]:
+        most, number, limit_cmd = pile.limit
+        raise line.error(f"{line.cmd}: more {_PLURALS[line.cmd]} than {limit_cmd} {most} (line {number}) allows")
+    pile.flat.extend(values)
+
+
+def triangle(state: State, line: Line, idx):
+    """tri, trinormal, tritex, trinormaltex: three indices into the command's pile
+    (:data:`~.state.TRIANGLES`), added to the current batch."""
+    pile_name, _normals, uv_columns = TRIANGLES[line.cmd]
+    n = len(state.piles[pile_name])
+    if not all(0 <= i < n for i in idx):
+        bad = next(i for i in idx if not 0 <= i < n)
+        noun = pile_name if n == 1 else _PLURALS[pile_name]
+        valid = f"valid indices are 0..{n - 1}" if n else f"no {pile_name} has been defined yet"
+        raise line.error(f"{line.cmd}: index {bad} is out of range: the {pile_name} pile has {n} {noun} ({valid})")
+    state.batch_for(line, textured=uv_columns is not None).triangles[line.cmd].extend(idx)
+
+
+class Command(NamedTuple):
+    """A table entry: ``run(state, line, check(line))`` does the command; a file
+    with it is in ``dialect`` ("hw2" or "hw3") if only that dialect has it."""
+
+    run: Callable[[State, Line, Any], None]
+    check: Callable[[Line], Any]
+    expects: str
+    dialect: str | None = None
+
+
+_RGB = "3 or 4 numbers (r g b, optional alpha)"
+
+#: Every scene-file command, by name.
+COMMANDS: dict[str, Command] = {
+    "size": Command(size, numbers(2), "2 numbers (width height, in pixels)"),
+    "camera": Command(camera, numbers(10), "10 numbers (eye x y z, center x y z, up x y z, fovy in degrees)"),
+    "translate": Command(translate, numbers(3), "3 numbers (x y z)"),
+    "rotate": Command(rotate, numbers(4), "4 numbers (axis x y z, angle in degrees)"),
+    "scale": Command(scale, numbers(3), "3 numbers (x y z)"),
+    "pushTransform": Command(push_transform, no_arguments, "no arguments"),
+    "popTransform": Command(pop_transform, no_arguments, "no arguments"),
+    "ambient": Command(material_field, colour, _RGB),
+    "diffuse": Command(material_field, colour, _RGB),
+    "specular": Command(material_field, colour, _RGB),
+    "emission": Command(material_field, colour, _RGB),
+    "background": Command(background, colour, _RGB),
+    "shininess": Command(shininess, numbers(1), "1 number (the specular exponent)"),
+    "roughness": Command(roughness, numbers(1), "1 number (the Torrance-Sparrow roughness, in (0, 1])"),
+    "shading": Command(material_field, word(SHADINGS), f"1 word ({', '.join(SHADINGS)})"),
+    "illumination": Command(material_field, word(ILLUMINATIONS), f"1 word ({', '.join(ILLUMINATIONS)})"),
+    "light": Command(light, numbers(8), "8 numbers (position x y z w, colour r g b a)", dialect="hw2"),
+    "directional": Command(directional, numbers(6), "6 numbers (direction x y z, colour r g b)", dialect="hw3"),
+    "point": Command(point, numbers(6), "6 numbers (position x y z, colour r g b)", dialect="hw3"),
+    "attenuation": Command(attenuation, numbers(3), "3 numbers (constant linear quadratic)", dialect="hw3"),
+    "spot": Command(spot, numbers(11),
+                    "11 numbers (position x y z, direction x y z, cutoff in degrees, exponent, colour r g b)"),
+    "sphere": Command(sphere, numbers(1, 4), "1 number (radius; HW2) or 4 numbers (centre x y z, radius; HW3)"),
+    "teapot": Command(teapot, numbers(1), "1 number (size)", dialect="hw2"),
+    "cube": Command(cube, numbers(1), "1 number (size)", dialect="hw2"),
+    "maxverts": Command(max_vertices, count, "1 number (the most vertices the file defines)", dialect="hw3"),
+    "maxvertnorms": Command(max_vertices, count, "1 number (the most vertexnormals the file defines)", dialect="hw3"),
+    "vertex": Command(vertex, coordinates(3), "3 numbers (x y z)", dialect="hw3"),
+    "vertexnormal": Command(vertex, coordinates(6), "6 numbers (position x y z, normal x y z)", dialect="hw3"),
+    "tri": Command(triangle, indices, "3 numbers (vertex indices, counting from 0)", dialect="hw3"),
+    "trinormal": Command(triangle, indices, "3 numbers (vertexnormal indices, counting from 0)", dialect="hw3"),
+    "output": Command(output, word(), "1 name (the image file to write)", dialect="hw3"),
+    "maxdepth": Command(maxdepth, count, "1 number (the ray recursion depth)", dialect="hw3"),
+    "mesh": Command(mesh, rest_of_line, "a file path (OBJ, PLY, STL or glTF)"),
+    "texture": Command(texture, rest_of_line, "an image path and optionally a filter "
+                       "(nearest, linear, mipmap, trilinear, anisotropic), or none"),
+    "texscale": Command(texscale, numbers(2), "2 numbers (repeats along u and v)"),
+    "vertextex": Command(vertex, coordinates(5), "5 numbers (position x y z, texture coordinates u v)"),
+    "tritex": Command(triangle, indices, "3 numbers (vertextex indices, counting from 0)"),
+    "vertexnormaltex": Command(vertex, coordinates(8),
+                               "8 numbers (position x y z, normal x y z, texture coordinates u v)"),
+    "trinormaltex": Command(triangle, indices, "3 numbers (vertexnormaltex indices, counting from 0)"),
+}

@@ -1,0 +1,218 @@
+"""Reading scene-file text into command lines, and checking their arguments.
+
+:func:`command_lines` turns the text into numbered lines of words: a leading
+byte-order mark is dropped, control characters (binary data) are refused, CR LF and
+a lone CR end lines as LF does, lines longer than :data:`MAX_LINE_LENGTH` are
+refused, and ``#`` starts a comment at the start of a line or after a space.
+
+A :class:`Line` is one command line together with the text of what its command
+expects; its methods make the :class:`~renderer.errors.SceneError` s that name the
+file and the line (``"<cmd> expects <what>, got N"`` for a wrong argument count) and
+check single values. The checkers below them (:func:`numbers`,
+:func:`coordinates`, :func:`colour`, :func:`count`, :func:`indices`, :func:`word`,
+:func:`no_arguments`, :func:`rest_of_line`) each take a Line and return its
+arguments checked; they are what the command table names as a command's arguments.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterator
+
+from ...errors import SceneError
+
+#: The longest line accepted, in characters.
+MAX_LINE_LENGTH = 64 * 1024
+
+F32_MAX = 3.4e38  # coordinates beyond this do not survive the float32 vertex arrays
+_BINARY = re.compile(r"[\x00-\x08\x0e-\x1f\x7f]")
+_COMMENT = re.compile(r"(?:^|\s)#")
+
+
+def command_lines(text: str, path: str) -> Iterator[tuple[int, str, list[str]]]:
+    """The lines of ``text`` that hold a command: (line number, the line, its words
+    without a trailing comment)."""
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    bad = _BINARY.search(text)
+    if bad is not None:
+        line = text.count("\n", 0, bad.start()) + 1
+        raise SceneError(f"not a text scene file (control character {bad.group()!r}; binary data?)", path, line)
+    if "\r" in text:
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
+    for number, line in enumerate(text.split("\n"), 1):
+        if len(line) > MAX_LINE_LENGTH:
+            raise SceneError(f"line is too long ({len(line)} characters; at most {MAX_LINE_LENGTH})", path, number)
+        words = line.split()
+        if not words or words[0][0] == "#":
+            continue
+        if "#" in line:
+            for i, word in enumerate(words):
+                if word[0] == "#":
+                    del words[i:]
+                    break
+        yield number, line, words
+
+
+def short(token: str) -> str:
+    """A token as messages quote it (long ones cut)."""
+    return repr(token if len(token) <= 40 else token[:37] + "...")
+
+
+def fmt(values) -> str:
+    """Numbers as messages show them."""
+    return " ".join(f"{v:g}" for v in values)
+
+
+def unquote(name: str) -> str:
+    """A path argument without the matching quotes around it, if any."""
+    if len(name) >= 2 and name[0] == name[-1] and name[0] in "\"'":
+        return name[1:-1]
+    return name
+
+
+class Line:
+    """One command line: ``cmd``, its ``args`` (words) and ``text`` (the whole line),
+    where it is (``path``, ``number``) and what the command ``expects``."""
+
+    __slots__ = ("path", "number", "text", "cmd", "args", "expects")
+
+    def __init__(self, path: str, number: int, text: str, words: list[str], expects: str):
+        self.path = path
+        self.number = number
+        self.text = text
+        self.cmd = words[0]
+        self.args = words[1:]
+        self.expects = expects
+
+    def error(self, message: str) -> SceneError:
+        return SceneError(message, self.path, self.number)
+
+    def expect_error(self, got: int | None = None) -> SceneError:
+        """``<cmd> expects <what>, got N``; N is the number of arguments unless given."""
+        return self.error(f"{self.cmd} expects {self.expects}, got {len(self.args) if got is None else got}")
+
+    def floats(self, tokens) -> list[float]:
+        try:
+            values = [float(t) for t in tokens]
+        except ValueError:
+            for t in tokens:
+                try:
+                    float(t)
+                except ValueError:
+                    raise self.error(f"{self.cmd}: {short(t)} is not a number") from None
+            raise
+        if not all(map(math.isfinite, values)):
+            bad = next(t for t, v in zip(tokens, values) if not math.isfinite(v))
+            raise self.error(f"{self.cmd}: {short(bad)} is not a finite number (NaN and infinity are not allowed)")
+        return values
+
+    def integer(self, token: str, what: str) -> int:
+        try:
+            return int(token)
+        except ValueError:
+            pass
+        v = self.floats([token])[0]
+        if v != int(v):
+            raise self.error(f"{self.cmd}: {short(token)} is not an integer ({what})")
+        return int(v)
+
+    def positive(self, what: str, value: float) -> float:
+        if value <= 0:
+            raise self.error(f"{self.cmd}: {what} must be positive, got {value:g}")
+        if value > F32_MAX:
+            raise self.error(f"{self.cmd}: {what} is too large, got {value:g}")
+        return value
+
+    def check_colour(self, rgb) -> None:
+        if min(rgb) < 0:
+            raise self.error(f"{self.cmd}: colour components must not be negative, got {fmt(rgb)}")
+
+
+# ------------------------------------------------------------------------------------
+# the argument checkers the command table names
+
+
+def numbers(*counts: int):
+    """Finite numbers, as many as one of ``counts``."""
+
+    def check(line: Line) -> list[float]:
+        if len(line.args) not in counts:
+            raise line.expect_error()
+        return line.floats(line.args)
+
+    return check
+
+
+def coordinates(count: int):
+    """``count`` numbers within single precision (they become float32 vertices)."""
+    check_count = numbers(count)
+
+    def check(line: Line) -> list[float]:
+        values = check_count(line)
+        for token, v in zip(line.args, values):
+            if abs(v) > F32_MAX:
+                raise line.error(f"{line.cmd}: {short(token)} is too large (beyond single precision, about 3.4e38)")
+        return values
+
+    return check
+
+
+_three_or_four = numbers(3, 4)
+
+
+def colour(line: Line) -> tuple[float, float, float]:
+    """r g b (and an alpha, ignored), none negative."""
+    rgb = tuple(_three_or_four(line)[:3])
+    line.check_colour(rgb)
+    return rgb
+
+
+def count(line: Line) -> int:
+    """One whole number, not negative."""
+    if len(line.args) != 1:
+        raise line.expect_error()
+    n = line.integer(line.args[0], "a count")
+    if n < 0:
+        raise line.error(f"{line.cmd}: must not be negative, got {n}")
+    return n
+
+
+def indices(line: Line) -> tuple[int, int, int]:
+    """Three whole numbers (vertex indices; their range is the command's to check)."""
+    if len(line.args) != 3:
+        raise line.expect_error()
+    try:
+        return tuple(map(int, line.args))
+    except ValueError:  # "1.0" is an index too, and the others get their message
+        return tuple(line.integer(t, "a vertex index") for t in line.args)
+
+
+def word(choices=None):
+    """One word, one of ``choices`` if given."""
+
+    def check(line: Line) -> str:
+        if len(line.args) != 1:
+            raise line.expect_error()
+        w = line.args[0]
+        if choices is not None and w not in choices:
+            raise line.error(f"{line.cmd}: expects one of {', '.join(choices)}, got {short(w)}")
+        return w
+
+    return check
+
+
+def no_arguments(line: Line) -> None:
+    if line.args:
+        raise line.expect_error()
+
+
+def rest_of_line(line: Line) -> str:
+    """The text after the command word, without a trailing comment: a path may
+    contain spaces."""
+    text = line.text
+    m = _COMMENT.search(text, text.index(line.cmd) + len(line.cmd))
+    if m is not None:
+        text = text[: m.start()]
+    return text.strip()[len(line.cmd):].strip()
