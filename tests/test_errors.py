@@ -102,3 +102,18 @@ def test_stereo_arguments_are_renderer_errors():
         StereoCamera(cam, 0.1, 0)
     with pytest.raises(ArgumentError, match="stereo mode"):
         compose(np.zeros((2, 2, 3)), np.zeros((2, 2, 3)), "top-bottom")
+
+
+@pytest.mark.parametrize("pile, tri, count", [("vertextex 0 0 0 0 0\nvertextex 1 0 0 1 0\n", "tritex", 2),
+                                              ("", "tritex", 0), ("", "trinormaltex", 0)])
+def test_textured_triangle_index_errors_name_the_pile(pile, tri, count):
+    from renderer.errors import SceneError
+    from renderer.loaders.scene_file import parse_scene
+
+    text = "camera 0 0 5 0 0 0 0 1 0 45\n" + pile + f"{tri} 0 1 5\n"
+    with pytest.raises(SceneError) as info:
+        parse_scene(text, "t.txt")
+    pile_name = "vertextex" if tri == "tritex" else "vertexnormaltex"
+    assert info.value.line == text.count("\n")
+    assert f"index {5 if count else 0} is out of range" in str(info.value)
+    assert f"the {pile_name} pile has {count}" in str(info.value), str(info.value)

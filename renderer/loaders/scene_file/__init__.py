@@ -17,8 +17,11 @@ and the camera's near/far planes (HW2 0.1/99 as the course skeleton, HW3 fitted 
 the scene by the renderer).
 
 Our extensions: ``background r g b``, ``shading flat|gouraud|phong``,
-``illumination phong|blinn-phong|torrance-sparrow``, ``roughness r`` and
-``mesh PATH`` (an OBJ/PLY/STL/glTF file read through trimesh).
+``illumination phong|blinn-phong|torrance-sparrow``, ``roughness r``, ``spot`` (a
+spot light), ``mesh PATH`` (an OBJ/PLY/STL/glTF file read through trimesh), and
+texturing: ``texture PATH [filter]|none``, ``texscale u v``, ``vertextex`` /
+``tritex`` and ``vertexnormaltex`` / ``trinormaltex`` (vertices with texture
+coordinates and the triangles that use them).
 
 Every problem is reported as a :class:`~renderer.errors.SceneError` whose text is
 ``path:line: message``.

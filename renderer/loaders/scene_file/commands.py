@@ -33,7 +33,8 @@ from .tokens import (Line, colour, coordinates, count, fmt, indices, no_argument
 TEXTURE_FILTERS = {"nearest": "nearest", "linear": "linear", "mipmap": "nearest-mipmap", "trilinear": "trilinear",
                    "anisotropic": "anisotropic"}
 # The plural of a pile's name, in messages.
-_PLURALS = {"vertex": "vertices", "vertexnormal": "vertexnormals"}
+_PLURALS = {"vertex": "vertices", "vertexnormal": "vertexnormals", "vertextex": "vertextex entries",
+            "vertexnormaltex": "vertexnormaltex entries"}
 
 
 # the image and the camera ---------------------------------------------------------------
