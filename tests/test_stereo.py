@@ -111,16 +111,31 @@ def test_rendered_parallax_is_what_the_geometry_predicts(make_renderer, depth):
         assert np.abs(left.astype(int) - right.astype(int)).max() <= 2
 
 
-def test_measured_parallax_table(make_renderer):
-    """Prints measured vs predicted parallax (``pytest -s``); asserts the fit."""
+def test_measured_parallax_table_for_a_turned_camera(make_renderer):
+    """Prints measured vs predicted parallax (``pytest -s``); asserts the fit. Unlike
+    the test above, the camera stands away from the origin, turned and tilted, and
+    the square sits off the axis in both directions, with another interocular
+    distance and convergence: the eyes must move along the camera's own x axis (not
+    the world's) and the parallax stays horizontal in the image."""
+    iod, conv = 0.25, 7.0
     r = make_renderer(W, H, samples=4)
-    st = StereoCamera(base_camera(), IOD, CONV)
+    cam = Camera.perspective(FOVY, near=0.1, far=100.0).look_at((3, 2, 6), (0.5, 0.2, -1), (0.1, 1, 0))
+    st = StereoCamera(cam, iod, conv)
+    to_world = np.linalg.inv(cam.view)
+    f = (H / 2) / math.tan(math.radians(FOVY) / 2)
     rows = []
-    for depth in (2.0, 3.0, 4.0, 5.0, 7.5, 10.0, 20.0):
-        scene = square_at(depth)
-        d = centre_px(r.render(scene, st.right))[0] - centre_px(r.render(scene, st.left))[0]
-        rows.append((depth, d, float(st.disparity(depth, W, H))))
-    print(f"\nparallax at {W}x{H}, fovy {FOVY}, interocular {IOD}, convergence {CONV} (px, right - left):")
+    for depth in (2.0, 3.0, 4.0, 7.0, 10.0, 20.0):
+        lateral, height = 0.05 * depth, -0.03 * depth
+        scene = square_at(depth, x=lateral)  # in the camera's frame: x right, y up, -z ahead
+        scene.nodes[0].matrix = to_world @ transforms.translate(0, height, 0) @ scene.nodes[0].matrix
+        left, right = centre_px(r.render(scene, st.left)), centre_px(r.render(scene, st.right))
+        predicted = f * iod * (1 / conv - 1 / depth)
+        rows.append((depth, right[0] - left[0], predicted))
+        assert right[1] == pytest.approx(left[1], abs=0.02)  # no vertical parallax
+        assert left[1] == pytest.approx(H / 2 - f * height / depth, abs=0.1)
+        for x, o in ((left[0], -iod / 2), (right[0], iod / 2)):
+            assert x == pytest.approx(W / 2 + f * ((lateral - o) / depth + o / conv), abs=0.1)
+    print(f"\nparallax at {W}x{H}, fovy {FOVY}, interocular {iod}, convergence {conv}, turned camera (px, right - left):")
     for depth, measured, predicted in rows:
         print(f"  z = {depth:5.1f}: measured {measured:+8.3f}, predicted {predicted:+8.3f}")
     assert max(abs(m - p) for _, m, p in rows) < 0.06
@@ -181,19 +196,64 @@ def test_frustum_camera_from_intrinsics_keeps_its_principal_point():
     assert st.focal_px(W, H) == pytest.approx(200.0)
 
 
+def square_scene_file(path, depth, x, size=0.4, look_at_depth=1.0):
+    """A HW3 scene: the camera at the origin looking down -z (its look-at centre at
+    ``look_at_depth``), fovy FOVY, W x H, and a self-lit white square of side
+    ``size`` centred at (x, 0, -depth), turned 30 degrees in its plane."""
+    s = size / 2
+    c, n = math.cos(math.radians(30)), math.sin(math.radians(30))
+    corners = [(x + c * u - n * v, n * u + c * v, -depth) for u, v in ((-s, -s), (s, -s), (s, s), (-s, s))]
+    path.write_text(f"size {W} {H}\ncamera 0 0 0 0 0 {-look_at_depth} 0 1 0 {FOVY}\n"
+                    "ambient 0 0 0\nemission 1 1 1\nmaxverts 4\n"
+                    + "".join(f"vertex {a} {b} {z}\n" for a, b, z in corners) + "tri 0 1 2\ntri 0 2 3\n")
+
+
+def expected_eye_x(depth, x, iod, conv):
+    """Where each eye's image shows the point (x, 0, -depth), by the formula in this
+    module's docstring (pixels from the left edge): (left, right)."""
+    f = (H / 2) / math.tan(math.radians(FOVY) / 2)
+    return tuple(W / 2 + f * ((x - o) / depth + o / conv) for o in (-iod / 2, iod / 2))
+
+
 def test_cli_render_stereo(tmp_path, gl_available):
+    """The command line's stereo images, measured against the parallax formula for
+    the flags given: rules out a CLI that ignores --interocular or --convergence
+    (its defaults here are convergence 1, interocular 1/30, far from the values
+    given), one that pastes the mono image twice (no parallax), and one whose
+    anaglyph takes red from the wrong eye."""
     from renderer.cli import main
 
     scene_file = tmp_path / "s.txt"
-    scene_file.write_text("size 50 40\ncamera 0 -4 3 0 0 0 0 0 1 45\npoint 1 -2 3 1 1 1\n"
-                          "diffuse 0.8 0.3 0.2\nsphere 0 0 0 1\nsphere 1.5 0 0 0.3\n")
+    depth, x = 3.0, 0.3
+    square_scene_file(scene_file, depth, x)
     out = tmp_path / "sbs.png"
-    assert main(["render", str(scene_file), "-o", str(out), "--stereo", "side-by-side", "--samples", "1"]) == 0
-    assert Image.open(out).size == (100, 40)
+    assert main(["render", str(scene_file), "-o", str(out), "--stereo", "side-by-side", "--interocular", "0.4",
+                 "--convergence", "5"]) == 0
+    sbs = np.asarray(Image.open(out).convert("RGB"))
+    assert sbs.shape == (H, 2 * W, 3)
+    left, right = centre_px(sbs[:, :W]), centre_px(sbs[:, W:])
+    want = expected_eye_x(depth, x, 0.4, 5.0)
+    assert (left[0], right[0]) == pytest.approx(want, abs=0.1)
+    assert right[0] - left[0] == pytest.approx(want[1] - want[0], abs=0.1)  # -11.7 px: in front of the screen
+    assert left[1] == pytest.approx(H / 2, abs=0.1) and right[1] == pytest.approx(H / 2, abs=0.1)
+
     ana = tmp_path / "ana.png"
     assert main(["render", str(scene_file), "-o", str(ana), "--stereo", "anaglyph", "--interocular", "0.3",
-                 "--convergence", "4"]) == 0
-    assert Image.open(ana).size == (50, 40)
+                 "--convergence", "2"]) == 0
+    image = np.asarray(Image.open(ana).convert("RGB"))
+    assert image.shape == (H, W, 3)
+    red, cyan = centre_px(image[..., [0, 0, 0]]), centre_px(image[..., [1, 1, 1]])  # left eye, right eye
+    want = expected_eye_x(depth, x, 0.3, 2.0)
+    assert (red[0], cyan[0]) == pytest.approx(want, abs=0.1)  # +11.0 px: behind the screen
+    np.testing.assert_array_equal(image[..., 1], image[..., 2])  # green and blue both from the right eye
+
+    # without the flags: convergence at the look-at centre's depth, interocular a 30th of it
+    square_scene_file(scene_file, depth, x, look_at_depth=6.0)
+    assert main(["render", str(scene_file), "-o", str(out), "--stereo", "side-by-side"]) == 0
+    sbs = np.asarray(Image.open(out).convert("RGB"))
+    left, right = centre_px(sbs[:, :W]), centre_px(sbs[:, W:])
+    assert (left[0], right[0]) == pytest.approx(expected_eye_x(depth, x, 6.0 / 30, 6.0), abs=0.1)  # -7.3 px
+
     assert main(["render", str(scene_file), "-o", str(tmp_path / "x.png"), "--stereo", "anaglyph",
                  "--depth", str(tmp_path / "d.png")]) == 2
     assert not (tmp_path / "x.png").exists()
