@@ -41,6 +41,32 @@ class TextureError(ArgumentError):
     """An image that cannot be a texture (unreadable, wrong shape or type)."""
 
 
+class FileAccessError(RendererError, OSError):
+    """A file that must not or cannot be read: not a regular file (a FIFO, a device,
+    a directory), larger than its budget, or outside the folders a sandboxed scene may
+    read (that message never says whether the file exists)."""
+
+
+class OutputError(RendererError, OSError):
+    """An output that cannot be written: an absolute or ``..`` name from a scene file,
+    a target that is not a regular file, a missing or read-only folder, an image format
+    Pillow cannot write, a full disk."""
+
+
+class BudgetError(ArgumentError):
+    """A resource budget (:class:`~renderer.scene.budgets.Budgets`) that a scene or a
+    call would exceed; the message names the budget and how to raise it."""
+
+
+class RenderTimeout(RendererError, TimeoutError):
+    """A render that ran longer than its time limit (``--timeout``)."""
+
+
+class ForkError(GLUnavailableError):
+    """OpenGL used in a process forked from one that had already used OpenGL (the
+    child would block forever inside the driver); use the ``spawn`` start method."""
+
+
 class MatrixStackError(RendererError, IndexError):
     """Popping the last entry of a :class:`~renderer.math.matrix_stack.MatrixStack`."""
 
@@ -64,3 +90,11 @@ class SceneError(RendererError):
         if self.line is None:
             return f"{self.path}: {self.message}"
         return f"{self.path}:{self.line}: {self.message}"
+
+
+class SceneBudgetError(SceneError, BudgetError):
+    """A budget that a scene file (or key script) would exceed, located by file and line."""
+
+
+class SizeBudgetError(SizeError, BudgetError):
+    """A framebuffer of more pixels x samples than ``Budgets.max_pixel_samples``."""

@@ -6,12 +6,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..errors import GLUnavailableError, RendererError, SceneError
+from ..errors import GLUnavailableError, RendererError, RenderTimeout, SceneError
 from ..render.options import DEFAULT_SIZE
 from ..scene.material import ILLUMINATIONS, SHADINGS
 from ..viewer.keys import keys_help
 from .arguments import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, add_stereo_arguments, positive_int, size
 from .replay import add_replay_parser, cmd_replay
+from .safety import Terminated, add_untrusted_arguments, budgets_from, guarded, located, scene_output
+
+EXIT_TIMEOUT = 124  # as timeout(1)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -26,7 +29,11 @@ def build_parser() -> argparse.ArgumentParser:
                             description="Render a scene file (HW2 or HW3 dialect) to a PNG image.")
     render.add_argument("scene", metavar="SCENE", help="scene file")
     render.add_argument("-o", "--output", metavar="OUT.png",
-                        help="output image (default: the scene's `output` line, else SCENE's name with .png)")
+                        help="output image, its format from its extension (default: the scene's `output` line, "
+                             "else SCENE's name with .png, in --out-dir)")
+    render.add_argument("--out-dir", default=".", metavar="DIR",
+                        help="the folder of the scene's `output` name and of the default name (default: the "
+                             "current folder)")
     render.add_argument("--size", type=size, metavar="WxH", help="image size (default: the scene's `size`, else 640x480)")
     render.add_argument("--samples", type=positive_int, default=4, metavar="N",
                         help="multisample count (default 4; 1 turns multisampling off, as the course's images)")
@@ -43,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="warn about and skip unknown commands instead of failing, as the course's parser did")
     render.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend (default: RENDERER_GL, else egl then osmesa)")
     add_stereo_arguments(render, "write")
+    add_untrusted_arguments(render)
 
     add_replay_parser(sub)
 
@@ -72,23 +80,30 @@ def build_parser() -> argparse.ArgumentParser:
 def _output_path(args, scene) -> Path:
     if args.output:
         return Path(args.output)
-    if getattr(scene, "output", None):
-        return Path(scene.output)
-    return Path(Path(args.scene).stem + ".png")
+    return scene_output(scene, args.out_dir) or Path(args.out_dir) / (Path(args.scene).stem + ".png")
 
 
 def cmd_render(args) -> int:
-    from ..io.images import depth_to_uint16, save_png, save_uint16_png
+    from ..io.images import OutputSet, depth_to_uint16
     from ..render.offscreen import OffscreenRenderer
     from ..loaders.scene_file import load_scene
 
-    scene = load_scene(args.scene, lenient=args.lenient)
+    budgets = budgets_from(args)
+    scene = load_scene(args.scene, lenient=args.lenient, sandbox=args.sandbox, asset_roots=args.asset_root,
+                       budgets=budgets)
     width, height = args.size or scene.size or DEFAULT_SIZE
     out = _output_path(args, scene)
     stereo = getattr(args, "stereo", None)
     if stereo and args.depth:
         raise RendererError("--depth cannot be combined with --stereo (which eye's depth?); render the depth without --stereo")
-    with OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb) as r:
+    outputs = OutputSet()  # every target checked before anything is rendered
+    outputs.add("colour", out, "output image")
+    if args.depth:
+        outputs.add("depth", args.depth, "--depth image", mode="I;16")
+    with located(scene, "size", applies=not args.size):  # a size the GL or the budget refuses, at its line
+        r = OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb,
+                              budgets=budgets)
+    with r:
         if stereo:
             from ..render.stereo import render_stereo
 
@@ -99,14 +114,13 @@ def cmd_render(args) -> int:
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
-    save_png(out, image[:, :, :3])
+    outputs.write({"colour": image[:, :, :3], "depth": depth_png})
     if stereo:
         print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
               f"samples={args.samples})")
     else:
         print(f"wrote {out} ({width}x{height}, samples={args.samples})")
     if depth_png is not None:
-        save_uint16_png(args.depth, depth_png)
         print(f"wrote {args.depth} (16-bit depth, {args.depth_scale:g} per unit)")
     return EXIT_OK
 
@@ -155,9 +169,8 @@ def cmd_view(args) -> int:
     return EXIT_OK
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
+def _run(args) -> int:
+    with guarded(getattr(args, "timeout", None)):
         if args.command == "render":
             return cmd_render(args)
         if args.command == "view":
@@ -165,6 +178,18 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "replay":
             return cmd_replay(args)
         return cmd_info(args)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return _run(args)
+    except RenderTimeout as exc:
+        print(f"renderer: error: {exc}", file=sys.stderr)
+        return EXIT_TIMEOUT
+    except Terminated as exc:
+        print(f"renderer: terminated ({exc})", file=sys.stderr)
+        return 128 + exc.signum
     except SceneError as exc:
         print(f"renderer: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

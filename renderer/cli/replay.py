@@ -6,6 +6,7 @@ import sys
 
 from ..render.replay import replay
 from .arguments import EXIT_OK, positive_int, size
+from .safety import add_untrusted_arguments, budgets_from
 
 
 def add_replay_parser(subparsers):
@@ -24,6 +25,7 @@ def add_replay_parser(subparsers):
     p.add_argument("--lenient", action="store_true",
                    help="warn about and skip unknown commands and keys (in the scene and the key script) "
                         "instead of failing, as the course's programs did")
+    add_untrusted_arguments(p)
     return p
 
 
@@ -34,7 +36,8 @@ def cmd_replay(args) -> int:
         print(f"wrote {path} ({width}x{height}, samples={samples})", flush=True)
 
     written = replay(args.scene, args.keyscript, out_dir=args.out_dir, samples=samples, size=args.size,
-                     lenient=args.lenient, on_write=report)
+                     lenient=args.lenient, on_write=report, budgets=budgets_from(args), sandbox=args.sandbox,
+                     asset_roots=args.asset_root)
     if not written:
         print(f"renderer: {args.keyscript} has no save: nothing written", file=sys.stderr)
     return EXIT_OK

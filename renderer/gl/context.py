@@ -12,6 +12,15 @@ memory of a destroyed context (about 40 KB each, with EGL and OSMesa alike), so 
 process that opens and closes renderers for hours would otherwise grow.
 ``release_pooled_contexts()`` destroys the idle ones; ``RENDERER_GL_POOL=0`` turns
 pooling off.
+
+Fork safety: Mesa's state (its threads, locks and display connections) does not
+survive ``fork``; a child of a process that has opened a context blocks forever in
+the driver if it makes one, or uses or even releases one it inherited. So the first
+context a process opens records its pid, and in any other process (a forked child)
+:func:`check_not_forked` raises :class:`~renderer.errors.ForkError`, which says to
+use the ``spawn`` start method, before anything touches GL; the contexts a child
+inherits are kept (never released: releasing would block) and never used. A child
+forked from a process that has not used OpenGL opens fresh contexts as usual.
 """
 
 from __future__ import annotations
@@ -22,7 +31,7 @@ from dataclasses import dataclass
 
 import moderngl
 
-from ..errors import GLUnavailableError
+from ..errors import ForkError, GLUnavailableError
 from .osmesa import OSMesaPlatform
 from .platforms import EGL_PACKAGES, OSMESA_PACKAGE, EGLPlatform, Platform, WindowPlatform
 
@@ -34,6 +43,43 @@ BACKENDS = tuple(HEADLESS)  # tried in this order
 POOL_SIZE = 4
 _pool: dict[str, list[moderngl.Context]] = {}
 _pool_lock = threading.Lock()
+
+
+_gl_pid: int | None = None  # the process that opened a context (None: none yet)
+_inherited: list = []  # what a forked child inherited: kept alive, never released or used
+
+FORK_MESSAGE = (
+    "this process was forked from one that had already used OpenGL, and OpenGL cannot work in such a child "
+    "(the driver's threads and locks do not survive fork: it would block forever); start worker processes "
+    "with the 'spawn' start method, e.g. multiprocessing.get_context('spawn').Pool() or "
+    "ProcessPoolExecutor(mp_context=multiprocessing.get_context('spawn'))")
+
+
+def forked() -> bool:
+    """Whether this process is a fork of one that had used OpenGL."""
+    return _gl_pid is not None and _gl_pid != os.getpid()
+
+
+def check_not_forked() -> None:
+    """Raise :class:`ForkError` in a forked child of a process that used OpenGL."""
+    if forked():
+        raise ForkError(FORK_MESSAGE)
+
+
+def keep_inherited(*objects) -> None:
+    """Keep a forked child's inherited GL objects alive without touching them."""
+    _inherited.extend(objects)
+
+
+def _after_fork_in_child() -> None:
+    global _pool_lock
+    _pool_lock = threading.Lock()  # the parent's might have been held by another thread
+    keep_inherited(*(c for idle in _pool.values() for c in idle))
+    _pool.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
 def _pooling() -> bool:
@@ -54,6 +100,9 @@ class GLContext:
         if self.ctx is None:
             return
         ctx, self.ctx = self.ctx, None
+        if forked():
+            keep_inherited(ctx)
+            return
         if self.poolable and _pooling():
             with _pool_lock:
                 idle = _pool.setdefault(self.backend, [])
@@ -71,6 +120,9 @@ def release_pooled_contexts() -> int:
     with _pool_lock:
         contexts = [c for idle in _pool.values() for c in idle]
         _pool.clear()
+    if forked():
+        keep_inherited(*contexts)
+        return len(contexts)
     for ctx in contexts:
         ctx.release()
     return len(contexts)
@@ -100,12 +152,15 @@ def create_context(backend: str | None = None) -> GLContext:
     Raises :class:`GLUnavailableError` naming each backend tried, why it failed and
     the package that provides it.
     """
+    global _gl_pid
+    check_not_forked()
     failures = []
     for name in requested_backends(backend):
         with _pool_lock:
             idle = _pool.get(name)
             if idle:
                 return GLContext(idle.pop(), name, poolable=True)
+        _gl_pid = os.getpid()  # from the first try on: a failed open may have started the driver
         try:
             ctx = HEADLESS[name].open(REQUIRED_GL)
         except GLUnavailableError as exc:
@@ -151,4 +206,7 @@ def create_window_context(loader) -> GLContext:
     """A moderngl context on a window system's OpenGL context (the viewer's window;
     see :class:`~renderer.gl.platforms.WindowPlatform`). It is entered for GL work
     with ``with ctx:``, as the headless contexts are."""
+    global _gl_pid
+    check_not_forked()
+    _gl_pid = os.getpid()
     return GLContext(WindowPlatform(loader).open(REQUIRED_GL), "window")

@@ -8,11 +8,13 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
+from ..errors import ArgumentError
 from ..math import transforms
 from ..scene.light import MAX_LIGHTS, SpotLight
 from .context import collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
 from .gpu_texture import GpuTexture
+from .pacing import DrawPacer
 from .programs import ProgramLibrary
 from .resource_cache import ResourceCache
 
@@ -65,6 +67,7 @@ class SceneDrawer:
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
+        self.pacer = DrawPacer(ctx)  # the GPU kept close behind, so signals are handled between draw calls
 
     def program(self, variant):
         """The program of a variant key (see :mod:`renderer.render.variants`),
@@ -103,6 +106,7 @@ class SceneDrawer:
         last_material = None
         last_program = None
         ctx.wireframe = render_pass.wireframe
+        self.pacer.start()
         try:
             for i, d in enumerate(drawables):
                 gpu = self.meshes.get(d.mesh)
@@ -127,6 +131,7 @@ class SceneDrawer:
                         u.set("material_texture", 0)
                     last_material, last_program = m, prog
                 gpu.draw(prog)
+                self.pacer.tick()
         finally:
             ctx.wireframe = False
 
@@ -201,6 +206,9 @@ def _matrices(object_view: np.ndarray, drawables, normals: bool = True) -> tuple
     column-major float32 bytes, computed in one batch."""
     worlds = np.array([d.world for d in drawables])
     mv = object_view @ worlds  # (N, 4, 4)
+    if not np.all(np.abs(mv) <= 3.4e38):
+        raise ArgumentError("an object's model-view matrix is beyond single precision (about 3.4e38): "
+                            "a scale or translation too large to draw")
     mv_t = np.ascontiguousarray(mv.transpose(0, 2, 1), dtype=_F4)  # column-major per matrix
     if not normals:
         return [m.tobytes() for m in mv_t], None

@@ -38,8 +38,9 @@ class GpuTexture:
         max_size = limits["max_texture_size"]
         if max(image.shape[:2]) > max_size:
             if not texture.downscale:
+                where = f"{texture.origin}: " if getattr(texture, "origin", None) else ""
                 raise SizeError(
-                    f"texture {texture.name or ''} is {image.shape[1]}x{image.shape[0]}, larger than this OpenGL's "
+                    f"{where}texture {texture.name or ''} is {image.shape[1]}x{image.shape[0]}, larger than this OpenGL's "
                     f"GL_MAX_TEXTURE_SIZE of {max_size}; shrink the image or pass downscale=True"
                 )
             image = _downscale(image, max_size)

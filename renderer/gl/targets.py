@@ -6,6 +6,15 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
+from ..errors import SizeError
+
+
+def _unattachable(exc: Exception, width: int, height: int, samples: int) -> SizeError:
+    """The driver's refusal of a framebuffer (a sample count it does not support, an
+    incomplete attachment) as one clear error that says how to fit."""
+    return SizeError(f"this OpenGL cannot make a {width}x{height} framebuffer with samples={samples} ({exc}); "
+                     "use fewer samples (1, 2, 4 or 8 are the usual counts) or a smaller size")
+
 
 class ColorTarget:
     """Where a frame is drawn: RGBA8 colour and a depth buffer, multisampled when
@@ -17,16 +26,23 @@ class ColorTarget:
         self.samples = samples
         ms = samples if samples > 1 else 0
         self._objects = []
-        color = ctx.renderbuffer(self.size, components=4, samples=ms)
-        depth = ctx.depth_renderbuffer(self.size, samples=ms)
-        self.draw_fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
-        self._objects += [self.draw_fbo, color, depth]
-        if ms:
-            resolve = ctx.renderbuffer(self.size, components=4)
-            self.read_fbo = ctx.framebuffer(color_attachments=[resolve])
-            self._objects += [self.read_fbo, resolve]
-        else:
-            self.read_fbo = self.draw_fbo
+        try:
+            color = ctx.renderbuffer(self.size, components=4, samples=ms)
+            self._objects.append(color)
+            depth = ctx.depth_renderbuffer(self.size, samples=ms)
+            self._objects.append(depth)
+            self.draw_fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+            self._objects.append(self.draw_fbo)
+            if ms:
+                resolve = ctx.renderbuffer(self.size, components=4)
+                self._objects.append(resolve)
+                self.read_fbo = ctx.framebuffer(color_attachments=[resolve])
+                self._objects.append(self.read_fbo)
+            else:
+                self.read_fbo = self.draw_fbo
+        except moderngl.Error as exc:  # checked for completeness before anything is drawn
+            self.release()
+            raise _unattachable(exc, width, height, samples) from None
 
     def use(self) -> None:
         self.draw_fbo.use()
@@ -46,7 +62,7 @@ class ColorTarget:
         return np.frombuffer(data, dtype=np.uint8).reshape(h, w, 4)[::-1].copy()
 
     def release(self) -> None:
-        for obj in self._objects:
+        for obj in reversed(self._objects):
             obj.release()
         self._objects = []
 
@@ -59,9 +75,17 @@ class DepthTarget:
     def __init__(self, ctx: moderngl.Context, width: int, height: int):
         self.ctx = ctx
         self.size = (width, height)
-        self._color = ctx.renderbuffer(self.size, components=1, dtype="f4")
-        self._depth = ctx.depth_renderbuffer(self.size)
-        self.fbo = ctx.framebuffer(color_attachments=[self._color], depth_attachment=self._depth)
+        made = []
+        try:
+            self._color = ctx.renderbuffer(self.size, components=1, dtype="f4")
+            made.append(self._color)
+            self._depth = ctx.depth_renderbuffer(self.size)
+            made.append(self._depth)
+            self.fbo = ctx.framebuffer(color_attachments=[self._color], depth_attachment=self._depth)
+        except moderngl.Error as exc:
+            for obj in made:
+                obj.release()
+            raise _unattachable(exc, width, height, 1) from None
 
     def use(self) -> None:
         self.fbo.use()

@@ -1,45 +1,23 @@
-"""Image files: decoding them into arrays, and writing PNG files atomically (a
-temporary file beside the target, then a rename), so an error or an interrupt never
+"""Image files: decoding them into arrays (bounded: regular files only, of bounded
+size, and the decoded size known from the header before anything is decoded), and
+writing them atomically (:mod:`renderer.io.files`), so an error or an interrupt never
 leaves a truncated file."""
 
 from __future__ import annotations
 
-import os
-import tempfile
+import io
 from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
-from ..errors import RendererError, TextureError
+from ..errors import FileAccessError, RendererError, TextureError
+from .files import OutputTarget, atomic_write, check_distinct, check_output, read_bytes, write_outputs
 
 
 def _atomic_write(path, write) -> Path:
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise RendererError(f"cannot write {path}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    return path
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    """Write one file with ``write(file)`` atomically (see :mod:`renderer.io.files`)."""
+    return atomic_write(path, write)
 
 
 def to_uint8(image) -> np.ndarray:
@@ -62,6 +40,46 @@ def save_png(path, image, compress_level: int = 6) -> Path:
     """Write an (H, W[, C]) image, top row first, as PNG, atomically."""
     img = Image.fromarray(np.ascontiguousarray(to_uint8(image)))
     return _atomic_write(path, lambda f: img.save(f, format="PNG", compress_level=compress_level))
+
+
+def image_encoder(target: OutputTarget, image, compress_level: int = 6):
+    """``encode(file)`` that writes ``image`` (as :func:`to_uint8` takes it, or an
+    (H, W) uint16 array) in ``target``'s format (PNG, JPEG, TIFF ...)."""
+    a = np.asarray(image)
+    img = Image.fromarray(a if a.dtype == np.uint16 else np.ascontiguousarray(to_uint8(a)))
+    options = {"compress_level": compress_level} if target.format == "PNG" else {}
+    if target.format == "JPEG":
+        options = {"quality": 95}
+    return lambda f: img.save(f, format=target.format, **options)
+
+
+def save_images(items) -> list[Path]:
+    """Write ``(target, image)`` pairs (targets from
+    :func:`renderer.io.files.check_output`), each in its target's format: all of them,
+    or none."""
+    return write_outputs([(target, image_encoder(target, image)) for target, image in items])
+
+
+class OutputSet:
+    """The image files one run writes: each checked when it is added (before
+    anything is rendered; see :func:`renderer.io.files.check_output`), none the same
+    file as another, and all written together by :meth:`write`, or none."""
+
+    def __init__(self):
+        self.targets: dict[str, OutputTarget] = {}
+
+    def add(self, key: str, path, what: str | None = None, mode: str = "RGB",
+            formats: tuple[str, ...] | None = None) -> OutputTarget:
+        """Check ``path`` for an image of Pillow ``mode`` (``"RGB"``, ``"I;16"`` for
+        16-bit greyscale) and keep it under ``key``."""
+        target = check_output(path, what or key, mode, formats)
+        check_distinct([*self.targets.values(), target])
+        self.targets[key] = target
+        return target
+
+    def write(self, images: dict) -> list[Path]:
+        """Write ``images[key]`` to each target (every key must be there)."""
+        return save_images([(target, images[key]) for key, target in self.targets.items()])
 
 
 def depth_to_uint16(depth, scale: float = 1000.0) -> np.ndarray:
@@ -98,29 +116,51 @@ def save_uint16_png(path, values: np.ndarray) -> Path:
     return _atomic_write(path, lambda f: img.save(f, format="PNG"))
 
 
-def read_image(path: Path, what: str = "image"):
-    """Decode an image file into an array, top row first: 8-bit images as uint8
-    RGB or RGBA, integer greyscale (Pillow modes I;16 and I) divided by 65535 into
-    float32, float greyscale as float32. Returns ``(array, srgb)``, ``srgb`` saying whether the
-    file declares sRGB colours (sRGB or gAMA chunk, sRGB ICC profile). Raises
-    :class:`TextureError` (``what`` names the image in the message)."""
-    from PIL import Image
+def decoded_bytes(width: int, height: int, mode: str, info: dict) -> int:
+    """How many bytes :func:`read_image` returns for an image of this size and
+    Pillow mode (known from the header, before decoding)."""
+    if mode in _INTEGER_GREY or mode == "F":
+        return width * height * 4
+    channels = 4 if ("A" in mode or "transparency" in info) else 3
+    return width * height * channels
 
-    if not path.is_file():
-        problem = "is a directory, not an image" if path.is_dir() else "not found"
-        raise TextureError(f"{what} {problem}: {path}")
+
+_INTEGER_GREY = ("I;16", "I;16B", "I;16L", "I")
+
+
+def read_image(path: Path, what: str = "image", max_file_bytes: int | None = None, policy=None,
+               reserve=None, hint: str = ""):
+    """Decode an image file into an array, top row first: 8-bit images as uint8
+    RGB or RGBA, 16-bit greyscale divided by 65535 and 32-bit integer greyscale by
+    2^31 - 1 into float32, float greyscale as float32. Returns ``(array, srgb)``,
+    ``srgb`` saying whether the file declares sRGB colours (sRGB or gAMA chunk, sRGB
+    ICC profile). Raises :class:`TextureError` (``what`` names the image).
+
+    The file must be a regular file of at most ``max_file_bytes`` (and inside
+    ``policy``'s folders, see :func:`renderer.io.files.read_bytes`);
+    ``reserve(nbytes)``, if given, is called with the decoded size once the header is
+    read and before decoding, and may raise to refuse the image."""
     try:
-        with Image.open(path) as img:
-            img.load()
+        data_bytes = read_bytes(path, what, max_file_bytes, policy, hint)
+    except FileAccessError as exc:
+        raise TextureError(str(exc)) from None
+    try:
+        with Image.open(io.BytesIO(data_bytes)) as img:
             info = dict(img.info)
             mode = img.mode
-            if mode in ("I;16", "I;16B", "I;16L", "I"):
-                data = np.asarray(img, dtype=np.float32) / 65535.0
+            if reserve is not None:
+                reserve(decoded_bytes(img.width, img.height, mode, info))
+            img.load()
+            if mode in _INTEGER_GREY:
+                scale = 65535.0 if (mode != "I" or img.format == "PNG") else 2147483647.0
+                data = np.clip(np.asarray(img, dtype=np.float64) / scale, 0.0, 1.0).astype(np.float32)
             elif mode == "F":
                 data = np.asarray(img, dtype=np.float32)
             else:
                 img = img.convert("RGBA" if ("A" in mode or "transparency" in info) else "RGB")
                 data = np.asarray(img)
+    except RendererError:  # a refusal of reserve()
+        raise
     except Image.DecompressionBombError as exc:
         raise TextureError(f"{what} {path} is too large to decode safely ({exc})") from None
     except (OSError, ValueError, SyntaxError) as exc:

@@ -36,8 +36,11 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import SceneError
+from ..errors import FileAccessError, SceneBudgetError, SceneError
+from ..io.files import read_bytes
+from ..scene.budgets import DEFAULT_BUDGETS, Budgets, raise_hint
 from .scene_file import SceneWarning
+from .scene_file.tokens import split_words
 
 __all__ = ["Action", "parse_keyscript", "load_keyscript", "SPECIAL_KEYS", "ESC"]
 
@@ -49,8 +52,8 @@ SPECIAL_KEYS = {
 }
 ESC = "\x1b"
 COMMANDS = ("alias", "input", "inputsave", "save")
-_COMMENT = re.compile(r"(?:^|\s)#")
-_QUOTED = re.compile(r"""(['"])(\d+)\1""")
+_COMMENT = re.compile(r"(?:^|[ \t])#")
+_QUOTED = re.compile(r"""(['"])([0-9]+)\1""")
 
 
 @dataclass(frozen=True)
@@ -75,37 +78,45 @@ class Action:
         return f"press {self.key!r}" + (f" (special {self.code})" if self.special else "")
 
 
-def load_keyscript(path, lenient: bool = False) -> list[Action]:
-    """Read a key script file (see :func:`parse_keyscript`)."""
+def load_keyscript(path, lenient: bool = False, budgets: Budgets | None = None) -> list[Action]:
+    """Read a key script file (see :func:`parse_keyscript`): a regular file of at
+    most ``budgets.max_scene_bytes``."""
     name = os.fsdecode(os.fspath(path))
-    p = Path(name)
-    if not p.exists():
-        raise SceneError("key script not found", name)
-    if p.is_dir():
-        raise SceneError("is a directory, not a key script", name)
+    budgets = budgets or DEFAULT_BUDGETS
     try:
-        data = p.read_bytes()
-    except OSError as exc:
-        raise SceneError(f"cannot read key script: {exc.strerror or exc}", name) from None
+        data = read_bytes(name, "key script", budgets.max_scene_bytes, hint=raise_hint("max_scene_bytes"))
+    except FileAccessError as exc:
+        problem = exc.problem.replace("not a regular file", "not a key script")
+        raise SceneError(problem if problem.startswith("is ") else f"key script {problem}", name) from None
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise SceneError(f"not a text key script (not UTF-8 text: bad byte at offset {exc.start})", name) from None
-    return parse_keyscript(text, path=name, lenient=lenient)
+    return parse_keyscript(text, path=name, lenient=lenient, budgets=budgets)
 
 
-def parse_keyscript(text: str, path: str = "<string>", lenient: bool = False) -> list[Action]:
+def parse_keyscript(text: str, path: str = "<string>", lenient: bool = False,
+                    budgets: Budgets | None = None) -> list[Action]:
     """Parse key-script text into actions. Errors are :class:`SceneError` s whose
-    text is ``path:line: message``."""
+    text is ``path:line: message``; a script that expands to more than
+    ``budgets.max_key_presses`` actions is refused (at the line that would pass it)
+    before it is expanded. Lines end at LF, CR LF or CR; words are separated by ASCII
+    spaces and tabs."""
     if not isinstance(text, str):
         raise TypeError(f"parse_keyscript expects the script text as a str, got {type(text).__name__}")
     path = str(path)
+    most = (budgets or DEFAULT_BUDGETS).max_key_presses
     actions: list[Action] = []
     aliases: dict[str, list[Action]] = {}
 
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    def room(lineno: int, more: int) -> None:
+        if len(actions) + more > most:
+            raise SceneBudgetError(f"the key script expands to more than {most} key presses and saves (the budget); "
+                                   + raise_hint("max_key_presses"), path, lineno)
+
+    for lineno, raw in enumerate(text.replace("\r\n", "\n").replace("\r", "\n").split("\n"), start=1):
         m = _COMMENT.search(raw)
-        words = (raw[: m.start()] if m else raw).split()
+        words = split_words(raw[: m.start()] if m else raw)
         if not words:
             continue
 
@@ -145,18 +156,22 @@ def parse_keyscript(text: str, path: str = "<string>", lenient: bool = False) ->
         elif cmd in ("input", "inputsave"):
             for word in args:
                 if word in aliases:  # the grader looks aliases up first
+                    room(lineno, len(aliases[word]))
                     actions.extend(Action(a.kind, a.key, a.code, a.special, lineno) for a in aliases[word])
                     continue
                 key, message = _key(word, lineno)
                 if key is None:
                     problem(message)
                 else:
+                    room(lineno, 1)
                     actions.append(key)
             if cmd == "inputsave":
+                room(lineno, 1)
                 actions.append(Action("save", line=lineno))
         elif cmd == "save":
             if args:
                 problem(f"save takes no arguments, got {len(args)} (use inputsave KEYS... to press keys and save)")
+            room(lineno, 1)
             actions.append(Action("save", line=lineno))
         else:
             hint = difflib.get_close_matches(cmd.lower(), COMMANDS, n=1, cutoff=0.6)

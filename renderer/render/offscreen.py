@@ -6,10 +6,11 @@ import threading
 
 import numpy as np
 
-from ..errors import RendererError
-from ..gl.context import GLContext, create_context, gl_info
+from ..errors import ArgumentTypeError, RendererError
+from ..gl.context import GLContext, check_not_forked, create_context, forked, gl_info, keep_inherited
 from ..gl.targets import ColorTarget, DepthTarget
 from ..scene.camera import Camera
+from ..scene.budgets import DEFAULT_BUDGETS, Budgets
 from ..scene.graph import Scene
 from .frame_renderer import FrameRenderer
 from .options import RenderOptions
@@ -33,11 +34,21 @@ class OffscreenRenderer:
 
     Output is linear, as OpenGL and the course produce it; ``srgb=True`` encodes
     each frame's colours with the exact sRGB transfer function instead.
+
+    ``budgets`` (:class:`~renderer.scene.budgets.Budgets`): width x height x samples
+    must be within ``max_pixel_samples`` (checked before any context is made). A
+    renderer cannot be copied or pickled (it owns an OpenGL context), and cannot be
+    used in a process forked after it was made (``ForkError``: use ``spawn``).
     """
 
-    def __init__(self, width: int, height: int, samples: int = 4, backend: str | None = None, srgb: bool = False):
+    def __init__(self, width: int, height: int, samples: int = 4, backend: str | None = None, srgb: bool = False,
+                 budgets: Budgets | None = None):
+        if budgets is not None and not isinstance(budgets, Budgets):
+            raise ArgumentTypeError(f"budgets must be a renderer.Budgets or None, got {type(budgets).__name__}")
+        self.budgets = budgets or DEFAULT_BUDGETS
+        self._gl = None
         # Check what can be checked without a context first: no context for a bad size.
-        check_size(width, height, samples, None)
+        check_size(width, height, samples, None, self.budgets.max_pixel_samples)
         self.srgb = bool(srgb)
         # One thread at a time: each call makes the context current in the calling
         # thread and releases it after, so a renderer may move between threads.
@@ -76,7 +87,19 @@ class OffscreenRenderer:
     def _context(self) -> GLContext:
         if self._gl is None:
             raise RendererError("this OffscreenRenderer is closed")
+        check_not_forked()
         return self._gl
+
+    def __copy__(self):
+        raise ArgumentTypeError("an OffscreenRenderer cannot be copied (it owns an OpenGL context); "
+                                "make another OffscreenRenderer")
+
+    def __deepcopy__(self, memo):
+        self.__copy__()
+
+    def __reduce__(self):
+        raise ArgumentTypeError("an OffscreenRenderer cannot be pickled (it owns an OpenGL context); "
+                                "make one in each process")
 
     # --------------------------------------------------------------------------------
     def render(self, scene: Scene, camera: Camera | None = None, object_transform=None, *,
@@ -116,13 +139,20 @@ class OffscreenRenderer:
 
     def close(self) -> None:
         """Release every GL object and the context. Safe to call twice."""
-        with self._lock:
+        lock = getattr(self, "_lock", None)
+        if lock is None:  # __init__ failed before the lock
+            return
+        with lock:
             self._close()
 
     def _close(self) -> None:
-        if self._gl is None:
+        if getattr(self, "_gl", None) is None:
             return
         gl, self._gl = self._gl, None
+        if forked():  # inherited through fork: touching it would block forever
+            keep_inherited(gl, self._frames, self._color, self._depth)
+            gl.ctx = None
+            return
         if self._frames.failed:
             gl.poolable = False
         try:
@@ -147,7 +177,7 @@ class OffscreenRenderer:
             pass
 
     def __repr__(self) -> str:
-        state = "closed" if self._gl is None else self._gl.backend
+        state = "closed" if getattr(self, "_gl", None) is None else self._gl.backend
         return f"<OffscreenRenderer {self.width}x{self.height} samples={self.samples} {state}>"
 
 

@@ -26,7 +26,8 @@ def output_name(scene_path, keyscript_path, index: int) -> str:
 
 
 def replay(scene_path, keyscript_path, out_dir=".", samples: int = 1, size=None, lenient: bool = False,
-           backend: str | None = None, on_write=None) -> list[Path]:
+           backend: str | None = None, on_write=None, budgets=None, sandbox: bool | None = None,
+           asset_roots=()) -> list[Path]:
     """Run a key script on a scene and write a PNG at each ``save``; returns the
     paths written, in order.
 
@@ -35,13 +36,15 @@ def replay(scene_path, keyscript_path, out_dir=".", samples: int = 1, size=None,
     the scene's ``size``, else 640x480. ``samples=1`` (the default) renders
     single-sampled, as the course's images are. An ESC key ends the replay (the
     course's viewer exits on ESC). ``on_write(path, width, height)`` is called after each file.
+    ``budgets``, ``sandbox`` and ``asset_roots`` are those of
+    :func:`~renderer.loaders.scene_file.load_scene` (and ``budgets`` of the renderer).
     """
     from ..io.images import save_png
     from .offscreen import OffscreenRenderer
     from ..loaders.scene_file import load_scene
 
-    actions = load_keyscript(keyscript_path, lenient=lenient)
-    scene = load_scene(scene_path, lenient=lenient)
+    actions = load_keyscript(keyscript_path, lenient=lenient, budgets=budgets)
+    scene = load_scene(scene_path, lenient=lenient, sandbox=sandbox, asset_roots=asset_roots, budgets=budgets)
     controls = CourseControls.from_scene(scene)
     width, height = size or scene.size or DEFAULT_SIZE
     saves = 0
@@ -58,7 +61,7 @@ def replay(scene_path, keyscript_path, out_dir=".", samples: int = 1, size=None,
         raise RendererError(f"cannot create output folder {out}: {exc.strerror or exc}") from None
 
     written: list[Path] = []
-    with OffscreenRenderer(width, height, samples=samples, backend=backend) as r:
+    with OffscreenRenderer(width, height, samples=samples, backend=backend, budgets=budgets) as r:
         for action in actions:
             if action.kind == "save":
                 image = r.render(scene, controls.camera(), object_transform=controls.object_transform())

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..errors import TextureError
 from ..io.images import read_image
+from .budgets import DEFAULT_BUDGETS, raise_hint
 
 #: Filters, by name; the ones that sample mipmaps are in :data:`MIPMAP_FILTERS`.
 #: (The GL layer, ``renderer.gl.gpu_texture``, says which GL filters each one means.)
@@ -34,12 +35,14 @@ class Texture:
     an sRGB format so lighting sees linear values); ``None`` decides from the file
     (a PNG's sRGB or gAMA chunk, or an sRGB ICC profile) and is False for arrays.
     ``downscale``: shrink an image larger than the GL's maximum texture size
-    instead of refusing it.
+    instead of refusing it. ``origin``: where the texture comes from (``"scene.txt:4"``),
+    for the messages of errors found later, at upload. A path is read as a regular
+    file of at most ``Budgets.max_asset_bytes``.
     """
 
     def __init__(self, source, *, levels=None, filter: str = "trilinear", wrap: str = "repeat",
                  srgb: bool | None = None, downscale: bool = False, anisotropy: float | None = None,
-                 name: str | None = None):
+                 name: str | None = None, origin: str | None = None):
         if filter not in FILTERS:
             raise TextureError(f"unknown texture filter {filter!r}; use one of {', '.join(FILTERS)}")
         if wrap not in WRAPS:
@@ -49,10 +52,12 @@ class Texture:
         self.downscale = bool(downscale)
         self.anisotropy = anisotropy
         self.path = None
+        self.origin = origin
         file_srgb = False
         if isinstance(source, (str, Path)):
             self.path = Path(source)
-            image, file_srgb = read_image(self.path, "texture image")
+            image, file_srgb = read_image(self.path, "texture image", DEFAULT_BUDGETS.max_asset_bytes,
+                                          hint=raise_hint("max_asset_bytes"))
             name = name or self.path.name
         else:
             image = source

@@ -42,47 +42,73 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import SceneError
+from ...errors import FileAccessError, SceneError
+from ...io.files import ReadPolicy, read_bytes
+from ...scene.budgets import DEFAULT_BUDGETS, Budgets, raise_hint
 from ...scene.graph import Scene
 from .commands import COMMANDS
 from .state import State
 from .tokens import MAX_LINE_LENGTH, Line, command_lines, short
 
-__all__ = ["load_scene", "parse_scene", "SceneWarning", "MAX_LINE_LENGTH", "COMMANDS"]
+__all__ = ["load_scene", "parse_scene", "read_policy", "sandbox_requested", "SceneWarning", "MAX_LINE_LENGTH",
+           "COMMANDS"]
 
 
 class SceneWarning(UserWarning):
     """A scene-file line that was skipped (``lenient=True``)."""
 
 
-def load_scene(path, lenient: bool = False) -> Scene:
+def sandbox_requested(sandbox: bool | None = None) -> bool:
+    """``sandbox``, or when it is None the environment's ``RENDERER_SANDBOX``."""
+    if sandbox is not None:
+        return bool(sandbox)
+    return os.environ.get("RENDERER_SANDBOX", "").strip().lower() in ("1", "true", "yes", "on")
+
+
+def read_policy(scene_path, sandbox: bool | None = None, asset_roots=()) -> ReadPolicy:
+    """Where a scene file's assets may be read from: anywhere, or (sandboxed) the
+    scene file's folder tree and the ``asset_roots`` folders."""
+    if not sandbox_requested(sandbox):
+        return ReadPolicy()
+    folder = os.path.dirname(os.path.abspath(os.fsdecode(os.fspath(scene_path))))
+    return ReadPolicy.confined([folder, *asset_roots])
+
+
+def load_scene(path, lenient: bool = False, *, sandbox: bool | None = None, asset_roots=(),
+               budgets: Budgets | None = None) -> Scene:
     """Read a scene file. ``lenient=True`` skips unknown commands with a
-    :class:`SceneWarning` instead of failing, as the course's parser did."""
+    :class:`SceneWarning` instead of failing, as the course's parser did.
+
+    ``sandbox=True`` (default: ``RENDERER_SANDBOX=1`` in the environment) confines
+    every file the scene names (textures, meshes and the files they name) to the
+    scene file's folder tree and the ``asset_roots`` folders, for scenes from
+    people you do not trust; ``budgets`` (:class:`~renderer.scene.budgets.Budgets`)
+    bounds what the file may make the process spend. The scene file itself must be
+    a regular file of at most ``budgets.max_scene_bytes``."""
     try:
         name = os.fspath(path)
     except TypeError:
         raise SceneError(f"not a file path: {path!r}") from None
     if isinstance(name, bytes):
         name = os.fsdecode(name)
-    p = Path(name)
+    budgets = budgets or DEFAULT_BUDGETS
     try:
-        if not p.exists():
-            raise SceneError("scene file not found", name)
-        if p.is_dir():
-            raise SceneError("is a directory, not a scene file", name)
-        data = p.read_bytes()
-    except SceneError:
-        raise
-    except (OSError, ValueError) as exc:
-        raise SceneError(f"cannot read scene file: {getattr(exc, 'strerror', None) or exc}", name) from None
+        data = read_bytes(name, "scene file", budgets.max_scene_bytes, hint=raise_hint("max_scene_bytes"))
+    except FileAccessError as exc:
+        problem = exc.problem.replace("not a regular file", "not a scene file")
+        raise SceneError(problem if problem.startswith("is ") else f"scene file {problem}", name) from None
     text = _decode(data, name)
-    return parse_scene(text, path=name, lenient=lenient, base_dir=p.parent)
+    return parse_scene(text, path=name, lenient=lenient, base_dir=Path(name).parent,
+                       policy=read_policy(name, sandbox, asset_roots), budgets=budgets)
 
 
-def parse_scene(text: str, path: str = "<string>", lenient: bool = False, base_dir=None) -> Scene:
+def parse_scene(text: str, path: str = "<string>", lenient: bool = False, base_dir=None,
+                policy: ReadPolicy | None = None, budgets: Budgets | None = None) -> Scene:
     """Parse scene text. ``path`` is only used in messages and for ``scene.name``;
     relative ``mesh`` paths resolve against ``base_dir`` (default: the folder of
-    ``path``, or the current folder for ``"<string>"``)."""
+    ``path``, or the current folder for ``"<string>"``); ``policy`` says where
+    assets may be read from (default: anywhere) and ``budgets`` bounds what the
+    text may make the process spend."""
     path = str(path)
     if isinstance(text, (bytes, bytearray, memoryview)):
         text = _decode(bytes(text), path)
@@ -91,7 +117,7 @@ def parse_scene(text: str, path: str = "<string>", lenient: bool = False, base_d
     if base_dir is None:
         base_dir = Path(path).parent if path != "<string>" else Path.cwd()
     with np.errstate(all="ignore"):
-        return _read(text, State(path, Path(base_dir)), lenient)
+        return _read(text, State(path, Path(base_dir), policy, budgets), lenient)
 
 
 def _decode(data: bytes, path: str) -> str:

@@ -12,17 +12,21 @@ here, unless an existing one fits).
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from ...errors import SceneError, TextureError
+from ...errors import BudgetError, FileAccessError, SceneError, TextureError
+from ...io.files import check_relative_name
+from ...io.images import read_image
 from ...math import transforms
 from ...scene import shapes
 from ...scene.camera import Camera
 from ...scene.light import DirectionalLight, PointLight, SpotLight
 from ...scene.material import ILLUMINATIONS, SHADINGS
+from ...scene.budgets import raise_hint
 from ...scene.texture import Texture
 from ..meshes import load_mesh
 from .state import HW2_FAR, HW2_NEAR, TRIANGLES, State
@@ -43,10 +47,16 @@ def size(state: State, line: Line, wh):
     if w != int(w) or h != int(h) or w <= 0 or h <= 0:
         raise line.error(f"size: width and height must be positive integers, got {fmt((w, h))}")
     state.size = (int(w), int(h))
+    state.origins["size"] = (line.path, line.number)
 
 
 def output(state: State, line: Line, name: str):
+    """The image's name, relative to the output folder (never absolute, never ``..``)."""
+    problem = check_relative_name(name)
+    if problem is not None:
+        raise line.error(f"output: {problem}")
     state.output = name
+    state.origins["output"] = (line.path, line.number)
 
 
 def maxdepth(state: State, line: Line, depth: int):
@@ -141,24 +151,39 @@ def texscale(state: State, line: Line, v):
     state.set_material("uv_scale", (su, sv))
 
 
+_FILTER_WORD = re.compile(r"(.+?)[ \t]+([^ \t]+)")
+
+
 def texture(state: State, line: Line, name: str):
+    """An image file as the texture of the current material; each file is read and
+    decoded once (counted once against the texture budget) whatever filters use it."""
     if name == "none":
         state.set_material("texture", None)
         return
     filter_word = "trilinear"
-    parts = name.rsplit(None, 1)
-    if len(parts) == 2 and parts[1] in TEXTURE_FILTERS:
-        name, filter_word = parts[0].strip(), parts[1]
+    m = _FILTER_WORD.fullmatch(name)
+    if m is not None and m.group(2) in TEXTURE_FILTERS:
+        name, filter_word = m.group(1), m.group(2)
     name = unquote(name)
     if not name:
         raise line.expect_error(0)
     resolved = state.resolve(name)
+    budgets = state.budgets
+
+    def decode():
+        return read_image(resolved, "texture image", budgets.max_asset_bytes, state.policy,
+                          reserve=lambda n: state.reserve_texture_bytes(line, n, name),
+                          hint=raise_hint("max_asset_bytes"))
+
     try:
-        image = state.cached(("texture", str(resolved), filter_word),
-                             lambda: Texture(resolved, filter=TEXTURE_FILTERS[filter_word]))
+        image, srgb = state.cached(("texture-image", str(resolved)), decode)
+        made = state.cached(("texture", str(resolved), filter_word),
+                            lambda: Texture(image, filter=TEXTURE_FILTERS[filter_word], srgb=srgb, name=resolved.name,
+                                            origin=f"{line.path}:{line.number}"))
     except TextureError as exc:
         raise line.error(f"texture: {exc}") from None
-    state.set_material("texture", image)
+    made.path = resolved
+    state.set_material("texture", made)
 
 
 # lights -------------------------------------------------------------------------------
@@ -213,33 +238,48 @@ def attenuation(state: State, line: Line, k):
 
 
 # shapes and meshes --------------------------------------------------------------------
+_SHAPE_TRIANGLES: dict[str, int] = {}  # triangles of each shape, whatever its size
+
+
+def _shape(state: State, line: Line, key: tuple, build):
+    """A built-in shape (made once per key), counted against the triangle budget
+    before it is built."""
+    kind = key[0]
+    count = _SHAPE_TRIANGLES.get(kind)
+    if count is None:
+        count = _SHAPE_TRIANGLES[kind] = state.cached(key, build).element_count // 3
+    state.reserve_triangles(line, count)
+    return state.cached(key, build)
+
+
 def sphere(state: State, line: Line, v):
     """HW2's ``sphere r`` at the origin, or HW3's ``sphere x y z r``."""
     r = line.positive("radius", v[-1])
     if len(v) == 1:
         state.dialects.add("hw2")
-        state.add_mesh(state.cached(("sphere", r), lambda: shapes.sphere(r, 20, 20)), state.stack.top)
+        state.add_mesh(_shape(state, line, ("sphere", r), lambda: shapes.sphere(r, 20, 20)), state.stack.top,
+                       line=line)
         return
     state.dialects.add("hw3")
-    mesh = state.cached(("sphere-hw3", r), lambda: shapes.sphere(r, 64, 32))
     matrix = state.stack.top @ transforms.translate(*v[:3])
     if not np.all(np.isfinite(matrix)):
         raise line.error("sphere: the centre is too far away (the transform overflowed)")
-    state.add_mesh(mesh, matrix)
+    mesh = _shape(state, line, ("sphere-hw3", r), lambda: shapes.sphere(r, 64, 32))
+    state.add_mesh(mesh, matrix, line=line)
 
 
 def teapot(state: State, line: Line, v):
     s = line.positive("size", v[0])
     try:
-        mesh = state.cached(("teapot", s), lambda: shapes.teapot(s))
+        mesh = _shape(state, line, ("teapot", s), lambda: shapes.teapot(s))
     except ImportError as exc:
         raise line.error(f"teapot: the teapot geometry is not available ({exc})") from None
-    state.add_mesh(mesh, state.stack.top)
+    state.add_mesh(mesh, state.stack.top, line=line)
 
 
 def cube(state: State, line: Line, v):
     s = line.positive("size", v[0])
-    state.add_mesh(state.cached(("cube", s), lambda: shapes.cube(s)), state.stack.top)
+    state.add_mesh(_shape(state, line, ("cube", s), lambda: shapes.cube(s)), state.stack.top, line=line)
 
 
 def mesh(state: State, line: Line, name: str):
@@ -249,22 +289,30 @@ def mesh(state: State, line: Line, name: str):
     if not name:
         raise line.expect_error(0)
     resolved = state.resolve(name)
-    if not resolved.is_file():
-        what = ("is a directory, not a mesh file" if resolved.is_dir()
-                else "not a regular file" if resolved.exists() else "file not found")
-        raise line.error(f"mesh: {what}: {resolved}")
+    budgets = state.budgets
     material = None
     try:
-        loaded, image = state.cached(("mesh", str(resolved)), lambda: load_mesh(resolved))
+        loaded, image = state.cached(("mesh", str(resolved)),
+                                     lambda: load_mesh(resolved, state.policy, budgets.max_asset_bytes,
+                                                       budgets.max_node_depth))
         if image is not None and loaded.texcoords is not None:
-            base_colour = state.cached(("mesh-texture", str(resolved)),
-                                       lambda: Texture(image, srgb=True, name=resolved.name))
-            material = state.material(texture=base_colour)
+            def base_colour():
+                state.reserve_texture_bytes(line, image.nbytes, f"the base-colour image of {name}")
+                return Texture(image, srgb=True, name=resolved.name, origin=f"{line.path}:{line.number}")
+
+            material = state.material(texture=state.cached(("mesh-texture", str(resolved)), base_colour))
     except SceneError as exc:
+        if exc.path is not None:  # already located (a budget of this line)
+            raise
         raise line.error(f"mesh: {exc.message}: {resolved}") from None
+    except BudgetError as exc:
+        raise line.budget_error(f"{exc}: {resolved}") from None
+    except FileAccessError as exc:
+        raise line.error(f"mesh: {exc}") from None
     except Exception as exc:
         raise line.error(f"mesh: cannot read {resolved}: {type(exc).__name__}: {exc}") from None
-    state.add_mesh(loaded, state.stack.top, material)
+    state.reserve_triangles(line, loaded.element_count // 3)
+    state.add_mesh(loaded, state.stack.top, material, line=line)
 
 
 # HW3 vertices and triangles -----------------------------------------------------------

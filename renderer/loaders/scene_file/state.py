@@ -19,14 +19,16 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import SceneError
+from ...io.files import ReadPolicy
 from ...math.matrix_stack import MatrixStack
+from ...scene.budgets import DEFAULT_BUDGETS, Budgets, raise_hint
 from ...scene.camera import Camera
 from ...scene.graph import Node, Scene
 from ...scene.light import MAX_LIGHTS
 from ...scene.material import Material
 from ...scene.mesh import Mesh
 from ..meshes import unit_rows
-from .tokens import Line
+from .tokens import F32_MAX, Line
 
 HW2_BACKGROUND = (0.0, 0.0, 1.0)  # the skeleton's glClearColor(0, 0, 1, 0)
 HW3_BACKGROUND = (0.0, 0.0, 0.0)
@@ -88,11 +90,16 @@ class Batch:
 class State:
     """Everything the commands of one scene file change (see the module docstring).
     ``path`` names the file in messages; relative asset paths resolve against
-    ``base_dir``."""
+    ``base_dir``; ``policy`` says which folders assets may be read from (None:
+    anywhere) and ``budgets`` how much the file may make the process spend."""
 
-    def __init__(self, path: str, base_dir: Path):
+    def __init__(self, path: str, base_dir: Path, policy: ReadPolicy | None = None, budgets: Budgets | None = None):
         self.path = path
         self.base_dir = base_dir
+        self.policy = policy or ReadPolicy()
+        self.budgets = budgets or DEFAULT_BUDGETS
+        self.texture_bytes = 0  # decoded texture bytes so far (each image once)
+        self.triangles = 0  # triangles drawn so far (every instance)
         self.stack = MatrixStack()
         self.tver = 0  # changes whenever the top of the stack may have changed
         self.mat = {"ambient": (0.2, 0.2, 0.2), "diffuse": (0.0, 0.0, 0.0), "specular": (0.0, 0.0, 0.0),
@@ -110,6 +117,7 @@ class State:
         self.ncommands = 0
         self.dialects: set[str] = set()  # of the commands seen that only one dialect has
         self.size: tuple[int, int] | None = None
+        self.origins: dict[str, tuple[str, int]] = {}  # "size", "output": the (path, line) that set it
         self.output: str | None = None
         self.maxdepth: int | None = None
         self.camera: Camera | None = None
@@ -149,14 +157,36 @@ class State:
         return asset
 
     def resolve(self, name: str) -> Path:
-        """An asset path of the file, made absolute (relative ones against ``base_dir``)."""
-        resolved = Path(name).expanduser()
+        """An asset path of the file, made absolute (relative ones against
+        ``base_dir``); a ``~`` is expanded only when reads are not confined."""
+        resolved = Path(name) if self.policy.sandboxed else Path(name).expanduser()
         if not resolved.is_absolute():
             resolved = self.base_dir / resolved
         return Path(os.path.abspath(resolved))
 
+    # budgets --------------------------------------------------------------------------
+    def reserve_texture_bytes(self, line: Line, nbytes: int, name: str):
+        """Count a decoded image against ``max_texture_bytes``, before it is decoded."""
+        limit = self.budgets.max_texture_bytes
+        if self.texture_bytes + nbytes > limit:
+            raise line.budget_error(f"{name} decodes to {nbytes} bytes, which would bring this scene's "
+                             f"textures to {self.texture_bytes + nbytes} bytes, over the budget of {limit}; "
+                             + raise_hint("max_texture_bytes"))
+        self.texture_bytes += nbytes
+
+    def reserve_triangles(self, line: Line, count: int):
+        """Count triangles against ``max_triangles``, before they are built."""
+        limit = self.budgets.max_triangles
+        self.triangles += count
+        if self.triangles > limit:
+            raise line.budget_error(f"the scene would have {self.triangles} triangles with this line's, over the "
+                                    f"budget of {limit}; " + raise_hint("max_triangles"))
+
     # nodes ----------------------------------------------------------------------------
-    def add_mesh(self, mesh: Mesh, matrix: np.ndarray, material: Material | None = None):
+    def add_mesh(self, mesh: Mesh, matrix: np.ndarray, material: Material | None = None, line: Line | None = None):
+        if line is not None and np.abs(matrix).max() > F32_MAX:
+            raise line.error(f"{line.cmd}: the transform is beyond single precision (about 3.4e38): "
+                             "a scale or translation too large to draw")
         self.flush()
         self.nodes.append(Node(mesh=mesh, material=material or self.material(), matrix=matrix))
         self.ngeometry += 1
@@ -177,6 +207,7 @@ class State:
         if batch is None or batch.key != key:
             self.flush()
             batch = self.batch = Batch(key, line.number, self.stack.top, self.material())
+        self.reserve_triangles(line, 1)
         return batch
 
     def flush(self):
@@ -228,4 +259,4 @@ class State:
             background = HW2_BACKGROUND if dialect == "hw2" else HW3_BACKGROUND
         return Scene(nodes=self.nodes, background=background, camera=self.camera, size=self.size,
                      output=self.output, name=Path(self.path).stem, dialect=dialect, source=self.path,
-                     maxdepth=self.maxdepth)
+                     maxdepth=self.maxdepth, origins=self.origins)

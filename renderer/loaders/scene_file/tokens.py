@@ -4,6 +4,9 @@
 byte-order mark is dropped, control characters (binary data) are refused, CR LF and
 a lone CR end lines as LF does, lines longer than :data:`MAX_LINE_LENGTH` are
 refused, and ``#`` starts a comment at the start of a line or after a space.
+Words are separated by ASCII spaces and tabs only, and numbers are read as the
+course's C parser reads them (:func:`parse_number`): ASCII decimal and exponent forms,
+no digit separators (``1_000``), no other scripts' digits, no other white space.
 
 A :class:`Line` is one command line together with the text of what its command
 expects; its methods make the :class:`~renderer.errors.SceneError` s that name the
@@ -20,14 +23,38 @@ import math
 import re
 from collections.abc import Iterator
 
-from ...errors import SceneError
+from ...errors import SceneBudgetError, SceneError
 
 #: The longest line accepted, in characters.
 MAX_LINE_LENGTH = 64 * 1024
 
 F32_MAX = 3.4e38  # coordinates beyond this do not survive the float32 vertex arrays
 _BINARY = re.compile(r"[\x00-\x08\x0e-\x1f\x7f]")
-_COMMENT = re.compile(r"(?:^|\s)#")
+_COMMENT = re.compile(r"(?:^|[ \t])#")
+_SEPARATORS = re.compile(r"[ \t]+")
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_NON_FINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
+
+
+def split_words(line: str) -> list[str]:
+    """The words of a line: separated by ASCII spaces and tabs, nothing else."""
+    if line.isascii() and "\x0b" not in line and "\x0c" not in line:
+        return line.split()  # the same, faster (other ASCII white space is refused as binary)
+    return [w for w in _SEPARATORS.split(line) if w]
+
+
+def parse_number(token: str) -> float | None:
+    """``token`` as a float if it is an ASCII decimal or exponent form (``12``,
+    ``-0.5``, ``.5``, ``1e-3``), else None. (``float()`` also takes ``1_000``,
+    Arabic-Indic digits and surrounding white space, which the course's C parser
+    does not.)"""
+    return float(token) if _NUMBER.fullmatch(token) else None
+
+
+def parse_integer(token: str) -> int | None:
+    """``token`` as an int if it is ASCII digits with an optional sign, else None."""
+    digits = token[1:] if token[:1] in ("+", "-") else token
+    return int(token) if digits.isascii() and digits.isdigit() else None
 
 
 def command_lines(text: str, path: str) -> Iterator[tuple[int, str, list[str]]]:
@@ -44,7 +71,7 @@ def command_lines(text: str, path: str) -> Iterator[tuple[int, str, list[str]]]:
     for number, line in enumerate(text.split("\n"), 1):
         if len(line) > MAX_LINE_LENGTH:
             raise SceneError(f"line is too long ({len(line)} characters; at most {MAX_LINE_LENGTH})", path, number)
-        words = line.split()
+        words = split_words(line)
         if not words or words[0][0] == "#":
             continue
         if "#" in line:
@@ -89,30 +116,37 @@ class Line:
     def error(self, message: str) -> SceneError:
         return SceneError(message, self.path, self.number)
 
+    def budget_error(self, message: str) -> SceneBudgetError:
+        return SceneBudgetError(f"{self.cmd}: {message}", self.path, self.number)
+
     def expect_error(self, got: int | None = None) -> SceneError:
         """``<cmd> expects <what>, got N``; N is the number of arguments unless given."""
         return self.error(f"{self.cmd} expects {self.expects}, got {len(self.args) if got is None else got}")
 
     def floats(self, tokens) -> list[float]:
-        try:
-            values = [float(t) for t in tokens]
-        except ValueError:
-            for t in tokens:
-                try:
-                    float(t)
-                except ValueError:
-                    raise self.error(f"{self.cmd}: {short(t)} is not a number") from None
-            raise
+        joined = "".join(tokens)
+        values = None
+        if joined.isascii() and "_" not in joined and "\x0b" not in joined and "\x0c" not in joined:
+            try:  # for ASCII words without "_", float() reads exactly the decimal and exponent forms
+                values = [float(t) for t in tokens]  # (and nan, inf: refused below)
+            except ValueError:
+                pass
+        if values is None:
+            values = [parse_number(t) for t in tokens]
+        if None in values:
+            bad = tokens[values.index(None)]
+            if _NON_FINITE.fullmatch(bad):
+                raise self.error(f"{self.cmd}: {short(bad)} is not a finite number (NaN and infinity are not allowed)")
+            raise self.error(f"{self.cmd}: {short(bad)} is not a number")
         if not all(map(math.isfinite, values)):
             bad = next(t for t, v in zip(tokens, values) if not math.isfinite(v))
             raise self.error(f"{self.cmd}: {short(bad)} is not a finite number (NaN and infinity are not allowed)")
         return values
 
     def integer(self, token: str, what: str) -> int:
-        try:
-            return int(token)
-        except ValueError:
-            pass
+        n = parse_integer(token)
+        if n is not None:
+            return n
         v = self.floats([token])[0]
         if v != int(v):
             raise self.error(f"{self.cmd}: {short(token)} is not an integer ({what})")
@@ -183,10 +217,7 @@ def indices(line: Line) -> tuple[int, int, int]:
     """Three whole numbers (vertex indices; their range is the command's to check)."""
     if len(line.args) != 3:
         raise line.expect_error()
-    try:
-        return tuple(map(int, line.args))
-    except ValueError:  # "1.0" is an index too, and the others get their message
-        return tuple(line.integer(t, "a vertex index") for t in line.args)
+    return tuple(line.integer(t, "a vertex index") for t in line.args)  # "1.0" is an index too
 
 
 def word(choices=None):
@@ -215,4 +246,4 @@ def rest_of_line(line: Line) -> str:
     m = _COMMENT.search(text, text.index(line.cmd) + len(line.cmd))
     if m is not None:
         text = text[: m.start()]
-    return text.strip()[len(line.cmd):].strip()
+    return text.strip(" \t")[len(line.cmd):].strip(" \t")

@@ -1,0 +1,125 @@
+"""What makes the command line safe to run on scenes it did not write: the flags of
+the read sandbox, the resource budgets and the time limit; the signal handlers that
+turn SIGTERM, SIGHUP and a ``--timeout`` into exceptions (so that temporary files are
+removed and one line is printed); and the output folder of a scene's ``output``
+line."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import re
+import signal
+from dataclasses import fields
+from pathlib import Path
+
+from ..errors import OutputError, RenderTimeout, SceneError
+from ..io.files import check_relative_name
+from ..loaders.scene_file.tokens import parse_number
+from ..scene.budgets import DEFAULT_BUDGETS, FLAGS, Budgets
+
+_UNITS = {"": 1, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}
+_QUANTITY = re.compile(r"([0-9]+)([kKmMgGtT]?)(?:i?[bB])?")
+
+
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived (a BaseException, like KeyboardInterrupt, so that
+    nothing but the command line's last handler catches it)."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(signal.Signals(signum).name)
+
+
+def quantity(text: str) -> int:
+    """A whole number, optionally with a K, M, G or T suffix (powers of 1024)."""
+    m = _QUANTITY.fullmatch(text.strip(" \t"))
+    if not m or int(m.group(1)) < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number of at least 1 (e.g. 500000 or 64M), got {text!r}")
+    return int(m.group(1)) * _UNITS[m.group(2).lower()]
+
+
+def seconds(text: str) -> float:
+    v = parse_number(text.strip(" \t"))
+    if v is None or not (v > 0 and math.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return v
+
+
+def add_untrusted_arguments(p: argparse.ArgumentParser) -> None:
+    """--sandbox, --asset-root, --timeout and the budget flags."""
+    g = p.add_argument_group("untrusted input (see the README's \"Running on untrusted input\")")
+    g.add_argument("--sandbox", action="store_true", default=None,
+                   help="read only files inside the scene file's folder tree and the --asset-root folders "
+                        "(also RENDERER_SANDBOX=1)")
+    g.add_argument("--asset-root", action="append", default=[], metavar="DIR",
+                   help="with --sandbox, another folder whose files the scene may read (repeatable)")
+    g.add_argument("--timeout", type=seconds, metavar="SECONDS",
+                   help="stop with an error after this many seconds (exit status 124)")
+    for f in fields(Budgets):
+        g.add_argument(FLAGS[f.name], type=quantity, default=None, metavar="N",
+                       help=f"budget: {f.name.replace('_', ' ')[4:]} (default {getattr(DEFAULT_BUDGETS, f.name)}; "
+                            "K, M, G suffixes allowed)")
+
+
+def budgets_from(args) -> Budgets:
+    chosen = {f.name: getattr(args, f.name) for f in fields(Budgets) if getattr(args, f.name, None) is not None}
+    return Budgets(**chosen)
+
+
+@contextlib.contextmanager
+def guarded(timeout: float | None = None):
+    """SIGTERM and SIGHUP raise :class:`Terminated`, and ``timeout`` seconds later
+    SIGALRM raises :class:`RenderTimeout`, in the main thread, for the block (the
+    previous handlers come back after it)."""
+
+    def terminate(signum, frame):
+        raise Terminated(signum)
+
+    def expire(signum, frame):
+        raise RenderTimeout(f"stopped after --timeout {timeout:g} seconds")
+
+    previous = {}
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        previous[sig] = signal.signal(sig, terminate)
+    if timeout is not None:
+        previous[signal.SIGALRM] = signal.signal(signal.SIGALRM, expire)
+        signal.setitimer(signal.ITIMER_REAL, timeout)
+    try:
+        yield
+    finally:
+        if timeout is not None:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def scene_output(scene, out_dir) -> Path | None:
+    """The scene's ``output`` name inside ``out_dir`` (a scene built in Python is
+    held to the rule its file would be: relative, no ``..``)."""
+    name = getattr(scene, "output", None)
+    if not name:
+        return None
+    problem = check_relative_name(name)
+    if problem is not None:
+        origin = getattr(scene, "origins", {}).get("output")
+        if origin is not None:
+            raise SceneError(f"output: {problem}", *origin)
+        raise OutputError(problem)
+    return Path(out_dir) / name
+
+
+@contextlib.contextmanager
+def located(scene, key: str, applies: bool = True):
+    """Errors raised in the block about what the scene's ``key`` line said (the
+    image size: errors marked ``about_size``) are reported at that line."""
+    try:
+        yield
+    except SceneError:
+        raise
+    except Exception as exc:
+        origin = getattr(scene, "origins", {}).get(key)
+        if not applies or origin is None or not getattr(exc, "about_size", False):
+            raise
+        raise SceneError(f"{key}: {exc}", *origin) from None

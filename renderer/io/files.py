@@ -1,0 +1,420 @@
+"""Reading and writing files safely, for scenes the renderer did not write.
+
+Reads (:func:`read_bytes`): only regular files, of bounded size; a FIFO, a device or
+a directory is refused with its own message before it is opened (and it is opened
+with ``O_NONBLOCK`` and checked again, so a file swapped for a FIFO in between cannot
+block the process). A :class:`ReadPolicy` with ``roots`` confines reads to those
+folder trees: a path outside them (lexically, or once symbolic links are resolved)
+is refused with one message that does not say whether the file exists, because the
+check happens before the file system is asked anything about it.
+
+Writes (:func:`check_output`, :func:`write_outputs`): every target is checked before
+anything is rendered (a regular file or absent; its folder an existing, writable
+folder; its name not too long; its extension an image format Pillow writes, and
+able to store the image's mode), then all of them are encoded and synced, and only
+then put in place, so either every output is written or none is.
+
+The temporary-file scheme: on Linux each output is written to an unnamed
+``O_TMPFILE`` inode in the target's folder, which has no name while it is being
+written (SIGKILL, a crash or a full disk leave nothing behind: the kernel frees it).
+It is put in place with ``linkat`` (through ``/proc/self/fd``) straight onto the
+target's name when the target does not exist, or onto a short temporary name
+``.renderer-tmp-PID-XXXXXXXX`` that is renamed over the target at once. Where
+``O_TMPFILE`` is missing (another OS, a file system without it) the data goes to
+such a named temporary file from the start. Either way, SIGTERM, SIGHUP and Ctrl-C
+(turned into exceptions by the command line) remove the temporary name, and every
+write first deletes the temporary names in the target's folder that belong to
+processes no longer running, so after a SIGKILL none survives the next write.
+"""
+
+from __future__ import annotations
+
+import errno
+import io
+import os
+import re
+import secrets
+import stat
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterable
+
+from ..errors import FileAccessError, OutputError
+
+TEMP_PREFIX = ".renderer-tmp-"
+_TEMP_NAME = re.compile(r"\.renderer-tmp-(\d+)-[0-9a-f]{8}")
+_CHUNK = 1 << 20
+
+
+# ------------------------------------------------------------------------------------
+# reads
+
+
+def kind_of(mode: int) -> str:
+    """What a file of this ``st_mode`` is, in words (for messages)."""
+    if stat.S_ISDIR(mode):
+        return "a directory"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode):
+        return "a character device"
+    if stat.S_ISBLK(mode):
+        return "a block device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
+@dataclass(frozen=True)
+class ReadPolicy:
+    """Where files may be read from: ``roots`` (folders; their whole trees), or
+    anywhere when ``roots`` is None."""
+
+    roots: tuple[str, ...] | None = None
+
+    @classmethod
+    def confined(cls, folders: Iterable) -> "ReadPolicy":
+        """A policy that allows only the trees of ``folders`` (each kept both as
+        given, made absolute, and with its symbolic links resolved)."""
+        roots = []
+        for folder in folders:
+            name = os.fsdecode(os.fspath(folder))
+            roots += [os.path.normpath(os.path.abspath(name)), os.path.realpath(name)]
+        return cls(tuple(dict.fromkeys(roots)))
+
+    @property
+    def sandboxed(self) -> bool:
+        return self.roots is not None
+
+    def check(self, path, what: str = "file") -> Path:
+        """``path`` made absolute, or :class:`FileAccessError` if it lies outside the
+        roots. Decided from the path itself first and from its resolved symbolic links
+        second, with the same message, so the answer never tells whether a file
+        outside exists."""
+        name = os.fsdecode(os.fspath(path))
+        lexical = os.path.normpath(os.path.abspath(name))
+        if self.roots is None:
+            return Path(lexical)
+        if _inside(lexical, self.roots) and _inside(os.path.realpath(lexical), self.roots):
+            return Path(lexical)
+        raise _refusal(what, name, OUTSIDE)
+
+
+def _inside(path: str, roots) -> bool:
+    for root in roots:
+        if path == root or path.startswith(root.rstrip(os.sep) + os.sep):
+            return True
+    return False
+
+
+def _refusal(what: str, name: str, problem: str) -> FileAccessError:
+    """``"<what> <name> <problem>"`` (``"<what> not found: <name>"``), with
+    ``problem`` (the message without the file) kept as the error's ``problem``."""
+    exc = FileAccessError(f"{what} not found: {name}" if problem == "not found" else f"{what} {name} {problem}")
+    exc.problem = problem
+    return exc
+
+
+def read_bytes(path, what: str = "file", max_bytes: int | None = None, policy: ReadPolicy | None = None,
+               hint: str = "") -> bytes:
+    """The whole content of a regular file of at most ``max_bytes`` bytes.
+
+    Raises :class:`FileAccessError` (``"<what> <path> <problem>"``, or ``"<what> not
+    found: <path>"``; ``.problem`` is the message without the path) for a path outside ``policy``'s roots, a missing file, a
+    directory, FIFO, device or socket, a file over ``max_bytes`` (``hint`` says how
+    to raise the limit) and any OS error."""
+    name = os.fsdecode(os.fspath(path))
+    if policy is not None and policy.sandboxed:
+        try:
+            policy.check(name, what)
+        except FileAccessError:
+            raise _refusal(what, name, OUTSIDE) from None
+    try:
+        st = os.stat(name)
+    except FileNotFoundError:
+        raise _refusal(what, name, "not found") from None
+    except OSError as exc:
+        raise _refusal(what, name, f"cannot be read ({exc.strerror or exc})") from None
+    _check_regular(st, what, name, max_bytes, hint)
+    try:
+        fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise _refusal(what, name, f"cannot be read ({exc.strerror or exc})") from None
+    try:
+        _check_regular(os.fstat(fd), what, name, max_bytes, hint)  # the file opened is the one checked
+        chunks, total = [], 0
+        while True:
+            chunk = os.read(fd, _CHUNK)
+            if not chunk:
+                break
+            total += len(chunk)
+            if max_bytes is not None and total > max_bytes:  # it grew after the check
+                raise _refusal(what, name, _too_large(total, max_bytes, hint))
+            chunks.append(chunk)
+        return b"".join(chunks)
+    except FileAccessError:
+        raise
+    except OSError as exc:
+        raise _refusal(what, name, f"cannot be read ({exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+
+
+OUTSIDE = "is outside the folders this scene may read (the scene's own folder and the --asset-root folders)"
+
+
+def _check_regular(st: os.stat_result, what: str, name: str, max_bytes: int | None, hint: str) -> None:
+    if not stat.S_ISREG(st.st_mode):
+        raise _refusal(what, name, f"is {kind_of(st.st_mode)}, not a regular file")
+    if max_bytes is not None and st.st_size > max_bytes:
+        raise _refusal(what, name, _too_large(st.st_size, max_bytes, hint))
+
+
+def _too_large(size: int, limit: int, hint: str) -> str:
+    return f"is {size} bytes or more, over the limit of {limit} bytes" + (f"; {hint}" if hint else "")
+
+
+# ------------------------------------------------------------------------------------
+# output names from scene files
+
+
+def check_relative_name(name: str) -> str | None:
+    """Why ``name`` (a scene file's ``output``) cannot name a file in the output
+    folder, or None if it can: it must be relative, without ``..``, not empty."""
+    if not name or name in (".", "./"):
+        return "the output name is empty"
+    if os.path.isabs(name) or name.startswith("~"):
+        return f"the output name {name!r} must be relative to the output folder, not absolute"
+    if ".." in Path(name).parts:
+        return f"the output name {name!r} must not contain '..' (it names a file in the output folder)"
+    if name.endswith(("/", os.sep)):
+        return f"the output name {name!r} names a folder, not a file"
+    return None
+
+
+# ------------------------------------------------------------------------------------
+# writes
+
+
+@dataclass(frozen=True)
+class OutputTarget:
+    """A checked output: where (``path``) and in which Pillow ``format``."""
+
+    path: Path
+    format: str
+    what: str = "output"
+
+
+def image_format(path, what: str = "output", formats: tuple[str, ...] | None = None) -> str:
+    """The Pillow format that ``path``'s extension names, if Pillow can write it
+    (and it is one of ``formats``, when given); else :class:`OutputError`."""
+    from PIL import Image
+
+    ext = Path(path).suffix.lower()
+    Image.init()
+    fmt = Image.registered_extensions().get(ext)
+    if fmt is None or fmt not in Image.SAVE or (formats is not None and fmt not in formats):
+        allowed = (", ".join(f.lower() for f in formats) if formats is not None
+                   else ".png, .jpg, .tif, .bmp, .webp or another format Pillow writes")
+        shown = f"extension {ext!r}" if ext else "no extension"
+        raise OutputError(f"cannot write {what} {path}: {shown} is not an image format this can write "
+                          f"(use {allowed})")
+    return fmt
+
+
+def check_output(path, what: str = "output", mode: str = "RGB", formats: tuple[str, ...] | None = None) -> OutputTarget:
+    """Check that ``path`` can receive an image of Pillow ``mode``, before anything
+    is rendered: the format its extension names can store ``mode``; the path is a
+    regular file (or a symbolic link to one) or absent, never a directory, device,
+    FIFO or socket; its folder exists and is writable; its name is not too long."""
+    from PIL import Image
+
+    path = Path(os.fsdecode(os.fspath(path)))
+    if not path.name or str(path).endswith(os.sep):
+        raise OutputError(f"cannot write {what} {path}: it names a folder, not a file")
+    fmt = image_format(path, what, formats)
+    try:
+        Image.new(mode, (1, 1)).save(io.BytesIO(), format=fmt)
+    except (OSError, ValueError, KeyError) as exc:
+        raise OutputError(f"cannot write {what} {path}: the {fmt} format cannot store this image ({exc})") from None
+    folder = path.parent
+    try:
+        fst = os.stat(folder)
+    except FileNotFoundError:
+        raise OutputError(f"cannot write {what} {path}: folder {folder} does not exist") from None
+    except OSError as exc:
+        raise OutputError(f"cannot write {what} {path}: {exc.strerror or exc}") from None
+    if not stat.S_ISDIR(fst.st_mode):
+        raise OutputError(f"cannot write {what} {path}: {folder} is not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write {what} {path}: folder {folder} is not writable")
+    try:
+        name_max = os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        name_max = 255
+    if len(os.fsencode(path.name)) > name_max:
+        raise OutputError(f"cannot write {what} {path}: the name is longer than this file system allows "
+                          f"({name_max} bytes)")
+    try:
+        st = os.stat(path)  # follows a symbolic link: what it points to is what matters
+    except FileNotFoundError:
+        st = None
+    except OSError as exc:
+        raise OutputError(f"cannot write {what} {path}: {exc.strerror or exc}") from None
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        link = " (through a symbolic link)" if path.is_symlink() else ""
+        raise OutputError(f"cannot write {what} {path}: it is {kind_of(st.st_mode)}{link}, not a regular file")
+    return OutputTarget(path, fmt, what)
+
+
+def check_distinct(targets: Iterable[OutputTarget]) -> None:
+    """Refuse two outputs that name the same file (one would overwrite the other)."""
+    seen: dict[str, OutputTarget] = {}
+    for t in targets:
+        key = os.path.realpath(t.path)
+        if key in seen:
+            raise OutputError(f"the {t.what} and the {seen[key].what} are the same file ({t.path}); "
+                              "give them different names")
+        seen[key] = t
+
+
+class _Staged:
+    """An output written and synced but not yet in place."""
+
+    def __init__(self, target: OutputTarget):
+        self.target = target
+        self.folder = str(target.path.parent) or "."
+        self.fd: int | None = None
+        self.temp: str | None = None  # a named temporary file, when there is one
+        try:
+            if not os.path.isdir("/proc/self/fd"):  # linkat needs it to name the file
+                raise OSError(errno.EOPNOTSUPP, "no /proc/self/fd")
+            self.fd = os.open(self.folder, os.O_TMPFILE | os.O_WRONLY | os.O_CLOEXEC, 0o666)
+        except (AttributeError, OSError):  # no O_TMPFILE here: a named temporary file
+            self.temp = _temp_name(self.folder)
+            self.fd = os.open(self.temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)
+
+    def write(self, encode: Callable) -> None:
+        with os.fdopen(self.fd, "wb", closefd=False) as f:
+            encode(f)
+            f.flush()
+        os.fsync(self.fd)
+
+    def commit(self) -> None:
+        path = str(self.target.path)
+        if self.temp is None:
+            # linkat(AT_SYMLINK_FOLLOW) of the unnamed file; os.link uses linkat (and
+            # not link, which would link the /proc symbolic link itself) only when given
+            # a folder descriptor.
+            source = f"/proc/self/fd/{self.fd}"
+            folder = os.open(self.folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+            try:
+                try:
+                    os.link(source, os.path.basename(path), dst_dir_fd=folder, follow_symlinks=True)
+                    return  # no file was there: straight onto the name
+                except FileExistsError:
+                    pass
+                self.temp = _temp_name(self.folder)
+                os.link(source, os.path.basename(self.temp), dst_dir_fd=folder, follow_symlinks=True)
+            finally:
+                os.close(folder)
+        os.replace(self.temp, path)
+        self.temp = None
+
+    def discard(self) -> None:
+        if self.temp is not None:
+            try:
+                os.unlink(self.temp)
+            except OSError:
+                pass
+            self.temp = None
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+
+
+def _temp_name(folder: str) -> str:
+    return os.path.join(folder, f"{TEMP_PREFIX}{os.getpid()}-{secrets.token_hex(4)}")
+
+
+def clean_stale_temporaries(folder) -> int:
+    """Delete the temporary files of earlier runs in ``folder`` whose process is no
+    longer running (left by a SIGKILL); returns how many."""
+    removed = 0
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return 0
+    for name in names:
+        m = _TEMP_NAME.fullmatch(name)
+        if m is None or int(m.group(1)) == os.getpid() or _running(int(m.group(1))):
+            continue
+        try:
+            os.unlink(os.path.join(folder, name))
+            removed += 1
+        except OSError:
+            pass
+    return removed
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # someone else's process
+        return True
+    return True
+
+
+def write_outputs(items: Iterable[tuple[OutputTarget, Callable]]) -> list[Path]:
+    """Write every ``(target, encode)`` (``encode(file)`` writes the bytes), all or
+    none: each is encoded and synced into a temporary file first, and only when all
+    of them are does any replace its target. Errors (a full disk, a folder made
+    read-only since the check) are :class:`OutputError` s naming the file."""
+    items = list(items)
+    staged: list[_Staged] = []
+    try:
+        for folder in {str(t.path.parent) or "." for t, _ in items}:
+            clean_stale_temporaries(folder)
+        for target, encode in items:
+            try:
+                s = _Staged(target)
+                staged.append(s)
+                s.write(encode)
+            except OSError as exc:
+                raise _write_error(target, exc) from None
+        for s in staged:
+            try:
+                s.commit()
+            except OSError as exc:
+                raise _write_error(s.target, exc) from None
+    finally:
+        for s in staged:
+            s.discard()
+    return [t.path for t, _ in items]
+
+
+def _write_error(target: OutputTarget, exc: OSError) -> OutputError:
+    if isinstance(exc, OutputError):
+        return exc
+    reason = exc.strerror or str(exc)
+    if exc.errno == errno.ENOSPC:
+        reason = "no space left on the device"
+    return OutputError(f"cannot write {target.what} {target.path}: {reason}")
+
+
+def atomic_write(path, write: Callable, what: str = "output") -> Path:
+    """Write one file atomically with ``write(file)`` (any extension; the target
+    must be a regular file or absent, in an existing folder)."""
+    path = Path(os.fsdecode(os.fspath(path)))
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputError(f"cannot write {path}: folder {folder} does not exist")
+    try:
+        st = os.stat(path)
+    except OSError:
+        st = None
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        raise OutputError(f"cannot write {what} {path}: it is {kind_of(st.st_mode)}, not a regular file")
+    return write_outputs([(OutputTarget(path, "", what), write)])[0]
