@@ -9,11 +9,13 @@ lights, cameras, the scene graph and the scene-file reader) need no OpenGL;
 
 from __future__ import annotations
 
-from .errors import (ArgumentError, ArgumentTypeError, GLUnavailableError, MatrixStackError, MeshError,
-                     RendererError, SceneError, ShaderError, SizeError, TextureError)
+from .errors import (ArgumentError, ArgumentTypeError, BudgetError, FileAccessError, ForkError, GLUnavailableError,
+                     MatrixStackError, MeshError, OutputError, RendererError, RenderTimeout, SceneBudgetError,
+                     SceneError, ShaderError, SizeBudgetError, SizeError, TextureError)
 from .math import transforms
 from .math.matrix_stack import MatrixStack
 from .scene import shapes
+from .scene.budgets import Budgets
 from .scene.camera import Camera
 from .scene.graph import Node, Scene
 from .scene.light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
@@ -38,7 +40,8 @@ _LAZY = {
 }
 
 __all__ = [
-    "ArgumentError", "ArgumentTypeError", "Camera", "DirectionalLight", "GLUnavailableError", "MAX_LIGHTS",
+    "ArgumentError", "ArgumentTypeError", "BudgetError", "Budgets", "FileAccessError", "ForkError", "OutputError",
+    "RenderTimeout", "SceneBudgetError", "SizeBudgetError", "Camera", "DirectionalLight", "GLUnavailableError", "MAX_LIGHTS",
     "Material", "MatrixStack", "MatrixStackError", "Mesh", "MeshError", "Node", "PointLight", "RendererError",
     "Scene", "SceneError", "ShaderError", "SizeError", "SpotLight", "Texture", "TextureError", "checkerboard",
     "shapes", "transforms", *_LAZY,

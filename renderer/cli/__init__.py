@@ -12,7 +12,8 @@ from ..scene.material import ILLUMINATIONS, SHADINGS
 from ..viewer.keys import keys_help
 from .arguments import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, add_stereo_arguments, positive_int, size
 from .replay import add_replay_parser, cmd_replay
-from .safety import Terminated, add_untrusted_arguments, budgets_from, guarded, located, scene_output
+from .safety import (Terminated, add_untrusted_arguments, budgets_from, guarded, located, scene_output,
+                     terminations_raise)
 
 EXIT_TIMEOUT = 124  # as timeout(1)
 
@@ -114,7 +115,8 @@ def cmd_render(args) -> int:
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
-    outputs.write({"colour": image[:, :, :3], "depth": depth_png})
+    with terminations_raise():  # temporary files exist from here on: SIGTERM removes them
+        outputs.write({"colour": image[:, :, :3], "depth": depth_png})
     if stereo:
         print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
               f"samples={args.samples})")

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import math
 import re
+
+from ..loaders.scene_file.tokens import parse_integer, parse_number
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 
 
 def size(text: str) -> tuple[int, int]:
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    m = re.fullmatch(r"[ \t]*([0-9]+)[ \t]*[xX][ \t]*([0-9]+)[ \t]*", text)
     if not m:
         raise argparse.ArgumentTypeError(f"size must be WIDTHxHEIGHT, e.g. 640x480, got {text!r}")
     w, h = int(m.group(1)), int(m.group(2))
@@ -19,21 +22,19 @@ def size(text: str) -> tuple[int, int]:
 
 
 def positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    v = parse_integer(text.strip(" \t"))
+    if v is None:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}")
     if v < 1:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
     return v
 
 
 def positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not (v > 0.0 and v != float("inf")):
+    v = parse_number(text.strip(" \t"))
+    if v is None:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}")
+    if not (v > 0.0 and math.isfinite(v)):
         raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
     return v
 

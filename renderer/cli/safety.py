@@ -1,14 +1,13 @@
 """What makes the command line safe to run on scenes it did not write: the flags of
-the read sandbox, the resource budgets and the time limit; the signal handlers that
-turn SIGTERM, SIGHUP and a ``--timeout`` into exceptions (so that temporary files are
-removed and one line is printed); and the output folder of a scene's ``output``
-line."""
+the read sandbox, the resource budgets and the time limit; what SIGTERM, SIGHUP and a
+``--timeout`` do (see :func:`guarded` and :func:`terminations_raise`); and the output
+folder of a scene's ``output`` line."""
 
 from __future__ import annotations
 
 import argparse
 import contextlib
-import math
+import os
 import re
 import signal
 from dataclasses import fields
@@ -16,8 +15,8 @@ from pathlib import Path
 
 from ..errors import OutputError, RenderTimeout, SceneError
 from ..io.files import check_relative_name
-from ..loaders.scene_file.tokens import parse_number
 from ..scene.budgets import DEFAULT_BUDGETS, FLAGS, Budgets
+from .arguments import positive_float
 
 _UNITS = {"": 1, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}
 _QUANTITY = re.compile(r"([0-9]+)([kKmMgGtT]?)(?:i?[bB])?")
@@ -40,13 +39,6 @@ def quantity(text: str) -> int:
     return int(m.group(1)) * _UNITS[m.group(2).lower()]
 
 
-def seconds(text: str) -> float:
-    v = parse_number(text.strip(" \t"))
-    if v is None or not (v > 0 and math.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
-    return v
-
-
 def add_untrusted_arguments(p: argparse.ArgumentParser) -> None:
     """--sandbox, --asset-root, --timeout and the budget flags."""
     g = p.add_argument_group("untrusted input (see the README's \"Running on untrusted input\")")
@@ -55,7 +47,7 @@ def add_untrusted_arguments(p: argparse.ArgumentParser) -> None:
                         "(also RENDERER_SANDBOX=1)")
     g.add_argument("--asset-root", action="append", default=[], metavar="DIR",
                    help="with --sandbox, another folder whose files the scene may read (repeatable)")
-    g.add_argument("--timeout", type=seconds, metavar="SECONDS",
+    g.add_argument("--timeout", type=positive_float, metavar="SECONDS",
                    help="stop with an error after this many seconds (exit status 124)")
     for f in fields(Budgets):
         g.add_argument(FLAGS[f.name], type=quantity, default=None, metavar="N",
@@ -68,29 +60,59 @@ def budgets_from(args) -> Budgets:
     return Budgets(**chosen)
 
 
+GRACE = 1.0  # seconds a time limit waits for Python to get control back before ending the process
+
+
 @contextlib.contextmanager
 def guarded(timeout: float | None = None):
-    """SIGTERM and SIGHUP raise :class:`Terminated`, and ``timeout`` seconds later
-    SIGALRM raises :class:`RenderTimeout`, in the main thread, for the block (the
-    previous handlers come back after it)."""
-
-    def terminate(signum, frame):
-        raise Terminated(signum)
+    """For the whole command: SIGTERM and SIGHUP end the process at once (their
+    default action, unless they are ignored, as ``nohup`` ignores SIGHUP): nothing has
+    a name on disk while a command reads and renders, and Python could not run a
+    handler inside a long draw call anyway. ``timeout`` seconds in, SIGALRM raises
+    :class:`RenderTimeout` (between draw calls); if a single call holds on for
+    :data:`GRACE` seconds more, faulthandler's watchdog thread ends the process
+    (status 1). The previous handlers come back after the block."""
+    import faulthandler
 
     def expire(signum, frame):
         raise RenderTimeout(f"stopped after --timeout {timeout:g} seconds")
 
     previous = {}
     for sig in (signal.SIGTERM, signal.SIGHUP):
-        previous[sig] = signal.signal(sig, terminate)
+        if signal.getsignal(sig) is not signal.SIG_IGN:
+            previous[sig] = signal.signal(sig, signal.SIG_DFL)
+    devnull = None
     if timeout is not None:
         previous[signal.SIGALRM] = signal.signal(signal.SIGALRM, expire)
         signal.setitimer(signal.ITIMER_REAL, timeout)
+        devnull = open(os.devnull, "w")
+        faulthandler.dump_traceback_later(timeout + GRACE, exit=True, file=devnull)
     try:
         yield
     finally:
         if timeout is not None:
             signal.setitimer(signal.ITIMER_REAL, 0)
+            faulthandler.cancel_dump_traceback_later()
+            devnull.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+@contextlib.contextmanager
+def terminations_raise():
+    """For a block that has temporary files on disk (writing the outputs): SIGTERM
+    and SIGHUP raise :class:`Terminated`, so they are removed before the process ends."""
+
+    def terminate(signum, frame):
+        raise Terminated(signum)
+
+    previous = {}
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        if signal.getsignal(sig) is not signal.SIG_IGN:
+            previous[sig] = signal.signal(sig, terminate)
+    try:
+        yield
+    finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
 

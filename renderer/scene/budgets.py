@@ -2,7 +2,7 @@
 process spend before anything is spent.
 
 The defaults never bother normal work (an 8K image at 4x multisampling, a few 8K
-textures, a 16-million-triangle scene, a grader key script, a scene file of tens of
+textures, an 8-million-triangle scene, a grader key script, a scene file of tens of
 megabytes); a scene written to exhaust memory or time is refused with a message
 that names the budget and the command-line flag that raises it. Each budget is
 checked where its resource is about to be spent: file sizes before a file is read,
@@ -44,7 +44,7 @@ class Budgets:
 
     max_pixel_samples: int = 1 << 27
     max_texture_bytes: int = 256 * MiB
-    max_triangles: int = 1 << 24
+    max_triangles: int = 1 << 23
     max_key_presses: int = 100_000
     max_scene_bytes: int = 64 * MiB
     max_asset_bytes: int = 512 * MiB

@@ -1,0 +1,584 @@
+"""Running on untrusted scenes: writes confined to the output folder and checked before
+rendering (all or none, no temporary file left by signals), reads confined and bounded,
+resource budgets refused before the memory is spent, signals and time limits honoured
+between draw calls, fork safety, numbers as the course's C parser reads them, one
+error contract."""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import pickle
+import signal
+import struct
+import subprocess
+import sys
+import time
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from renderer import Budgets
+from renderer.errors import (ArgumentError, ArgumentTypeError, FileAccessError, ForkError, OutputError, RendererError,
+                             SceneBudgetError, SceneError, SizeBudgetError)
+from renderer.io.files import TEMP_PREFIX, ReadPolicy, check_output, clean_stale_temporaries, read_bytes, write_outputs
+from renderer.loaders.keyscript import load_keyscript, parse_keyscript
+from renderer.loaders.scene_file import load_scene, parse_scene
+
+from conftest import REPO
+
+CAM = "camera 0 0 5 0 0 0 0 1 0 45\n"
+SCENE = "size 32 24\n" + CAM + "point 0 0 5 1 1 1\ndiffuse 1 0 0\nsphere 0 0 0 1\n"
+ENV = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+
+
+def cli(*args, cwd=None, timeout=120):
+    return subprocess.run([sys.executable, "-m", "renderer", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, env=ENV, timeout=timeout)
+
+
+def one_error_line(res) -> str:
+    assert res.returncode != 0, res.stdout
+    assert "Traceback" not in res.stderr, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("renderer: error: "), res.stderr
+    return lines[0]
+
+
+@pytest.fixture
+def no_hang():
+    """Fail (instead of blocking the suite) if the test takes more than 20 s."""
+    def expire(signum, frame):
+        raise TimeoutError("blocked")
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.alarm(20)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, previous)
+
+
+def png_of_zeros(path: Path, width: int, height: int, colour_type: int = 6) -> None:
+    """A PNG of zeros written row by row (never held in memory): tiny on disk, large decoded."""
+    channels = {0: 1, 2: 3, 6: 4}[colour_type]
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    z = zlib.compressobj(9)
+    row = b"\0" * (1 + width * channels)
+    body = b"".join(z.compress(row) for _ in range(height)) + z.flush()
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, colour_type, 0, 0, 0))
+                     + chunk(b"IDAT", body) + chunk(b"IEND", b""))
+
+
+def peak_rss_mb(args, cwd) -> tuple[subprocess.CompletedProcess, float]:
+    """Run the command line in a child and measure the child's own peak resident memory."""
+    code = ("import resource, sys\nfrom renderer.cli import main\ntry:\n    rc = main(sys.argv[1:])\nfinally:\n"
+            "    print('PEAK_KB', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)\n"
+            "sys.exit(rc)\n")
+    res = subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True, cwd=cwd,
+                         env=ENV, timeout=120)
+    peak = [line for line in res.stderr.splitlines() if line.startswith("PEAK_KB")]
+    assert peak, res.stderr
+    res.stderr = "\n".join(line for line in res.stderr.splitlines() if not line.startswith("PEAK_KB"))
+    return res, int(peak[0].split()[1]) / 1024
+
+
+# ------------------------------------------------------------------------------------
+# writes
+
+
+@pytest.mark.parametrize("name, phrase", [("/tmp/x.png", "must be relative"), ("../x.png", "must not contain '..'"),
+                                          ("a/../../x.png", "must not contain '..'"), ("~/x.png", "must be relative")])
+def test_a_scene_output_line_names_a_file_in_the_output_folder(name, phrase):
+    with pytest.raises(SceneError) as info:
+        parse_scene(CAM + f"output {name}\nsphere 0 0 0 1\n", path="s.txt")
+    assert (info.value.line, phrase in str(info.value)) == (2, True), str(info.value)
+    assert parse_scene(CAM + "output sub/x.png\nsphere 0 0 0 1\n", path="s.txt").output == "sub/x.png"
+
+
+def test_the_output_line_is_relative_to_out_dir(gl_available, tmp_path):
+    (tmp_path / "s.txt").write_text(SCENE + "output o.png\n")
+    (tmp_path / "out").mkdir()
+    res = cli("render", tmp_path / "s.txt", "--out-dir", tmp_path / "out", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert sorted(os.listdir(tmp_path / "out")) == ["o.png"] and not (tmp_path / "o.png").exists()
+
+
+def test_unusable_targets_are_refused_before_rendering(tmp_path):
+    (tmp_path / "dir.png").mkdir()
+    os.mkfifo(tmp_path / "fifo.png")
+    os.symlink(tmp_path / "dir.png", tmp_path / "to_dir.png")
+    os.symlink("/dev/null", tmp_path / "to_null.png")
+    cases = {"dir.png": "is a directory", "fifo.png": "is a FIFO", "to_dir.png": "is a directory (through a symbolic link)",
+             "to_null.png": "is a character device", "x.xyz": "extension '.xyz' is not an image format",
+             "noext": "no extension", "missing/x.png": "does not exist", "a" * 252 + ".png": "name is longer"}
+    for name, phrase in cases.items():
+        with pytest.raises(OutputError, match=phrase.replace("(", r"\(").replace(")", r"\)")):
+            check_output(tmp_path / name)
+    with pytest.raises(OutputError, match="cannot store this image"):
+        check_output(tmp_path / "d.jpg", mode="I;16")
+    assert os.path.exists("/dev/null") and not os.path.isfile("/dev/null")
+    check_output(tmp_path / ("a" * 251 + ".png"))  # 255 bytes: the limit itself is fine
+
+
+def test_every_output_or_none(gl_available, tmp_path):
+    (tmp_path / "s.txt").write_text(SCENE)
+    for depth, phrase in [(tmp_path / "missing" / "d.png", "does not exist"), (tmp_path / "c.png", "the same file"),
+                          (tmp_path / "d.jpg", "cannot store")]:
+        line = one_error_line(cli("render", tmp_path / "s.txt", "-o", tmp_path / "c.png", "--depth", depth))
+        assert phrase in line, line
+        assert sorted(os.listdir(tmp_path)) == ["s.txt"]
+    res = cli("render", tmp_path / "s.txt", "-o", tmp_path / "c.jpg", "--depth", tmp_path / "d.tif")
+    assert res.returncode == 0, res.stderr
+    assert Image.open(tmp_path / "c.jpg").format == "JPEG" and Image.open(tmp_path / "d.tif").mode == "I;16"
+    (tmp_path / "long").mkdir()
+    long_name = tmp_path / "long" / ("b" * 250 + ".png")  # a valid name whose temporary one would be too long
+    assert cli("render", tmp_path / "s.txt", "-o", long_name).returncode == 0 and long_name.is_file()
+    assert os.listdir(tmp_path / "long") == [long_name.name]
+
+
+def test_a_failed_write_replaces_nothing_and_leaves_nothing(tmp_path):
+    first, second = tmp_path / "a.png", tmp_path / "b.png"
+    first.write_bytes(b"old")
+
+    def full_disk(f):
+        f.write(b"x" * 100)
+        raise OSError(28, "No space left on device")
+
+    targets = [check_output(first), check_output(second)]
+    with pytest.raises(OutputError, match="b.png: no space left on the device"):
+        write_outputs([(targets[0], lambda f: f.write(b"new")), (targets[1], full_disk)])
+    assert first.read_bytes() == b"old" and sorted(os.listdir(tmp_path)) == ["a.png"]
+
+
+def test_the_data_has_no_name_while_it_is_written_and_stale_temporaries_are_removed(tmp_path):
+    """O_TMPFILE: while an output is encoded the folder holds no new name, so a SIGKILL
+    then leaves nothing; a named temporary of a dead process is removed by the next write."""
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    stale = tmp_path / f"{TEMP_PREFIX}{int(dead.stdout)}-0123abcd"
+    stale.write_bytes(b"left by a SIGKILL")
+    mine = tmp_path / f"{TEMP_PREFIX}{os.getpid()}-0123abcd"  # a live process's: kept
+    mine.write_bytes(b"")
+    seen = []
+
+    def encode(f):
+        f.write(b"data")
+        seen.append(sorted(os.listdir(tmp_path)))
+
+    write_outputs([(check_output(tmp_path / "x.png"), encode)])
+    assert seen == [sorted([mine.name])]  # the stale one already gone, no name for the data yet
+    assert sorted(os.listdir(tmp_path)) == sorted([mine.name, "x.png"]) and (tmp_path / "x.png").read_bytes() == b"data"
+    assert clean_stale_temporaries(tmp_path) == 0
+
+
+def render_scene_that_takes_seconds(tmp_path) -> Path:
+    lights = "".join(f"point {i % 5 - 2} {i // 5 - 2} 4 0.05 0.05 0.05\n" for i in range(25))
+    spheres = "".join(f"sphere 0 0 {-i * 0.01} 3\n" for i in range(25))
+    scene = tmp_path / "slow.txt"
+    scene.write_text("size 3000 3000\n" + CAM + "specular 1 1 1\nshininess 30\ndiffuse 0.5 0.5 0.5\n" + lights + spheres)
+    return scene
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
+def test_sigterm_and_sighup_stop_a_real_render_within_a_second_and_leave_no_file(gl_available, tmp_path, sig):
+    """Even inside one draw call that takes seconds: while the command renders,
+    SIGTERM and SIGHUP keep their default action (nothing has a name on disk)."""
+    scene = render_scene_that_takes_seconds(tmp_path)
+    out = tmp_path / "o.png"
+    proc = subprocess.Popen([sys.executable, "-m", "renderer", "render", str(scene), "-o", str(out)], env=ENV,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(2.5)
+    sent = time.monotonic()
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    waited = time.monotonic() - sent
+    if proc.returncode == 0:
+        pytest.skip("the render finished before the signal")
+    print(f"{signal.Signals(sig).name}: exited {waited:.2f} s after the signal")
+    assert proc.returncode == -sig and "Traceback" not in err, err
+    assert waited < 1.0
+    assert sorted(os.listdir(tmp_path)) == ["slow.txt"]
+
+
+def test_ctrl_c_is_honoured_between_draw_calls(gl_available, tmp_path):
+    """A frame of many draw calls: without the pacing, llvmpipe would do all their work
+    in the final readback, which Python cannot interrupt."""
+    scene = tmp_path / "many.txt"
+    lights = "".join(f"point {i - 2} 1 5 0.2 0.2 0.2\n" for i in range(4))
+    scene.write_text("size 2500 2500\n" + CAM + "diffuse 0.5 0.5 0.5\nspecular 1 1 1\nshininess 20\n" + lights
+                     + "".join(f"sphere 0 0 {i * 0.001} 3\n" for i in range(60)))
+    proc = subprocess.Popen([sys.executable, "-m", "renderer", "render", str(scene), "-o", str(tmp_path / "o.png")],
+                            env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(3.0)
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    waited = time.monotonic() - sent
+    if proc.returncode == 0:
+        pytest.skip("the render finished before the interrupt")
+    print(f"Ctrl-C: exited {waited:.2f} s after the signal")
+    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
+    assert waited < 1.5
+    assert sorted(os.listdir(tmp_path)) == ["many.txt"]
+
+
+def test_timeout_stops_a_render(gl_available, tmp_path):
+    scene = render_scene_that_takes_seconds(tmp_path)
+    t0 = time.monotonic()
+    res = cli("render", scene, "-o", tmp_path / "o.png", "--timeout", "1.5")
+    elapsed = time.monotonic() - t0
+    if res.returncode == 0:
+        pytest.skip("the render finished within the time limit")
+    # between draw calls: exit 124 with one line; inside a draw call that outlasts the
+    # limit by a second: the watchdog ends the process (status 1)
+    assert res.returncode in (124, 1) and "Traceback" not in res.stderr, res.stderr
+    if res.returncode == 124:
+        assert "--timeout 1.5 seconds" in one_error_line(res)
+    assert elapsed < 5 and sorted(os.listdir(tmp_path)) == ["slow.txt"]
+
+
+def test_sigterm_while_writing_removes_the_temporary_files(tmp_path):
+    """In the write phase SIGTERM raises, so named temporary files (used where there
+    is no O_TMPFILE) are removed."""
+    from renderer.cli.safety import Terminated, terminations_raise
+
+    target = check_output(tmp_path / "x.png")
+
+    def encode(f):
+        f.write(b"partial")
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler raises here
+
+    with pytest.raises(Terminated), terminations_raise():
+        write_outputs([(target, encode)])
+    assert os.listdir(tmp_path) == []
+
+
+# ------------------------------------------------------------------------------------
+# reads
+
+
+def test_fifos_and_devices_are_refused_with_their_own_message(tmp_path, no_hang):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(SceneError, match="is a FIFO \\(named pipe\\), not a scene file"):
+        load_scene(fifo)
+    with pytest.raises(SceneError, match="is a character device, not a scene file"):
+        load_scene("/dev/zero")
+    with pytest.raises(SceneError, match="is a FIFO \\(named pipe\\), not a key script"):
+        load_keyscript(fifo)
+    for command in ("texture pipe", "mesh pipe"):
+        with pytest.raises(SceneError, match="is a FIFO \\(named pipe\\), not a regular file"):
+            parse_scene(CAM + command + "\nsphere 0 0 0 1\n", path=str(tmp_path / "s.txt"))
+    with pytest.raises(SceneError, match="texture image not found"):
+        parse_scene(CAM + "texture nothing.png\n", path=str(tmp_path / "s.txt"))
+
+
+def test_file_sizes_are_bounded_before_reading(tmp_path):
+    (tmp_path / "s.txt").write_text(SCENE)
+    with pytest.raises(SceneError, match="over the limit of 50 bytes; raise it with "
+                       "--max-scene-bytes"):
+        load_scene(tmp_path / "s.txt", budgets=Budgets(max_scene_bytes=50))
+    (tmp_path / "k.txt").write_text("input r\n" * 20)
+    with pytest.raises(SceneError, match="over the limit of 100 bytes"):
+        load_keyscript(tmp_path / "k.txt", budgets=Budgets(max_scene_bytes=100))
+    with pytest.raises(FileAccessError, match="over the limit of 10 bytes"):
+        read_bytes(tmp_path / "s.txt", "file", 10)
+
+
+@pytest.fixture
+def sandbox(tmp_path):
+    """scenes/ (the scene's folder), assets/ (an asset root) and private/ (outside)."""
+    for d in ("scenes/sub", "assets", "private"):
+        (tmp_path / d).mkdir(parents=True)
+    img = np.full((4, 4, 3), 200, np.uint8)
+    for p in ("scenes/sub/in.png", "assets/shared.png", "private/secret.png"):
+        Image.fromarray(img).save(tmp_path / p)
+    (tmp_path / "private" / "m.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    os.symlink(tmp_path / "private", tmp_path / "scenes" / "link")
+    return tmp_path
+
+
+def sandboxed(root: Path, line: str, **kwargs):
+    return parse_scene(CAM + line + "\nsphere 0 0 0 1\n", path=str(root / "scenes" / "s.txt"),
+                       policy=ReadPolicy.confined([root / "scenes", *kwargs.get("roots", ())]))
+
+
+def test_sandbox_confines_reads_without_telling_what_exists(sandbox):
+    root = sandbox
+    assert sandboxed(root, "texture sub/in.png").nodes[0].material.texture is not None
+    messages = {}
+    for name in ("../private/secret.png", "../private/nothing.png", str(root / "private" / "secret.png"),
+                 "link/secret.png", "link/nothing.png"):
+        with pytest.raises(SceneError) as info:
+            sandboxed(root, f"texture {name}")
+        assert "is outside the folders this scene may read" in str(info.value), str(info.value)
+        messages[name] = str(info.value).replace("secret", "X").replace("nothing", "X")
+    # the same words whether the file exists or not
+    assert messages["../private/secret.png"] == messages["../private/nothing.png"]
+    assert messages["link/secret.png"] == messages["link/nothing.png"]
+    with pytest.raises(SceneError, match="not found: .*/scenes/~/secret.png"):  # no ~ expansion in the sandbox
+        sandboxed(root, "texture ~/secret.png")
+    with pytest.raises(SceneError, match="outside the folders"):
+        sandboxed(root, "mesh ../private/m.obj")
+    with pytest.raises(SceneError, match="outside the folders"):
+        sandboxed(root, "texture ../assets/shared.png")
+    assert sandboxed(root, "texture ../assets/shared.png", roots=[root / "assets"]).nodes[0].material.texture
+
+
+def test_sandbox_covers_the_files_a_mesh_names(sandbox):
+    root = sandbox
+    (root / "private" / "m.mtl").write_text("newmtl m\nKd 1 0 0\nmap_Kd ../private/secret.png\n")
+    (root / "scenes" / "m.obj").write_text("mtllib ../private/m.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+                                           "vt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
+    scene = sandboxed(root, "mesh m.obj")  # the mesh loads; what it names outside is not read
+    texture = scene.nodes[0].material.texture
+    assert texture is None or not np.any(texture.image[..., :3] == 200)  # (trimesh's default grey)
+    unconfined = parse_scene(CAM + "mesh m.obj\n", path=str(root / "scenes" / "s.txt"))
+    assert np.all(unconfined.nodes[0].material.texture.image[..., :3] == 200)  # without the sandbox it is read
+
+
+def test_sandbox_from_the_command_line_and_the_environment(gl_available, sandbox):
+    root = sandbox
+    (root / "scenes" / "s.txt").write_text(SCENE + "texture ../private/secret.png\ncube 1\n")
+    for args, env in [(["--sandbox"], {}), ([], {"RENDERER_SANDBOX": "1"})]:
+        res = subprocess.run([sys.executable, "-m", "renderer", "render", str(root / "scenes" / "s.txt"), "-o",
+                              str(root / "o.png"), *args], capture_output=True, text=True, env={**ENV, **env})
+        line = one_error_line(res)
+        assert "s.txt:6: texture: texture image " in line and "private/secret.png is outside" in line
+    (root / "scenes" / "s.txt").write_text(SCENE + "texture ../assets/shared.png\ncube 1\n")
+    res = cli("render", root / "scenes" / "s.txt", "-o", root / "o.png", "--sandbox", "--asset-root", root / "assets")
+    assert res.returncode == 0, res.stderr
+
+
+# ------------------------------------------------------------------------------------
+# budgets
+
+
+def test_framebuffer_budget_refused_before_memory_is_spent(gl_available, tmp_path):
+    (tmp_path / "s.txt").write_text("size 16384 8192\n" + CAM + "sphere 0 0 0 1\n")
+    res, peak = peak_rss_mb(["render", tmp_path / "s.txt", "-o", tmp_path / "o.png"], tmp_path)
+    line = one_error_line(res)
+    assert "s.txt:1: size: image size 16384x8192 at samples=4" in line and "--max-pixel-samples" in line
+    assert "fewer samples" in line and "smaller size" in line
+    print(f"16384x8192 refused at a peak of {peak:.0f} MB (it would take about 5.9 GB)")
+    assert peak < 400
+    with pytest.raises(SizeBudgetError):
+        from renderer.render.offscreen import OffscreenRenderer
+        OffscreenRenderer(100, 100, samples=4, budgets=Budgets(max_pixel_samples=1000))
+
+
+def test_incomplete_framebuffers_are_one_clear_error(make_renderer):
+    with pytest.raises(RendererError, match="cannot make a 16x16 framebuffer with samples=3.*fewer samples"):
+        make_renderer(16, 16, samples=3)
+
+
+def test_texture_budget_is_checked_from_the_header_before_decoding(gl_available, tmp_path):
+    png_of_zeros(tmp_path / "bomb.png", 6000, 6000)  # 144 MB decoded, a few hundred KB on disk
+    Image.fromarray(np.zeros((8, 8, 4), np.uint8)).save(tmp_path / "small.png")
+    assert (tmp_path / "bomb.png").stat().st_size < 1_000_000
+    for name in ("bomb", "small"):
+        (tmp_path / f"{name}.txt").write_text(SCENE + f"texture {name}.png\ncube 1\n")
+    base, base_peak = peak_rss_mb(["render", tmp_path / "small.txt", "-o", tmp_path / "o.png",
+                                   "--max-texture-bytes", "64M"], tmp_path)
+    assert base.returncode == 0, base.stderr
+    res, peak = peak_rss_mb(["render", tmp_path / "bomb.txt", "-o", tmp_path / "b.png", "--max-texture-bytes", "64M"],
+                            tmp_path)
+    line = one_error_line(res)
+    assert "bomb.txt:6: texture: bomb.png decodes to 144000000 bytes" in line and "--max-texture-bytes" in line
+    print(f"a 144 MB texture refused at a peak of {peak:.0f} MB ({base_peak:.0f} MB with a small texture)")
+    assert peak < base_peak + 40
+
+
+def test_a_texture_is_decoded_once_whatever_its_filters(tmp_path):
+    Image.fromarray(np.zeros((100, 100, 4), np.uint8)).save(tmp_path / "t.png")
+    lines = "".join(f"texture t.png {f}\ncube 1\n" for f in ("nearest", "linear", "mipmap", "trilinear", "anisotropic"))
+    scene = parse_scene(CAM + lines, path=str(tmp_path / "s.txt"), budgets=Budgets(max_texture_bytes=60_000))
+    textures = [n.material.texture for n in scene.nodes]
+    assert len({t.filter for t in textures}) == 5
+    assert all(t.image is textures[0].image for t in textures)  # one decoded array, counted once (40 KB)
+    with pytest.raises(SceneBudgetError, match="s.txt:2: texture: t.png decodes to 40000 bytes"):
+        parse_scene(CAM + lines, path=str(tmp_path / "s.txt"), budgets=Budgets(max_texture_bytes=30_000))
+
+
+def test_triangle_budget_refused_before_memory_is_spent(tmp_path):
+    (tmp_path / "s.txt").write_text(CAM + "".join(f"teapot {1 + i / 10000}\n" for i in range(10000)))
+    res, peak = peak_rss_mb(["render", tmp_path / "s.txt", "-o", tmp_path / "o.png", "--max-triangles", "1M"],
+                            tmp_path)
+    line = one_error_line(res)
+    assert "s.txt:" in line and "teapot: the scene would have" in line and "--max-triangles" in line
+    print(f"10,000 teapots of different sizes refused at a peak of {peak:.0f} MB (they would take 4.7 GB)")
+    assert peak < 400
+    with pytest.raises(SceneBudgetError, match=":7: tri: the scene would have 3 triangles"):
+        parse_scene(CAM + "vertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n" + "tri 0 1 2\n" * 3,
+                    path="s.txt", budgets=Budgets(max_triangles=2))
+
+
+def test_key_script_expansion_is_bounded_before_it_is_expanded():
+    text = "alias many " + " ".join(["r"] * 1000) + "\ninput " + " ".join(["many"] * 1000) + "\n"  # 10^6 presses
+    t0 = time.perf_counter()
+    with pytest.raises(SceneBudgetError, match="k.txt:2: the key script expands to more than 100000"):
+        parse_keyscript(text, path="k.txt")
+    assert time.perf_counter() - t0 < 1.0
+    assert len(parse_keyscript(text, path="k.txt", budgets=Budgets(max_key_presses=10 ** 6))) == 10 ** 6
+
+
+def gltf_chain(path: Path, depth: int) -> None:
+    pos = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
+    import base64
+    nodes = [{"children": [i + 1], "translation": [0.001, 0, 0]} for i in range(depth - 1)] + [{"mesh": 0}]
+    path.write_text(json.dumps({
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": nodes,
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0],
+                       "max": [1, 1, 0]}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36}],
+        "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64," + base64.b64encode(pos).decode()}]}))
+
+
+def test_gltf_node_depth_is_bounded_and_the_traversal_is_linear(tmp_path):
+    gltf_chain(tmp_path / "deep.gltf", 4000)  # trimesh's own lookup takes minutes (cubic in the depth)
+    t0 = time.perf_counter()
+    with pytest.raises(SceneBudgetError, match="s.txt:2: mesh: the mesh file's nodes nest more than 256 deep"):
+        parse_scene(CAM + "mesh deep.gltf\n", path=str(tmp_path / "s.txt"))
+    scene = parse_scene(CAM + "mesh deep.gltf\n", path=str(tmp_path / "s.txt"), budgets=Budgets(max_node_depth=5000))
+    elapsed = time.perf_counter() - t0
+    np.testing.assert_allclose(scene.nodes[0].mesh.positions[0], (3.999, 0, 0), atol=1e-6)  # 3999 translations
+    print(f"a 4000-deep glTF chain: refused, then read with a raised budget, in {elapsed:.2f} s")
+    assert elapsed < 10
+
+
+# ------------------------------------------------------------------------------------
+# fork safety
+
+
+def test_a_renderer_in_a_forked_child_never_hangs(make_renderer):
+    """A real fork after the parent had a renderer: in the child, using the parent's
+    renderer or making a new one raises ForkError (saying to use spawn) at once, and the
+    inherited renderer is dropped without blocking."""
+    r = make_renderer(8, 8)
+    r.render(parse_scene(CAM + "sphere 0 0 0 1\n"))
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: report, never return into pytest
+        code = 0
+        try:
+            from renderer.render.offscreen import OffscreenRenderer
+            messages = []
+            for attempt in (lambda: r.render(parse_scene(CAM + "sphere 0 0 0 1\n")), lambda: OffscreenRenderer(8, 8)):
+                try:
+                    attempt()
+                    messages.append("no error")
+                except ForkError as exc:
+                    messages.append("ForkError: " + str(exc))
+            r.close()
+            os.write(write, json.dumps(messages).encode())
+        except BaseException as exc:  # pragma: no cover - reported to the parent
+            os.write(write, json.dumps([repr(exc)]).encode())
+            code = 1
+        os._exit(code)
+    os.close(write)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        time.sleep(0.05)
+    else:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        pytest.fail("the forked child blocked")
+    messages = json.loads(os.read(read, 65536).decode())
+    os.close(read)
+    assert len(messages) == 2 and all(m.startswith("ForkError:") and "'spawn'" in m for m in messages), messages
+    assert r.render(parse_scene(CAM + "sphere 0 0 0 1\n")).shape == (8, 8, 4)  # the parent's still works
+
+
+def _pool_child(_):
+    from renderer.render.offscreen import OffscreenRenderer
+    try:
+        OffscreenRenderer(8, 8)
+    except ForkError as exc:
+        return str(exc)
+    return "no error"
+
+
+def test_a_fork_pool_gets_the_spawn_advice(gl_available):
+    import multiprocessing
+
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        result = pool.map_async(_pool_child, [0]).get(timeout=30)
+    assert "'spawn'" in result[0]
+
+
+# ------------------------------------------------------------------------------------
+# numbers and the error contract
+
+
+@pytest.mark.parametrize("token", ["1_000", "\u0663", "\uff11", "1e", "0x10", "--1", "1.2.3"])
+def test_numbers_are_ascii_decimal_and_exponent_forms(token):
+    with pytest.raises(SceneError, match="is not a number"):
+        parse_scene(CAM + f"sphere {token}\n", path="s.txt")
+    for good in ("2", "+2", "2.", ".5e1", "5E-1", "-0.5e+1"):
+        parse_scene(CAM + f"translate {good} 0 0\nsphere 1\n", path="s.txt")
+
+
+@pytest.mark.parametrize("separator", ["\u00a0", "\u2028", "\u3000", "\x0b", "\x0c"])
+def test_only_ascii_spaces_and_tabs_separate_words(separator):
+    with pytest.raises(SceneError):
+        parse_scene(CAM + f"sphere{separator}1\n", path="s.txt")
+    with pytest.raises(SceneError):
+        parse_scene(CAM.replace(" ", separator), path="s.txt")
+    parse_scene(CAM.replace(" ", "\t") + "sphere \t 1\n", path="s.txt")
+    with pytest.raises(SceneError):
+        parse_keyscript(f"input{separator}r\n", path="k.txt")
+
+
+def test_command_line_numbers_are_ascii(tmp_path):
+    for args in (["--samples", "\u0663"], ["--size", "1_0x10"], ["--size", "\u0663x3"], ["--timeout", "1_0"]):
+        res = cli("render", tmp_path / "s.txt", *args)
+        assert res.returncode == 2 and "Traceback" not in res.stderr and "error: argument" in res.stderr
+
+
+def test_renderers_cannot_be_copied_or_pickled(make_renderer):
+    r = make_renderer(8, 8)
+    for attempt in (copy.copy, copy.deepcopy, pickle.dumps):
+        with pytest.raises(ArgumentTypeError, match="cannot be"):
+            attempt(r)
+    assert r.render(parse_scene(CAM + "sphere 0 0 0 1\n")).shape == (8, 8, 4)  # and the original is intact
+
+
+def test_a_mesh_never_prints_a_trimesh_traceback_without_scipy(gl_available, tmp_path):
+    (tmp_path / "m.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    (tmp_path / "s.txt").write_text(SCENE + "mesh m.obj\n")
+    code = ("import builtins, sys\nreal = builtins.__import__\n"
+            "def blocked(name, *a, **k):\n"
+            "    if name == 'scipy' or name.startswith('scipy.'):\n        raise ImportError('no scipy')\n"
+            "    return real(name, *a, **k)\nbuiltins.__import__ = blocked\n"
+            "from renderer.cli import main\nsys.exit(main(sys.argv[1:]))\n")
+    res = subprocess.run([sys.executable, "-c", code, "render", str(tmp_path / "s.txt"), "-o", str(tmp_path / "o.png")],
+                         capture_output=True, text=True, env=ENV, timeout=120)
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+
+
+def test_huge_transforms_are_one_line_errors():
+    with pytest.raises(SceneError, match="s.txt:3: sphere: the transform is beyond single precision"):
+        parse_scene(CAM + "scale 1e300 1e300 1e300\nsphere 0 0 0 1\n", path="s.txt")
+
+
+def test_a_size_beyond_the_gl_limit_is_reported_at_the_size_line(gl_available, tmp_path):
+    (tmp_path / "s.txt").write_text(CAM + "size 100000 10\nsphere 0 0 0 1\n")
+    line = one_error_line(cli("render", tmp_path / "s.txt", "-o", tmp_path / "o.png", "--samples", "1",
+                              "--max-pixel-samples", "1G"))
+    assert "s.txt:2: size: image size 100000x10 is beyond this OpenGL's limit" in line
+
+
+def test_budgets_are_checked_values():
+    with pytest.raises(ArgumentError, match="max_triangles"):
+        Budgets(max_triangles=0)
+    assert Budgets().max_pixel_samples >= 7680 * 4320 * 4  # an 8K image at 4x fits the default
