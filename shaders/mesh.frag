@@ -2,10 +2,12 @@
 // The colour of a fragment: per-pixel lighting for Phong shading, the interpolated
 // (Gouraud) or held (flat) vertex colours otherwise; the texture modulates the
 // primary (ambient + emission + diffuse) colour and the specular is added after.
+// An unlit material (UNLIT) is its vertex or diffuse colour, Gouraud-interpolated.
 #include "material.glsl"
 #include "lighting.glsl"
 #include "texturing.glsl"
 #include "output.glsl"
+#include "points.glsl"
 
 #if SHADING == SHADING_PHONG
 in vec3 v_position;
@@ -27,6 +29,7 @@ in vec2 v_texcoord;
 out vec4 frag_color;
 
 void main() {
+    clip_point();
 #if SHADING == SHADING_PHONG
 #if HAS_VERTEX_COLOR
     vec3 diffuse = v_color;

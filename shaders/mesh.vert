@@ -4,6 +4,8 @@
 // here, per vertex, clamping each colour to [0, 1] as OpenGL's fixed pipeline does,
 // and flat shading holds the provoking (last) vertex's colour across the primitive.
 // Attribute locations are fixed so one vertex array object serves every program.
+// An unlit material (UNLIT, compiled with Gouraud or flat shading) skips lighting:
+// its colour is the vertex colour, else the diffuse colour.
 #include "material.glsl"
 #include "lighting.glsl"
 
@@ -48,6 +50,9 @@ void main() {
 #if HAS_VERTEX_COLOR
     v_color = diffuse;
 #endif
+#elif UNLIT
+    v_primary = clamp(diffuse, 0.0, 1.0);
+    v_secondary = vec3(0.0);
 #else
     vec3 d, s;
     light_sums(position, normal, diffuse, material_specular, material_shininess, material_roughness, d, s);

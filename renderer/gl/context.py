@@ -129,7 +129,17 @@ def gl_info(ctx: moderngl.Context) -> dict:
         "max_samples": int(info.get("GL_MAX_SAMPLES")),
         "max_renderbuffer_size": int(info.get("GL_MAX_RENDERBUFFER_SIZE")),
         "max_viewport_dims": tuple(int(v) for v in info.get("GL_MAX_VIEWPORT_DIMS")),
+        "point_size_range": _range(info.get("GL_POINT_SIZE_RANGE")),
+        "line_width_range": _range(info.get("GL_ALIASED_LINE_WIDTH_RANGE")),
     }
+
+
+def _range(value) -> tuple[float, float]:
+    try:
+        low, high = (float(v) for v in value)
+    except (TypeError, ValueError):
+        return (1.0, 1.0)  # what every GL must support
+    return (low, high)
 
 
 def collect_garbage(ctx: moderngl.Context) -> int:

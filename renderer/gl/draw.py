@@ -65,6 +65,8 @@ class SceneDrawer:
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
+        self.point_size_range = limits.get("point_size_range", (1.0, 1.0))
+        self.line_width_range = limits.get("line_width_range", (1.0, 1.0))
 
     def program(self, variant):
         """The program of a variant key (see :mod:`renderer.render.variants`),
@@ -102,11 +104,14 @@ class SceneDrawer:
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None
         last_program = None
-        ctx.wireframe = render_pass.wireframe
+        ids = render_pass.ids
+        wireframe = render_pass.wireframe
+        sizes = _Sizes(ctx, self.point_size_range, self.line_width_range, wireframe)
         try:
             for i, d in enumerate(drawables):
                 gpu = self.meshes.get(d.mesh)
                 m = d.material
+                sizes.apply(m, gpu, wireframe)
                 variant = render_pass.variant(m, gpu, any_spot)
                 prog = self.program(variant)
                 u = ready.get(prog.glo)
@@ -119,6 +124,8 @@ class SceneDrawer:
                 u.write("model_view", model_views[i])
                 if normal_matrices is not None:
                     u.write("normal_matrix", normal_matrices[i])
+                if ids is not None:
+                    u.set("object_id", ids[i])
                 if materials and (m is not last_material or prog is not last_program):
                     for name, data in self._material_bytes(m):
                         u.write(name, data)
@@ -129,6 +136,7 @@ class SceneDrawer:
                 gpu.draw(prog)
         finally:
             ctx.wireframe = False
+            sizes.reset()
 
     def _uniforms(self, prog: moderngl.Program) -> "_Uniforms":
         u = self._uniform_cache.get(prog.glo)
@@ -161,6 +169,38 @@ class SceneDrawer:
             self._light_buffer = None
 
 
+class _Sizes:
+    """Point size, line width and polygon mode per object, set only when they
+    change: a point mesh takes its material's ``point_size``, a line mesh or a
+    wireframe its ``line_width`` (each clamped to the range the GL supports), and a
+    material's ``wireframe`` adds to the pass's."""
+
+    def __init__(self, ctx: moderngl.Context, points: tuple, lines: tuple, wireframe: bool):
+        self.ctx, self.points, self.lines = ctx, points, lines
+        ctx.point_size = ctx.line_width = self.point_size = self.line_width = 1.0
+        ctx.wireframe = self.wireframe = wireframe
+
+    def apply(self, m, gpu, wireframe: bool) -> None:
+        ctx = self.ctx
+        wire = wireframe or m.wireframe
+        if wire != self.wireframe:
+            ctx.wireframe = self.wireframe = wire
+        if gpu.is_points:
+            size = min(max(m.point_size, self.points[0]), self.points[1])
+            if size != self.point_size:
+                ctx.point_size = self.point_size = size
+        elif gpu.is_lines or wire:
+            width = min(max(m.line_width, self.lines[0]), self.lines[1])
+            if width != self.line_width:
+                ctx.line_width = self.line_width = width
+
+    def reset(self) -> None:
+        if self.point_size != 1.0:
+            self.ctx.point_size = 1.0
+        if self.line_width != 1.0:
+            self.ctx.line_width = 1.0
+
+
 class _Uniforms:
     """A program's uniforms, looked up once; writes to uniforms the program does not
     have (optimized out, or not in this variant) are skipped."""
@@ -179,7 +219,10 @@ class _Uniforms:
     def write(self, name: str, data: bytes) -> None:
         member = self._get(name)
         if member is not None:
-            member.write(data)
+            # A uniform array whose tail no code reads is shortened by the compiler
+            # (an unlit program reads only the first vec4s of material_data).
+            size = member.array_length * member.dimension * 4
+            member.write(data if len(data) <= size else data[:size])
 
     def set(self, name: str, value: int) -> None:
         member = self._get(name)

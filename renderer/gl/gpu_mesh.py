@@ -30,6 +30,8 @@ class GpuMesh:
         self.mode = GL_MODES[mesh.mode]
         self.has_colors = mesh.colors is not None
         self.has_texcoords = mesh.texcoords is not None
+        self.is_points = mesh.mode == "points"
+        self.is_lines = mesh.mode in ("lines", "line_strip", "line_loop")
         self.buffers = [ctx.buffer(mesh.positions.tobytes()), ctx.buffer(mesh.normals.tobytes())]
         self.content = [(self.buffers[0], "3f", "in_position"), (self.buffers[1], "3f", "in_normal")]
         if mesh.texcoords is not None:

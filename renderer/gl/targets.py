@@ -1,5 +1,6 @@
 """Offscreen render targets: a (multisampled) colour + depth framebuffer, its
-single-sampled resolve target, and a float target for exact eye-space depth."""
+single-sampled resolve target, a float target for exact eye-space depth, and the
+targets of the exact per-pixel outputs (normals, depth and distance, integer ids)."""
 
 from __future__ import annotations
 
@@ -77,4 +78,56 @@ class DepthTarget:
 
     def release(self) -> None:
         for obj in (self.fbo, self._color, self._depth):
+            obj.release()
+
+
+class GeometryTarget:
+    """The exact per-pixel outputs, single-sampled (so never blended): an RGBA32F
+    target of unit normals with w = 1 where something was drawn, an RG32F target of
+    depth and distance along the ray, and an R32I target of instance ids
+    (``shaders/gbuffer.frag`` writes all three at once).
+
+    Only the float targets are cleared (a clear of an integer target is not defined
+    in every GL); where nothing was drawn, told by the normals' w, the id is
+    ``-1`` and depth and distance are ``inf``."""
+
+    def __init__(self, ctx: moderngl.Context, width: int, height: int):
+        self.ctx = ctx
+        self.size = (width, height)
+        self._normals = ctx.renderbuffer(self.size, components=4, dtype="f4")
+        self._depths = ctx.renderbuffer(self.size, components=2, dtype="f4")
+        self._ids = ctx.renderbuffer(self.size, components=1, dtype="i4")
+        self._depth = ctx.depth_renderbuffer(self.size)
+        self.fbo = ctx.framebuffer(color_attachments=[self._normals, self._depths, self._ids],
+                                   depth_attachment=self._depth)
+
+    def use(self) -> None:
+        self.fbo.use()
+        self.ctx.viewport = (0, 0, *self.size)
+        self.fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+
+    def _read(self, attachment: int, components: int, dtype: str, numpy_dtype) -> np.ndarray:
+        w, h = self.size
+        data = self.fbo.read(components=components, attachment=attachment, dtype=dtype, alignment=1)
+        return np.frombuffer(data, dtype=numpy_dtype).reshape(h, w, components)[::-1]
+
+    def read(self, normals: bool = True, depths: bool = True, ids: bool = True) -> dict:
+        """What was asked for, top row first: ``covered`` (H, W) bool always,
+        ``normals`` (H, W, 3) float32, ``depth`` and ``distance`` (H, W) float32,
+        ``ids`` (H, W) int32."""
+        n = self._read(0, 4, "f4", np.float32)
+        covered = n[:, :, 3] > 0.5
+        out = {"covered": covered}
+        if normals:
+            out["normals"] = np.where(covered[:, :, None], n[:, :, :3], np.float32(0.0))
+        if depths:
+            d = self._read(1, 2, "f4", np.float32)
+            out["depth"] = np.where(covered, d[:, :, 0], np.float32(np.inf))
+            out["distance"] = np.where(covered, d[:, :, 1], np.float32(np.inf))
+        if ids:
+            out["ids"] = np.where(covered, self._read(2, 1, "i4", np.int32)[:, :, 0], np.int32(-1))
+        return out
+
+    def release(self) -> None:
+        for obj in (self.fbo, self._normals, self._depths, self._ids, self._depth):
             obj.release()

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import ArgumentError, ArgumentTypeError
 from ..scene.camera import Camera
-from ..scene.framing import resolve_camera
+from ..scene.framing import frame_camera
 from ..scene.graph import Drawable, PlacedLight, Scene
 from ..scene.light import MAX_LIGHTS
 
@@ -25,6 +25,9 @@ class Frame:
     lights: list[PlacedLight]
     background: tuple
     object_view: np.ndarray
+    camera: Camera | None = None  # the camera seen through, and its near/far planes
+    near: float | None = None
+    far: float | None = None
 
 
 def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_transform=None) -> Frame:
@@ -46,6 +49,7 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
     drawables, lights, cameras = scene.collect()
     if len(lights) > MAX_LIGHTS:
         raise ArgumentError(f"the scene has {len(lights)} lights; at most {MAX_LIGHTS} are supported")
-    view, projection = resolve_camera(scene, camera, aspect, drawables, cameras)
+    camera, near, far = frame_camera(scene, camera, drawables, cameras)
+    view, projection = camera.view, camera.projection_matrix(aspect, near, far)
     object_view = view if object_transform is None else view @ object_transform
-    return Frame(view, projection, drawables, lights, scene.background, object_view)
+    return Frame(view, projection, drawables, lights, scene.background, object_view, camera, near, far)

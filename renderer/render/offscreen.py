@@ -6,14 +6,18 @@ import threading
 
 import numpy as np
 
-from ..errors import RendererError
+from ..errors import ArgumentError, ArgumentTypeError, RendererError
 from ..gl.context import GLContext, create_context, gl_info
-from ..gl.targets import ColorTarget, DepthTarget
+from ..gl.targets import ColorTarget, DepthTarget, GeometryTarget
+from ..math.checks import choice
 from ..scene.camera import Camera
 from ..scene.graph import Scene
 from .frame_renderer import FrameRenderer
+from .grid import tile
 from .options import RenderOptions
-from .passes import ColorPass, DepthPass
+from .outputs import (GEOMETRY_OUTPUTS, NORMAL_SPACES, RenderResult, check_outputs, drawable_classes, instance_ids,
+                      normals_in, segmentation_image)
+from .passes import ColorPass, DepthPass, GeometryPass
 from .sizes import check_size
 
 _DEPTH_PASS = DepthPass()
@@ -49,6 +53,7 @@ class OffscreenRenderer:
                 self.width, self.height, self.samples = check_size(width, height, samples, self.limits)
                 self._color = ColorTarget(self._gl.ctx, self.width, self.height, self.samples)
                 self._depth: DepthTarget | None = None
+                self._geometry: GeometryTarget | None = None
                 self._frames = FrameRenderer(self._gl, self.limits)
         except BaseException:
             self._gl.release()
@@ -80,7 +85,8 @@ class OffscreenRenderer:
 
     # --------------------------------------------------------------------------------
     def render(self, scene: Scene, camera: Camera | None = None, object_transform=None, *,
-               shading: str | None = None, illumination: str | None = None) -> np.ndarray:
+               shading: str | None = None, illumination: str | None = None, wireframe: bool = False,
+               outputs=None, normal_space: str = "camera", classes: dict | None = None):
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
         multisampling.
@@ -88,16 +94,81 @@ class OffscreenRenderer:
         ``object_transform`` (4x4) is applied to geometry between the view and the
         scene (model-view = view @ object_transform @ world) but not to lights, as the
         course's HW2 viewer applies its translate/scale controls. ``shading`` and
-        ``illumination`` override every material's for this frame."""
-        options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb)
+        ``illumination`` override every material's for this frame; ``wireframe``
+        draws every polygon as its outline.
+
+        With ``outputs`` (names from ``"color"``, ``"depth"``, ``"distance"``,
+        ``"normals"``, ``"instance"``, ``"segmentation"``, or one comma-separated
+        string) the result is a :class:`~renderer.render.outputs.RenderResult`
+        holding each. Colour is drawn as above; all the others are drawn together in
+        one single-sampled pass into float and integer targets, so ids and classes
+        are exact integers at every pixel whatever ``samples`` is. ``normal_space``
+        is ``"camera"`` (OpenGL eye axes), ``"opencv"`` (x right, y down, z
+        forward) or ``"world"``. ``"segmentation"`` needs ``classes``, a dict of node
+        (or node name) -> class number; a class given to a node applies to its
+        subtree. Instance ids are :func:`~renderer.render.outputs.instance_ids`:
+        ``Node(id=...)``, else traversal order; ``result.instances`` says which."""
+        options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb, wireframe=wireframe)
+        names = None if outputs is None else check_outputs(outputs)
+        if names is not None:
+            choice(normal_space, "normal_space", NORMAL_SPACES)
+            if "segmentation" in names and classes is None:
+                raise ArgumentError("the segmentation output needs classes: a dict of node (or node name) -> class")
         with self._lock:
             gl = self._context()
             with gl.ctx:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
-                self._color.use()
-                self._color.clear(frame.background)
-                self._frames.draw(frame, ColorPass(options))
-                return self._color.read()
+                color = None
+                if names is None or "color" in names:
+                    self._color.use()
+                    self._color.clear(frame.background)
+                    self._frames.draw(frame, ColorPass(options))
+                    color = self._color.read()
+                if names is None:
+                    return color
+                result = RenderResult(self.width, self.height, frame.camera, frame.near, frame.far, names,
+                                      normal_space, color=color)
+                if any(n in GEOMETRY_OUTPUTS for n in names):
+                    self._render_geometry(frame, names, options, classes, result)
+                return result
+
+    def _render_geometry(self, frame, names, options, classes, result: RenderResult) -> None:
+        ids, result.instances = instance_ids(frame.drawables)
+        labels = drawable_classes(frame.drawables, classes) if "segmentation" in names else None
+        if self._geometry is None:
+            self._geometry = GeometryTarget(self._context().ctx, self.width, self.height)
+        self._geometry.use()
+        self._frames.draw(frame, GeometryPass(ids, options.wireframe))
+        data = self._geometry.read(normals="normals" in names, depths="depth" in names or "distance" in names,
+                                   ids="instance" in names or "segmentation" in names)
+        if "depth" in names:
+            result.depth = data["depth"]
+        if "distance" in names:
+            result.distance = data["distance"]
+        if "normals" in names:
+            result.normals = normals_in(data["normals"], data["covered"], result.normal_space, frame.object_view)
+        if "instance" in names:
+            result.instance = data["ids"]
+        if labels is not None:
+            result.segmentation = segmentation_image(data["ids"], ids, labels)
+
+    def render_grid(self, scene: Scene, cameras, columns: int | None = None, **kwargs) -> np.ndarray:
+        """Render ``scene`` through each of ``cameras`` and return one image of them
+        as a grid (row-major from the top left, each cell the renderer's size;
+        ``columns`` default: as square as possible), (rows H, columns W, 4) uint8.
+        Keyword arguments go to :meth:`render` (``shading``, ``wireframe``, ...)."""
+        try:
+            cameras = list(cameras)
+        except TypeError:
+            raise ArgumentTypeError(f"cameras must be a sequence of Cameras, got {type(cameras).__name__}") from None
+        if not cameras:
+            raise ArgumentError("render_grid needs at least one camera")
+        if kwargs.get("outputs") is not None:
+            raise ArgumentError("render_grid renders colour only; call render(..., outputs=...) per camera")
+        from .grid import grid_shape
+
+        grid_shape(len(cameras), columns)  # a bad column count fails before rendering
+        return tile([self.render(scene, c, **kwargs) for c in cameras], columns)
 
     def render_depth(self, scene: Scene, camera: Camera | None = None, object_transform=None) -> np.ndarray:
         """Eye-space depth (distance along the viewing direction, ``-z_eye``) per
@@ -131,6 +202,8 @@ class OffscreenRenderer:
                 self._color.release()
                 if self._depth is not None:
                     self._depth.release()
+                if self._geometry is not None:
+                    self._geometry.release()
         finally:
             gl.release()  # collects what is left, then pools or destroys the context
 

@@ -9,9 +9,17 @@ A pass says:
 * ``uses_lights``: the lights' uniform block is written and bound;
 * ``uses_normals``: normal matrices are computed and set;
 * ``uses_materials``: material uniforms and textures are set per object;
-* ``wireframe``: polygons are drawn as lines;
+* ``wireframe``: polygons are drawn as lines (for every object; a material's own
+  ``wireframe`` adds to it);
+* ``ids``: ``None``, or one integer per drawable of the frame, set as the
+  ``object_id`` uniform before drawing it;
 * :meth:`variant` ``(material, mesh, any_spot)``: the key of the program that
-  draws one object (``mesh`` tells ``has_texcoords`` and ``has_colors``).
+  draws one object (``mesh`` tells ``has_texcoords``, ``has_colors`` and
+  ``is_points``).
+
+Every pass draws points with their material's size and shape and lines with its
+width (the drawer sets the sizes; the variant compiles the shape in), so that all
+the outputs of one frame cover the same pixels.
 """
 
 from __future__ import annotations
@@ -19,9 +27,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .options import RenderOptions
-from .variants import DepthVariant, MeshVariant
+from .variants import DepthVariant, GeometryVariant, MeshVariant
 
-_DEPTH = DepthVariant()
+_DEPTH = {False: DepthVariant(False), True: DepthVariant(True)}
+_GEOMETRY = {False: GeometryVariant(False), True: GeometryVariant(True)}
+
+
+def round_points(material, mesh) -> bool:
+    """Whether this object is points drawn as discs."""
+    return mesh.is_points and material.point_shape == "round"
 
 
 @dataclass(frozen=True)
@@ -34,6 +48,7 @@ class ColorPass:
     uses_lights = True
     uses_normals = True
     uses_materials = True
+    ids = None
 
     @property
     def wireframe(self) -> bool:
@@ -44,18 +59,42 @@ class ColorPass:
         if material.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"
         o = self.options
+        round_ = round_points(material, mesh)
+        if material.unlit:  # the colour as given, interpolated (or held, with flat shading forced)
+            shading = "flat" if o.shading == "flat" else "gouraud"
+            return MeshVariant(shading, "blinn-phong", texture, mesh.has_colors, False, o.srgb, True, round_)
         return MeshVariant(o.shading or material.shading, o.illumination or material.illumination, texture,
-                           mesh.has_colors, any_spot, o.srgb)
+                           mesh.has_colors, any_spot, o.srgb, False, round_)
 
 
 @dataclass(frozen=True)
 class DepthPass:
     """Exact eye-space depth (``-z_eye``) into a float target."""
 
+    wireframe: bool = False
+
     uses_lights = False
     uses_normals = False
     uses_materials = False
-    wireframe = False
+    ids = None
 
     def variant(self, material, mesh, any_spot: bool) -> DepthVariant:
-        return _DEPTH
+        return _DEPTH[round_points(material, mesh)]
+
+
+@dataclass(frozen=True)
+class GeometryPass:
+    """The exact per-pixel outputs of a frame in one drawing, single-sampled into
+    the targets of :class:`~renderer.gl.targets.GeometryTarget`: unit eye-space
+    normals, eye-space depth, distance along the ray and, from ``ids`` (one per
+    drawable), instance ids."""
+
+    ids: tuple = ()
+    wireframe: bool = False
+
+    uses_lights = False
+    uses_normals = True
+    uses_materials = False
+
+    def variant(self, material, mesh, any_spot: bool) -> GeometryVariant:
+        return _GEOMETRY[round_points(material, mesh)]

@@ -33,11 +33,14 @@ class MeshVariant:
     vertex_colors: bool = False
     spot: bool = False
     srgb: bool = False
+    unlit: bool = False  # no lighting: vertex or diffuse colour (compiled with flat or Gouraud shading)
+    round_points: bool = False  # points are discs (shaders/include/points.glsl)
 
     stages: ClassVar[dict] = {"vertex": "mesh.vert", "fragment": "mesh.frag"}
 
     def __post_init__(self):
         assert self.shading in SHADINGS and self.illumination in ILLUMINATIONS and self.texture in TEXTURE_MODES
+        assert not (self.unlit and self.shading == "phong")
 
     def defines(self) -> dict:
         return {
@@ -48,24 +51,45 @@ class MeshVariant:
             "HAS_VERTEX_COLOR": int(self.vertex_colors),
             "HAS_SPOT": int(self.spot),
             "OUTPUT_SRGB": int(self.srgb),
+            "UNLIT": int(self.unlit),
+            "ROUND_POINTS": int(self.round_points),
         }
 
     def companions(self) -> tuple["MeshVariant", ...]:
         """Variants compiled together with this one, so that a later change of the
-        lights (a spot light added or removed) never has to compile a program."""
+        lights (a spot light added or removed) never has to compile a program
+        (none for an unlit one, which no light changes)."""
         from dataclasses import replace
 
-        return (replace(self, spot=not self.spot),)
+        return () if self.unlit else (replace(self, spot=not self.spot),)
 
 
 @dataclass(frozen=True)
 class DepthVariant:
     """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only."""
 
+    round_points: bool = False
+
     stages: ClassVar[dict] = {"vertex": "depth.vert", "fragment": "depth.frag"}
 
     def defines(self) -> dict:
-        return {}
+        return {"ROUND_POINTS": int(self.round_points)}
+
+    def companions(self) -> tuple:
+        return ()
+
+
+@dataclass(frozen=True)
+class GeometryVariant:
+    """The exact per-pixel outputs (``shaders/gbuffer.{vert,frag}``): unit normal,
+    depth, distance along the ray and instance id, into three targets at once."""
+
+    round_points: bool = False
+
+    stages: ClassVar[dict] = {"vertex": "gbuffer.vert", "fragment": "gbuffer.frag"}
+
+    def defines(self) -> dict:
+        return {"ROUND_POINTS": int(self.round_points)}
 
     def companions(self) -> tuple:
         return ()

@@ -6,9 +6,13 @@ import numpy as np
 
 from ..errors import ArgumentError
 from ..math import transforms
-from ..math.checks import choice, matrix4, number, vector
+from ..math.checks import choice, matrix4, number, numbers, vector
 
 KINDS = ("perspective", "orthographic", "frustum")
+
+# OpenCV's camera frame (x right, y down, z forward) is OpenGL's eye frame (x right,
+# y up, looking down -z) with y and z negated: the same matrix both ways.
+OPENCV_FROM_GL = np.diag([1.0, -1.0, -1.0, 1.0])
 
 
 class Camera:
@@ -89,6 +93,137 @@ class Camera:
         cam = cls("frustum", near=near, far=far, bounds=(left, right, bottom, top), aspect=width / height)
         return cam
 
+    @classmethod
+    def from_opencv(cls, K, R, t, width: int, height: int, near: float = 0.1, far: float = 100.0) -> "Camera":
+        """A camera from an OpenCV calibration: intrinsics ``K`` (3x3, no skew) and
+        world-to-camera extrinsics ``R`` (3x3, or a Rodrigues 3-vector as
+        ``cv2.solvePnP`` returns) and ``t`` (3), so that a world point X is seen at
+        ``K (R X + t)`` (pixel centres at integers, v down). The image is
+        ``width`` x ``height`` pixels; :meth:`intrinsics` and :meth:`extrinsics` give
+        ``K``, ``R`` and ``t`` back."""
+        k = np.array(numbers(K, "K", "a 3x3 matrix of numbers"))
+        if k.size != 9 or not np.all(np.isfinite(k)):
+            raise ArgumentError(f"K must be a finite 3x3 matrix, got {k.size} numbers")
+        k = k.reshape(3, 3)
+        if k[0, 1] != 0.0:
+            raise ArgumentError(f"K[0, 1] (skew) must be 0: skewed pixels have no OpenGL frustum, got {k[0, 1]}")
+        if k[1, 0] != 0.0 or k[2, 0] != 0.0 or k[2, 1] != 0.0 or k[2, 2] != 1.0:
+            raise ArgumentError(f"K must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]], got {k.tolist()}")
+        rotation = _rotation(R)
+        translation = vector(t, "t", 3)
+        cam = cls.from_intrinsics(k[0, 0], k[1, 1], k[0, 2], k[1, 2], width, height, near=near, far=far)
+        world_to_cv = np.eye(4)
+        world_to_cv[:3, :3] = rotation
+        world_to_cv[:3, 3] = translation
+        return cam.set_view(OPENCV_FROM_GL @ world_to_cv)
+
+    def intrinsics(self, width: int, height: int) -> np.ndarray:
+        """The OpenCV intrinsic matrix ``K`` (3x3 float64) of this camera on a
+        ``width`` x ``height`` image: ``u = fx X/Z + cx``, ``v = fy Y/Z + cy`` in
+        OpenCV's camera frame, pixel centres at integers, v down. Exact for every
+        perspective and frustum camera (read off the projection matrix); an
+        orthographic camera has none."""
+        width, height = _image_size(width, height)
+        if self.kind == "orthographic":
+            raise ArgumentError("an orthographic camera has no pinhole intrinsics K")
+        near = self.near if self.near is not None else 1.0
+        far = self.far if self.far is not None else near * 10.0
+        p = self.projection_matrix(width / height, near, far)
+        # x_ndc = P00 X/Z - P02 (X, Z in OpenCV's frame), u = (x_ndc + 1) W/2 - 1/2;
+        # y_ndc = -P11 Y/Z - P12, v = (1 - y_ndc) H/2 - 1/2.
+        fx, fy = p[0, 0] * width / 2.0, p[1, 1] * height / 2.0
+        cx = (1.0 - p[0, 2]) * width / 2.0 - 0.5
+        cy = (1.0 + p[1, 2]) * height / 2.0 - 0.5
+        return np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])
+
+    def extrinsics(self) -> tuple[np.ndarray, np.ndarray]:
+        """OpenCV's world-to-camera ``(R, t)`` (3x3 and 3-vector): a world point X is
+        at ``R X + t`` in the camera frame (x right, y down, z forward)."""
+        m = OPENCV_FROM_GL @ self.view
+        return m[:3, :3].copy(), m[:3, 3].copy()
+
+    def camera_to_world(self, convention: str = "opencv") -> np.ndarray:
+        """The 4x4 camera-to-world pose (the inverse of the view matrix), with the
+        camera axes of ``"opencv"`` (x right, y down, z forward) or ``"opengl"``
+        (x right, y up, z backward)."""
+        choice(convention, "convention", ("opencv", "opengl"))
+        to_world = np.linalg.inv(self.view)
+        return to_world @ OPENCV_FROM_GL if convention == "opencv" else to_world
+
+    # records (the JSON sidecar of a rendered image) ----------------------------------
+    def record(self, width: int, height: int, near: float | None = None, far: float | None = None) -> dict:
+        """This camera on a ``width`` x ``height`` image as plain data (numpy arrays
+        and numbers), the content of a camera JSON sidecar: ``K`` (None for an
+        orthographic camera), the 4x4 camera-to-world poses in OpenCV (x right, y
+        down, z forward) and OpenGL (x right, y up, z backward) axes, OpenCV's
+        world-to-camera ``[R | t]``, the OpenGL projection, ``near``/``far`` (those
+        given, for a camera whose own are fitted to the scene), the size, and the
+        camera's own parameters so that :meth:`from_record` rebuilds it exactly."""
+        width, height = _image_size(width, height)
+        near = self.near if near is None else number(near, "near")
+        far = self.far if far is None else number(far, "far")
+        if near is None or far is None:
+            raise ArgumentError("near and far are not known: pass the ones the frame was rendered with")
+        own = {"kind": self.kind, "aspect": self.aspect, "own_near": self.near, "own_far": self.far}
+        if self.kind == "perspective":
+            own["fovy"] = self.fovy
+        elif self.kind == "orthographic":
+            own.update(xmag=self.xmag, ymag=self.ymag)
+        else:
+            own["bounds"] = list(self.bounds) if self.bounds is not None else None
+        world_to_cv = OPENCV_FROM_GL @ self.view
+        return {
+            "width": width, "height": height,
+            "K": None if self.kind == "orthographic" else self.intrinsics(width, height),
+            "near": near, "far": far,
+            "camera_to_world_opencv": self.camera_to_world("opencv"),
+            "camera_to_world_opengl": self.camera_to_world("opengl"),
+            "world_to_camera_opencv": world_to_cv,
+            "projection_opengl": self.projection_matrix(width / height, near, far),
+            "camera": own,
+            "conventions": {
+                "opencv": "camera x right, y down, z forward; pixel (u, v) centres at integers, v down; "
+                          "K (R X + t) projects a world point X",
+                "opengl": "camera x right, y up, looking down -z; projection_opengl maps eye space to clip space",
+            },
+        }
+
+    @classmethod
+    def from_record(cls, data: dict) -> "Camera":
+        """The camera of a :meth:`record` (or of its JSON): rebuilt from the camera's
+        own parameters when the record has them, else from ``K``, the OpenCV pose,
+        the size and ``near``/``far`` as a pinhole camera (:meth:`from_opencv`)."""
+        if not isinstance(data, dict):
+            raise ArgumentError(f"a camera record must be a dict, got {type(data).__name__}")
+        try:
+            if "world_to_camera_opencv" in data:
+                view = OPENCV_FROM_GL @ matrix4(data["world_to_camera_opencv"], "world_to_camera_opencv")
+            else:
+                view = np.linalg.inv(matrix4(data["camera_to_world_opengl"], "camera_to_world_opengl"))
+            own = data.get("camera")
+            if isinstance(own, dict):
+                kind = own["kind"]
+                cam = cls(kind, fovy=own.get("fovy", 45.0), aspect=own.get("aspect"), near=own.get("own_near"),
+                          far=own.get("own_far"), xmag=own.get("xmag", 1.0), ymag=own.get("ymag", 1.0),
+                          bounds=own.get("bounds"))
+                return cam.set_view(view)
+            k = data["K"]
+            if k is None:
+                raise ArgumentError("a camera record without K needs its 'camera' parameters")
+            width, height = data["width"], data["height"]
+            cam = cls.from_opencv(k, np.eye(3), np.zeros(3), width, height, near=data["near"], far=data["far"])
+            return cam.set_view(view)
+        except KeyError as exc:
+            raise ArgumentError(f"a camera record needs {exc.args[0]!r}") from None
+
+    @classmethod
+    def load_json(cls, path) -> "Camera":
+        """The camera of a JSON sidecar written by ``renderer render --outputs`` (or
+        :func:`renderer.io.sidecar.save_json` of a :meth:`record`)."""
+        from ..io.sidecar import load_json
+
+        return cls.from_record(load_json(path))
+
     def look_at(self, eye, center, up) -> "Camera":
         """Place the camera as ``gluLookAt`` does; returns ``self``."""
         self.view = transforms.look_at(eye, center, up)
@@ -126,3 +261,30 @@ class Camera:
         if self.kind == "perspective":
             return f"<Camera perspective fovy={self.fovy} near={self.near} far={self.far}>"
         return f"<Camera {self.kind} near={self.near} far={self.far}>"
+
+
+def _image_size(width, height) -> tuple[int, int]:
+    w, h = number(width, "width"), number(height, "height")
+    if w <= 0 or h <= 0 or w != int(w) or h != int(h):
+        raise ArgumentError(f"width and height must be positive whole numbers of pixels, got {width}x{height}")
+    return int(w), int(h)
+
+
+def _rotation(R) -> np.ndarray:
+    """A 3x3 rotation from a matrix or a Rodrigues vector (axis * angle in radians)."""
+    r = numbers(R, "R", "a 3x3 rotation matrix or a Rodrigues 3-vector")
+    if not np.all(np.isfinite(r)):
+        raise ArgumentError("R must be finite")
+    if r.size == 3:
+        angle = float(np.linalg.norm(r))
+        if angle == 0.0:
+            return np.eye(3)
+        k = r / angle
+        cross = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+        return np.eye(3) + np.sin(angle) * cross + (1 - np.cos(angle)) * cross @ cross
+    if r.size != 9:
+        raise ArgumentError(f"R must be a 3x3 rotation matrix or a Rodrigues 3-vector, got {r.size} numbers")
+    m = r.reshape(3, 3)
+    if not np.allclose(m @ m.T, np.eye(3), atol=1e-6) or np.linalg.det(m) <= 0:
+        raise ArgumentError("R must be a rotation matrix (orthonormal, determinant +1)")
+    return m

@@ -33,13 +33,21 @@ def resolve_camera(scene: Scene, camera: Camera | None, aspect: float, drawables
                    cameras) -> tuple[np.ndarray, np.ndarray]:
     """View and projection matrices for a frame: of the camera given, else of
     :func:`scene_camera`; ``near``/``far`` of ``None`` fitted to the drawables."""
+    camera, near, far = frame_camera(scene, camera, drawables, cameras)
+    return camera.view, camera.projection_matrix(aspect, near, far)
+
+
+def frame_camera(scene: Scene, camera: Camera | None, drawables: list[Drawable],
+                 cameras) -> tuple[Camera, float, float]:
+    """The camera a frame is seen through (the one given, else
+    :func:`scene_camera`) and its near and far planes (``None`` fitted to the
+    drawables)."""
     if camera is None:
         camera = scene_camera(scene, cameras)
-    view = camera.view
     near, far = camera.near, camera.far
     if near is None or far is None:
-        near, far = fit_depth_range(view, drawables, near, far)
-    return view, camera.projection_matrix(aspect, near, far)
+        near, far = fit_depth_range(camera.view, drawables, near, far)
+    return camera, near, far
 
 
 def fit_depth_range(view: np.ndarray, drawables: list[Drawable], near=None, far=None) -> tuple[float, float]:

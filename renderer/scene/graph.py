@@ -26,7 +26,7 @@ class Node:
 
     def __init__(self, mesh: Mesh | None = None, material: Material | None = None, matrix=None,
                  children=(), light: PointLight | DirectionalLight | SpotLight | None = None,
-                 camera: Camera | None = None, name: str | None = None):
+                 camera: Camera | None = None, name: str | None = None, id: int | None = None):
         _check_type("mesh", mesh, Mesh, "a renderer.Mesh")
         _check_type("material", material, Material, "a renderer.Material")
         _check_type("light", light, (PointLight, DirectionalLight, SpotLight),
@@ -41,6 +41,7 @@ class Node:
         self.light = light
         self.camera = camera
         self.name = name
+        self.id = _node_id(id)
 
     def add(self, child: "Node") -> "Node":
         """Append a child and return it."""
@@ -56,10 +57,14 @@ class Node:
 
 @dataclass
 class Drawable:
+    """A mesh to draw, with its world matrix; ``path`` is the chain of nodes from
+    its root down to ``node`` (so an id or a class given to an ancestor applies)."""
+
     node: Node
     mesh: Mesh
     material: Material
     world: np.ndarray
+    path: tuple = ()
 
 
 @dataclass
@@ -115,15 +120,53 @@ class Scene:
         self.nodes.append(node)
         return node
 
+    def add_points(self, xyz, colors=None, size: float = 1.0, *, shape: str = "square", matrix=None,
+                   id: int | None = None, name: str | None = None) -> Node:
+        """Add a point cloud and return its node: ``xyz`` (N, 3); ``colors`` one
+        colour (r, g, b) or one per point (N, 3) or (N, 4), floats in [0, 1] or
+        uint8 (0..255), default white; ``size`` in pixels; ``shape`` ``square`` or
+        ``round``. Points are drawn unlit, in their own colours."""
+        per_point, diffuse = _point_colors(colors, xyz, "colors")
+        mesh = Mesh(xyz, colors=per_point, mode="points", name=name)
+        material = Material(ambient=(0, 0, 0), diffuse=diffuse, unlit=True, point_size=size, point_shape=shape)
+        return self.add(Node(mesh=mesh, material=material, matrix=matrix, id=id, name=name))
+
+    def add_lines(self, xyz, colors=None, width: float = 1.0, *, mode: str = "lines", indices=None, matrix=None,
+                  id: int | None = None, name: str | None = None) -> Node:
+        """Add line segments and return their node: ``xyz`` (N, 3) vertices, taken
+        in pairs for ``mode="lines"`` (or (S, 2, 3) segments), as one polyline for
+        ``line_strip``, a closed one for ``line_loop``; ``indices`` optional;
+        ``colors`` as :meth:`add_points`; ``width`` in pixels (clamped to the GL's
+        line width range). Drawn unlit."""
+        if mode not in ("lines", "line_strip", "line_loop"):
+            raise ArgumentError(f"mode must be one of lines, line_strip, line_loop, got {mode!r}")
+        points = np.asarray(xyz, dtype=np.float64) if not isinstance(xyz, Mesh) else xyz.positions
+        if points.ndim == 3 and points.shape[1:] == (2, 3):
+            points = points.reshape(-1, 3)
+        per_point, diffuse = _point_colors(colors, points, "colors")
+        if per_point is not None and per_point.ndim == 3:
+            per_point = per_point.reshape(-1, per_point.shape[-1])
+        mesh = Mesh(points, colors=per_point, indices=indices, mode=mode, name=name)
+        material = Material(ambient=(0, 0, 0), diffuse=diffuse, unlit=True, line_width=width)
+        return self.add(Node(mesh=mesh, material=material, matrix=matrix, id=id, name=name))
+
     def traverse(self) -> Iterator[tuple[Node, np.ndarray]]:
         """Every node with its world matrix, parents before children."""
+        for node, world, _ in self._walk():
+            yield node, world
+
+    def _walk(self) -> Iterator[tuple[Node, np.ndarray, tuple]]:
+        """:meth:`traverse`, with each node's path from its root (itself last)."""
         stack = MatrixStack()
+        path: list[Node] = []
 
         def visit(node: Node):
             stack.push_mult(node.matrix)
-            yield node, stack.peek()  # each entry is a fresh array, never changed after
+            path.append(node)
+            yield node, stack.peek(), tuple(path)  # each matrix is a fresh array, never changed after
             for child in node.children:
                 yield from visit(child)
+            path.pop()
             stack.pop()
 
         for root in self.nodes:
@@ -132,9 +175,9 @@ class Scene:
     def collect(self) -> tuple[list[Drawable], list[PlacedLight], list[tuple[Camera, np.ndarray]]]:
         """One traversal: drawables, lights and cameras with their world matrices."""
         drawables, lights, cameras = [], [], []
-        for node, world in self.traverse():
+        for node, world, path in self._walk():
             if node.mesh is not None:
-                drawables.append(Drawable(node, node.mesh, node.material, world))
+                drawables.append(Drawable(node, node.mesh, node.material, world, path))
             if node.light is not None:
                 lights.append(PlacedLight(node.light, world))
             if node.camera is not None:
@@ -163,6 +206,34 @@ class Scene:
 def _check_type(name: str, value, types, expected: str) -> None:
     if value is not None and not isinstance(value, types):
         raise ArgumentTypeError(f"{name} must be {expected}, got {type(value).__name__}")
+
+
+def _point_colors(colors, xyz, name: str):
+    """(per-vertex colours or None, the material's diffuse colour) for
+    :meth:`Scene.add_points` and :meth:`Scene.add_lines`."""
+    if colors is None:
+        return None, (1.0, 1.0, 1.0)
+    c = np.asarray(colors)
+    integer = np.issubdtype(c.dtype, np.integer)
+    if c.ndim == 1:
+        value = c.astype(np.float64) / (255.0 if integer else 1.0)
+        return None, rgb(value, name)
+    if not (integer or np.issubdtype(c.dtype, np.floating)):
+        raise ArgumentError(f"{name} must be numbers, got {c.dtype}")
+    c = c.astype(np.float32) / (255.0 if integer else 1.0)
+    if c.ndim == 3 and c.shape[1] == 2:  # per segment end, as (S, 2, 3|4) segments
+        c = c.reshape(-1, c.shape[-1])
+    return c, (1.0, 1.0, 1.0)
+
+
+def _node_id(value) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ArgumentTypeError(f"id must be a whole number (an instance id) or None, got {type(value).__name__}")
+    if not 0 <= int(value) <= 2**31 - 2:
+        raise ArgumentError(f"id must be in 0..{2**31 - 2} (-1 is the background), got {value}")
+    return int(value)
 
 
 def _matrix(m) -> np.ndarray:

@@ -11,6 +11,7 @@ from ..math.checks import choice, number, numbers, vector
 
 SHADINGS = ("flat", "gouraud", "phong")
 ILLUMINATIONS = ("phong", "blinn-phong", "torrance-sparrow")
+POINT_SHAPES = ("square", "round")
 
 
 def rgb(value, name: str = "colour") -> tuple[float, float, float]:
@@ -45,6 +46,11 @@ class Material:
     roughness: float = 0.5
     texture: object = None  # a renderer.Texture: multiplies ambient, emission and diffuse
     uv_scale: tuple = (1.0, 1.0)  # texture coordinates are multiplied by this (repeats)
+    unlit: bool = False
+    point_size: float = 1.0
+    point_shape: str = "square"
+    line_width: float = 1.0
+    wireframe: bool = False
     name: str | None = field(default=None, compare=False)
 
     def __post_init__(self):
@@ -69,8 +75,19 @@ class Material:
         if su == 0 or sv == 0:
             raise ArgumentError(f"uv_scale must be two finite, non-zero numbers, got {self.uv_scale}")
         self.uv_scale = (float(su), float(sv))
+        for flag in ("unlit", "wireframe"):
+            if not isinstance(getattr(self, flag), (bool, np.bool_)):
+                raise ArgumentTypeError(f"{flag} must be True or False, got {getattr(self, flag)!r}")
+            setattr(self, flag, bool(getattr(self, flag)))
+        for size in ("point_size", "line_width"):
+            v = number(getattr(self, size), size, "a positive number of pixels")
+            if v <= 0:
+                raise ArgumentError(f"{size} must be a positive number of pixels, got {v}")
+            setattr(self, size, v)
+        choice(self.point_shape, "point_shape", POINT_SHAPES)
 
     def key(self) -> tuple:
         """A hashable summary, equal for materials that draw identically."""
         return (self.ambient, self.diffuse, self.specular, self.emission, self.shininess,
-                self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale)
+                self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale, self.unlit,
+                self.point_size, self.point_shape, self.line_width, self.wireframe)

@@ -25,6 +25,9 @@
 #ifndef HAS_VERTEX_COLOR
 #define HAS_VERTEX_COLOR 0
 #endif
+#ifndef UNLIT
+#define UNLIT 0
+#endif
 
 // Packed in four vec4s, so that a material is one uniform write.
 uniform vec4 material_data[4];
