@@ -33,6 +33,9 @@ _LAZY = {
     "save_png": ("renderer.io.images", "save_png"),
     "save_depth_png": ("renderer.io.images", "save_depth_png"),
     "PngWriter": ("renderer.io.png_writer", "PngWriter"),
+    "RenderResult": ("renderer.render.outputs", "RenderResult"),
+    "show": ("renderer.io.visualize", "show"),
+    "Picture": ("renderer.io.visualize", "Picture"),
     "stereo": ("renderer.render.stereo", None),
     "png_writer": ("renderer.io.png_writer", None),
 }

@@ -8,10 +8,14 @@ from pathlib import Path
 
 from ..errors import GLUnavailableError, RendererError, SceneError
 from ..render.options import DEFAULT_SIZE
+from ..render.outputs import NORMAL_SPACES, OUTPUTS
 from ..scene.material import ILLUMINATIONS, SHADINGS
 from ..viewer.keys import keys_help
 from .arguments import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, add_stereo_arguments, positive_int, size
 from .replay import add_replay_parser, cmd_replay
+
+
+CLI_OUTPUTS = tuple(n for n in OUTPUTS if n != "segmentation")  # a scene file gives no classes
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -42,6 +46,14 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--lenient", action="store_true",
                         help="warn about and skip unknown commands instead of failing, as the course's parser did")
     render.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend (default: RENDERER_GL, else egl then osmesa)")
+    render.add_argument("--outputs", metavar="LIST",
+                        help="comma-separated outputs of " + ", ".join(CLI_OUTPUTS) + ": colour as OUT.png, the others "
+                             "as OUT.NAME.npy (float32 depth, distance and normals, int32 instance ids, -1 = "
+                             "background), plus the camera as OUT.camera.json")
+    render.add_argument("--normal-space", choices=NORMAL_SPACES, default="camera",
+                        help="axes of the normals output: camera (OpenGL eye: x right, y up, z back; default), "
+                             "opencv (x right, y down, z forward) or world")
+    render.add_argument("--wireframe", action="store_true", help="draw every polygon as its outline")
     add_stereo_arguments(render, "write")
 
     add_replay_parser(sub)
@@ -77,38 +89,85 @@ def _output_path(args, scene) -> Path:
     return Path(Path(args.scene).stem + ".png")
 
 
+def _output_names(args) -> tuple[str, ...] | None:
+    if args.outputs is None:
+        return None
+    from ..render.outputs import check_outputs
+
+    names = check_outputs(args.outputs)
+    if "segmentation" in names:
+        raise RendererError("--outputs segmentation needs classes for the scene's objects, which a scene file "
+                            "cannot give; use instance ids, or the Python API's render(..., classes=...)")
+    return names
+
+
+def output_files(out: Path, names) -> dict:
+    """Where ``--outputs`` writes each output: colour at OUT, every other output
+    NAME at OUT.NAME.npy, and the camera at OUT.camera.json."""
+    base = out.with_suffix("") if out.suffix else out
+    files = {n: (out if n == "color" else base.with_name(f"{base.name}.{n}.npy")) for n in names}
+    files["camera"] = base.with_name(f"{base.name}.camera.json")
+    return files
+
+
 def cmd_render(args) -> int:
-    from ..io.images import depth_to_uint16, save_png, save_uint16_png
+    from ..io.images import check_output_paths, depth_to_uint16, save_png, save_uint16_png
     from ..render.offscreen import OffscreenRenderer
     from ..loaders.scene_file import load_scene
 
+    names = _output_names(args)
     scene = load_scene(args.scene, lenient=args.lenient)
     width, height = args.size or scene.size or DEFAULT_SIZE
     out = _output_path(args, scene)
     stereo = getattr(args, "stereo", None)
     if stereo and args.depth:
         raise RendererError("--depth cannot be combined with --stereo (which eye's depth?); render the depth without --stereo")
+    if stereo and names:
+        raise RendererError("--outputs cannot be combined with --stereo; render the outputs without --stereo")
+    files = output_files(out, names) if names else {"color": out}
+    check_output_paths([*files.values(), *([args.depth] if args.depth else [])])
+    options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe)
+    result = None
     with OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb) as r:
         if stereo:
             from ..render.stereo import render_stereo
 
             image = render_stereo(r, scene, mode=stereo, interocular=args.interocular, convergence=args.convergence,
                                   shading=args.shading, illumination=args.illumination)
+        elif names:
+            result = r.render(scene, outputs=names, normal_space=args.normal_space, **options)
+            image = result.color
         else:
-            image = r.render(scene, shading=args.shading, illumination=args.illumination)
+            image = r.render(scene, **options)
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
-    save_png(out, image[:, :, :3])
-    if stereo:
-        print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
-              f"samples={args.samples})")
-    else:
-        print(f"wrote {out} ({width}x{height}, samples={args.samples})")
+    if image is not None:
+        save_png(out, image[:, :, :3])
+        if stereo:
+            print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
+                  f"samples={args.samples})")
+        else:
+            print(f"wrote {out} ({width}x{height}, samples={args.samples})")
+    if result is not None:
+        _write_outputs(result, files)
     if depth_png is not None:
         save_uint16_png(args.depth, depth_png)
         print(f"wrote {args.depth} (16-bit depth, {args.depth_scale:g} per unit)")
     return EXIT_OK
+
+
+def _write_outputs(result, files: dict) -> None:
+    from ..io.sidecar import save_json, save_npy
+
+    for name in result.outputs:
+        if name == "color":
+            continue
+        value = result[name]
+        save_npy(files[name], value)
+        print(f"wrote {files[name]} ({name}, {value.dtype} {'x'.join(map(str, value.shape))})")
+    save_json(files["camera"], result.camera_record())
+    print(f"wrote {files['camera']} (camera: K, poses, near/far, size; instance ids)")
 
 
 def cmd_info(args) -> int:

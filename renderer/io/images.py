@@ -36,6 +36,22 @@ def _atomic_write(path, write) -> Path:
     return path
 
 
+def check_output_paths(paths) -> None:
+    """Refuse, before anything is rendered, output paths that cannot be written: a
+    folder that does not exist, a path that is a folder, two outputs on one path."""
+    seen = set()
+    for path in map(Path, paths):
+        folder = path.parent if str(path.parent) else Path(".")
+        if not folder.is_dir():
+            raise RendererError(f"cannot write {path}: folder {folder} does not exist")
+        if path.is_dir():
+            raise RendererError(f"cannot write {path}: it is a folder")
+        key = os.path.abspath(path)
+        if key in seen:
+            raise RendererError(f"two outputs would be written to {path}")
+        seen.add(key)
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)

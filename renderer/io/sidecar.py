@@ -27,14 +27,29 @@ def _plain(value):
         return _plain(value.tolist())
     if isinstance(value, np.generic):
         return _plain(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+        return value + 0.0  # no "-0.0"
     return value
 
 
 def json_text(data: dict) -> str:
-    """``data`` as indented, strict JSON text (see :func:`_plain`)."""
-    return json.dumps(_plain(data), indent=2, allow_nan=False) + "\n"
+    """``data`` as indented, strict JSON text (see :func:`_plain`), each list of
+    numbers (a vector, a matrix row) on one line."""
+    return _format(_plain(data), "") + "\n"
+
+
+def _format(value, indent: str) -> str:
+    inner = indent + "  "
+    if isinstance(value, dict):
+        if not value:
+            return "{}"
+        items = [f"{inner}{json.dumps(k)}: {_format(v, inner)}" for k, v in value.items()]
+        return "{\n" + ",\n".join(items) + "\n" + indent + "}"
+    if isinstance(value, list) and value and not all(isinstance(v, (int, float)) for v in value):
+        return "[\n" + ",\n".join(inner + _format(v, inner) for v in value) + "\n" + indent + "]"
+    return json.dumps(value, allow_nan=False)
 
 
 def save_json(path, data: dict) -> Path:
