@@ -458,6 +458,27 @@ def test_stereo_window_shows_what_render_stereo_writes(make_viewer, mode):
     assert_same_image(shown, expected)
 
 
+def test_multi_view_key_shows_each_camera_in_its_cell_as_render_grid(make_viewer):
+    from renderer.render.offscreen import OffscreenRenderer
+
+    scene = marker_scene()
+    v = make_viewer(scene, 160, 120)
+    callback(v, "char")(v.window.handle, ord("m"))
+    assert v.grid and "multi-view" in v.title()
+    v.render_frame()
+    shown = v.read_back_buffer()
+    cameras = v.cameras()
+    assert len(cameras) == 4
+    with OffscreenRenderer(80, 60, samples=1) as r:
+        expected = r.render_grid(scene, cameras)  # the same cells, each 80x60
+    assert_same_image(shown, expected)
+    # the front view (top right) shows the markers where its orthographic camera puts them
+    front = shown[:60, 80:]
+    np.testing.assert_allclose(centroid(front, 0), predicted(cameras[1], (1, 0, 0), (80, 60)), atol=0.75)
+    callback(v, "char")(v.window.handle, ord("m"))
+    assert not v.grid
+
+
 # --------------------------------------------------------------------------------------
 def test_view_without_a_display_says_so_in_one_line():
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}

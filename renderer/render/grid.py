@@ -49,3 +49,28 @@ def tile(images, columns: int | None = None, background=0) -> np.ndarray:
         r, c = divmod(i, cols)
         out[r * h:(r + 1) * h, c * w:(c + 1) * w] = im
     return out
+
+
+def axis_cameras(scene, aspect: float, margin: float = 1.1) -> list:
+    """Orthographic views of the whole scene along three world axes (front: down
+    -z, top: down -y, side: down -x), each fitted to the scene's bounds with
+    ``margin`` for an image of ``aspect`` (width / height): the fixed cells of the
+    viewer's multi-view layout."""
+    from ..scene.camera import Camera
+
+    bounds = scene.bounds()
+    if bounds is None:
+        bounds = np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]])
+    lo, hi = bounds
+    centre = (lo + hi) / 2.0
+    half = np.maximum((hi - lo) / 2.0, 1e-6) * margin
+    depth = float(np.linalg.norm(half)) * 2.0 + 1.0
+    cameras = []
+    # (direction toward the eye, up, the two axes spanning the image)
+    for toward, up, (a, b) in (((0, 0, 1), (0, 1, 0), (0, 1)), ((0, 1, 0), (0, 0, -1), (0, 2)),
+                               ((1, 0, 0), (0, 1, 0), (2, 1))):
+        xmag = max(half[a], half[b] * aspect)
+        eye = centre + np.asarray(toward, float) * depth
+        cam = Camera.orthographic(xmag, xmag / aspect, near=0.0, far=2.0 * depth)
+        cameras.append(cam.look_at(eye, centre, up))
+    return cameras

@@ -26,6 +26,7 @@ from ..gl.window import Window, WindowEvents
 from ..math import transforms
 from ..render.frame_renderer import FrameRenderer
 from ..render.options import DEFAULT_SIZE
+from ..render.grid import axis_cameras, grid_shape, grid_viewports
 from ..render.passes import ColorPass
 from ..render.stereo import MODES as STEREO_MODES
 from ..scene.camera import Camera
@@ -55,7 +56,8 @@ class Viewer(WindowEvents):
                  controls: str = "orbit", samples: int = 1, stereo: str | None = None,
                  interocular: float | None = None, convergence: float | None = None,
                  quad_buffer: bool = True, srgb: bool = False, title: str | None = None,
-                 visible: bool = True, vsync: bool = True, screenshot_dir=".", name: str | None = None):
+                 visible: bool = True, vsync: bool = True, screenshot_dir=".", name: str | None = None,
+                 grid_cameras=None):
         if controls not in CONTROLS:
             raise ArgumentError(f"controls must be one of {', '.join(CONTROLS)}, got {controls!r}")
         if stereo is not None and stereo not in STEREO_MODES:
@@ -69,6 +71,12 @@ class Viewer(WindowEvents):
         self.interocular = interocular
         self.convergence = convergence
         self.state = ViewState(srgb=srgb)
+        # Multi-view: the interactive camera in the first cell, these in the others
+        # (default: front, top and side views); shown from the start when given.
+        self.grid_cameras = None if grid_cameras is None else list(grid_cameras)
+        if self.grid_cameras is not None and not all(isinstance(c, Camera) for c in self.grid_cameras):
+            raise ArgumentError("grid_cameras must be a sequence of renderer.Camera")
+        self.grid = bool(self.grid_cameras) and stereo is None
         self.screenshot_dir = Path(screenshot_dir)
         self.orbit = OrbitCamera.from_scene(scene)
         self.course = None
@@ -179,6 +187,10 @@ class Viewer(WindowEvents):
         cycle = (*ILLUMINATIONS, None)
         self.state.illumination = cycle[(cycle.index(self.state.illumination) + 1) % len(cycle)]
 
+    def _do_toggle_grid(self, _) -> None:
+        if self.stereo is None:
+            self.grid = not self.grid
+
     def _do_toggle_wireframe(self, _) -> None:
         self.state.wireframe = not self.state.wireframe
 
@@ -198,6 +210,17 @@ class Viewer(WindowEvents):
     def camera(self) -> Camera:
         """The camera of the current view (the cyclopean eye, in stereo)."""
         return self.course.camera() if self.course is not None else self.orbit.camera()
+
+    def cameras(self) -> list[Camera]:
+        """The cameras of the multi-view layout (key m), one per cell, row-major from
+        the top left: the interactive one, then ``grid_cameras`` (default: front,
+        top and side orthographic views of the whole scene)."""
+        others = self.grid_cameras
+        if not others:
+            w, h = self.window.framebuffer_size()
+            rows, cols = grid_shape(4)
+            others = axis_cameras(self.scene, (w / cols) / max(h / rows, 1))
+        return [self.camera(), *others]
 
     def object_transform(self):
         return self.course.object_transform() if self.course is not None else None
@@ -239,7 +262,12 @@ class Viewer(WindowEvents):
             try:
                 if self.stereo is None:
                     screen.clear(self.scene.background)
-                    self._draw(self.camera(), self.viewport)
+                    if self.grid:
+                        cameras = self.cameras()
+                        for camera, cell in zip(cameras, grid_viewports(len(cameras), fw, fh)):
+                            self._draw(camera, cell)
+                    else:
+                        self._draw(self.camera(), self.viewport)
                 else:
                     self._render_stereo(screen, fw, fh)
             finally:
@@ -318,6 +346,8 @@ class Viewer(WindowEvents):
         parts = [self._title, f"{self.frame_ms:.1f} ms/frame"]
         if self.stereo:
             parts.append(f"stereo {'quad-buffered' if self.quad_buffered else self.stereo}")
+        if self.grid:
+            parts.append("multi-view")
         parts.append(self.course.status() if self.course is not None else self.state.summary())
         if self.course is not None:
             parts.append(self.state.summary())
