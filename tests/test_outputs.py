@@ -397,3 +397,29 @@ def test_bad_node_ids_are_argument_errors():
         Node(id=-1)
     with pytest.raises(ArgumentTypeError, match="id"):
         Node(id=1.5)
+
+
+def test_readme_recipe_renders_a_mesh_from_a_calibrated_camera(gl_available, tmp_path, monkeypatch):
+    """The README's "render this mesh from this calibrated camera" block, run as
+    written on a sphere of radius 0.1 one unit in front of the camera."""
+    import re
+    import trimesh
+
+    from conftest import REPO
+
+    readme = (REPO / "README.md").read_text()
+    section = readme[readme.index("Render this mesh from this calibrated camera"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    trimesh.creation.icosphere(subdivisions=4, radius=0.1).export(tmp_path / "object.ply")
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "README.md", "exec"), {})
+    depth = np.load(tmp_path / "frame.depth.npy")
+    ids = np.load(tmp_path / "frame.instance.npy")
+    assert set(np.unique(ids)) == {-1, 1}
+    assert abs(depth[240, 320] - 0.9) < 1e-3  # the sphere's front, 1 - 0.1 from the eye
+    # its silhouette: a disc of radius f tan(asin(r / d)) pixels about the principal point
+    radius = 600 * math.tan(math.asin(0.1))
+    assert abs((ids == 1).sum() / (math.pi * radius ** 2) - 1) < 0.02
+    camera = Camera.load_json(tmp_path / "frame.camera.json")
+    np.testing.assert_allclose(camera.intrinsics(640, 480), [[600, 0, 319.5], [0, 600, 239.5], [0, 0, 1]], atol=1e-9)
+    assert Image.open(tmp_path / "frame.png").size == (640, 480)

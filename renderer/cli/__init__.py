@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..errors import GLUnavailableError, RendererError, SceneError
 from ..render.options import DEFAULT_SIZE
-from ..render.outputs import NORMAL_SPACES, OUTPUTS
+from ..render.outputs import NORMAL_SPACES, OUTPUTS, output_paths
 from ..scene.material import ILLUMINATIONS, SHADINGS
 from ..viewer.keys import keys_help
 from .arguments import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, add_stereo_arguments, positive_int, size
@@ -101,13 +101,13 @@ def _output_names(args) -> tuple[str, ...] | None:
     return names
 
 
-def output_files(out: Path, names) -> dict:
-    """Where ``--outputs`` writes each output: colour at OUT, every other output
-    NAME at OUT.NAME.npy, and the camera at OUT.camera.json."""
-    base = out.with_suffix("") if out.suffix else out
-    files = {n: (out if n == "color" else base.with_name(f"{base.name}.{n}.npy")) for n in names}
-    files["camera"] = base.with_name(f"{base.name}.camera.json")
-    return files
+def _describe(result, name: str, samples: int) -> str:
+    if name == "camera":
+        return "camera: K, poses, near/far, size; instance ids"
+    if name == "color":
+        return f"{result.width}x{result.height}, samples={samples}"
+    value = result[name]
+    return f"{name}, {value.dtype} {'x'.join(map(str, value.shape))}"
 
 
 def cmd_render(args) -> int:
@@ -124,7 +124,7 @@ def cmd_render(args) -> int:
         raise RendererError("--depth cannot be combined with --stereo (which eye's depth?); render the depth without --stereo")
     if stereo and names:
         raise RendererError("--outputs cannot be combined with --stereo; render the outputs without --stereo")
-    files = output_files(out, names) if names else {"color": out}
+    files = output_paths(out, names) if names else {"color": out}
     check_output_paths([*files.values(), *([args.depth] if args.depth else [])])
     options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe)
     result = None
@@ -142,32 +142,20 @@ def cmd_render(args) -> int:
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
-    if image is not None:
+    if result is not None:
+        for name, path in result.save(out).items():
+            print(f"wrote {path} ({_describe(result, name, args.samples)})")
+    else:
         save_png(out, image[:, :, :3])
         if stereo:
             print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
                   f"samples={args.samples})")
         else:
             print(f"wrote {out} ({width}x{height}, samples={args.samples})")
-    if result is not None:
-        _write_outputs(result, files)
     if depth_png is not None:
         save_uint16_png(args.depth, depth_png)
         print(f"wrote {args.depth} (16-bit depth, {args.depth_scale:g} per unit)")
     return EXIT_OK
-
-
-def _write_outputs(result, files: dict) -> None:
-    from ..io.sidecar import save_json, save_npy
-
-    for name in result.outputs:
-        if name == "color":
-            continue
-        value = result[name]
-        save_npy(files[name], value)
-        print(f"wrote {files[name]} ({name}, {value.dtype} {'x'.join(map(str, value.shape))})")
-    save_json(files["camera"], result.camera_record())
-    print(f"wrote {files['camera']} (camera: K, poses, near/far, size; instance ids)")
 
 
 def cmd_info(args) -> int:

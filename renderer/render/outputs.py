@@ -9,6 +9,7 @@ on the command line.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -19,6 +20,17 @@ OUTPUTS = ("color", "depth", "distance", "normals", "instance", "segmentation")
 GEOMETRY_OUTPUTS = ("depth", "distance", "normals", "instance", "segmentation")  # drawn by GeometryPass
 NORMAL_SPACES = ("camera", "world", "opencv")
 BACKGROUND_ID = -1
+
+
+def output_paths(image_path, names) -> dict:
+    """Where :meth:`RenderResult.save` (and ``renderer render --outputs``) writes
+    each output, from the colour image's path ``OUT.png``: colour at ``OUT.png``,
+    every other output NAME at ``OUT.NAME.npy``, the camera at ``OUT.camera.json``."""
+    out = Path(image_path)
+    base = out.with_suffix("") if out.suffix else out
+    paths = {n: (out if n == "color" else base.with_name(f"{base.name}.{n}.npy")) for n in names}
+    paths["camera"] = base.with_name(f"{base.name}.camera.json")
+    return paths
 
 
 def check_outputs(outputs) -> tuple[str, ...]:
@@ -182,6 +194,25 @@ class RenderResult:
         record["normal_space"] = self.normal_space
         record["outputs"] = list(self.outputs)
         return record
+
+    def save(self, image_path) -> dict:
+        """Write every output beside ``image_path`` (see :func:`output_paths`): colour
+        as PNG (RGB), depth, distance and normals as float32 ``.npy``, instance and
+        segmentation as int32 ``.npy``, and the camera as JSON
+        (:meth:`camera_record`), each atomically, after checking every path.
+        Returns ``{name: path}``."""
+        from ..io.images import check_output_paths, save_png
+        from ..io.sidecar import save_json, save_npy
+
+        paths = output_paths(image_path, self.outputs)
+        check_output_paths(paths.values())
+        for name in self.outputs:
+            if name == "color":
+                save_png(paths[name], self.color[:, :, :3])
+            else:
+                save_npy(paths[name], getattr(self, name))
+        save_json(paths["camera"], self.camera_record())
+        return paths
 
     def images(self) -> dict:
         """Every output as an 8-bit picture to look at (depth and distance grey,
