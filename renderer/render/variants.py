@@ -65,12 +65,10 @@ class MeshVariant:
 
 
 @dataclass(frozen=True)
-class DepthVariant:
-    """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only."""
+class _ShapeOnlyVariant:
+    """A program whose only feature is the point shape (position-only passes)."""
 
     round_points: bool = False
-
-    stages: ClassVar[dict] = {"vertex": "depth.vert", "fragment": "depth.frag"}
 
     def defines(self) -> dict:
         return {"ROUND_POINTS": int(self.round_points)}
@@ -80,16 +78,15 @@ class DepthVariant:
 
 
 @dataclass(frozen=True)
-class GeometryVariant:
+class DepthVariant(_ShapeOnlyVariant):
+    """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only."""
+
+    stages: ClassVar[dict] = {"vertex": "depth.vert", "fragment": "depth.frag"}
+
+
+@dataclass(frozen=True)
+class GeometryVariant(_ShapeOnlyVariant):
     """The exact per-pixel outputs (``shaders/gbuffer.{vert,frag}``): unit normal,
     depth, distance along the ray and instance id, into three targets at once."""
 
-    round_points: bool = False
-
     stages: ClassVar[dict] = {"vertex": "gbuffer.vert", "fragment": "gbuffer.frag"}
-
-    def defines(self) -> dict:
-        return {"ROUND_POINTS": int(self.round_points)}
-
-    def companions(self) -> tuple:
-        return ()
