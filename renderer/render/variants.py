@@ -10,9 +10,10 @@ Symbolic values (``SHADING_PHONG``) are the names the shaders define
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
+from ..math.checks import choice
 from ..scene.light import MAX_LIGHTS
 from ..scene.material import ILLUMINATIONS, SHADINGS
 
@@ -37,7 +38,9 @@ class MeshVariant:
     stages: ClassVar[dict] = {"vertex": "mesh.vert", "fragment": "mesh.frag"}
 
     def __post_init__(self):
-        assert self.shading in SHADINGS and self.illumination in ILLUMINATIONS and self.texture in TEXTURE_MODES
+        choice(self.shading, "shading", SHADINGS)
+        choice(self.illumination, "illumination", ILLUMINATIONS)
+        choice(self.texture, "texture", TEXTURE_MODES)
 
     def defines(self) -> dict:
         return {
@@ -53,8 +56,6 @@ class MeshVariant:
     def companions(self) -> tuple["MeshVariant", ...]:
         """Variants compiled together with this one, so that a later change of the
         lights (a spot light added or removed) never has to compile a program."""
-        from dataclasses import replace
-
         return (replace(self, spot=not self.spot),)
 
 
