@@ -21,7 +21,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from renderer import Material, PointLight, Scene, shapes, transforms
+from renderer import Camera, DirectionalLight, Material, PointLight, Scene, shapes, transforms
+
+from conftest import no_gl
 
 REPO = Path(__file__).resolve().parents[1]
 SPHERES = REPO / "scenes" / "spheres.txt"
@@ -46,7 +48,7 @@ def xvfb_display():
     session, with DISPLAY set to it; skipped where Xvfb is not installed."""
     exe = shutil.which("Xvfb")
     if exe is None:
-        pytest.skip("Xvfb is not installed (apt-get install xvfb)")
+        no_gl("Xvfb is not installed (apt-get install xvfb): the viewer tests need a display")
     read_fd, write_fd = os.pipe()
     proc = subprocess.Popen([exe, "-displayfd", str(write_fd), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
                             pass_fds=(write_fd,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -67,7 +69,7 @@ def xvfb_display():
     if not number.strip().isdigit():
         proc.kill()
         proc.wait()
-        pytest.skip("Xvfb did not start")
+        no_gl("Xvfb did not start: the viewer tests need a display")
     display = f":{int(number)}"
     saved = {k: os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY")}
     os.environ["DISPLAY"] = display
@@ -285,6 +287,9 @@ def test_keys_change_shading_wireframe_and_lights(make_viewer):
     assert v.state.lights_off == {0}
     v.render_frame()
     assert not np.array_equal(v.read_back_buffer(), lit)
+    first = next(n for n in scene.nodes if n.light is not None)  # the file's first light: the directional one
+    without_first = Scene([n for n in scene.nodes if n is not first], background=scene.background, camera=scene.camera)
+    assert_same_image(v.read_back_buffer(), offscreen(without_first, cam, (160, 120)))
     key(v.window.handle, glfw.KEY_F1, 0, glfw.PRESS, 0)
     v.render_frame()
     assert_same_image(v.read_back_buffer(), lit, tol=0)
@@ -296,6 +301,46 @@ def test_keys_change_shading_wireframe_and_lights(make_viewer):
     background = np.all(wire[..., :3] == 0, axis=-1).mean()
     assert background > np.all(lit[..., :3] == 0, axis=-1).mean() + 0.2  # mostly empty between the lines
     char(v.window.handle, ord("w"))
+
+
+def test_function_keys_switch_exactly_their_light(make_viewer):
+    """Three directional lights, red, green and blue, straight onto a white diffuse
+    plane that fills the view: each pixel is the sum of the lights that are on, so
+    the colour says which are. Rules out F1 switching off another light, or all of
+    them, and 'l' leaving some on."""
+    import glfw
+
+    scene = Scene(background=(0, 0, 0), name="three lights",
+                  camera=Camera.perspective(40).look_at((0, 0, 3), (0, 0, 0), (0, 1, 0)))
+    scene.add(shapes.plane(20, 20), material=Material(ambient=(0, 0, 0), diffuse=(1, 1, 1)))
+    for colour in ((0.8, 0, 0), (0, 0.6, 0), (0, 0, 0.4)):  # light 1, 2, 3: F1, F2, F3
+        scene.add(DirectionalLight((0, 0, 1), colour))
+    v = make_viewer(scene)
+    key, char = callback(v, "key"), callback(v, "char")
+
+    def shown():
+        v.render_frame()
+        image = v.read_back_buffer()[..., :3]
+        assert (image == image[60, 80]).all()  # N.L = 1 everywhere: one colour
+        return tuple(int(c) for c in image[60, 80])
+
+    full = (204, 153, 102)  # round(255 * (0.8, 0.6, 0.4))
+    assert shown() == full
+    key(v.window.handle, glfw.KEY_F1, 0, glfw.PRESS, 0)
+    assert shown() == (0, 153, 102)
+    key(v.window.handle, glfw.KEY_F3, 0, glfw.PRESS, 0)
+    assert shown() == (0, 153, 0)
+    key(v.window.handle, glfw.KEY_F1, 0, glfw.PRESS, 0)
+    assert shown() == (204, 153, 0)
+    key(v.window.handle, glfw.KEY_F3, 0, glfw.PRESS, 0)
+    key(v.window.handle, glfw.KEY_F2, 0, glfw.PRESS, 0)
+    assert shown() == (204, 0, 102)
+    char(v.window.handle, ord("l"))
+    assert shown() == (0, 0, 0)
+    char(v.window.handle, ord("l"))  # back as they were: light 2 still off
+    assert shown() == (204, 0, 102)
+    key(v.window.handle, glfw.KEY_F2, 0, glfw.PRESS, 0)
+    assert shown() == full
 
 
 def test_arrows_reset_and_quit(make_viewer):
@@ -440,6 +485,22 @@ def test_course_controls(make_viewer, tmp_path):
     same()
 
 
+def gl_stereo(viewer) -> bool:
+    """GL_STEREO of the viewer's window, asked of GL itself (glGetBooleanv): whether
+    its framebuffer has left and right back buffers."""
+    import ctypes
+
+    import glfw
+
+    GL_STEREO = 0x0C33
+    with viewer.window.ctx:
+        get = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.POINTER(ctypes.c_ubyte))(glfw.get_proc_address("glGetBooleanv"))
+        value = ctypes.c_ubyte(2)
+        get(GL_STEREO, ctypes.byref(value))
+    assert value.value in (0, 1)
+    return bool(value.value)
+
+
 @pytest.mark.parametrize("mode", ["side-by-side", "anaglyph"])
 def test_stereo_window_shows_what_render_stereo_writes(make_viewer, mode):
     from renderer.render.offscreen import OffscreenRenderer
@@ -448,14 +509,23 @@ def test_stereo_window_shows_what_render_stereo_writes(make_viewer, mode):
     scene = marker_scene()
     scene.add(PointLight(position=(0, 2, 3)))
     v = make_viewer(scene, 120, 90, stereo=mode, interocular=0.25, convergence=2.5)
-    assert not v.quad_buffered  # Mesa offers no quad-buffered visual: the fallback window
-    w = 240 if mode == "side-by-side" else 120
-    assert v.window.framebuffer_size() == (w, 90)
-    v.render_frame()
-    shown = v.read_back_buffer()
+    # Whether the driver gave a quad-buffered window is its capability (Mesa's
+    # llvmpipe offers none; some GPUs' drivers do): ask GL, then expect accordingly.
+    assert v.quad_buffered == gl_stereo(v)
     with OffscreenRenderer(120, 90, samples=1) as r:
         expected = render_stereo(r, scene, v.camera(), mode, interocular=0.25, convergence=2.5)
-    assert_same_image(shown, expected)
+        eyes = render_stereo(r, scene, v.camera(), "side-by-side", interocular=0.25, convergence=2.5)
+    if v.quad_buffered:  # each eye in its own back buffer, at the image's size
+        assert v.window.framebuffer_size() == (120, 90)
+        v.render_frame()
+        assert_same_image(v.read_back_buffer("left"), eyes[:, :120])
+        assert_same_image(v.read_back_buffer("right"), eyes[:, 120:])
+        assert_same_image(v.shown_image(), expected)
+    else:  # the fallback window: both eyes composed in one back buffer
+        w = 240 if mode == "side-by-side" else 120
+        assert v.window.framebuffer_size() == (w, 90)
+        v.render_frame()
+        assert_same_image(v.read_back_buffer(), expected)
 
 
 # --------------------------------------------------------------------------------------
