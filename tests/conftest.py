@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -7,16 +8,56 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared" / "cse167x"
 
+# What is missing makes a test skip, unless the run says it must be there (see
+# tests/README.md): RENDERER_REQUIRE_GL=1 turns "no OpenGL" (no EGL or OSMesa
+# context, no OSMesa for the OSMesa tests, no Xvfb or GLFW window for the viewer's)
+# into failures; RENDERER_REQUIRE_COURSE_DATA=1 does the same for the course data at
+# ../shared/cse167x. .ci/run sets both.
+REQUIRE_GL = "RENDERER_REQUIRE_GL"
+REQUIRE_COURSE_DATA = "RENDERER_REQUIRE_COURSE_DATA"
+
+
+def required(variable: str) -> bool:
+    return os.environ.get(variable, "").strip() not in ("", "0")
+
+
+def missing(variable: str, reason: str):
+    """Skip the test for ``reason`` (which names what is missing), or fail it
+    where ``variable`` says that this run must have it."""
+    if required(variable):
+        pytest.fail(f"{reason} ({variable}=1: this run must have it)", pytrace=False)
+    pytest.skip(reason)
+
+
+def no_gl(reason: str):
+    """Skip (or, with RENDERER_REQUIRE_GL=1, fail) for a missing OpenGL piece."""
+    missing(REQUIRE_GL, reason)
+
+
+def course_file(rel: str) -> Path:
+    """A file of the course data, ``rel`` to ../shared/cse167x; skips (or, with
+    RENDERER_REQUIRE_COURSE_DATA=1, fails) where it is not there."""
+    path = SHARED / rel
+    if not path.is_file():
+        missing(REQUIRE_COURSE_DATA, f"course data not found: {path}")
+    return path
+
 
 def pytest_addoption(parser):
     parser.addoption("--soak", action="store_true", help="run the full-length soak tests")
 
 
+def pytest_report_header(config):
+    wanted = [v for v in (REQUIRE_GL, REQUIRE_COURSE_DATA) if required(v)]
+    return "required (missing ones fail, not skip): " + (", ".join(wanted) if wanted else "nothing")
+
+
 @pytest.fixture(scope="session")
 def shared_dir() -> Path:
-    """The course's conformance data, beside the checkout; tests skip without it."""
+    """The course's conformance data, beside the checkout; tests skip without it
+    (fail with RENDERER_REQUIRE_COURSE_DATA=1)."""
     if not SHARED.is_dir():
-        pytest.skip(f"course data not found at {SHARED}")
+        missing(REQUIRE_COURSE_DATA, f"course data not found at {SHARED}")
     return SHARED
 
 
@@ -28,7 +69,7 @@ def gl_available():
     try:
         gl = create_context()
     except GLUnavailableError as exc:
-        pytest.skip(f"no OpenGL: {exc}")
+        no_gl(f"no OpenGL: {exc}")
     gl.release()
     return True
 
