@@ -27,19 +27,65 @@ def rss_mb() -> float:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
 
 
-def scene_and_camera(angle=0.0):
+SIZE = (64, 48)
+# Marker colours: pure primaries and secondaries, which nothing else in the scene can
+# produce exactly (its lit sphere and cube have every channel above 0, and the
+# background is (26, 26, 51)).
+PALETTE = [(0, 1, 1), (1, 0, 1), (1, 1, 0), (0, 1, 0), (0, 0, 1), (1, 0, 0)]
+
+
+def markers(k: int):
+    """Two small self-lit spheres for scene ``k``: (position in the camera's frame,
+    colour). They stand 1.5 and 1.7 units before the camera, in front of everything
+    else (nothing of the sphere and cube comes nearer than 1.89), at places and in
+    colours that differ from one ``k`` to the next."""
+    return [((-0.45 + 0.12 * k, 0.28 - 0.04 * k, -1.5), PALETTE[k % 6]),
+            ((0.4 - 0.05 * k, -0.3 + 0.1 * k, -1.7), PALETTE[(k + 3) % 6])]
+
+
+MARKER = shapes.sphere(0.06)
+
+
+def scene_and_camera(angle=0.0, k=None):
+    """A lit sphere and cube seen from ``angle`` degrees about y and, unless ``k``
+    is None, scene ``k``'s markers (see :func:`markers`), placed through the inverse
+    of this camera's view."""
     scene = Scene(background=(0.1, 0.1, 0.2))
     scene.add(shapes.sphere(0.6, 24, 16), material=Material(diffuse=(0.9, 0.3, 0.2), specular=(1, 1, 1), shininess=40))
     scene.add(shapes.cube(0.4), material=Material(diffuse=(0.2, 0.6, 0.9)), matrix=T.translate(0.8, 0, 0))
     scene.add(PointLight((2, 2, 3), (1, 1, 1)))
     eye = (3 * np.sin(np.radians(angle)), 0.5, 3 * np.cos(np.radians(angle)))
-    return scene, Camera.perspective(40).look_at(eye, (0, 0, 0), (0, 1, 0))
+    camera = Camera.perspective(40, near=0.5, far=10).look_at(eye, (0, 0, 0), (0, 1, 0))
+    to_world = np.linalg.inv(camera.view)
+    for position, colour in markers(k) if k is not None else []:
+        scene.add(MARKER, material=Material(ambient=(0, 0, 0), emission=colour), matrix=to_world @ T.translate(*position))
+    return scene, camera
 
 
-def render_once(angle=0.0, size=(48, 40), samples=1):
+def check_markers(image, angle=0.0, k=0):
+    """Each marker of scene ``k`` is where transforms.project puts its centre for the
+    camera at ``angle`` (its centre pixel has exactly the marker's colour), and that
+    colour is nowhere else but within 3 pixels of it: an independent expectation
+    (the matrices are checked against GL's reference pages in test_transforms), so
+    a renderer that draws nothing, ignores the camera, or mixes up another thread's
+    scene or camera fails it."""
+    _, camera = scene_and_camera(angle, k)
+    h, w = image.shape[:2]
+    to_world = np.linalg.inv(camera.view)
+    for position, colour in markers(k):
+        centre = to_world @ np.array([*position, 1.0])
+        win = T.project(centre[:3], np.eye(4), camera.view, camera.projection_matrix(w / h), (0, 0, w, h)).window
+        col, row = int(win[0]), h - 1 - int(win[1])
+        want = tuple(255 * c for c in colour)
+        assert tuple(image[row, col, :3]) == want, (angle, k, (row, col), image[row, col, :3], want)
+        rows, cols = np.nonzero(np.all(image[:, :, :3] == want, axis=2))
+        assert np.all(np.abs(rows - row) <= 3) and np.all(np.abs(cols - col) <= 3), (angle, k, colour)
+
+
+def render_once(angle=0.0, size=SIZE, samples=1, k=0):
     from renderer.render.offscreen import OffscreenRenderer
 
-    scene, camera = scene_and_camera(angle)
+    scene, camera = scene_and_camera(angle, k)
     with OffscreenRenderer(*size, samples=samples) as r:
         return r.render(scene, camera)
 
@@ -118,35 +164,47 @@ def test_dropped_meshes_release_their_gl_objects(make_renderer):
 def test_several_renderers_alive_at_once_each_render_correctly(gl_available):
     from renderer.render.offscreen import OffscreenRenderer
 
-    expected = {a: render_once(a) for a in (0, 40, 80)}
-    renderers = {a: OffscreenRenderer(48, 40, samples=1) for a in expected}
+    views = {a: k for k, a in enumerate((0, 40, 80))}
+    expected = {a: render_once(a, k=k) for a, k in views.items()}
+    for a, k in views.items():
+        check_markers(expected[a], a, k)
+    renderers = {a: OffscreenRenderer(*SIZE, samples=1) for a in expected}
     try:
         for _ in range(3):
             for angle, r in renderers.items():
-                scene, camera = scene_and_camera(angle)
-                assert np.array_equal(r.render(scene, camera), expected[angle])
+                scene, camera = scene_and_camera(angle, views[angle])
+                image = r.render(scene, camera)
+                check_markers(image, angle, views[angle])
+                assert np.array_equal(image, expected[angle])
     finally:
         for r in renderers.values():
             r.close()
 
 
 def test_renderers_in_several_threads(gl_available):
+    """Each thread draws its own scene (markers in its own places and colours) from
+    its own camera: every image is checked against the projection of its markers,
+    so crossed scenes, cameras or frames between threads fail, not only against the
+    same renderer's single-threaded output."""
     from renderer.render.offscreen import OffscreenRenderer
 
-    angles = (0, 30, 60, 90)
-    expected = {a: render_once(a) for a in angles}
+    views = {a: k for k, a in enumerate((0, 30, 60, 90))}
+    expected = {a: render_once(a, k=k) for a, k in views.items()}
+    assert len({im.tobytes() for im in expected.values()}) == len(views)  # four different images
     errors = []
 
     def own_renderer(angle):
         try:
-            with OffscreenRenderer(48, 40, samples=1) as r:
-                scene, camera = scene_and_camera(angle)
+            with OffscreenRenderer(*SIZE, samples=1) as r:
+                scene, camera = scene_and_camera(angle, views[angle])
                 for _ in range(5):
-                    assert np.array_equal(r.render(scene, camera), expected[angle])
+                    image = r.render(scene, camera)
+                    check_markers(image, angle, views[angle])
+                    assert np.array_equal(image, expected[angle])
         except BaseException as exc:  # reported below
             errors.append(exc)
 
-    threads = [threading.Thread(target=own_renderer, args=(a,)) for a in angles]
+    threads = [threading.Thread(target=own_renderer, args=(a,)) for a in views]
     for t in threads:
         t.start()
     for t in threads:
@@ -154,17 +212,19 @@ def test_renderers_in_several_threads(gl_available):
     assert not errors, errors
 
     # one renderer shared by several threads: calls are serialized, each correct
-    shared = OffscreenRenderer(48, 40, samples=1)
+    shared = OffscreenRenderer(*SIZE, samples=1)
     try:
         def use_shared(angle):
             try:
-                scene, camera = scene_and_camera(angle)
+                scene, camera = scene_and_camera(angle, views[angle])
                 for _ in range(5):
-                    assert np.array_equal(shared.render(scene, camera), expected[angle])
+                    image = shared.render(scene, camera)
+                    check_markers(image, angle, views[angle])
+                    assert np.array_equal(image, expected[angle])
             except BaseException as exc:
                 errors.append(exc)
 
-        threads = [threading.Thread(target=use_shared, args=(a,)) for a in angles]
+        threads = [threading.Thread(target=use_shared, args=(a,)) for a in views]
         for t in threads:
             t.start()
         for t in threads:
@@ -174,22 +234,49 @@ def test_renderers_in_several_threads(gl_available):
     assert not errors, errors
 
 
-def _render_in_worker(angle):
-    return render_once(angle)
+def _render_in_worker(view):
+    angle, k = view
+    return render_once(angle, k=k)
 
 
 def test_a_process_pool_of_renderers(gl_available):
-    angles = [0, 45, 90, 135]
-    expected = [render_once(a) for a in angles]
+    views = [(a, k) for k, a in enumerate((0, 45, 90, 135))]
+    expected = [render_once(a, k=k) for a, k in views]
     with multiprocessing.get_context("spawn").Pool(2) as pool:
-        images = pool.map(_render_in_worker, angles)
-    for got, want in zip(images, expected):
+        images = pool.map(_render_in_worker, views)
+    for (angle, k), got, want in zip(views, images, expected):
+        check_markers(got, angle, k)
         assert np.array_equal(got, want)
 
 
+def spheres_floor_colour(col, row, w, h):
+    """scenes/spheres.txt's floor (z = 0) at pixel (col, row), by the lighting
+    equation evaluated here: the file's camera, lights and floor material."""
+    cam = Camera.perspective(40, near=0.5, far=50).look_at((0, -6, 3.5), (0, 0, 0.6), (0, 0, 1))
+    inv = np.linalg.inv(cam.projection_matrix(w / h) @ cam.view)
+    ndc = np.array([(col + 0.5) / w * 2 - 1, 1 - (row + 0.5) / h * 2])
+    a, b = (inv @ np.array([*ndc, z, 1.0]) for z in (-1.0, 1.0))
+    a, b = a[:3] / a[3], b[:3] / b[3]
+    p = a + (b - a) * (a[2] / (a[2] - b[2]))
+    n, v = np.array([0.0, 0, 1]), (cam.eye - p) / np.linalg.norm(cam.eye - p)
+    colour = np.full(3, 0.05)
+    lights = [(np.array([0.3, -0.5, 1]), (0.25, 0.25, 0.3), None),
+              (np.array([-2.0, -2, 3]), (1.0, 0.85, 0.7), (1, 0.1, 0.05)),
+              (np.array([2.5, 1, 2]), (0.5, 0.6, 0.9), (1, 0.1, 0.05))]
+    for pos, rgb, att in lights:
+        to_light = pos if att is None else pos - p
+        d = np.linalg.norm(to_light)
+        l = to_light / d
+        k = 1.0 if att is None else 1 / (att[0] + att[1] * d + att[2] * d * d)
+        hv = (l + v) / np.linalg.norm(l + v)
+        colour += k * np.array(rgb) * (0.6 * max(n @ l, 0) + 0.1 * max(n @ hv, 0) ** 10)
+    return np.clip(colour, 0, 1) * 255
+
+
 def test_the_same_scene_gives_identical_bytes_in_one_process_and_in_two(gl_available, tmp_path):
-    a, b = render_once(20, samples=4), render_once(20, samples=4)
+    a, b = render_once(20, samples=4, k=1), render_once(20, samples=4, k=1)
     assert np.array_equal(a, b)
+    check_markers(a, 20, 1)  # multisampled: a marker's centre pixel is fully covered, so exact
     outs = []
     for k in range(2):
         out = tmp_path / f"o{k}.png"
@@ -198,19 +285,69 @@ def test_the_same_scene_gives_identical_bytes_in_one_process_and_in_two(gl_avail
         assert res.returncode == 0, res.stderr
         outs.append(out.read_bytes())
     assert outs[0] == outs[1]
+    # and they are the scene, not merely the same: the floor where nothing stands
+    # on it is lit as the equation says (an all-black or unlit renderer is the same
+    # twice as well)
+    from PIL import Image
+
+    image = np.asarray(Image.open(tmp_path / "o0.png").convert("RGB")).astype(float)
+    for col, row in ((4, 86), (115, 86), (60, 88), (10, 60)):
+        assert image[row, col] == pytest.approx(spheres_floor_colour(col, row, 120, 90), abs=1.5), (col, row)
 
 
-def test_ctrl_c_during_a_render_leaves_no_file(gl_available, tmp_path, shared_dir):
-    out = tmp_path / "big.png"
-    proc = subprocess.Popen([sys.executable, "-m", "renderer", "render",
-                             str(shared_dir / "hw3" / "hw3-submissionscenes" / "scene5.test"), "-o", str(out),
-                             "--size", "3000x2000"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.0)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    if proc.returncode == 0:
-        pytest.skip("the render finished before the interrupt")
-    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
+# Runs the command line with OffscreenRenderer.render (or the PNG encoder) stopped
+# half-way, and says so on stdout: the test interrupts it exactly there, on any
+# machine however fast (a sleep before the interrupt would let a fast GPU finish).
+_PAUSED_RUN = """
+import sys, time
+import PIL.Image
+from renderer.render import offscreen
+
+where = sys.argv.pop(1)
+if where == "render":
+    real_render = offscreen.OffscreenRenderer.render
+
+    def render(self, *args, **kwargs):
+        image = real_render(self, *args, **kwargs)  # the GL work is done, the call not returned
+        print("paused", flush=True)
+        time.sleep(120)
+        return image
+
+    offscreen.OffscreenRenderer.render = render
+else:
+    real_save = PIL.Image.Image.save
+
+    def save(self, fp, *args, **kwargs):
+        import io
+        whole = io.BytesIO()
+        real_save(self, whole, *args, **kwargs)
+        fp.write(whole.getvalue()[: len(whole.getvalue()) // 2])  # half the file written
+        fp.flush()
+        print("paused", flush=True)
+        time.sleep(120)
+
+    PIL.Image.Image.save = save
+from renderer.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("where", ["render", "write"])
+def test_ctrl_c_during_a_render_leaves_no_file(gl_available, tmp_path, where):
+    out = tmp_path / "out.png"
+    proc = subprocess.Popen([sys.executable, "-c", _PAUSED_RUN, where, "render", str(REPO / "scenes" / "spheres.txt"),
+                             "-o", str(out), "--size", "200x150"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, cwd=REPO)
+    try:
+        line = proc.stdout.readline()
+        assert line.strip() == "paused", (line, proc.stderr.read() if proc.poll() is not None else "")
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
     assert os.listdir(tmp_path) == []  # neither the image nor a temporary file
 
 
