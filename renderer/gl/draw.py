@@ -65,6 +65,7 @@ class SceneDrawer:
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
+        self.draw_calls = 0  # in the last draw()
 
     def program(self, variant):
         """The program of a variant key (see :mod:`renderer.render.variants`),
@@ -86,11 +87,14 @@ class SceneDrawer:
         collect_garbage(ctx)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
+        ctx.cull_face = "back"
+        ctx.front_face = "ccw"
+        self.draw_calls = 0
         drawables = frame.drawables
         if not drawables:
             return
         lights, normals, materials = render_pass.uses_lights, render_pass.uses_normals, render_pass.uses_materials
-        model_views, normal_matrices = _matrices(frame.object_view, drawables, normals=normals)
+        model_views, normal_matrices = _matrices(frame.model_views, normals=normals)
         projection = _bytes(frame.projection.T)
         any_spot = False
         if lights:
@@ -102,9 +106,17 @@ class SceneDrawer:
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None
         last_program = None
+        culling, clockwise = False, False
         ctx.wireframe = render_pass.wireframe
         try:
             for i, d in enumerate(drawables):
+                cull, cw = bool(frame.cull_back[i]), bool(frame.mirrored[i])
+                if cull != culling:
+                    (ctx.enable if cull else ctx.disable)(moderngl.CULL_FACE)
+                    culling = cull
+                if cw != clockwise:
+                    ctx.front_face = "cw" if cw else "ccw"
+                    clockwise = cw
                 gpu = self.meshes.get(d.mesh)
                 m = d.material
                 variant = render_pass.variant(m, gpu, any_spot)
@@ -127,8 +139,11 @@ class SceneDrawer:
                         u.set("material_texture", 0)
                     last_material, last_program = m, prog
                 gpu.draw(prog)
+                self.draw_calls += 1
         finally:
             ctx.wireframe = False
+            ctx.disable(moderngl.CULL_FACE)
+            ctx.front_face = "ccw"
 
     def _uniforms(self, prog: moderngl.Program) -> "_Uniforms":
         u = self._uniform_cache.get(prog.glo)
@@ -196,15 +211,13 @@ def _bytes(value) -> bytes:
     return np.ascontiguousarray(value, dtype=_F4).tobytes()
 
 
-def _matrices(object_view: np.ndarray, drawables, normals: bool = True) -> tuple[list[bytes], list[bytes] | None]:
-    """Model-view and (when ``normals``) normal matrices of every drawable,
-    column-major float32 bytes, computed in one batch."""
-    worlds = np.array([d.world for d in drawables])
-    mv = object_view @ worlds  # (N, 4, 4)
-    mv_t = np.ascontiguousarray(mv.transpose(0, 2, 1), dtype=_F4)  # column-major per matrix
+def _matrices(model_views: np.ndarray, normals: bool = True) -> tuple[list[bytes], list[bytes] | None]:
+    """Column-major float32 bytes of every drawable's model-view and (when
+    ``normals``) normal matrix (the inverse transpose of its upper 3x3), in one batch."""
+    mv_t = np.ascontiguousarray(model_views.transpose(0, 2, 1), dtype=_F4)  # column-major per matrix
     if not normals:
         return [m.tobytes() for m in mv_t], None
-    upper = mv[:, :3, :3]
+    upper = model_views[:, :3, :3]
     try:
         normal = np.linalg.inv(upper).transpose(0, 2, 1)
     except np.linalg.LinAlgError:  # a singular one among them: take each alone

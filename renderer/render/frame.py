@@ -12,12 +12,17 @@ from ..scene.camera import Camera
 from ..scene.framing import resolve_camera
 from ..scene.graph import Drawable, PlacedLight, Scene
 from ..scene.light import MAX_LIGHTS
+from .culling import cull_back_faces, mirrored, outside_frustum
 
 
 @dataclass
 class Frame:
     """``object_view`` is the model-view of geometry's world space (view @
-    object_transform); lights are placed by ``view`` alone."""
+    object_transform); lights are placed by ``view`` alone. ``drawables`` are the
+    objects to draw (those inside the view frustum), with, per object, its
+    ``model_views`` (N, 4, 4), whether its back faces are culled (``cull_back``)
+    and whether its model-view mirrors it (``mirrored``); ``skipped`` counts the
+    objects outside the frustum."""
 
     view: np.ndarray
     projection: np.ndarray
@@ -25,6 +30,10 @@ class Frame:
     lights: list[PlacedLight]
     background: tuple
     object_view: np.ndarray
+    model_views: np.ndarray
+    cull_back: np.ndarray
+    mirrored: np.ndarray
+    skipped: int = 0
 
 
 def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_transform=None) -> Frame:
@@ -48,4 +57,10 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
         raise ArgumentError(f"the scene has {len(lights)} lights; at most {MAX_LIGHTS} are supported")
     view, projection = resolve_camera(scene, camera, aspect, drawables, cameras)
     object_view = view if object_transform is None else view @ object_transform
-    return Frame(view, projection, drawables, lights, scene.background, object_view)
+    model_views = object_view @ np.array([d.world for d in drawables]) if drawables else np.zeros((0, 4, 4))
+    outside = outside_frustum(drawables, model_views, projection)
+    if outside.any():
+        drawables = [d for d, out in zip(drawables, outside) if not out]
+        model_views = model_views[~outside]
+    return Frame(view, projection, drawables, lights, scene.background, object_view, model_views,
+                 cull_back_faces(drawables, model_views, projection), mirrored(model_views), int(outside.sum()))

@@ -33,6 +33,10 @@ class Material:
     ``illumination`` which specular formula (``blinn-phong``, ``phong``,
     ``torrance-sparrow`` with ``roughness``). Defaults follow the course: ambient 0.2,
     everything else black, per-pixel Blinn-Phong.
+
+    ``double_sided``: ``None`` (the default) culls the back faces of closed meshes
+    (:attr:`Mesh.closed`), which are never visible, and draws open ones from both
+    sides; ``True`` never culls, ``False`` always culls back faces.
     """
 
     ambient: tuple = (0.2, 0.2, 0.2)
@@ -45,6 +49,7 @@ class Material:
     roughness: float = 0.5
     texture: object = None  # a renderer.Texture: multiplies ambient, emission and diffuse
     uv_scale: tuple = (1.0, 1.0)  # texture coordinates are multiplied by this (repeats)
+    double_sided: bool | None = None  # None: cull back faces of closed meshes; True: never; False: always
     name: str | None = field(default=None, compare=False)
 
     def __post_init__(self):
@@ -69,8 +74,11 @@ class Material:
         if su == 0 or sv == 0:
             raise ArgumentError(f"uv_scale must be two finite, non-zero numbers, got {self.uv_scale}")
         self.uv_scale = (float(su), float(sv))
+        if self.double_sided is not None and not isinstance(self.double_sided, bool):
+            raise ArgumentTypeError(f"double_sided must be True, False or None (decided per mesh), "
+                                    f"got {self.double_sided!r}")
 
     def key(self) -> tuple:
         """A hashable summary, equal for materials that draw identically."""
         return (self.ambient, self.diffuse, self.specular, self.emission, self.shininess,
-                self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale)
+                self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale, self.double_sided)

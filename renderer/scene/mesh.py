@@ -50,7 +50,7 @@ class Mesh:
             raise MeshError(f"unknown primitive mode {mode!r}; expected one of {', '.join(PRIMITIVE_MODES)}")
         self.mode = mode
         self.name = name
-        self._bounds = self._corners = None
+        self._bounds = self._corners = self._closed = None
         self.positions = _array(positions, "positions", (3,), np.float32)
         n = len(self.positions)
         if n == 0:
@@ -109,6 +109,18 @@ class Mesh:
             self._bounds.setflags(write=False)
         return self._bounds
 
+    @property
+    def closed(self) -> bool:
+        """Whether the mesh bounds a solid and faces out of it, so that its back
+        faces can never be seen from outside: a triangle mode, every edge shared by
+        exactly two triangles that run along it in opposite directions once
+        vertices at the same position are merged (watertight and consistently
+        wound), and a positive signed volume (counter-clockwise seen from outside).
+        Decided once; the renderer culls the back faces of closed meshes."""
+        if self._closed is None:
+            self._closed = self.mode in TRIANGLE_MODES and _is_closed(self.positions, self.triangles())
+        return self._closed
+
     def corners(self) -> np.ndarray:
         """The eight corners of :meth:`bounds` as homogeneous points, (8, 4)."""
         if self._corners is None:
@@ -121,6 +133,39 @@ class Mesh:
     def __repr__(self) -> str:
         label = f" {self.name!r}" if self.name else ""
         return f"<Mesh{label} {self.mode} vertices={self.vertex_count} elements={self.element_count}>"
+
+
+def _is_closed(positions: np.ndarray, triangles: np.ndarray) -> bool:
+    """The test of :attr:`Mesh.closed`, on vertex positions and (T, 3) triangles.
+    (trimesh's ``is_watertight`` and ``is_winding_consistent`` answer the same, but
+    on a processed copy of the mesh with its caches: several times the memory of
+    the arrays for a mesh of millions of triangles, at upload time.)"""
+    if len(triangles) == 0:
+        return False
+    # Vertices closer than a millionth of the mesh's size are one (a sphere's seam
+    # and poles repeat positions up to rounding).
+    p64 = positions.astype(np.float64)
+    lo = p64.min(axis=0)
+    extent = float((p64.max(axis=0) - lo).max()) or 1.0
+    cells = np.rint((p64 - lo) * (1e6 / extent)).astype(np.int64)  # each in 0 .. 1e6 < 2**20
+    _, merged = np.unique((cells[:, 0] << 40) | (cells[:, 1] << 20) | cells[:, 2], return_inverse=True)
+    tri = merged.reshape(-1)[triangles]
+    tri = tri[(tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 2] != tri[:, 0])]  # drop degenerate
+    if len(tri) < 4:
+        return False
+    n = np.int64(merged.max() + 1)
+    a = tri.reshape(-1).astype(np.int64)
+    b = tri[:, [1, 2, 0]].reshape(-1).astype(np.int64)
+    edges = np.sort(a * n + b)
+    if np.any(edges[1:] == edges[:-1]):
+        return False  # a directed edge used twice: inconsistent winding or more than two faces
+    if not np.array_equal(edges, np.sort(b * n + a)):
+        return False  # an edge without its opposite: a hole (boundary edge)
+    x, y, z = p64.T
+    i, j, k = triangles.T
+    volume = (x[i] * (y[j] * z[k] - z[j] * y[k]) + y[i] * (z[j] * x[k] - x[j] * z[k])
+              + z[i] * (x[j] * y[k] - y[j] * x[k])).sum() / 6.0  # sum of the tetrahedra on the origin
+    return bool(volume > 0)
 
 
 def triangles_from(order: np.ndarray, mode: str) -> np.ndarray:

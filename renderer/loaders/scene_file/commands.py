@@ -120,6 +120,15 @@ def material_field(state: State, line: Line, value):
     state.set_material(line.cmd, value)
 
 
+DOUBLE_SIDED = {"on": True, "off": False, "auto": None}
+
+
+def double_sided(state: State, line: Line, value: str):
+    """doublesided on|off|auto: draw both sides always, never, or where the mesh is
+    open (back faces of closed meshes are culled)."""
+    state.set_material("double_sided", DOUBLE_SIDED[value])
+
+
 def shininess(state: State, line: Line, v):
     (s,) = v
     if s < 0:
@@ -327,6 +336,8 @@ COMMANDS: dict[str, Command] = {
     "roughness": Command(roughness, numbers(1), "1 number (the Torrance-Sparrow roughness, in (0, 1])"),
     "shading": Command(material_field, word(SHADINGS), f"1 word ({', '.join(SHADINGS)})"),
     "illumination": Command(material_field, word(ILLUMINATIONS), f"1 word ({', '.join(ILLUMINATIONS)})"),
+    "doublesided": Command(double_sided, word(tuple(DOUBLE_SIDED)),
+                           "1 word (on: draw both sides; off: cull back faces; auto: cull closed meshes' back faces)"),
     "light": Command(light, numbers(8), "8 numbers (position x y z w, colour r g b a)", dialect="hw2"),
     "directional": Command(directional, numbers(6), "6 numbers (direction x y z, colour r g b)", dialect="hw3"),
     "point": Command(point, numbers(6), "6 numbers (position x y z, colour r g b)", dialect="hw3"),

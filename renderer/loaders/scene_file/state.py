@@ -97,7 +97,8 @@ class State:
         self.tver = 0  # changes whenever the top of the stack may have changed
         self.mat = {"ambient": (0.2, 0.2, 0.2), "diffuse": (0.0, 0.0, 0.0), "specular": (0.0, 0.0, 0.0),
                     "emission": (0.0, 0.0, 0.0), "shininess": 0.0, "shading": "phong",
-                    "illumination": "blinn-phong", "roughness": 0.5, "texture": None, "uv_scale": (1.0, 1.0)}
+                    "illumination": "blinn-phong", "roughness": 0.5, "texture": None, "uv_scale": (1.0, 1.0),
+                    "double_sided": None}
         self.mver = 0  # changes with every material command
         self._material_cache: dict[tuple, Material] = {}
         self._asset_cache: dict[tuple, object] = {}

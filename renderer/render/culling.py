@@ -1,0 +1,75 @@
+"""What need not be drawn, decided per object in numpy before any GL call:
+objects wholly outside the view frustum are skipped, and the back faces of closed
+meshes (:attr:`renderer.Mesh.closed`) are culled, which changes no pixel of an
+opaque closed mesh seen from outside.
+
+Both tests are conservative. An object is skipped only if all eight corners of its
+bounding box lie outside the same clip plane. Back faces are culled only when the
+eye, and the whole near-plane rectangle around it, lies outside the object's
+bounding box (in eye space): from inside a closed mesh, or with the near plane
+cutting it open, its back faces are what one sees, so it is drawn two-sided.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..scene.graph import Drawable
+
+
+def _clip_corners(drawables: list[Drawable], model_views: np.ndarray, projection: np.ndarray) -> np.ndarray:
+    corners = np.stack([d.mesh.corners() for d in drawables])  # (N, 8, 4), object space
+    return np.einsum("nij,nkj->nki", projection @ model_views, corners)  # (N, 8, 4) clip space
+
+
+def outside_frustum(drawables: list[Drawable], model_views: np.ndarray, projection: np.ndarray) -> np.ndarray:
+    """(N,) bool: whether each object's bounding box lies wholly outside one of
+    the six clip planes (-w <= x, y, z <= w)."""
+    if not drawables:
+        return np.zeros(0, bool)
+    clip = _clip_corners(drawables, model_views, projection)
+    xyz, w = clip[..., :3], clip[..., 3:]
+    above = np.all(xyz > w, axis=1)  # (N, 3): every corner beyond +w on that axis
+    below = np.all(xyz < -w, axis=1)
+    return np.any(above | below, axis=1)
+
+
+def near_reach(projection: np.ndarray) -> float:
+    """How far from the eye the near-plane rectangle reaches (eye space): the
+    largest distance of its corners."""
+    inverse = np.linalg.inv(projection)
+    ndc = np.array([[x, y, -1.0, 1.0] for x in (-1.0, 1.0) for y in (-1.0, 1.0)])
+    eye = ndc @ inverse.T
+    eye = eye[:, :3] / eye[:, 3:]
+    return float(np.linalg.norm(eye, axis=1).max())
+
+
+def cull_back_faces(drawables: list[Drawable], model_views: np.ndarray, projection: np.ndarray) -> np.ndarray:
+    """(N,) bool: whether each object's back faces are culled. ``double_sided``
+    decides where a material sets it; else closed meshes seen from outside are."""
+    out = np.zeros(len(drawables), bool)
+    auto = []
+    for i, d in enumerate(drawables):
+        sided = d.material.double_sided if d.material is not None else None
+        if sided is None:
+            if d.mesh.closed:
+                auto.append(i)
+        else:
+            out[i] = not sided
+    if auto:
+        corners = np.stack([drawables[i].mesh.corners() for i in auto])
+        eye = np.einsum("nij,nkj->nki", model_views[auto], corners)[..., :3]  # (M, 8, 3) eye space
+        reach = near_reach(projection)
+        lo, hi = eye.min(axis=1) - reach, eye.max(axis=1) + reach
+        eye_inside = np.all((lo <= 0.0) & (hi >= 0.0), axis=1)
+        out[auto] = ~eye_inside
+    return out
+
+
+def mirrored(model_views: np.ndarray) -> np.ndarray:
+    """(N,) bool: whether each model-view turns the winding over (a negative
+    determinant: an odd number of mirroring scales), so that front faces are
+    clockwise on screen."""
+    if len(model_views) == 0:
+        return np.zeros(0, bool)
+    return np.linalg.det(model_views[:, :3, :3]) < 0.0
