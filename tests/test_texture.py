@@ -86,14 +86,63 @@ def test_mipmap_level_follows_the_specifications_lod_formula(make_renderer, rati
     assert colours == {LEVEL_COLOURS[level]}
 
 
+def gl_lod(ctx, ratio: float, size: int = 64):
+    """The level of detail lambda that this GL computes at the centre of a
+    ``size`` x ``size`` viewport covered by a ``size``-texel texture repeated
+    ``ratio`` times (as textured_quad draws it), asked of the GL itself with GLSL's
+    textureQueryLod; None where the GL has no textureQueryLod (GLSL 4.00 or
+    ARB_texture_query_lod)."""
+    import struct
+
+    import moderngl
+
+    if ctx.version_code < 400 and "GL_ARB_texture_query_lod" not in ctx.extensions:
+        return None
+    with ctx:
+        prog = ctx.program(
+            vertex_shader="#version 400\nin vec2 pos; out vec2 uv; uniform float ratio;\n"
+                          "void main() { uv = (pos * 0.5 + 0.5) * ratio; gl_Position = vec4(pos, 0.0, 1.0); }",
+            fragment_shader="#version 400\nin vec2 uv; uniform sampler2D tex; out vec4 c;\n"
+                            "void main() { c = vec4(textureQueryLod(tex, uv), 0.0, 1.0); }")
+        tex = ctx.texture((size, size), 3)
+        tex.build_mipmaps()
+        tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        tex.use(0)
+        prog["ratio"].value = ratio
+        vbo = ctx.buffer(struct.pack("8f", -1, -1, 1, -1, -1, 1, 1, 1))
+        vao = ctx.vertex_array(prog, [(vbo, "2f", "pos")])
+        target = ctx.renderbuffer((size, size), 4, dtype="f4")
+        fbo = ctx.framebuffer([target])
+        fbo.use()
+        fbo.clear()
+        vao.render(moderngl.TRIANGLE_STRIP)
+        lod = np.frombuffer(fbo.read(components=4, dtype="f4"), np.float32).reshape(size, size, 4)[size // 2, size // 2, 1]
+        for obj in (vao, vbo, fbo, target, tex, prog):
+            obj.release()
+    return float(lod)
+
+
 def test_trilinear_blends_the_two_nearest_levels(make_renderer):
+    """The blend of levels floor(lambda) and floor(lambda) + 1 by the fraction of
+    lambda (OpenGL 4.6, 8.14.3). The specification lets an implementation
+    approximate lambda (llvmpipe's log2 gives 1.2071 for 1.25), so lambda is asked
+    of the GL (textureQueryLod) and the blend expected from it: within 2 levels, for
+    8-bit rounding and a blend weight quantized to 1/256. Rules out mipmaps not
+    blended between levels (nearest-level selection gives pure level 1 here), wrong
+    level contents, or a LOD bias."""
+    r = make_renderer(W, H)
     ratio = 2 ** 1.25  # lambda = 1.25: a quarter of the way from level 1 to level 2
-    out = make_renderer(W, H).render(textured_quad(level_texture("trilinear"), uv_scale=(ratio, ratio)), camera())
-    expected = 0.75 * np.array(LEVEL_COLOURS[1]) + 0.25 * np.array(LEVEL_COLOURS[2])
-    # The specification lets implementations approximate lambda; llvmpipe's weights
-    # come out within a few percent (measured 0.79 / 0.21).
-    assert np.abs(out[32, 32, :3] - expected).max() <= 16
-    assert out[32, 32, 1] > 150 and out[32, 32, 2] > 30  # a blend of exactly levels 1 and 2
+    out = r.render(textured_quad(level_texture("trilinear"), uv_scale=(ratio, ratio)), camera())
+    lam = gl_lod(r.ctx, ratio)
+    if lam is None:  # no way to ask: the spec's range only (rho between r and 2r), levels 1 to 3
+        assert out[32, 32, 0] == 0 and out[32, 32, 1:3].astype(int).sum() >= 200
+        return
+    # the spec's range for lambda, widened by the largest error of a piecewise-linear log2 (0.086)
+    assert math.log2(ratio) - 0.09 <= lam <= math.log2(2 * ratio)
+    level = math.floor(lam)
+    frac = lam - level
+    expected = (1 - frac) * np.array(LEVEL_COLOURS[level]) + frac * np.array(LEVEL_COLOURS[level + 1])
+    assert np.abs(out[32, 32, :3] - expected).max() <= 2, (lam, out[32, 32, :3], expected)
 
 
 def high_pass_energy(image: np.ndarray) -> float:
@@ -128,18 +177,49 @@ def test_a_receding_checkerboard_has_far_less_high_frequency_energy_with_mipmaps
     assert high_pass_energy(trilinear[near]) > 0.15 * high_pass_energy(nearest[near])
 
 
+def gl_texture_anisotropy(renderer, texture) -> float | None:
+    """GL_TEXTURE_MAX_ANISOTROPY of ``texture``'s GL texture, asked of the GL
+    (glGetTexParameterfv, through EGL; None on another backend)."""
+    import ctypes
+
+    if renderer.backend != "egl":
+        return None
+    egl = ctypes.CDLL("libEGL.so.1")
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    get = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint, ctypes.POINTER(ctypes.c_float))(
+        egl.eglGetProcAddress(b"glGetTexParameterfv"))
+    GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY = 0x0DE1, 0x84FE
+    gpu = renderer._frames.drawer.textures.get(texture)
+    value = ctypes.c_float(-1.0)
+    with renderer.ctx:
+        gpu.texture.use(0)
+        get(GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY, ctypes.byref(value))
+    return value.value
+
+
 def test_anisotropic_filtering_is_set_up_to_the_gl_maximum(make_renderer):
+    """Up to the GL's GL_MAX_TEXTURE_MAX_ANISOTROPY (a capability: 16 on llvmpipe,
+    1 where the GL has no anisotropic filtering), and where that is above 1 the far
+    floor keeps more contrast than trilinear filtering gives. Rules out anisotropic
+    filtering that is trilinear in fact (the same image, contrast ratio exactly 1)."""
     r = make_renderer(16, 16)
     tex = Texture(checkerboard(64, 8), filter="anisotropic")
     r.render(textured_quad(tex), camera())
-    gpu = r._frames.drawer.textures.get(tex)
     with r.ctx:
-        assert gpu.texture.anisotropy == r.ctx.max_anisotropy > 1
-    # Far away it keeps at least the contrast of trilinear filtering (Mesa 22's
-    # llvmpipe filters anisotropically only a little, so no stronger claim here).
+        most = r.ctx.max_anisotropy
+        assert r._frames.drawer.textures.get(tex).texture.anisotropy == most >= 1
+    asked = gl_texture_anisotropy(r, tex)
+    assert asked is None or asked == most
     aniso = receding_floor("anisotropic")[80:100].astype(float)
     tri = receding_floor("trilinear")[80:100].astype(float)
-    assert aniso.std() >= tri.std()
+    if most == 1:
+        np.testing.assert_array_equal(aniso, tri)
+        return
+    # Measured 53.5 / 50.1 = 1.068 on llvmpipe (Mesa 22.3, which filters
+    # anisotropically only a little; GPUs keep far more); an implementation that
+    # ignores the setting gives exactly 1.
+    assert aniso.std() >= 1.02 * tri.std(), (aniso.std(), tri.std())
 
 
 @pytest.mark.parametrize("wrap,expected", [
@@ -162,20 +242,26 @@ def test_wrap_modes_outside_0_to_1(make_renderer, wrap, expected):
 
 @pytest.mark.parametrize("shading", ["flat", "gouraud", "phong"])
 def test_texture_modulates_ambient_emission_diffuse_and_specular_is_added(make_renderer, shading):
-    t = np.array([0.8, 0.5, 0.25])
+    """colour = (A + E + D N.L) * texel + S (N.H)^s, with each term alone in its own
+    channel so that each is told apart by far more than the tolerance: with the
+    texel (0.2, 0.4, 0.6), ambient in red, emission in green, diffuse in blue and a
+    white specular, the right colour is (0.4, 0.5, 0.6). Not modulating the ambient
+    gives red 0.8 (+102 levels), the emission green 0.8 (+77), the diffuse blue 0.8
+    (+51); modulating the specular gives (0.16, 0.32, 0.48) (-61 at least). With
+    shininess 0 the specular is S wherever N.H > 0, whatever the shading (OpenGL's
+    pow(x, 0) = 1), so the expectation is exact up to the texel's and the output's
+    8-bit rounding: the tolerance is 1.5 levels."""
+    t = np.array([0.2, 0.4, 0.6])
     image = np.full((2, 2, 3), np.round(t * 255), np.uint8)
-    mat = dict(ambient=(0.1, 0.1, 0.1), emission=(0.05, 0.0, 0.0), diffuse=(0.4, 0.4, 0.4), specular=(0.2, 0.2, 0.2),
-               shininess=1)
+    mat = dict(ambient=(0.5, 0.0, 0.0), emission=(0.0, 0.5, 0.0), diffuse=(0.0, 0.0, 0.5), specular=(0.3, 0.3, 0.3),
+               shininess=0)
     scene = textured_quad(Texture(image, filter="nearest"), **mat)
     scene.nodes[0].material.shading = shading
     scene.add(DirectionalLight((0, 0, 1), (1, 1, 1)))
     out = make_renderer(W, H).render(scene, camera()).astype(float) / 255
-    # N.L = 1 everywhere; with a directional light and the eye straight above the
-    # centre, N.H = 1 at the centre (with shininess 1 the specular varies slowly)
-    texel = np.round(t * 255) / 255
-    primary = np.array([0.1 + 0.05 + 0.4, 0.1 + 0.4, 0.1 + 0.4])
-    expected = primary * texel + 0.2
-    assert out[31, 31, :3] == pytest.approx(expected, abs=2.5 / 255)
+    texel = np.round(t * 255) / 255  # N.L = 1 everywhere
+    expected = np.array([0.5, 0.5, 0.5]) * texel + 0.3
+    assert out[31, 31, :3] == pytest.approx(expected, abs=1.5 / 255)
 
 
 def test_srgb_textures_are_decoded_before_lighting(make_renderer):
