@@ -13,7 +13,7 @@ from renderer import Camera, Material, PointLight, Scene, shapes
 from renderer.errors import GLUnavailableError, ShaderError
 from renderer.gl.programs import ShaderSource, build_program
 
-from conftest import REPO
+from conftest import REPO, no_gl
 
 
 def _scene():
@@ -28,7 +28,7 @@ def test_each_backend_renders(make_renderer, backend):
     try:
         r = make_renderer(48, 32, samples=1, backend=backend)
     except GLUnavailableError as exc:
-        pytest.skip(f"{backend} not available here: {exc}")
+        no_gl(f"{backend} not available here: {exc}")
     assert r.backend == backend
     cam = Camera.perspective(40).look_at((0, 0, 3), (0, 0, 0), (0, 1, 0))
     image = r.render(_scene(), cam)
@@ -41,7 +41,7 @@ def test_egl_and_osmesa_give_the_same_pixels(make_renderer):
         a = make_renderer(40, 40, samples=1, backend="egl")
         b = make_renderer(40, 40, samples=1, backend="osmesa")
     except GLUnavailableError as exc:
-        pytest.skip(str(exc))
+        no_gl(str(exc))
     cam = Camera.perspective(40).look_at((0, 0, 3), (0, 0, 0), (0, 1, 0))
     scene = _scene()
     ia, ib = a.render(scene, cam), b.render(scene, cam)
@@ -64,10 +64,16 @@ def test_renderer_info_prints_backend_and_limits(gl_available):
 
 
 def test_no_egl_falls_back_to_osmesa(gl_available):
+    """Whether OSMesa is there is decided here, by loading the library, not from
+    what the run prints: a fallback that is broken (and says so on stderr) fails
+    this test instead of passing for "OSMesa not installed"."""
+    from renderer.gl import osmesa
+
+    if not osmesa.osmesa_available():
+        no_gl("libOSMesa not found (install the Debian/Ubuntu package libosmesa6): no fallback to test")
     out = _run(["info"], GLCONTEXT_LINUX_LIBEGL="/nonexistent/libEGL.so.1", RENDERER_GL="auto")
-    if "osmesa" not in out.stdout:
-        pytest.skip("OSMesa not installed")
-    assert "backend:               osmesa" in out.stdout
+    assert out.returncode == 0, out.stderr
+    assert "backend:               osmesa" in out.stdout, (out.stdout, out.stderr)
 
 
 def test_no_opengl_at_all_is_one_clear_line():

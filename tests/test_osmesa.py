@@ -10,13 +10,23 @@ import pytest
 from renderer.errors import GLUnavailableError
 from renderer.gl import osmesa
 
-if not osmesa.osmesa_available():
-    pytest.skip(
-        "libOSMesa not found (install the Debian/Ubuntu package libosmesa6)",
-        allow_module_level=True,
-    )
+from renderer.gl.osmesa import OSMesaContext, create_osmesa_context
 
-from renderer.gl.osmesa import OSMesaContext, create_osmesa_context  # noqa: E402
+from conftest import no_gl
+
+
+def needs_no_osmesa(test):
+    """Marks a test that runs where OSMesa is not installed, too."""
+    test.needs_no_osmesa = True
+    return test
+
+
+@pytest.fixture(autouse=True)
+def _osmesa_installed(request):
+    """Every test here but those marked ``needs_no_osmesa`` needs libOSMesa: they
+    skip without it (fail with RENDERER_REQUIRE_GL=1)."""
+    if not getattr(request.function, "needs_no_osmesa", False) and not osmesa.osmesa_available():
+        no_gl("libOSMesa not found (install the Debian/Ubuntu package libosmesa6)")
 
 VERTEX = """
 #version 330
@@ -80,7 +90,7 @@ def _egl_context():
     try:
         return moderngl.create_standalone_context(backend="egl")
     except Exception as exc:  # no EGL here: not what these tests are about
-        pytest.skip(f"EGL context unavailable: {exc}")
+        no_gl(f"EGL context unavailable: {exc}")
 
 
 @pytest.fixture
@@ -92,8 +102,9 @@ def ctx():
 
 def test_context_info(ctx):
     assert ctx.version_code >= 330
-    renderer = ctx.info["GL_RENDERER"].lower()
-    assert "llvmpipe" in renderer or "softpipe" in renderer
+    # OSMesa is Mesa's, whatever rasterizes for it (llvmpipe, softpipe, swrast): say
+    # that, not which of them, which depends on the build and on GALLIUM_DRIVER.
+    assert "Mesa" in ctx.info["GL_VERSION"] and ctx.info["GL_RENDERER"].strip()
     assert ctx.info["GL_CONTEXT_PROFILE_MASK"] == 1  # core profile
 
 
@@ -220,6 +231,7 @@ def test_osmesa_created_while_egl_current():
         egl.release()
 
 
+@needs_no_osmesa
 def test_missing_library(monkeypatch):
     monkeypatch.setattr(osmesa, "_lib", None)
     monkeypatch.setattr(osmesa, "_library_names", lambda: ["libOSMesa-missing.so.8"])
