@@ -14,6 +14,8 @@ from renderer import DirectionalLight, PointLight, SceneError
 from renderer.scene.light import MAX_LIGHTS
 from renderer.loaders.scene_file import MAX_LINE_LENGTH, SceneWarning, load_scene, parse_scene
 
+from conftest import course_file
+
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "cse167x"
 HW2 = SHARED / "hw2"
 HW3 = SHARED / "hw3"
@@ -22,10 +24,8 @@ CAM = "camera 0 0 5 0 0 0 0 1 0 45\n"
 
 
 def shared(rel: str) -> Path:
-    p = SHARED / rel
-    if not p.is_file():
-        pytest.skip(f"course data not available: {p}")
-    return p
+    """A course data file; skips without it (fails with RENDERER_REQUIRE_COURSE_DATA=1)."""
+    return course_file(rel)
 
 
 def teapot_available() -> bool:

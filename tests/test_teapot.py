@@ -9,6 +9,8 @@ import pytest
 
 from renderer.scene import teapot as tp
 
+from conftest import course_file
+
 OBJ_PATH = Path(__file__).resolve().parents[1].parent / "shared" / "cse167x" / "hw2" / "teapot.obj"
 
 
@@ -299,8 +301,8 @@ def test_normals_point_outward(mesh10):
 # --------------------------------------------------------------------------- course mesh
 
 def test_matches_course_obj(mesh24):
-    if not OBJ_PATH.parent.is_dir() or not OBJ_PATH.is_file():
-        pytest.skip(f"course data not available: {OBJ_PATH}")
+    if not OBJ_PATH.is_file():
+        course_file("hw2/teapot.obj")  # skips, or fails with RENDERER_REQUIRE_COURSE_DATA=1
     obj = read_obj_vertices(OBJ_PATH)
     assert len(obj) > 1000
     pos, nrm, *_ = mesh24
