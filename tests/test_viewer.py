@@ -100,6 +100,7 @@ def make_viewer(xvfb_display, gl_available):
         kwargs.setdefault("vsync", False)
         v = Viewer(scene, width, height, **kwargs)
         made.append(v)
+        _note_window_implementation(v)
         return v
 
     yield make
@@ -150,16 +151,50 @@ def predicted(camera, point, size):
     return transforms.project(point, np.eye(4), camera.view, proj, (0, 0, w, h)).window[:2]
 
 
+# The window's GL implementation (GL_RENDERER) and the headless backend drawn by the
+# same one, found once per session: Xvfb's GLX is Mesa's software rasterizer, and so is
+# EGL on a machine without a GPU; on one with a GPU, EGL may be the GPU's driver while
+# OSMesa stays Mesa's. Images are compared within 1 level where one implementation
+# draws both, and within rounding but for silhouettes where none matches.
+_IMPLEMENTATION = {}
+
+
+def _note_window_implementation(viewer):
+    if "window" in _IMPLEMENTATION:
+        return
+    from renderer.errors import GLUnavailableError
+    from renderer.render.offscreen import OffscreenRenderer
+
+    with viewer.window.ctx:
+        _IMPLEMENTATION["window"] = viewer.window.ctx.info["GL_RENDERER"]
+    _IMPLEMENTATION["backend"] = None
+    for backend in ("egl", "osmesa"):
+        try:
+            with OffscreenRenderer(4, 4, samples=1, backend=backend) as r:
+                with r.ctx:
+                    same = r.ctx.info["GL_RENDERER"] == _IMPLEMENTATION["window"]
+        except GLUnavailableError:
+            continue
+        if same:
+            _IMPLEMENTATION["backend"] = backend
+            break
+
+
 def offscreen(scene, camera, size, object_transform=None, **kwargs):
     from renderer.render.offscreen import OffscreenRenderer
 
-    with OffscreenRenderer(size[0], size[1], samples=1) as r:
+    with OffscreenRenderer(size[0], size[1], samples=1, backend=_IMPLEMENTATION.get("backend")) as r:
         return r.render(scene, camera, object_transform, **kwargs)
 
 
 def assert_same_image(a, b, tol=1):
     assert a.shape[:2] == b.shape[:2]
     diff = np.abs(a[..., :3].astype(int) - b[..., :3].astype(int))
+    if _IMPLEMENTATION and _IMPLEMENTATION.get("backend") is None:  # two implementations
+        worst = diff.max(axis=2)
+        assert (worst <= max(tol, 2)).mean() >= 0.98 and np.median(worst) <= tol, \
+            f"{(worst > 2).mean():.2%} of pixels differ by more than 2 ({_IMPLEMENTATION['window']} window)"
+        return
     assert diff.max() <= tol, f"max difference {diff.max()} at {np.argwhere(diff > tol)[:3].tolist()}"
 
 
