@@ -2,8 +2,13 @@
 // Eye-space depth for render_depth: only the position matters.
 layout(location = 0) in vec3 in_position;
 
-uniform mat4 model_view;
 uniform mat4 projection;
+#if INSTANCED
+layout(location = 4) in mat4 instance_model_view;
+#define model_view instance_model_view
+#else
+uniform mat4 model_view;
+#endif
 
 out float v_depth;
 

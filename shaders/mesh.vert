@@ -3,7 +3,8 @@
 // and normal on; for flat and Gouraud shading it evaluates the lighting equation
 // here, per vertex, clamping each colour to [0, 1] as OpenGL's fixed pipeline does,
 // and flat shading holds the provoking (last) vertex's colour across the primitive.
-// Attribute locations are fixed so one vertex array object serves every program.
+// Attribute locations are fixed so one vertex array object serves every program;
+// INSTANCED takes the matrices (and the material) per instance from locations 4-14.
 #include "material.glsl"
 #include "lighting.glsl"
 
@@ -12,9 +13,16 @@ layout(location = 1) in vec3 in_normal;
 layout(location = 2) in vec2 in_texcoord;
 layout(location = 3) in vec4 in_color;
 
-uniform mat4 model_view;
 uniform mat4 projection;
+#if INSTANCED
+layout(location = 4) in mat4 instance_model_view;
+layout(location = 8) in mat3 instance_normal_matrix;
+#define model_view instance_model_view
+#define normal_matrix instance_normal_matrix
+#else
+uniform mat4 model_view;
 uniform mat3 normal_matrix;   // inverse transpose of model_view's upper 3x3
+#endif
 
 #if SHADING == SHADING_PHONG
 out vec3 v_position;   // eye space
@@ -34,6 +42,9 @@ out vec2 v_texcoord;
 #endif
 
 void main() {
+#if INSTANCED
+    v_material = instance_material;
+#endif
     vec4 eye = model_view * vec4(in_position, 1.0);
     vec3 position = eye.xyz / eye.w;
     vec3 normal = normal_matrix * in_normal;

@@ -19,6 +19,14 @@ from .resource_cache import ResourceCache
 _F4 = np.float32
 NO_SPOT = -2.0  # cos(cutoff) below -1: no cone
 LIGHTS_BINDING = 0  # the uniform-buffer binding point of the Lights block
+# Per-instance attributes of instanced draws (shaders/mesh.vert, depth.vert, include/material.glsl):
+# (uses normals, uses materials) -> (moderngl format, attribute names)
+INSTANCE_LAYOUTS = {
+    (True, True): ("16f 9f 16f/i", ("instance_model_view", "instance_normal_matrix", "instance_material")),
+    (True, False): ("16f 9f/i", ("instance_model_view", "instance_normal_matrix")),
+    (False, True): ("16f 16f/i", ("instance_model_view", "instance_material")),
+    (False, False): ("16f/i", ("instance_model_view",)),
+}
 
 
 def light_block(view: np.ndarray, lights) -> tuple[bool, bytes]:
@@ -66,6 +74,7 @@ class SceneDrawer:
         self._light_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
         self.draw_calls = 0  # in the last draw()
+        self.instancing = True  # draw objects sharing a mesh and a program in one call (off: one call each)
 
     def program(self, variant):
         """The program of a variant key (see :mod:`renderer.render.variants`),
@@ -80,7 +89,10 @@ class SceneDrawer:
 
     def draw(self, frame, render_pass) -> None:
         """Draw every drawable of ``frame`` with ``render_pass`` into the bound
-        framebuffer (already cleared by the caller)."""
+        framebuffer (already cleared by the caller).
+
+        Consecutive objects that share a mesh and a program are drawn in one
+        instanced call where the pass allows it (see :func:`draw_batches`)."""
         ctx = self.ctx
         self.meshes.collect()
         self.textures.collect()
@@ -94,8 +106,6 @@ class SceneDrawer:
         if not drawables:
             return
         lights, normals, materials = render_pass.uses_lights, render_pass.uses_normals, render_pass.uses_materials
-        model_views, normal_matrices = _matrices(frame.model_views, normals=normals)
-        projection = _bytes(frame.projection.T)
         any_spot = False
         if lights:
             any_spot, block = light_block(frame.view, frame.lights)
@@ -103,24 +113,31 @@ class SceneDrawer:
                 self._light_buffer = ctx.buffer(reserve=len(block))
             self._light_buffer.write(block)
             self._light_buffer.bind_to_uniform_block(LIGHTS_BINDING)
+        gpus = [self.meshes.get(d.mesh) for d in drawables]
+        variants = [render_pass.variant(d.material, g, any_spot) for d, g in zip(drawables, gpus)]
+        batches = draw_batches(frame, variants, self.instancing and render_pass.instancing)
+        model_views = _column_major(frame.model_views)  # (N, 16) float32
+        normal_matrices = _column_major(_normal_matrices(frame.model_views)) if normals else None  # (N, 9)
+        projection = _bytes(frame.projection.T)
+        layout = INSTANCE_LAYOUTS[(normals, materials)]
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None
         last_program = None
         culling, clockwise = False, False
         ctx.wireframe = render_pass.wireframe
         try:
-            for i, d in enumerate(drawables):
-                cull, cw = bool(frame.cull_back[i]), bool(frame.mirrored[i])
+            for variant, members in batches:
+                first = members[0]
+                cull, cw = bool(frame.cull_back[first]), bool(frame.mirrored[first])
                 if cull != culling:
                     (ctx.enable if cull else ctx.disable)(moderngl.CULL_FACE)
                     culling = cull
                 if cw != clockwise:
                     ctx.front_face = "cw" if cw else "ccw"
                     clockwise = cw
-                gpu = self.meshes.get(d.mesh)
-                m = d.material
-                variant = render_pass.variant(m, gpu, any_spot)
-                prog = self.program(variant)
+                gpu, m = gpus[first], drawables[first].material
+                instanced = len(members) > 1
+                prog = self.program(variant.instancing() if instanced else variant)
                 u = ready.get(prog.glo)
                 if u is None:
                     u = ready[prog.glo] = self._uniforms(prog)
@@ -128,17 +145,27 @@ class SceneDrawer:
                     if lights:
                         u.set("num_lights", len(frame.lights))
                         u.bind_block("Lights", LIGHTS_BINDING)
-                u.write("model_view", model_views[i])
-                if normal_matrices is not None:
-                    u.write("normal_matrix", normal_matrices[i])
-                if materials and (m is not last_material or prog is not last_program):
-                    for name, data in self._material_bytes(m):
-                        u.write(name, data)
-                    if variant.texture != "none":
-                        self.textures.get(m.texture).use(0)
-                        u.set("material_texture", 0)
-                    last_material, last_program = m, prog
-                gpu.draw(prog)
+                if materials and getattr(variant, "texture", "none") != "none" \
+                        and (instanced or m is not last_material or prog is not last_program):
+                    self.textures.get(m.texture).use(0)
+                    u.set("material_texture", 0)
+                if instanced:
+                    columns = [model_views[members]]
+                    if normals:
+                        columns.append(normal_matrices[members])
+                    if materials:
+                        columns.append(np.stack([self._material_array(drawables[i].material) for i in members]))
+                    data = np.ascontiguousarray(np.hstack(columns), dtype=_F4)
+                    gpu.draw_instanced(prog, data.tobytes(), len(members), layout)
+                    last_material = None
+                else:
+                    u.write("model_view", model_views[first].tobytes())
+                    if normals:
+                        u.write("normal_matrix", normal_matrices[first].tobytes())
+                    if materials and (m is not last_material or prog is not last_program):
+                        u.write("material_data", self._material_array(m).tobytes())
+                        last_material, last_program = m, prog
+                    gpu.draw(prog)
                 self.draw_calls += 1
         finally:
             ctx.wireframe = False
@@ -151,17 +178,17 @@ class SceneDrawer:
             u = self._uniform_cache[prog.glo] = _Uniforms(prog)
         return u
 
-    def _material_bytes(self, m) -> list:
+    def _material_array(self, m) -> np.ndarray:
+        """The material as shaders/include/material.glsl packs it: four vec4s (16
+        float32), one uniform write per material, or one mat4 per instance."""
         key = m.key()
         cached = self._material_cache.get(id(m))
         if cached is None or cached[0] != key or cached[1] is not m:
-            # shaders/include/material.glsl: four vec4s, one uniform write per material
             packed = np.array([[*m.ambient, m.shininess], [*m.diffuse, m.roughness], [*m.specular, m.uv_scale[0]],
-                               [*m.emission, m.uv_scale[1]]])
-            data = [("material_data", _bytes(packed))]
+                               [*m.emission, m.uv_scale[1]]], dtype=_F4).reshape(16)
             if len(self._material_cache) > 4096:
                 self._material_cache.clear()
-            cached = self._material_cache[id(m)] = (key, m, data)
+            cached = self._material_cache[id(m)] = (key, m, packed)
         return cached[2]
 
     def release(self) -> None:
@@ -211,19 +238,40 @@ def _bytes(value) -> bytes:
     return np.ascontiguousarray(value, dtype=_F4).tobytes()
 
 
-def _matrices(model_views: np.ndarray, normals: bool = True) -> tuple[list[bytes], list[bytes] | None]:
-    """Column-major float32 bytes of every drawable's model-view and (when
-    ``normals``) normal matrix (the inverse transpose of its upper 3x3), in one batch."""
-    mv_t = np.ascontiguousarray(model_views.transpose(0, 2, 1), dtype=_F4)  # column-major per matrix
-    if not normals:
-        return [m.tobytes() for m in mv_t], None
+def _column_major(matrices: np.ndarray) -> np.ndarray:
+    """(N, k, k) matrices as (N, k*k) float32 rows in GL's column-major order."""
+    n, k = matrices.shape[0], matrices.shape[1]
+    return np.ascontiguousarray(matrices.transpose(0, 2, 1), dtype=_F4).reshape(n, k * k)
+
+
+def _normal_matrices(model_views: np.ndarray) -> np.ndarray:
+    """The inverse transpose of each model-view's upper 3x3, in one batch."""
     upper = model_views[:, :3, :3]
     try:
-        normal = np.linalg.inv(upper).transpose(0, 2, 1)
+        return np.linalg.inv(upper).transpose(0, 2, 1)
     except np.linalg.LinAlgError:  # a singular one among them: take each alone
-        normal = np.array([_normal_matrix(a) for a in upper])
-    nm_t = np.ascontiguousarray(normal.transpose(0, 2, 1), dtype=_F4)
-    return [m.tobytes() for m in mv_t], [m.tobytes() for m in nm_t]
+        return np.array([_normal_matrix(a) for a in upper])
+
+
+def draw_batches(frame, variants: list, instancing: bool) -> list[tuple[object, list[int]]]:
+    """The draw calls: ``(variant, drawable indices)`` per call, in the scene's order.
+
+    With ``instancing``, a run of consecutive objects drawn alike (the same variant,
+    texture, mesh, culling and winding) is one instanced call. Only consecutive
+    ones: drawing in another order (sorted by program, or nearest first) changes
+    which of two coplanar surfaces wins the depth test, and the course's scenes have
+    such surfaces (it changed 430 pixels of demo.txt), so the scene's order is kept."""
+    batches: list[tuple[object, list[int]]] = []
+    last = None
+    for i, d in enumerate(frame.drawables):
+        texture = d.material.texture if getattr(variants[i], "texture", "none") != "none" else None
+        key = (variants[i], id(texture), id(d.mesh), bool(frame.cull_back[i]), bool(frame.mirrored[i]))
+        if instancing and key == last:
+            batches[-1][1].append(i)
+        else:
+            batches.append((variants[i], [i]))
+        last = key
+    return batches
 
 
 def _normal_matrix(upper: np.ndarray) -> np.ndarray:

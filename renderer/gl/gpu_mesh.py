@@ -40,7 +40,8 @@ class GpuMesh:
             self.content.append((self.buffers[-1], "4f", "in_color"))
         self.index_buffer = ctx.buffer(mesh.indices.tobytes()) if mesh.indices is not None else None
         self.vertices = mesh.element_count
-        self._vaos: dict[int, moderngl.VertexArray] = {}
+        self._vaos: dict = {}  # program (and instance layout) -> vertex array object
+        self.instance_buffer: moderngl.Buffer | None = None  # per-instance data of instanced draws
 
     def vao(self, program: moderngl.Program) -> moderngl.VertexArray:
         vao = self._vaos.get(program.glo)
@@ -53,7 +54,32 @@ class GpuMesh:
     def draw(self, program: moderngl.Program, instances: int = 1) -> None:
         self.vao(program).render(self.mode, vertices=self.vertices, instances=instances)
 
+    def draw_instanced(self, program: moderngl.Program, data: bytes, count: int, layout: tuple) -> None:
+        """Draw ``count`` instances, ``data`` holding each one's attributes as
+        ``layout`` = (moderngl format ending in ``/i``, attribute names) says."""
+        if self.instance_buffer is None or self.instance_buffer.size < len(data):
+            self._drop_instanced()
+            self.instance_buffer = self.ctx.buffer(reserve=max(len(data), 2 * (self.instance_buffer.size
+                                                                             if self.instance_buffer else 0)))
+        self.instance_buffer.write(data)
+        key = (program.glo, layout)
+        vao = self._vaos.get(key)
+        if vao is None:
+            fmt, names = layout
+            vao = self._vaos[key] = self.ctx.vertex_array(
+                program, [*self.content, (self.instance_buffer, fmt, *names)], index_buffer=self.index_buffer,
+                index_element_size=4, skip_errors=True, mode=self.mode)
+        vao.render(self.mode, vertices=self.vertices, instances=count)
+
+    def _drop_instanced(self) -> None:
+        for key in [k for k in self._vaos if isinstance(k, tuple)]:
+            self._vaos.pop(key).release()
+        if self.instance_buffer is not None:
+            self.instance_buffer.release()
+            self.instance_buffer = None
+
     def release(self) -> None:
+        self._drop_instanced()
         for vao in self._vaos.values():
             vao.release()
         self._vaos.clear()

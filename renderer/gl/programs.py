@@ -72,6 +72,8 @@ class ShaderSource:
         if not lines or not lines[0].lstrip().startswith("#version"):
             raise ShaderError(f"{self._display(path)}:1: the first line must be a #version directive")
         out = [lines[0]]
+        if stage is not None:  # shared includes can tell the stages apart (#ifdef STAGE_VERTEX)
+            out.append(f"#define STAGE_{stage.upper()} 1")
         for key, value in sorted((defines or {}).items()):
             out.append(f"#define {key} {value}".rstrip())
         index = self._register(path)

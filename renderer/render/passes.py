@@ -10,6 +10,9 @@ A pass says:
 * ``uses_normals``: normal matrices are computed and set;
 * ``uses_materials``: material uniforms and textures are set per object;
 * ``wireframe``: polygons are drawn as lines;
+* ``instancing``: objects that share a mesh and a program may be drawn in one
+  instanced call (their variant's ``instancing()``), with matrices, and materials
+  where ``uses_materials``, per instance;
 * :meth:`variant` ``(material, mesh, any_spot)``: the key of the program that
   draws one object (``mesh`` tells ``has_texcoords`` and ``has_colors``).
 """
@@ -34,6 +37,7 @@ class ColorPass:
     uses_lights = True
     uses_normals = True
     uses_materials = True
+    instancing = True
 
     @property
     def wireframe(self) -> bool:
@@ -56,6 +60,7 @@ class DepthPass:
     uses_normals = False
     uses_materials = False
     wireframe = False
+    instancing = True
 
     def variant(self, material, mesh, any_spot: bool) -> DepthVariant:
         return _DEPTH

@@ -2,7 +2,9 @@
 
 A variant key names its program's stages (shader files) and turns its fields into
 the ``#define`` block the shaders are compiled with (:meth:`defines`); the GL layer's
-program library caches one program per key. Features are compiled in rather than
+program library caches one program per key. ``companions()`` are compiled with it;
+``instancing()`` is the key of the same program drawing many objects that share a
+mesh in one instanced call (matrices and material per instance). Features are compiled in rather than
 branched on at run time, so a program does only the work its materials need.
 Symbolic values (``SHADING_PHONG``) are the names the shaders define
 (``shaders/include/material.glsl``), so no Python ordering has to match them.
@@ -34,6 +36,7 @@ class MeshVariant:
     vertex_colors: bool = False
     spot: bool = False
     srgb: bool = False
+    instanced: bool = False  # matrices and material per instance (one call for many objects)
 
     stages: ClassVar[dict] = {"vertex": "mesh.vert", "fragment": "mesh.frag"}
 
@@ -51,6 +54,7 @@ class MeshVariant:
             "HAS_VERTEX_COLOR": int(self.vertex_colors),
             "HAS_SPOT": int(self.spot),
             "OUTPUT_SRGB": int(self.srgb),
+            "INSTANCED": int(self.instanced),
         }
 
     def companions(self) -> tuple["MeshVariant", ...]:
@@ -58,15 +62,24 @@ class MeshVariant:
         lights (a spot light added or removed) never has to compile a program."""
         return (replace(self, spot=not self.spot),)
 
+    def instancing(self) -> "MeshVariant":
+        """The same program drawing many objects in one instanced call."""
+        return replace(self, instanced=True)
+
 
 @dataclass(frozen=True)
 class DepthVariant:
     """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only."""
 
+    instanced: bool = False
+
     stages: ClassVar[dict] = {"vertex": "depth.vert", "fragment": "depth.frag"}
 
     def defines(self) -> dict:
-        return {}
+        return {"INSTANCED": int(self.instanced)}
 
     def companions(self) -> tuple:
         return ()
+
+    def instancing(self) -> "DepthVariant":
+        return replace(self, instanced=True)

@@ -26,15 +26,33 @@
 #define HAS_VERTEX_COLOR 0
 #endif
 
-// Packed in four vec4s, so that a material is one uniform write.
+#ifndef INSTANCED
+#define INSTANCED 0
+#endif
+
+// Packed in four vec4s, so that a material is one uniform write. Instanced draws
+// (many objects sharing a mesh in one call) take it per instance instead, as the
+// columns of a mat4 attribute that the vertex stage hands on unchanged.
+#if INSTANCED
+#ifdef STAGE_VERTEX
+layout(location = 11) in mat4 instance_material;
+flat out mat4 v_material;
+#define MATERIAL_DATA instance_material
+#else
+flat in mat4 v_material;
+#define MATERIAL_DATA v_material
+#endif
+#else
 uniform vec4 material_data[4];
-#define material_ambient (material_data[0].rgb)
-#define material_shininess (material_data[0].a)
-#define material_diffuse (material_data[1].rgb)   // replaced by per-vertex colours when HAS_VERTEX_COLOR
-#define material_roughness (material_data[1].a)
-#define material_specular (material_data[2].rgb)
-#define material_emission (material_data[3].rgb)
-#define uv_scale vec2(material_data[2].a, material_data[3].a)
+#define MATERIAL_DATA material_data
+#endif
+#define material_ambient (MATERIAL_DATA[0].rgb)
+#define material_shininess (MATERIAL_DATA[0].a)
+#define material_diffuse (MATERIAL_DATA[1].rgb)   // replaced by per-vertex colours when HAS_VERTEX_COLOR
+#define material_roughness (MATERIAL_DATA[1].a)
+#define material_specular (MATERIAL_DATA[2].rgb)
+#define material_emission (MATERIAL_DATA[3].rgb)
+#define uv_scale vec2(MATERIAL_DATA[2].a, MATERIAL_DATA[3].a)
 
 #if HAS_TEXTURE
 // The material's texture (GL_MODULATE with a separate specular colour: it multiplies
