@@ -8,8 +8,10 @@ renderbuffers (multisampled, then resolved with ``ctx.copy_framebuffer`` when
 ``samples > 1``), read back to numpy (H, W, 4) uint8, top row first: the same output
 contract as ``OffscreenRenderer.render``. Per frame it does what any program must:
 clear, upload the camera-dependent uniforms (model-view and normal matrices, computed
-for all objects at once with numpy, lights in eye space), one draw per object, resolve,
-read back. What does not change between frames (materials, VAOs) is prepared once.
+for all objects at once with numpy, lights in eye space), one draw per object with
+back faces culled for closed meshes (as any careful program for opaque closed
+meshes does), resolve, read back. What does not change between frames (materials,
+VAOs, one per distinct mesh) is prepared once.
 
 It depends on numpy and moderngl only (and PIL for :func:`save_png`), so that a
 one-shot process (W5's floor) pays for nothing else.
@@ -121,6 +123,7 @@ def scene_arrays(spec) -> dict:
             "model": np.asarray(o.model, np.float64),
             "ambient": tuple(o.ambient), "diffuse": tuple(o.diffuse), "specular": tuple(o.specular),
             "emission": tuple(o.emission), "shininess": float(o.shininess), "texture": o.texture,
+            "closed": bool(o.closed), "mesh_key": id(o.mesh),
         } for o in spec.objects],
         "lights": [{"position": tuple(l.position), "color": tuple(l.color), "attenuation": tuple(l.attenuation),
                     "directional": bool(l.directional)} for l in spec.lights],
@@ -162,9 +165,16 @@ class FloorRenderer:
         if textured:
             prog["diffuse_texture"].value = 0
 
-        self.draws = []  # (vao, texture, ambient, diffuse, specular, emission, shininess) bytes
+        self.draws = []  # (vao, texture, closed, ambient, diffuse, specular, emission, shininess) bytes
         self.textures = []
+        vaos = {}  # objects sharing a mesh share its buffers and vertex array
         for o in objects:
+            key = o.get("mesh_key", id(o))
+            if key in vaos and o["texture"] is None:
+                f3 = lambda v: struct.pack("3f", *v)
+                self.draws.append((vaos[key], None, o.get("closed", True), f3(o["ambient"]), f3(o["diffuse"]),
+                                   f3(o["specular"]), f3(o["emission"]), struct.pack("f", o["shininess"])))
+                continue
             content = [(ctx.buffer(o["positions"]), "3f", "in_position"), (ctx.buffer(o["normals"]), "3f", "in_normal")]
             tex = None
             if textured and o["texture"] is not None:
@@ -176,10 +186,10 @@ class FloorRenderer:
                 tex.repeat_x = tex.repeat_y = True
                 self.textures.append(tex)
             ibo = ctx.buffer(o["indices"]) if o["indices"] is not None else None
-            vao = ctx.vertex_array(prog, content, index_buffer=ibo, index_element_size=4)
+            vao = vaos[key] = ctx.vertex_array(prog, content, index_buffer=ibo, index_element_size=4)
             f3 = lambda v: struct.pack("3f", *v)
-            self.draws.append((vao, tex, f3(o["ambient"]), f3(o["diffuse"]), f3(o["specular"]),
-                               f3(o["emission"]), struct.pack("f", o["shininess"])))
+            self.draws.append((vao, tex, o.get("closed", True), f3(o["ambient"]), f3(o["diffuse"]),
+                               f3(o["specular"]), f3(o["emission"]), struct.pack("f", o["shininess"])))
         self.models = np.stack([o["model"] for o in objects])
         self.lights = arrays["lights"]
         self.view = arrays["view"]
@@ -232,7 +242,12 @@ class FloorRenderer:
         nm_bytes = np.ascontiguousarray(np.linalg.inv(mv[:, :3, :3]), np.float32)
         u_mv, u_nm = self.u_mv, self.u_nm
         u_amb, u_dif, u_spe, u_emi, u_shi, u_tex = self.u_amb, self.u_dif, self.u_spe, self.u_emi, self.u_shi, self.u_tex
-        for i, (vao, tex, amb, dif, spe, emi, shi) in enumerate(self.draws):
+        culling = False
+        ctx.disable(moderngl.CULL_FACE)
+        for i, (vao, tex, closed, amb, dif, spe, emi, shi) in enumerate(self.draws):
+            if closed != culling:  # back faces of closed meshes are never seen: skip them
+                (ctx.enable if closed else ctx.disable)(moderngl.CULL_FACE)
+                culling = closed
             u_mv.write(mv_bytes[i])
             u_nm.write(nm_bytes[i])
             u_amb.write(amb)

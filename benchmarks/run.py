@@ -30,8 +30,10 @@ sys.path.insert(0, str(HERE))
 from workloads import DESCRIPTIONS, WORKLOADS  # noqa: E402
 
 VARIANTS = ("floor", "ours", "pyrender")
-OURS_OVER_FLOOR = {"W1": 1.10, "W2": 1.25, "W3": 1.10, "W4": 1.25}
-PYRENDER_OVER_OURS = {"W1": 3.0, "W2": 5.0, "W3": 3.0, "W4": 3.0, "W5": 3.0}
+# The targets of issue #11: ours/floor <= 1.10 on single meshes, <= 1.25 on 1000 objects;
+# pyrender/ours >= 2 on single meshes, >= 4 on 1000 objects.
+OURS_OVER_FLOOR = {"W1": 1.10, "W2": 1.25, "W3": 1.10, "W4": 1.25, "W6": 1.25}
+PYRENDER_OVER_OURS = {"W1": 2.0, "W2": 4.0, "W3": 2.0, "W4": 2.0, "W5": 2.0, "W6": 4.0}
 TURNTABLE_TARGET = 0.9
 W3_RSS_TARGET = 1.2
 DEFAULT_PYRENDER_PYTHON = "/tmp/pyrender-venv/bin/python"
@@ -131,7 +133,7 @@ def gl_strings() -> tuple[str, str]:
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="few frames and runs: a smoke test of the suite")
-    p.add_argument("--workloads", default=",".join(WORKLOADS), help="comma-separated subset of W1..W5")
+    p.add_argument("--workloads", default=",".join(WORKLOADS), help="comma-separated subset of W1..W6")
     p.add_argument("--sizes", default="512x512,1920x1080", help="comma-separated WxH list")
     p.add_argument("--samples", type=int, default=4, help="MSAA samples for ours and the floor (pyrender is always 4)")
     p.add_argument("--frames", type=int, help="timed frames per run (default 15, --quick 5)")
@@ -168,7 +170,7 @@ def parse_args(argv=None):
             tuple(int(v) for v in s.lower().split("x")) for s in a.turntable_sizes.split(",") if s.strip()]
     except ValueError:
         p.error("--turntable-sizes must be like 512x512,1920x1080")
-    if a.turntable_workload not in ("W1", "W2", "W3", "W4"):
+    if a.turntable_workload not in ("W1", "W2", "W3", "W4", "W6"):
         p.error("--turntable-workload must be one of W1..W4")
     q = a.quick
     a.frames = a.frames or (5 if q else 15)

@@ -9,6 +9,11 @@ W3  one sphere of 2M triangles, 2 point lights
 W4  a floor (textured, mipmapped, when ``renderer.Texture`` exists) plus the W1 sphere,
     8 point lights
 W5  ``renderer render scenes/teapot_room.txt``, process start to PNG on disk
+W6  1000 nodes sharing one mesh of 320 triangles (own transform and colour), 2 point lights
+
+``Obj.closed`` says whether a mesh is closed (watertight, facing out), as the
+programmer who built it knows: the floor culls back faces of closed meshes, as any
+careful hand-written program does.
 """
 
 from __future__ import annotations
@@ -24,13 +29,14 @@ from renderer import Camera, Material, PointLight, Scene, shapes, transforms
 
 ROOT = Path(__file__).resolve().parent.parent
 W5_SCENE = ROOT / "scenes" / "teapot_room.txt"
-WORKLOADS = ("W1", "W2", "W3", "W4", "W5")
+WORKLOADS = ("W1", "W2", "W3", "W4", "W5", "W6")
 DESCRIPTIONS = {
     "W1": "one sphere, ~80k triangles",
     "W2": "1000 objects x 320 triangles",
     "W3": "one mesh, 2M triangles",
     "W4": "floor + W1 sphere, 8 point lights",
     "W5": "`renderer render` teapot_room, process start to PNG",
+    "W6": "1000 nodes sharing one 320-triangle mesh",
 }
 
 
@@ -44,6 +50,7 @@ class Obj:
     emission: tuple = (0.0, 0.0, 0.0)
     shininess: float = 0.0
     texture: np.ndarray | None = None      # (H, W, 4) uint8, top row first; modulates diffuse
+    closed: bool = True                    # a closed mesh seen from outside: its back faces can be culled
 
 
 @dataclass
@@ -113,19 +120,21 @@ def build(name: str) -> Spec:
     if name == "W3":
         objs = [Obj(shapes.sphere(1.0, 1000, 1000), np.eye(4), **sphere_material)]
         return Spec("W3", objs, TWO_LIGHTS, **_look({}, (0.0, 0.6, 3.6)), near=1.0, far=10.0)
-    if name == "W2":
+    if name in ("W2", "W6"):
         base = shapes.sphere(0.18, 16, 11)  # 16 * 2 * 10 = 320 triangles
         rng = np.random.default_rng(1000)
         objs = []
         for i in range(1000):
             x, y, z = i % 10, (i // 10) % 10, i // 100
-            # Its own mesh (a separate vertex array and buffers), transform and colour.
-            mesh = renderer.Mesh(base.positions, base.normals, base.texcoords, indices=base.indices, name=f"ball{i}")
+            # W2: its own mesh (a separate vertex array and buffers); W6: all share one. Its own
+            # transform and colour either way.
+            mesh = base if name == "W6" else renderer.Mesh(base.positions, base.normals, base.texcoords,
+                                                             indices=base.indices, name=f"ball{i}")
             model = transforms.translate(x - 4.5, y - 4.5, z - 4.5) @ transforms.rotate((0, 1, 0), 37.0 * i) \
                 @ transforms.scale(1.0, 1.0 + 0.2 * (i % 3), 1.0)
             objs.append(Obj(mesh, model, ambient=(0.05, 0.05, 0.05), diffuse=tuple(rng.uniform(0.2, 0.9, 3)),
                             specular=(0.5, 0.5, 0.5), shininess=30.0))
-        return Spec("W2", objs, TWO_LIGHTS, **_look({}, (9.0, 7.0, 16.0)), near=5.0, far=40.0, fovy=45.0)
+        return Spec(name, objs, TWO_LIGHTS, **_look({}, (9.0, 7.0, 16.0)), near=5.0, far=40.0, fovy=45.0)
     if name == "W4":
         textured, variant = hasattr(renderer, "Texture"), "untextured (renderer.Texture not available)"
         if textured:
@@ -136,7 +145,7 @@ def build(name: str) -> Spec:
                 textured, variant = False, f"untextured (renderer.Texture exists but: {exc})"
         floor_obj = Obj(shapes.plane(12.0, 12.0, 1), transforms.translate(0, -1.0, 0) @ transforms.rotate((1, 0, 0), -90),
                         ambient=(0.05, 0.05, 0.05), diffuse=(0.7, 0.7, 0.7), specular=(0.2, 0.2, 0.2), shininess=20.0,
-                        texture=checkerboard() if textured else None)
+                        texture=checkerboard() if textured else None, closed=False)
         objs = [floor_obj, Obj(shapes.sphere(1.0, 200, 200), np.eye(4), **sphere_material)]
         lights = []
         for k in range(8):
@@ -159,7 +168,7 @@ def from_scene_file(path) -> Spec:
     scene = renderer.load_scene(path)
     drawables, placed, _ = scene.collect()
     objs = [Obj(d.mesh, d.world, d.material.ambient, d.material.diffuse, d.material.specular,
-                d.material.emission, d.material.shininess) for d in drawables]
+                d.material.emission, d.material.shininess, closed=d.mesh.closed) for d in drawables]
     lights = []
     for p in placed:
         h = p.world_homogeneous()
