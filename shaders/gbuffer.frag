@@ -10,9 +10,9 @@
 
 in vec3 v_position;
 in vec3 v_normal;
+flat in int v_object_id;
 
 uniform mat4 projection;
-uniform int object_id;
 
 layout(location = 0) out vec4 g_normal;
 layout(location = 1) out vec2 g_depth;
@@ -24,5 +24,5 @@ void main() {
     g_normal = vec4(n > 0.0 ? v_normal / n : vec3(0.0), 1.0);
     bool orthographic = projection[2][3] == 0.0;
     g_depth = vec2(-v_position.z, orthographic ? -v_position.z : length(v_position));
-    g_id = object_id;
+    g_id = v_object_id;
 }

@@ -82,10 +82,10 @@ def three_spheres():
     parent labels with its id (the child has none)."""
     scene = Scene()
     spheres = []
+    mesh = shapes.sphere(1.0, 96, 48)  # one mesh for all three: drawn in one instanced call
     for (c_cam, radius, color, label) in [((-0.6, -0.2, 4.0), 0.7, (1, 0, 0), "A"),
                                          ((0.5, 0.3, 6.5), 1.2, (0, 1, 0), "B"),
                                          ((-0.3, 0.9, 5.5), 0.4, (0, 0, 1), "C")]:
-        mesh = shapes.sphere(1.0, 96, 48)
         c = world_from_camera(c_cam)
         child = Node(mesh=mesh, material=UNLIT[color], matrix=translate(c) @ T.scale(radius, radius, radius))
         if label == "A":
@@ -116,12 +116,15 @@ def expected_ids(spheres, ids):
     return expected, unsure
 
 
-@pytest.mark.parametrize("samples", [1, 4])
-def test_instance_ids_are_the_analytic_silhouettes_exactly_also_with_msaa_colour(make_renderer, samples):
+@pytest.mark.parametrize("samples,instancing", [(1, True), (4, True), (1, False)])
+def test_instance_ids_are_the_analytic_silhouettes_exactly_also_with_msaa_colour(make_renderer, samples,
+                                                                                 instancing):
     scene, spheres = three_spheres()
     camera = Camera.from_opencv(K, RVEC, TVEC, W, H, near=0.5, far=20)
     r = make_renderer(W, H, samples=samples)
+    r._frames.drawer.instancing = instancing
     result = r.render(scene, camera, outputs=("color", "instance"))
+    assert r._frames.drawer.draw_calls == (1 if instancing else 3)  # the id pass, the last drawn
     assert result.instance.dtype == np.int32 and result.instance.shape == (H, W)
     assert set(result.instances) == {2, 5, 9} and result.instances[9].name == "C"
     expected, unsure = expected_ids(spheres, [5, 2, 9])
@@ -168,6 +171,18 @@ def test_ids_in_traversal_order_without_labels_and_above_the_largest_label_with_
     scene.nodes[1].id = 7
     ids, _ = instance_ids(scene.collect()[0])
     assert ids == (8, 7, 9)
+
+
+def test_ids_stay_those_of_the_scene_when_objects_leave_the_view(make_renderer):
+    scene = Scene()
+    for x in (-50.0, -0.5, 0.5):  # the first is far outside the view, so the frame skips it
+        scene.add(shapes.cube(0.4), material=UNLIT[(1, 0, 0)], matrix=T.translate(x, 0, 0))
+    r = make_renderer(64, 64)
+    result = r.render(scene, ORTHO, outputs=("instance", "segmentation"), classes={scene.nodes[2]: 4})
+    assert r._frames.frame(scene, ORTHO, 1.0).skipped == 1
+    assert result.instance[32, 16] == 1 and result.instance[32, 48] == 2
+    assert result.segmentation[32, 48] == 4 and result.segmentation[32, 16] == -1
+    assert set(result.instances) == {0, 1, 2}
 
 
 @pytest.mark.parametrize("space", ["world", "camera", "opencv"])
@@ -423,3 +438,22 @@ def test_readme_recipe_renders_a_mesh_from_a_calibrated_camera(gl_available, tmp
     camera = Camera.load_json(tmp_path / "frame.camera.json")
     np.testing.assert_allclose(camera.intrinsics(640, 480), [[600, 0, 319.5], [0, 600, 239.5], [0, 0, 1]], atol=1e-9)
     assert Image.open(tmp_path / "frame.png").size == (640, 480)
+
+
+def test_a_wireframe_of_a_closed_mesh_shows_its_back_edges(make_renderer):
+    cube = shapes.cube(1.0)
+    assert cube.closed  # whose back faces a solid render culls
+    model = T.rotate((0, 1, 0), 30) @ T.rotate((1, 0, 0), 20)
+    scene = Scene()
+    scene.add(cube, material=Material(diffuse=(1, 1, 1), unlit=True), matrix=model)
+    camera = Camera.orthographic(1.2, 1.2, near=0.1, far=10).look_at((0, 0, 5), (0, 0, 0), (0, 1, 0))
+    corners = np.array([(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
+    far = corners[np.argmin((corners @ model[:3, :3].T)[:, 2])]  # the corner farthest from the eye
+    r = make_renderer(96, 96)
+    for axis in range(3):  # the midpoints of its three edges, hidden behind the front faces
+        mid = far.copy()
+        mid[axis] = 0.0
+        x, y = T.project(mid, model, camera.view, camera.projection_matrix(1.0), (0, 0, 96, 96)).window[:2]
+        row, col = 95 - int(y), int(x)
+        lit = r.render(scene, camera, wireframe=True)[row - 1:row + 2, col - 1:col + 2, 0] > 0
+        assert lit.any(), f"the back edge through {mid} is not drawn"

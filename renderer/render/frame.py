@@ -12,12 +12,17 @@ from ..scene.camera import Camera
 from ..scene.framing import frame_camera
 from ..scene.graph import Drawable, PlacedLight, Scene
 from ..scene.light import MAX_LIGHTS
+from .culling import cull_back_faces, mirrored, outside_frustum
 
 
 @dataclass
 class Frame:
     """``object_view`` is the model-view of geometry's world space (view @
-    object_transform); lights are placed by ``view`` alone."""
+    object_transform); lights are placed by ``view`` alone. ``drawables`` are the
+    objects to draw (those inside the view frustum), with, per object, its
+    ``model_views`` (N, 4, 4), whether its back faces are culled (``cull_back``)
+    and whether its model-view mirrors it (``mirrored``); ``skipped`` counts the
+    objects outside the frustum."""
 
     view: np.ndarray
     projection: np.ndarray
@@ -25,9 +30,15 @@ class Frame:
     lights: list[PlacedLight]
     background: tuple
     object_view: np.ndarray
+    model_views: np.ndarray
+    cull_back: np.ndarray
+    mirrored: np.ndarray
+    skipped: int = 0
     camera: Camera | None = None  # the camera seen through, and its near/far planes
     near: float | None = None
     far: float | None = None
+    scene_drawables: list | None = None  # every drawable of the scene, in traversal order, seen or not
+    visible: np.ndarray | None = None  # for each of ``drawables``, its index in ``scene_drawables``
 
 
 def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_transform=None) -> Frame:
@@ -52,4 +63,13 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
     camera, near, far = frame_camera(scene, camera, drawables, cameras)
     view, projection = camera.view, camera.projection_matrix(aspect, near, far)
     object_view = view if object_transform is None else view @ object_transform
-    return Frame(view, projection, drawables, lights, scene.background, object_view, camera, near, far)
+    model_views = object_view @ np.array([d.world for d in drawables]) if drawables else np.zeros((0, 4, 4))
+    everything = drawables
+    outside = outside_frustum(drawables, model_views, projection)
+    visible = np.flatnonzero(~outside) if len(drawables) else np.zeros(0, np.int64)
+    if outside.any():
+        drawables = [d for d, out in zip(drawables, outside) if not out]
+        model_views = model_views[~outside]
+    return Frame(view, projection, drawables, lights, scene.background, object_view, model_views,
+                 cull_back_faces(drawables, model_views, projection), mirrored(model_views), int(outside.sum()),
+                 camera, near, far, everything, visible)

@@ -133,8 +133,16 @@ class OffscreenRenderer:
                 return result
 
     def _render_geometry(self, frame, names, options, classes, result: RenderResult) -> None:
-        ids, result.instances = instance_ids(frame.drawables)
-        labels = drawable_classes(frame.drawables, classes) if "segmentation" in names else None
+        # Ids and classes are those of the whole scene (so an object keeps its id when
+        # others leave the view), taken for the drawables the frame draws.
+        every = frame.scene_drawables if frame.scene_drawables is not None else frame.drawables
+        seen = frame.visible if frame.visible is not None else range(len(every))
+        all_ids, result.instances = instance_ids(every)
+        ids = tuple(all_ids[i] for i in seen)
+        labels = None
+        if "segmentation" in names:
+            all_labels = drawable_classes(every, classes)
+            labels = tuple(all_labels[i] for i in seen)
         if self._geometry is None:
             self._geometry = GeometryTarget(self._context().ctx, self.width, self.height)
         self._geometry.use()

@@ -11,8 +11,11 @@ A pass says:
 * ``uses_materials``: material uniforms and textures are set per object;
 * ``wireframe``: polygons are drawn as lines (for every object; a material's own
   ``wireframe`` adds to it);
-* ``ids``: ``None``, or one integer per drawable of the frame, set as the
-  ``object_id`` uniform before drawing it;
+* ``ids``: ``None``, or one integer per drawable of the frame, the ``object_id``
+  uniform of each (per instance, in instanced calls);
+* ``instancing``: objects that share a mesh and a program may be drawn in one
+  instanced call (their variant's ``instancing()``), with matrices, and materials
+  where ``uses_materials``, per instance;
 * :meth:`variant` ``(material, mesh, any_spot)``: the key of the program that
   draws one object (``mesh`` tells ``has_texcoords``, ``has_colors`` and
   ``is_points``).
@@ -29,8 +32,8 @@ from dataclasses import dataclass, field
 from .options import RenderOptions
 from .variants import DepthVariant, GeometryVariant, MeshVariant
 
-_DEPTH = {False: DepthVariant(False), True: DepthVariant(True)}
-_GEOMETRY = {False: GeometryVariant(False), True: GeometryVariant(True)}
+_DEPTH = {False: DepthVariant(), True: DepthVariant(round_points=True)}
+_GEOMETRY = {False: GeometryVariant(), True: GeometryVariant(round_points=True)}
 
 
 def round_points(material, mesh) -> bool:
@@ -49,6 +52,7 @@ class ColorPass:
     uses_normals = True
     uses_materials = True
     ids = None
+    instancing = True
 
     @property
     def wireframe(self) -> bool:
@@ -62,9 +66,10 @@ class ColorPass:
         round_ = round_points(material, mesh)
         if material.unlit:  # the colour as given, interpolated (or held, with flat shading forced)
             shading = "flat" if o.shading == "flat" else "gouraud"
-            return MeshVariant(shading, "blinn-phong", texture, mesh.has_colors, False, o.srgb, True, round_)
+            return MeshVariant(shading, "blinn-phong", texture, mesh.has_colors, False, o.srgb, unlit=True,
+                               round_points=round_)
         return MeshVariant(o.shading or material.shading, o.illumination or material.illumination, texture,
-                           mesh.has_colors, any_spot, o.srgb, False, round_)
+                           mesh.has_colors, any_spot, o.srgb, round_points=round_)
 
 
 @dataclass(frozen=True)
@@ -77,6 +82,7 @@ class DepthPass:
     uses_normals = False
     uses_materials = False
     ids = None
+    instancing = True
 
     def variant(self, material, mesh, any_spot: bool) -> DepthVariant:
         return _DEPTH[round_points(material, mesh)]
@@ -95,6 +101,7 @@ class GeometryPass:
     uses_lights = False
     uses_normals = True
     uses_materials = False
+    instancing = True
 
     def variant(self, material, mesh, any_spot: bool) -> GeometryVariant:
         return _GEOMETRY[round_points(material, mesh)]

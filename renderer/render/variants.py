@@ -2,7 +2,9 @@
 
 A variant key names its program's stages (shader files) and turns its fields into
 the ``#define`` block the shaders are compiled with (:meth:`defines`); the GL layer's
-program library caches one program per key. Features are compiled in rather than
+program library caches one program per key. ``companions()`` are compiled with it;
+``instancing()`` is the key of the same program drawing many objects that share a
+mesh in one instanced call (matrices and material per instance). Features are compiled in rather than
 branched on at run time, so a program does only the work its materials need.
 Symbolic values (``SHADING_PHONG``) are the names the shaders define
 (``shaders/include/material.glsl``), so no Python ordering has to match them.
@@ -10,9 +12,10 @@ Symbolic values (``SHADING_PHONG``) are the names the shaders define
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
+from ..math.checks import choice
 from ..scene.light import MAX_LIGHTS
 from ..scene.material import ILLUMINATIONS, SHADINGS
 
@@ -33,13 +36,16 @@ class MeshVariant:
     vertex_colors: bool = False
     spot: bool = False
     srgb: bool = False
+    instanced: bool = False  # matrices and material per instance (one call for many objects)
     unlit: bool = False  # no lighting: vertex or diffuse colour (compiled with flat or Gouraud shading)
     round_points: bool = False  # points are discs (shaders/include/points.glsl)
 
     stages: ClassVar[dict] = {"vertex": "mesh.vert", "fragment": "mesh.frag"}
 
     def __post_init__(self):
-        assert self.shading in SHADINGS and self.illumination in ILLUMINATIONS and self.texture in TEXTURE_MODES
+        choice(self.shading, "shading", SHADINGS)
+        choice(self.illumination, "illumination", ILLUMINATIONS)
+        choice(self.texture, "texture", TEXTURE_MODES)
         assert not (self.unlit and self.shading == "phong")
 
     def defines(self) -> dict:
@@ -51,6 +57,7 @@ class MeshVariant:
             "HAS_VERTEX_COLOR": int(self.vertex_colors),
             "HAS_SPOT": int(self.spot),
             "OUTPUT_SRGB": int(self.srgb),
+            "INSTANCED": int(self.instanced),
             "UNLIT": int(self.unlit),
             "ROUND_POINTS": int(self.round_points),
         }
@@ -59,22 +66,29 @@ class MeshVariant:
         """Variants compiled together with this one, so that a later change of the
         lights (a spot light added or removed) never has to compile a program
         (none for an unlit one, which no light changes)."""
-        from dataclasses import replace
-
         return () if self.unlit else (replace(self, spot=not self.spot),)
+
+    def instancing(self) -> "MeshVariant":
+        """The same program drawing many objects in one instanced call."""
+        return replace(self, instanced=True)
 
 
 @dataclass(frozen=True)
 class _ShapeOnlyVariant:
-    """A program whose only feature is the point shape (position-only passes)."""
+    """A program whose only features are the point shape and instancing
+    (position-only passes)."""
 
     round_points: bool = False
+    instanced: bool = False
 
     def defines(self) -> dict:
-        return {"ROUND_POINTS": int(self.round_points)}
+        return {"ROUND_POINTS": int(self.round_points), "INSTANCED": int(self.instanced)}
 
     def companions(self) -> tuple:
         return ()
+
+    def instancing(self):
+        return replace(self, instanced=True)
 
 
 @dataclass(frozen=True)
@@ -87,6 +101,7 @@ class DepthVariant(_ShapeOnlyVariant):
 @dataclass(frozen=True)
 class GeometryVariant(_ShapeOnlyVariant):
     """The exact per-pixel outputs (``shaders/gbuffer.{vert,frag}``): unit normal,
-    depth, distance along the ray and instance id, into three targets at once."""
+    depth, distance along the ray and instance id, into three targets at once;
+    instanced, the id comes per instance with the matrices."""
 
     stages: ClassVar[dict] = {"vertex": "gbuffer.vert", "fragment": "gbuffer.frag"}
