@@ -574,7 +574,7 @@ def test_multi_view_key_shows_each_camera_in_its_cell_as_render_grid(make_viewer
     shown = v.read_back_buffer()
     cameras = v.cameras()
     assert len(cameras) == 4
-    with OffscreenRenderer(80, 60, samples=1) as r:
+    with OffscreenRenderer(80, 60, samples=1, backend=_IMPLEMENTATION.get("backend")) as r:
         expected = r.render_grid(scene, cameras)  # the same cells, each 80x60
     assert_same_image(shown, expected)
     # the front view (top right) shows the markers where its orthographic camera puts them
