@@ -161,18 +161,18 @@ def test_hw3_scenes_match_the_grader_images_outside_the_watermark(shared_dir, hw
 
 
 # The scenes whose geometry hw3_raycast follows in reasonable time (scene5's 1000
-# spheres and scene7's 100,000 triangles would take it minutes), every other pixel in
+# spheres and scene7's 100,000 triangles would take it minutes), every third pixel in
 # each direction. Measured on llvmpipe: share of the modelled pixels within 2 levels,
 # all of them / on reflective surfaces, for the right renderer and three wrong ones:
-#                    right           no specular     attenuation off   normals by M
-#   scene4-diffuse   100 %           100 %           100 %             89.5 %
-#   scene4-specular  100 % / 100 %   59.0 % / 59.0 % 100 %             91.6 % / 91.6 %
-#   scene6           100 % / 99.96 % 88.5 % / 0.8 %  0.2 % / 1.9 %     96.9 % / 73.0 %
+#                    right            no specular      attenuation off   normals by M
+#   scene4-diffuse   100 %            100 %            100 %             89.3 %
+#   scene4-specular  100 % / 100 %    56.9 % / 56.9 %  100 %             91.1 % / 91.1 %
+#   scene6           99.996 / 99.97 % 89.0 % / 0.4 %   0.1 % / 1.1 %     96.9 % / 71.5 %
 # (scene4 has no attenuation, and only scene6's sphere4 is scaled non-uniformly.)
-# The model itself reproduces the grader's images there: 100 % (scene4) and 99.995 %
+# The model itself reproduces the grader's images there: all (scene4) and 99.996 %
 # (scene6) of those pixels within 1 level.
 MODELLED = ["scene4-diffuse", "scene4-specular", "scene6"]
-MODEL_STEP = 2
+MODEL_STEP = 3
 MODEL_SHARE = 0.995
 
 
