@@ -104,17 +104,23 @@ def count_live_gl_objects(ctx, max_name: int | None = None) -> dict:
     probe = ctx.buffer(reserve=4)  # names are handed out in increasing order
     top = max_name or probe.glo + 16
     probe.release()
+    # Programs and shaders have a namespace of their own: probe it with a new program.
+    create_program = ctypes.CFUNCTYPE(ctypes.c_uint)(egl.eglGetProcAddress(b"glCreateProgram"))
+    delete_program = ctypes.CFUNCTYPE(None, ctypes.c_uint)(egl.eglGetProcAddress(b"glDeleteProgram"))
+    program_probe = create_program()
+    delete_program(program_probe)
     counts = {}
     for kind in ("Buffer", "VertexArray", "Texture", "Renderbuffer", "Framebuffer", "Program"):
         fn = ctypes.CFUNCTYPE(ctypes.c_ubyte, ctypes.c_uint)(egl.eglGetProcAddress(f"glIs{kind}".encode()))
-        counts[kind] = sum(1 for name in range(1, top + 1) if fn(name))
+        last = max(top, program_probe + 16) if kind == "Program" and not max_name else top
+        counts[kind] = sum(1 for name in range(1, last + 1) if fn(name))
     # A deleted program that is still bound lives on, flagged for deletion, until
     # another is bound (the GL spec); it is released, so it does not count.
     get_program = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint, ctypes.POINTER(ctypes.c_int))(
         egl.eglGetProcAddress(b"glGetProgramiv"))
     is_program = ctypes.CFUNCTYPE(ctypes.c_ubyte, ctypes.c_uint)(egl.eglGetProcAddress(b"glIsProgram"))
     GL_DELETE_STATUS = 0x8B80
-    for name in range(1, top + 1):
+    for name in range(1, (max(top, program_probe + 16) if not max_name else top) + 1):
         if is_program(name):
             flag = ctypes.c_int(0)
             get_program(name, GL_DELETE_STATUS, ctypes.byref(flag))

@@ -30,12 +30,12 @@ INSTANCE_LAYOUTS = {
 
 
 def light_block(view: np.ndarray, lights) -> tuple[bool, bytes]:
-    """The Lights uniform block (shaders/include/lights.glsl, std140): four arrays
-    of MAX_LIGHTS vec4s, in eye space. Returns (any spot light, bytes)."""
-    block = np.zeros((4, MAX_LIGHTS, 4), _F4)
-    position, color, attenuation, spot = block
-    attenuation[:, 0] = 1.0
-    spot[:, 3] = NO_SPOT
+    """The Lights uniform block (shaders/include/lights.glsl, std140): MAX_LIGHTS
+    records of four vec4s (position, colour, attenuation, spot), in eye space.
+    Returns (any spot light, bytes)."""
+    block = np.zeros((MAX_LIGHTS, 4, 4), _F4)
+    block[:, 2, 0] = 1.0  # attenuation kc
+    block[:, 3, 3] = NO_SPOT
     any_spot = False
     for i, placed in enumerate(lights):
         light = placed.light
@@ -45,15 +45,16 @@ def light_block(view: np.ndarray, lights) -> tuple[bool, bytes]:
             h = np.append(h[:3] / h[3], 1.0)
         else:
             h[3] = 0.0
-        position[i] = h
-        color[i, :3] = light.color
-        attenuation[i, :3] = light.attenuation
+        position, color, attenuation, spot = block[i]
+        position[:] = h
+        color[:3] = light.color
+        attenuation[:3] = light.attenuation
         if isinstance(light, SpotLight) and light.cutoff != 180.0:
             # OpenGL transforms the spot direction by the model-view's upper 3x3.
             d = to_eye[:3, :3] @ np.asarray(light.direction)
-            spot[i, :3] = d / np.linalg.norm(d)
-            spot[i, 3] = np.cos(np.radians(light.cutoff))
-            color[i, 3] = light.exponent
+            spot[:3] = d / np.linalg.norm(d)
+            spot[3] = np.cos(np.radians(light.cutoff))
+            color[3] = light.exponent
             any_spot = True
     return any_spot, block.tobytes()
 
@@ -114,7 +115,7 @@ class SceneDrawer:
             self._light_buffer.write(block)
             self._light_buffer.bind_to_uniform_block(LIGHTS_BINDING)
         gpus = [self.meshes.get(d.mesh) for d in drawables]
-        variants = [render_pass.variant(d.material, g, any_spot) for d, g in zip(drawables, gpus)]
+        variants = [render_pass.variant(d.material, g, any_spot, len(frame.lights)) for d, g in zip(drawables, gpus)]
         batches = draw_batches(frame, variants, self.instancing and render_pass.instancing)
         model_views = _column_major(frame.model_views)  # (N, 16) float32
         normal_matrices = _column_major(_normal_matrices(frame.model_views)) if normals else None  # (N, 9)

@@ -13,8 +13,9 @@ A pass says:
 * ``instancing``: objects that share a mesh and a program may be drawn in one
   instanced call (their variant's ``instancing()``), with matrices, and materials
   where ``uses_materials``, per instance;
-* :meth:`variant` ``(material, mesh, any_spot)``: the key of the program that
-  draws one object (``mesh`` tells ``has_texcoords`` and ``has_colors``).
+* :meth:`variant` ``(material, mesh, any_spot, light_count)``: the key of the
+  program that draws one object (``mesh`` tells ``has_texcoords`` and
+  ``has_colors``).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .options import RenderOptions
-from .variants import DepthVariant, MeshVariant
+from .variants import DepthVariant, MeshVariant, light_bucket
 
 _DEPTH = DepthVariant()
 
@@ -43,13 +44,13 @@ class ColorPass:
     def wireframe(self) -> bool:
         return self.options.wireframe
 
-    def variant(self, material, mesh, any_spot: bool) -> MeshVariant:
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> MeshVariant:
         texture = "none"
         if material.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"
         o = self.options
         return MeshVariant(o.shading or material.shading, o.illumination or material.illumination, texture,
-                           mesh.has_colors, any_spot, o.srgb)
+                           mesh.has_colors, any_spot, o.srgb, lights=light_bucket(light_count))
 
 
 @dataclass(frozen=True)
@@ -62,5 +63,5 @@ class DepthPass:
     wireframe = False
     instancing = True
 
-    def variant(self, material, mesh, any_spot: bool) -> DepthVariant:
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> DepthVariant:
         return _DEPTH

@@ -20,6 +20,15 @@ from ..scene.light import MAX_LIGHTS
 from ..scene.material import ILLUMINATIONS, SHADINGS
 
 TEXTURE_MODES = ("none", "sampled", "mirrored")  # mirrored: mirrored repeat, folded in the shader
+# Light capacities a program is compiled for: a loop over an array the size of the
+# scene's lights costs llvmpipe less than one over MAX_LIGHTS (about 10 % of a frame
+# with 2 lights), and all of them are compiled together.
+LIGHT_BUCKETS = (2, 8, MAX_LIGHTS)
+
+
+def light_bucket(count: int) -> int:
+    """The smallest light capacity that holds ``count`` lights."""
+    return next(b for b in LIGHT_BUCKETS if b >= count)
 
 
 def _symbol(prefix: str, word: str) -> str:
@@ -37,6 +46,7 @@ class MeshVariant:
     spot: bool = False
     srgb: bool = False
     instanced: bool = False  # matrices and material per instance (one call for many objects)
+    lights: int = MAX_LIGHTS  # the capacity of the light array (one of LIGHT_BUCKETS)
 
     stages: ClassVar[dict] = {"vertex": "mesh.vert", "fragment": "mesh.frag"}
 
@@ -44,10 +54,11 @@ class MeshVariant:
         choice(self.shading, "shading", SHADINGS)
         choice(self.illumination, "illumination", ILLUMINATIONS)
         choice(self.texture, "texture", TEXTURE_MODES)
+        choice(self.lights, "lights", LIGHT_BUCKETS)
 
     def defines(self) -> dict:
         return {
-            "MAX_LIGHTS": MAX_LIGHTS,
+            "MAX_LIGHTS": self.lights,
             "SHADING": _symbol("SHADING", self.shading),
             "ILLUMINATION": _symbol("ILLUMINATION", self.illumination),
             "HAS_TEXTURE": _symbol("TEXTURE", self.texture),
@@ -59,8 +70,10 @@ class MeshVariant:
 
     def companions(self) -> tuple["MeshVariant", ...]:
         """Variants compiled together with this one, so that a later change of the
-        lights (a spot light added or removed) never has to compile a program."""
-        return (replace(self, spot=not self.spot),)
+        lights (more or fewer, a spot light added or removed) never has to compile a
+        program: every light capacity, with and without spot-light code."""
+        return tuple(replace(self, lights=b, spot=spot) for b in LIGHT_BUCKETS for spot in (False, True)
+                     if (b, spot) != (self.lights, self.spot))
 
     def instancing(self) -> "MeshVariant":
         """The same program drawing many objects in one instanced call."""

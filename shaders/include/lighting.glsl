@@ -41,7 +41,7 @@ void light_sums(vec3 position, vec3 normal, vec3 diffuse, vec3 specular, float s
     specular_sum = vec3(0.0);
     float alpha = roughness * roughness;
     for (int i = 0; i < num_lights; ++i) {
-        vec4 lp = light_position[i];
+        vec4 lp = lights[i].position;
         vec3 L;
         float attenuation = 1.0;
         if (lp.w == 0.0) {
@@ -50,19 +50,19 @@ void light_sums(vec3 position, vec3 normal, vec3 diffuse, vec3 specular, float s
             vec3 to_light = lp.xyz - position;
             float d = length(to_light);
             L = to_light / d;
-            vec3 k = light_attenuation[i].xyz;
+            vec3 k = lights[i].attenuation.xyz;
             attenuation = 1.0 / (k.x + k.y * d + k.z * d * d);
 #if HAS_SPOT
-            vec4 spot = light_spot[i];
+            vec4 spot = lights[i].spot;
             if (spot.w >= -1.0) {
                 float c = dot(-L, spot.xyz);
                 if (c < spot.w) continue;
-                attenuation *= phong_power(max(c, 0.0), light_color[i].w);
+                attenuation *= phong_power(max(c, 0.0), lights[i].color.w);
             }
 #endif
         }
         float n_dot_l = max(dot(N, L), 0.0);
-        vec3 radiance = attenuation * light_color[i].rgb;
+        vec3 radiance = attenuation * lights[i].color.rgb;
         diffuse_sum += radiance * diffuse * n_dot_l;
         vec3 spec;
 #if ILLUMINATION == ILLUMINATION_PHONG
