@@ -37,19 +37,25 @@ def render_file(path, samples=1):
         return r.render(scene)
 
 
+@pytest.fixture(scope="module")
+def demo_png(shared_dir, gl_available, tmp_path_factory):
+    """What `renderer render demo.txt --samples 1` writes."""
+    from renderer.cli import main
+
+    out = tmp_path_factory.mktemp("demo") / "demo.png"
+    assert main(["render", str(shared_dir / "hw2" / "demo.txt"), "-o", str(out), "--samples", "1"]) == 0
+    return np.asarray(Image.open(out).convert("RGB"))
+
+
 @pytest.mark.parametrize("student", ["TomFahey", "SabreHawk"])
-def test_renderer_render_of_demo_txt_matches_the_grader_reference(shared_dir, gl_available, student, tmp_path):
+def test_renderer_render_of_demo_txt_matches_the_grader_reference(shared_dir, demo_png, student):
     """`renderer render demo.txt --samples 1`, the PNG it writes, against the grader's
     image 000 (the initial view). test_replay checks the same image through the
     course's key controls (CourseControls' camera); this goes through the command
     line, the scene's own camera and the PNG writer. Rules out, among others, a
-    camera that is ignored or mis-read, an unlit or wrongly lit scene, and a flipped
-    or mis-sized output."""
-    from renderer.cli import main
-
-    out = tmp_path / "demo.png"
-    assert main(["render", str(shared_dir / "hw2" / "demo.txt"), "-o", str(out), "--samples", "1"]) == 0
-    image = np.asarray(Image.open(out).convert("RGB"))
+    scene camera that is mis-read, an unlit or wrongly lit scene, and a flipped or
+    mis-sized output."""
+    image = demo_png
     assert image.shape == (500, 500, 3)
     ref = np.asarray(Image.open(shared_dir / "hw2" / "reference_consensus" / student / "demo.txt.input.txt.000.png").convert("RGB"))
     ok = within(image, ref, 2)
