@@ -16,9 +16,9 @@ A pass says:
 * ``instancing``: objects that share a mesh and a program may be drawn in one
   instanced call (their variant's ``instancing()``), with matrices, and materials
   where ``uses_materials``, per instance;
-* :meth:`variant` ``(material, mesh, any_spot)``: the key of the program that
-  draws one object (``mesh`` tells ``has_texcoords``, ``has_colors`` and
-  ``is_points``).
+* :meth:`variant` ``(material, mesh, any_spot, light_count)``: the key of the
+  program that draws one object (``mesh`` tells ``has_texcoords``,
+  ``has_colors`` and ``is_points``).
 
 Every pass draws points with their material's size and shape and lines with its
 width (the drawer sets the sizes; the variant compiles the shape in), so that all
@@ -30,7 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .options import RenderOptions
-from .variants import DepthVariant, GeometryVariant, MeshVariant
+from .variants import LIGHT_BUCKETS, DepthVariant, GeometryVariant, MeshVariant, light_bucket
 
 _DEPTH = {False: DepthVariant(), True: DepthVariant(round_points=True)}
 _GEOMETRY = {False: GeometryVariant(), True: GeometryVariant(round_points=True)}
@@ -58,7 +58,7 @@ class ColorPass:
     def wireframe(self) -> bool:
         return self.options.wireframe
 
-    def variant(self, material, mesh, any_spot: bool) -> MeshVariant:
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> MeshVariant:
         texture = "none"
         if material.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"
@@ -66,10 +66,10 @@ class ColorPass:
         round_ = round_points(material, mesh)
         if material.unlit:  # the colour as given, interpolated (or held, with flat shading forced)
             shading = "flat" if o.shading == "flat" else "gouraud"
-            return MeshVariant(shading, "blinn-phong", texture, mesh.has_colors, False, o.srgb, unlit=True,
-                               round_points=round_)
+            return MeshVariant(shading, "blinn-phong", texture, mesh.has_colors, False, o.srgb,
+                               lights=LIGHT_BUCKETS[0], unlit=True, round_points=round_)
         return MeshVariant(o.shading or material.shading, o.illumination or material.illumination, texture,
-                           mesh.has_colors, any_spot, o.srgb, round_points=round_)
+                           mesh.has_colors, any_spot, o.srgb, lights=light_bucket(light_count), round_points=round_)
 
 
 @dataclass(frozen=True)
@@ -84,7 +84,7 @@ class DepthPass:
     ids = None
     instancing = True
 
-    def variant(self, material, mesh, any_spot: bool) -> DepthVariant:
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> DepthVariant:
         return _DEPTH[round_points(material, mesh)]
 
 
@@ -103,5 +103,5 @@ class GeometryPass:
     uses_materials = False
     instancing = True
 
-    def variant(self, material, mesh, any_spot: bool) -> GeometryVariant:
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> GeometryVariant:
         return _GEOMETRY[round_points(material, mesh)]
