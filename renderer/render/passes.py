@@ -28,6 +28,7 @@ the outputs of one frame cover the same pixels.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from .options import RenderOptions
 from .variants import LIGHT_BUCKETS, DepthVariant, GeometryVariant, MeshVariant, light_bucket
@@ -72,24 +73,32 @@ class ColorPass:
                            mesh.has_colors, any_spot, o.srgb, lights=light_bucket(light_count), round_points=round_)
 
 
+class _UnlitPass:
+    """A pass that draws no lights and no materials, only geometry, with the
+    program of the object's point shape (``_VARIANTS``)."""
+
+    uses_lights = False
+    uses_materials = False
+    instancing = True
+    _VARIANTS: ClassVar[dict]
+
+    def variant(self, material, mesh, any_spot: bool, light_count: int):
+        return self._VARIANTS[round_points(material, mesh)]
+
+
 @dataclass(frozen=True)
-class DepthPass:
+class DepthPass(_UnlitPass):
     """Exact eye-space depth (``-z_eye``) into a float target."""
 
     wireframe: bool = False
 
-    uses_lights = False
     uses_normals = False
-    uses_materials = False
     ids = None
-    instancing = True
-
-    def variant(self, material, mesh, any_spot: bool, light_count: int) -> DepthVariant:
-        return _DEPTH[round_points(material, mesh)]
+    _VARIANTS = _DEPTH
 
 
 @dataclass(frozen=True)
-class GeometryPass:
+class GeometryPass(_UnlitPass):
     """The exact per-pixel outputs of a frame in one drawing, single-sampled into
     the targets of :class:`~renderer.gl.targets.GeometryTarget`: unit eye-space
     normals, eye-space depth, distance along the ray and, from ``ids`` (one per
@@ -98,10 +107,5 @@ class GeometryPass:
     ids: tuple = ()
     wireframe: bool = False
 
-    uses_lights = False
     uses_normals = True
-    uses_materials = False
-    instancing = True
-
-    def variant(self, material, mesh, any_spot: bool, light_count: int) -> GeometryVariant:
-        return _GEOMETRY[round_points(material, mesh)]
+    _VARIANTS = _GEOMETRY
