@@ -56,14 +56,14 @@ def choice(value, name: str, choices) -> object:
     return value
 
 
-def matrix4(value, name: str = "matrix") -> np.ndarray:
-    """A finite 4x4 float64 matrix (a fresh array)."""
+def matrix4(value, name: str = "matrix", finite: bool = True) -> np.ndarray:
+    """A 4x4 float64 matrix (a fresh array), finite unless ``finite=False``."""
     try:
         a = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
         raise ArgumentError(f"{name} must be a finite 4x4 matrix, got {_show(value)}") from None
     if a.shape != (4, 4):
         raise ArgumentError(f"{name} must be a finite 4x4 matrix, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
+    if finite and not np.all(np.isfinite(a)):
         raise ArgumentError(f"{name} must be a finite 4x4 matrix, got non-finite entries")
     return a

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import transforms
-from ..errors import ArgumentError, MatrixStackError
+from ..errors import MatrixStackError
+from .checks import matrix4
 
 
 class MatrixStack:
@@ -78,10 +79,5 @@ class MatrixStack:
 
 
 def _as_matrix(m) -> np.ndarray:
-    try:
-        a = np.array(m, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ArgumentError(f"expected a 4x4 matrix of numbers, got {type(m).__name__}") from None
-    if a.shape != (4, 4):
-        raise ArgumentError(f"expected a 4x4 matrix, got shape {a.shape}")
-    return a
+    # Not required finite: the scene-file reader checks the top for overflow itself.
+    return matrix4(m, "matrix", finite=False)
