@@ -5,6 +5,8 @@
 // and flat shading holds the provoking (last) vertex's colour across the primitive.
 // Attribute locations are fixed so one vertex array object serves every program;
 // INSTANCED takes the matrices (and the material) per instance from locations 4-14.
+// An unlit material (UNLIT, compiled with Gouraud or flat shading) skips lighting:
+// its colour is the vertex colour, else the diffuse colour.
 #include "material.glsl"
 #include "lighting.glsl"
 
@@ -59,6 +61,9 @@ void main() {
 #if HAS_VERTEX_COLOR
     v_color = diffuse;
 #endif
+#elif UNLIT
+    v_primary = clamp(diffuse, 0.0, 1.0);
+    v_secondary = vec3(0.0);
 #else
     vec3 d, s;
     light_sums(position, normal, diffuse, material_specular, material_shininess, material_roughness, d, s);

@@ -19,14 +19,17 @@ from .resource_cache import ResourceCache
 _F4 = np.float32
 NO_SPOT = -2.0  # cos(cutoff) below -1: no cone
 LIGHTS_BINDING = 0  # the uniform-buffer binding point of the Lights block
-# Per-instance attributes of instanced draws (shaders/mesh.vert, depth.vert, include/material.glsl):
-# (uses normals, uses materials) -> (moderngl format, attribute names)
-INSTANCE_LAYOUTS = {
-    (True, True): ("16f 9f 16f/i", ("instance_model_view", "instance_normal_matrix", "instance_material")),
-    (True, False): ("16f 9f/i", ("instance_model_view", "instance_normal_matrix")),
-    (False, True): ("16f 16f/i", ("instance_model_view", "instance_material")),
-    (False, False): ("16f/i", ("instance_model_view",)),
-}
+def _instance_layout(normals: bool, materials: bool, ids: bool) -> tuple[str, tuple[str, ...]]:
+    """The per-instance attributes of an instanced draw (shaders/mesh.vert,
+    depth.vert, gbuffer.vert, include/material.glsl): (moderngl format, names)."""
+    parts = [("16f", "instance_model_view")] + [("9f", "instance_normal_matrix")] * normals \
+        + [("16f", "instance_material")] * materials + [("1i", "instance_object_id")] * ids
+    return " ".join(f for f, _ in parts) + "/i", tuple(n for _, n in parts)
+
+
+# (uses normals, uses materials, ids) -> (moderngl format, attribute names)
+INSTANCE_LAYOUTS = {(n, m, i): _instance_layout(n, m, i) for n in (True, False) for m in (True, False)
+                    for i in (True, False)}
 
 
 def light_block(view: np.ndarray, lights) -> tuple[bool, bytes]:
@@ -76,6 +79,8 @@ class SceneDrawer:
         self._variants: dict = {}  # variant key -> program
         self.draw_calls = 0  # in the last draw()
         self.instancing = True  # draw objects sharing a mesh and a program in one call (off: one call each)
+        self.point_size_range = limits.get("point_size_range", (1.0, 1.0))
+        self.line_width_range = limits.get("line_width_range", (1.0, 1.0))
 
     def program(self, variant):
         """The program of a variant key (see :mod:`renderer.render.variants`),
@@ -93,7 +98,10 @@ class SceneDrawer:
         framebuffer (already cleared by the caller).
 
         Consecutive objects that share a mesh and a program are drawn in one
-        instanced call where the pass allows it (see :func:`draw_batches`)."""
+        instanced call where the pass allows it (see :func:`draw_batches`). Each
+        object's material sets the point size, line width and wireframe of its call
+        (see :class:`_Sizes`); a wireframe is never back-face culled (the back
+        faces show through it); the pass's ``ids`` go to ``object_id``."""
         ctx = self.ctx
         self.meshes.collect()
         self.textures.collect()
@@ -120,16 +128,19 @@ class SceneDrawer:
         model_views = _column_major(frame.model_views)  # (N, 16) float32
         normal_matrices = _column_major(_normal_matrices(frame.model_views)) if normals else None  # (N, 9)
         projection = _bytes(frame.projection.T)
-        layout = INSTANCE_LAYOUTS[(normals, materials)]
+        ids = render_pass.ids
+        layout = INSTANCE_LAYOUTS[(normals, materials, ids is not None)]
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None
         last_program = None
         culling, clockwise = False, False
-        ctx.wireframe = render_pass.wireframe
+        sizes = _Sizes(ctx, self.point_size_range, self.line_width_range, render_pass.wireframe)
         try:
             for variant, members in batches:
                 first = members[0]
-                cull, cw = bool(frame.cull_back[first]), bool(frame.mirrored[first])
+                sizes.apply(drawables[first].material, gpus[first], render_pass.wireframe)
+                cull = bool(frame.cull_back[first]) and not sizes.wireframe
+                cw = bool(frame.mirrored[first])
                 if cull != culling:
                     (ctx.enable if cull else ctx.disable)(moderngl.CULL_FACE)
                     culling = cull
@@ -156,6 +167,8 @@ class SceneDrawer:
                         columns.append(normal_matrices[members])
                     if materials:
                         columns.append(np.stack([self._material_array(drawables[i].material) for i in members]))
+                    if ids is not None:  # int32 bits in the float32 rows
+                        columns.append(np.array([ids[i] for i in members], np.int32).view(_F4)[:, None])
                     data = np.ascontiguousarray(np.hstack(columns), dtype=_F4)
                     gpu.draw_instanced(prog, data.tobytes(), len(members), layout)
                     last_material = None
@@ -163,6 +176,8 @@ class SceneDrawer:
                     u.write("model_view", model_views[first].tobytes())
                     if normals:
                         u.write("normal_matrix", normal_matrices[first].tobytes())
+                    if ids is not None:
+                        u.set("object_id", ids[first])
                     if materials and (m is not last_material or prog is not last_program):
                         u.write("material_data", self._material_array(m).tobytes())
                         last_material, last_program = m, prog
@@ -170,6 +185,7 @@ class SceneDrawer:
                 self.draw_calls += 1
         finally:
             ctx.wireframe = False
+            sizes.reset()
             ctx.disable(moderngl.CULL_FACE)
             ctx.front_face = "ccw"
 
@@ -204,6 +220,38 @@ class SceneDrawer:
             self._light_buffer = None
 
 
+class _Sizes:
+    """Point size, line width and polygon mode per call, set only when they
+    change: a point mesh takes its material's ``point_size``, a line mesh or a
+    wireframe its ``line_width`` (each clamped to the range the GL supports), and a
+    material's ``wireframe`` adds to the pass's."""
+
+    def __init__(self, ctx: moderngl.Context, points: tuple, lines: tuple, wireframe: bool):
+        self.ctx, self.points, self.lines = ctx, points, lines
+        ctx.point_size = ctx.line_width = self.point_size = self.line_width = 1.0
+        ctx.wireframe = self.wireframe = wireframe
+
+    def apply(self, m, gpu, wireframe: bool) -> None:
+        ctx = self.ctx
+        wire = wireframe or m.wireframe
+        if wire != self.wireframe:
+            ctx.wireframe = self.wireframe = wire
+        if gpu.is_points:
+            size = min(max(m.point_size, self.points[0]), self.points[1])
+            if size != self.point_size:
+                ctx.point_size = self.point_size = size
+        elif gpu.is_lines or wire:
+            width = min(max(m.line_width, self.lines[0]), self.lines[1])
+            if width != self.line_width:
+                ctx.line_width = self.line_width = width
+
+    def reset(self) -> None:
+        if self.point_size != 1.0:
+            self.ctx.point_size = 1.0
+        if self.line_width != 1.0:
+            self.ctx.line_width = 1.0
+
+
 class _Uniforms:
     """A program's uniforms, looked up once; writes to uniforms the program does not
     have (optimized out, or not in this variant) are skipped."""
@@ -222,7 +270,10 @@ class _Uniforms:
     def write(self, name: str, data: bytes) -> None:
         member = self._get(name)
         if member is not None:
-            member.write(data)
+            # A uniform array whose tail no code reads is shortened by the compiler
+            # (an unlit program reads only the first vec4s of material_data).
+            size = member.array_length * member.dimension * 4
+            member.write(data if len(data) <= size else data[:size])
 
     def set(self, name: str, value: int) -> None:
         member = self._get(name)
@@ -258,7 +309,8 @@ def draw_batches(frame, variants: list, instancing: bool) -> list[tuple[object, 
     """The draw calls: ``(variant, drawable indices)`` per call, in the scene's order.
 
     With ``instancing``, a run of consecutive objects drawn alike (the same variant,
-    texture, mesh, culling and winding) is one instanced call. Only consecutive
+    texture, mesh, culling and winding, point size, line width and wireframe) is one
+    instanced call. Only consecutive
     ones: drawing in another order (sorted by program, or nearest first) changes
     which of two coplanar surfaces wins the depth test, and the course's scenes have
     such surfaces (it changed 430 pixels of demo.txt), so the scene's order is kept."""
@@ -266,7 +318,9 @@ def draw_batches(frame, variants: list, instancing: bool) -> list[tuple[object, 
     last = None
     for i, d in enumerate(frame.drawables):
         texture = d.material.texture if getattr(variants[i], "texture", "none") != "none" else None
-        key = (variants[i], id(texture), id(d.mesh), bool(frame.cull_back[i]), bool(frame.mirrored[i]))
+        m = d.material
+        key = (variants[i], id(texture), id(d.mesh), bool(frame.cull_back[i]), bool(frame.mirrored[i]),
+               m.point_size, m.line_width, m.wireframe)
         if instancing and key == last:
             batches[-1][1].append(i)
         else:

@@ -9,23 +9,37 @@ A pass says:
 * ``uses_lights``: the lights' uniform block is written and bound;
 * ``uses_normals``: normal matrices are computed and set;
 * ``uses_materials``: material uniforms and textures are set per object;
-* ``wireframe``: polygons are drawn as lines;
+* ``wireframe``: polygons are drawn as lines (for every object; a material's own
+  ``wireframe`` adds to it);
+* ``ids``: ``None``, or one integer per drawable of the frame, the ``object_id``
+  uniform of each (per instance, in instanced calls);
 * ``instancing``: objects that share a mesh and a program may be drawn in one
   instanced call (their variant's ``instancing()``), with matrices, and materials
   where ``uses_materials``, per instance;
 * :meth:`variant` ``(material, mesh, any_spot, light_count)``: the key of the
-  program that draws one object (``mesh`` tells ``has_texcoords`` and
-  ``has_colors``).
+  program that draws one object (``mesh`` tells ``has_texcoords``,
+  ``has_colors`` and ``is_points``).
+
+Every pass draws points with their material's size and shape and lines with its
+width (the drawer sets the sizes; the variant compiles the shape in), so that all
+the outputs of one frame cover the same pixels.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 from .options import RenderOptions
-from .variants import DepthVariant, MeshVariant, light_bucket
+from .variants import LIGHT_BUCKETS, DepthVariant, GeometryVariant, MeshVariant, light_bucket
 
-_DEPTH = DepthVariant()
+_DEPTH = {False: DepthVariant(), True: DepthVariant(round_points=True)}
+_GEOMETRY = {False: GeometryVariant(), True: GeometryVariant(round_points=True)}
+
+
+def round_points(material, mesh) -> bool:
+    """Whether this object is points drawn as discs."""
+    return mesh.is_points and material.point_shape == "round"
 
 
 @dataclass(frozen=True)
@@ -38,6 +52,7 @@ class ColorPass:
     uses_lights = True
     uses_normals = True
     uses_materials = True
+    ids = None
     instancing = True
 
     @property
@@ -49,19 +64,48 @@ class ColorPass:
         if material.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"
         o = self.options
+        round_ = round_points(material, mesh)
+        if material.unlit:  # the colour as given, interpolated (or held, with flat shading forced)
+            shading = "flat" if o.shading == "flat" else "gouraud"
+            return MeshVariant(shading, "blinn-phong", texture, mesh.has_colors, False, o.srgb,
+                               lights=LIGHT_BUCKETS[0], unlit=True, round_points=round_)
         return MeshVariant(o.shading or material.shading, o.illumination or material.illumination, texture,
-                           mesh.has_colors, any_spot, o.srgb, lights=light_bucket(light_count))
+                           mesh.has_colors, any_spot, o.srgb, lights=light_bucket(light_count), round_points=round_)
+
+
+class _UnlitPass:
+    """A pass that draws no lights and no materials, only geometry, with the
+    program of the object's point shape (``_VARIANTS``)."""
+
+    uses_lights = False
+    uses_materials = False
+    instancing = True
+    _VARIANTS: ClassVar[dict]
+
+    def variant(self, material, mesh, any_spot: bool, light_count: int):
+        return self._VARIANTS[round_points(material, mesh)]
 
 
 @dataclass(frozen=True)
-class DepthPass:
+class DepthPass(_UnlitPass):
     """Exact eye-space depth (``-z_eye``) into a float target."""
 
-    uses_lights = False
-    uses_normals = False
-    uses_materials = False
-    wireframe = False
-    instancing = True
+    wireframe: bool = False
 
-    def variant(self, material, mesh, any_spot: bool, light_count: int) -> DepthVariant:
-        return _DEPTH
+    uses_normals = False
+    ids = None
+    _VARIANTS = _DEPTH
+
+
+@dataclass(frozen=True)
+class GeometryPass(_UnlitPass):
+    """The exact per-pixel outputs of a frame in one drawing, single-sampled into
+    the targets of :class:`~renderer.gl.targets.GeometryTarget`: unit eye-space
+    normals, eye-space depth, distance along the ray and, from ``ids`` (one per
+    drawable), instance ids."""
+
+    ids: tuple = ()
+    wireframe: bool = False
+
+    uses_normals = True
+    _VARIANTS = _GEOMETRY

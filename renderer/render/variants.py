@@ -47,6 +47,8 @@ class MeshVariant:
     srgb: bool = False
     instanced: bool = False  # matrices and material per instance (one call for many objects)
     lights: int = MAX_LIGHTS  # the capacity of the light array (one of LIGHT_BUCKETS)
+    unlit: bool = False  # no lighting: vertex or diffuse colour (compiled with flat or Gouraud shading)
+    round_points: bool = False  # points are discs (shaders/include/points.glsl)
 
     stages: ClassVar[dict] = {"vertex": "mesh.vert", "fragment": "mesh.frag"}
 
@@ -55,6 +57,7 @@ class MeshVariant:
         choice(self.illumination, "illumination", ILLUMINATIONS)
         choice(self.texture, "texture", TEXTURE_MODES)
         choice(self.lights, "lights", LIGHT_BUCKETS)
+        assert not (self.unlit and self.shading == "phong")
 
     def defines(self) -> dict:
         return {
@@ -66,12 +69,17 @@ class MeshVariant:
             "HAS_SPOT": int(self.spot),
             "OUTPUT_SRGB": int(self.srgb),
             "INSTANCED": int(self.instanced),
+            "UNLIT": int(self.unlit),
+            "ROUND_POINTS": int(self.round_points),
         }
 
     def companions(self) -> tuple["MeshVariant", ...]:
         """Variants compiled together with this one, so that a later change of the
         lights (more or fewer, a spot light added or removed) never has to compile a
-        program: every light capacity, with and without spot-light code."""
+        program: every light capacity, with and without spot-light code (none for
+        an unlit one, which no light changes)."""
+        if self.unlit:
+            return ()
         return tuple(replace(self, lights=b, spot=spot) for b in LIGHT_BUCKETS for spot in (False, True)
                      if (b, spot) != (self.lights, self.spot))
 
@@ -81,18 +89,34 @@ class MeshVariant:
 
 
 @dataclass(frozen=True)
-class DepthVariant:
-    """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only."""
+class _ShapeOnlyVariant:
+    """A program whose only features are the point shape and instancing
+    (position-only passes)."""
 
+    round_points: bool = False
     instanced: bool = False
 
-    stages: ClassVar[dict] = {"vertex": "depth.vert", "fragment": "depth.frag"}
-
     def defines(self) -> dict:
-        return {"INSTANCED": int(self.instanced)}
+        return {"ROUND_POINTS": int(self.round_points), "INSTANCED": int(self.instanced)}
 
     def companions(self) -> tuple:
         return ()
 
-    def instancing(self) -> "DepthVariant":
+    def instancing(self):
         return replace(self, instanced=True)
+
+
+@dataclass(frozen=True)
+class DepthVariant(_ShapeOnlyVariant):
+    """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only."""
+
+    stages: ClassVar[dict] = {"vertex": "depth.vert", "fragment": "depth.frag"}
+
+
+@dataclass(frozen=True)
+class GeometryVariant(_ShapeOnlyVariant):
+    """The exact per-pixel outputs (``shaders/gbuffer.{vert,frag}``): unit normal,
+    depth, distance along the ray and instance id, into three targets at once;
+    instanced, the id comes per instance with the matrices."""
+
+    stages: ClassVar[dict] = {"vertex": "gbuffer.vert", "fragment": "gbuffer.frag"}

@@ -11,6 +11,7 @@ from ..math.checks import choice, number, numbers, vector
 
 SHADINGS = ("flat", "gouraud", "phong")
 ILLUMINATIONS = ("phong", "blinn-phong", "torrance-sparrow")
+POINT_SHAPES = ("square", "round")
 
 
 def rgb(value, name: str = "colour") -> tuple[float, float, float]:
@@ -37,6 +38,13 @@ class Material:
     ``double_sided``: ``None`` (the default) culls the back faces of closed meshes
     (:attr:`Mesh.closed`), which are never visible, and draws open ones from both
     sides; ``True`` never culls, ``False`` always culls back faces.
+
+    ``unlit=True`` ignores lights: the colour is the vertex colour, else
+    ``diffuse`` (times the texture), as point clouds, lines and labels want.
+    ``point_size`` (pixels) and ``point_shape`` (``square`` or ``round``, a disc of
+    that diameter) apply to point meshes, ``line_width`` (pixels, clamped to the
+    GL's range) to line meshes and wireframes; ``wireframe=True`` draws this
+    material's triangles as their outlines.
     """
 
     ambient: tuple = (0.2, 0.2, 0.2)
@@ -50,6 +58,11 @@ class Material:
     texture: object = None  # a renderer.Texture: multiplies ambient, emission and diffuse
     uv_scale: tuple = (1.0, 1.0)  # texture coordinates are multiplied by this (repeats)
     double_sided: bool | None = None  # None: cull back faces of closed meshes; True: never; False: always
+    unlit: bool = False
+    point_size: float = 1.0
+    point_shape: str = "square"
+    line_width: float = 1.0
+    wireframe: bool = False
     name: str | None = field(default=None, compare=False)
 
     def __post_init__(self):
@@ -77,8 +90,19 @@ class Material:
         if self.double_sided is not None and not isinstance(self.double_sided, bool):
             raise ArgumentTypeError(f"double_sided must be True, False or None (decided per mesh), "
                                     f"got {self.double_sided!r}")
+        for flag in ("unlit", "wireframe"):
+            if not isinstance(getattr(self, flag), (bool, np.bool_)):
+                raise ArgumentTypeError(f"{flag} must be True or False, got {getattr(self, flag)!r}")
+            setattr(self, flag, bool(getattr(self, flag)))
+        for size in ("point_size", "line_width"):
+            v = number(getattr(self, size), size, "a positive number of pixels")
+            if v <= 0:
+                raise ArgumentError(f"{size} must be a positive number of pixels, got {v}")
+            setattr(self, size, v)
+        choice(self.point_shape, "point_shape", POINT_SHAPES)
 
     def key(self) -> tuple:
         """A hashable summary, equal for materials that draw identically."""
         return (self.ambient, self.diffuse, self.specular, self.emission, self.shininess,
-                self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale, self.double_sided)
+                self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale, self.double_sided,
+                self.unlit, self.point_size, self.point_shape, self.line_width, self.wireframe)

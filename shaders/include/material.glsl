@@ -25,6 +25,9 @@
 #ifndef HAS_VERTEX_COLOR
 #define HAS_VERTEX_COLOR 0
 #endif
+#ifndef UNLIT
+#define UNLIT 0
+#endif
 
 #ifndef INSTANCED
 #define INSTANCED 0
