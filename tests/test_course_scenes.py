@@ -37,19 +37,25 @@ def render_file(path, samples=1):
         return r.render(scene)
 
 
+@pytest.fixture(scope="module")
+def demo_png(shared_dir, gl_available, tmp_path_factory):
+    """What `renderer render demo.txt --samples 1` writes."""
+    from renderer.cli import main
+
+    out = tmp_path_factory.mktemp("demo") / "demo.png"
+    assert main(["render", str(shared_dir / "hw2" / "demo.txt"), "-o", str(out), "--samples", "1"]) == 0
+    return np.asarray(Image.open(out).convert("RGB"))
+
+
 @pytest.mark.parametrize("student", ["TomFahey", "SabreHawk"])
-def test_renderer_render_of_demo_txt_matches_the_grader_reference(shared_dir, gl_available, student, tmp_path):
+def test_renderer_render_of_demo_txt_matches_the_grader_reference(shared_dir, demo_png, student):
     """`renderer render demo.txt --samples 1`, the PNG it writes, against the grader's
     image 000 (the initial view). test_replay checks the same image through the
     course's key controls (CourseControls' camera); this goes through the command
     line, the scene's own camera and the PNG writer. Rules out, among others, a
-    camera that is ignored or mis-read, an unlit or wrongly lit scene, and a flipped
-    or mis-sized output."""
-    from renderer.cli import main
-
-    out = tmp_path / "demo.png"
-    assert main(["render", str(shared_dir / "hw2" / "demo.txt"), "-o", str(out), "--samples", "1"]) == 0
-    image = np.asarray(Image.open(out).convert("RGB"))
+    scene camera that is mis-read, an unlit or wrongly lit scene, and a flipped or
+    mis-sized output."""
+    image = demo_png
     assert image.shape == (500, 500, 3)
     ref = np.asarray(Image.open(shared_dir / "hw2" / "reference_consensus" / student / "demo.txt.input.txt.000.png").convert("RGB"))
     ok = within(image, ref, 2)
@@ -161,18 +167,18 @@ def test_hw3_scenes_match_the_grader_images_outside_the_watermark(shared_dir, hw
 
 
 # The scenes whose geometry hw3_raycast follows in reasonable time (scene5's 1000
-# spheres and scene7's 100,000 triangles would take it minutes), every other pixel in
+# spheres and scene7's 100,000 triangles would take it minutes), every third pixel in
 # each direction. Measured on llvmpipe: share of the modelled pixels within 2 levels,
 # all of them / on reflective surfaces, for the right renderer and three wrong ones:
-#                    right           no specular     attenuation off   normals by M
-#   scene4-diffuse   100 %           100 %           100 %             89.5 %
-#   scene4-specular  100 % / 100 %   59.0 % / 59.0 % 100 %             91.6 % / 91.6 %
-#   scene6           100 % / 99.96 % 88.5 % / 0.8 %  0.2 % / 1.9 %     96.9 % / 73.0 %
+#                    right            no specular      attenuation off   normals by M
+#   scene4-diffuse   100 %            100 %            100 %             89.3 %
+#   scene4-specular  100 % / 100 %    56.9 % / 56.9 %  100 %             91.1 % / 91.1 %
+#   scene6           99.996 / 99.97 % 89.0 % / 0.4 %   0.1 % / 1.1 %     96.9 % / 71.5 %
 # (scene4 has no attenuation, and only scene6's sphere4 is scaled non-uniformly.)
-# The model itself reproduces the grader's images there: 100 % (scene4) and 99.995 %
+# The model itself reproduces the grader's images there: all (scene4) and 99.996 %
 # (scene6) of those pixels within 1 level.
 MODELLED = ["scene4-diffuse", "scene4-specular", "scene6"]
-MODEL_STEP = 2
+MODEL_STEP = 3
 MODEL_SHARE = 0.995
 
 

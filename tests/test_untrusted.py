@@ -76,9 +76,12 @@ def png_of_zeros(path: Path, width: int, height: int, colour_type: int = 6) -> N
 
 
 def peak_rss_mb(args, cwd) -> tuple[subprocess.CompletedProcess, float]:
-    """Run the command line in a child and measure the child's own peak resident memory."""
-    code = ("import resource, sys\nfrom renderer.cli import main\ntry:\n    rc = main(sys.argv[1:])\nfinally:\n"
-            "    print('PEAK_KB', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)\n"
+    """Run the command line in a child and measure the child's own peak resident memory
+    (VmHWM: getrusage's ru_maxrss would also count the parent's memory at the fork
+    before the exec)."""
+    code = ("import sys\nfrom renderer.cli import main\ntry:\n    rc = main(sys.argv[1:])\nfinally:\n"
+            "    hwm = [l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')][0]\n"
+            "    print('PEAK_KB', hwm, file=sys.stderr)\n"
             "sys.exit(rc)\n")
     res = subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True, cwd=cwd,
                          env=ENV, timeout=120)
@@ -211,7 +214,7 @@ def test_ctrl_c_is_honoured_between_draw_calls(gl_available, tmp_path):
     scene = tmp_path / "many.txt"
     lights = "".join(f"point {i - 2} 1 5 0.2 0.2 0.2\n" for i in range(4))
     scene.write_text("size 2500 2500\n" + CAM + "diffuse 0.5 0.5 0.5\nspecular 1 1 1\nshininess 20\n" + lights
-                     + "".join(f"sphere 0 0 {i * 0.001} 3\n" for i in range(60)))
+                     + "".join(f"sphere 0 0 {i * 0.001} {3 + i * 0.001}\n" for i in range(60)))  # 60 draw calls
     proc = subprocess.Popen([sys.executable, "-m", "renderer", "render", str(scene), "-o", str(tmp_path / "o.png")],
                             env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(3.0)

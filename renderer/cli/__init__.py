@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ..errors import GLUnavailableError, RendererError, RenderTimeout, SceneError
 from ..render.options import DEFAULT_SIZE
+from ..render.outputs import NORMAL_SPACES, OUTPUTS, output_paths
 from ..scene.material import ILLUMINATIONS, SHADINGS
 from ..viewer.keys import keys_help
 from .arguments import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, add_stereo_arguments, positive_int, size
@@ -16,6 +17,9 @@ from .safety import (Terminated, add_untrusted_arguments, budgets_from, guarded,
                      terminations_raise)
 
 EXIT_TIMEOUT = 124  # as timeout(1)
+
+
+CLI_OUTPUTS = tuple(n for n in OUTPUTS if n != "segmentation")  # a scene file gives no classes
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -50,6 +54,14 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--lenient", action="store_true",
                         help="warn about and skip unknown commands instead of failing, as the course's parser did")
     render.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend (default: RENDERER_GL, else egl then osmesa)")
+    render.add_argument("--outputs", metavar="LIST",
+                        help="comma-separated outputs of " + ", ".join(CLI_OUTPUTS) + ": colour as OUT.png, the others "
+                             "as OUT.NAME.npy (float32 depth, distance and normals, int32 instance ids, -1 = "
+                             "background), plus the camera as OUT.camera.json")
+    render.add_argument("--normal-space", choices=NORMAL_SPACES, default="camera",
+                        help="axes of the normals output: camera (OpenGL eye: x right, y up, z back; default), "
+                             "opencv (x right, y down, z forward) or world")
+    render.add_argument("--wireframe", action="store_true", help="draw every polygon as its outline")
     add_stereo_arguments(render, "write")
     add_untrusted_arguments(render)
 
@@ -84,11 +96,33 @@ def _output_path(args, scene) -> Path:
     return scene_output(scene, args.out_dir) or Path(args.out_dir) / (Path(args.scene).stem + ".png")
 
 
+def _output_names(args) -> tuple[str, ...] | None:
+    if args.outputs is None:
+        return None
+    from ..render.outputs import check_outputs
+
+    names = check_outputs(args.outputs)
+    if "segmentation" in names:
+        raise RendererError("--outputs segmentation needs classes for the scene's objects, which a scene file "
+                            "cannot give; use instance ids, or the Python API's render(..., classes=...)")
+    return names
+
+
+def _describe(result, name: str, samples: int) -> str:
+    if name == "camera":
+        return "camera: K, poses, near/far, size; instance ids"
+    if name == "color":
+        return f"{result.width}x{result.height}, samples={samples}"
+    value = result[name]
+    return f"{name}, {value.dtype} {'x'.join(map(str, value.shape))}"
+
+
 def cmd_render(args) -> int:
-    from ..io.images import OutputSet, depth_to_uint16
+    from ..io.images import OutputSet, check_output_paths, depth_to_uint16
     from ..render.offscreen import OffscreenRenderer
     from ..loaders.scene_file import load_scene
 
+    names = _output_names(args)
     budgets = budgets_from(args)
     scene = load_scene(args.scene, lenient=args.lenient, sandbox=args.sandbox, asset_roots=args.asset_root,
                        budgets=budgets)
@@ -97,10 +131,18 @@ def cmd_render(args) -> int:
     stereo = getattr(args, "stereo", None)
     if stereo and args.depth:
         raise RendererError("--depth cannot be combined with --stereo (which eye's depth?); render the depth without --stereo")
-    outputs = OutputSet()  # every target checked before anything is rendered
-    outputs.add("colour", out, "output image")
+    if stereo and names:
+        raise RendererError("--outputs cannot be combined with --stereo; render the outputs without --stereo")
+    # Every target is checked before anything is rendered.
+    outputs = OutputSet()  # the colour image in the format of its extension, the 16-bit depth: all or none
+    if not names:
+        outputs.add("colour", out, "output image")
     if args.depth:
         outputs.add("depth", args.depth, "--depth image", mode="I;16")
+    if names:
+        check_output_paths([*output_paths(out, names).values(), *([args.depth] if args.depth else [])])
+    options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe)
+    result = None
     with located(scene, "size", applies=not args.size):  # a size the GL or the budget refuses, at its line
         r = OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb,
                               budgets=budgets)
@@ -110,17 +152,23 @@ def cmd_render(args) -> int:
 
             image = render_stereo(r, scene, mode=stereo, interocular=args.interocular, convergence=args.convergence,
                                   shading=args.shading, illumination=args.illumination)
+        elif names:
+            result = r.render(scene, outputs=names, normal_space=args.normal_space, **options)
+            image = result.color
         else:
-            image = r.render(scene, shading=args.shading, illumination=args.illumination)
+            image = r.render(scene, **options)
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
     with terminations_raise():  # temporary files exist from here on: SIGTERM removes them
-        outputs.write({"colour": image[:, :, :3], "depth": depth_png})
-    if stereo:
+        if result is not None:
+            for name, path in result.save(out).items():
+                print(f"wrote {path} ({_describe(result, name, args.samples)})")
+        outputs.write({"colour": None if result is not None else image[:, :, :3], "depth": depth_png})
+    if result is None and stereo:
         print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
               f"samples={args.samples})")
-    else:
+    elif result is None:
         print(f"wrote {out} ({width}x{height}, samples={args.samples})")
     if depth_png is not None:
         print(f"wrote {args.depth} (16-bit depth, {args.depth_scale:g} per unit)")

@@ -224,9 +224,8 @@ def image_format(path, what: str = "output", formats: tuple[str, ...] | None = N
 
 def check_output(path, what: str = "output", mode: str = "RGB", formats: tuple[str, ...] | None = None) -> OutputTarget:
     """Check that ``path`` can receive an image of Pillow ``mode``, before anything
-    is rendered: the format its extension names can store ``mode``; the path is a
-    regular file (or a symbolic link to one) or absent, never a directory, device,
-    FIFO or socket; its folder exists and is writable; its name is not too long."""
+    is rendered: the format its extension names can store ``mode``, and
+    :func:`check_target`."""
     from PIL import Image
 
     path = Path(os.fsdecode(os.fspath(path)))
@@ -237,6 +236,17 @@ def check_output(path, what: str = "output", mode: str = "RGB", formats: tuple[s
         Image.new(mode, (1, 1)).save(io.BytesIO(), format=fmt)
     except (OSError, ValueError, KeyError) as exc:
         raise OutputError(f"cannot write {what} {path}: the {fmt} format cannot store this image ({exc})") from None
+    check_target(path, what)
+    return OutputTarget(path, fmt, what)
+
+
+def check_target(path, what: str = "output") -> Path:
+    """Check that a file can be written at ``path`` (any format): it is a regular
+    file (or a symbolic link to one) or absent, never a directory, device, FIFO or
+    socket; its folder exists and is writable; its name is not too long."""
+    path = Path(os.fsdecode(os.fspath(path)))
+    if not path.name or str(path).endswith(os.sep):
+        raise OutputError(f"cannot write {what} {path}: it names a folder, not a file")
     folder = path.parent
     try:
         fst = os.stat(folder)
@@ -264,7 +274,7 @@ def check_output(path, what: str = "output", mode: str = "RGB", formats: tuple[s
     if st is not None and not stat.S_ISREG(st.st_mode):
         link = " (through a symbolic link)" if path.is_symlink() else ""
         raise OutputError(f"cannot write {what} {path}: it is {kind_of(st.st_mode)}{link}, not a regular file")
-    return OutputTarget(path, fmt, what)
+    return path
 
 
 def check_distinct(targets: Iterable[OutputTarget]) -> None:
@@ -405,16 +415,7 @@ def _write_error(target: OutputTarget, exc: OSError) -> OutputError:
 
 
 def atomic_write(path, write: Callable, what: str = "output") -> Path:
-    """Write one file atomically with ``write(file)`` (any extension; the target
-    must be a regular file or absent, in an existing folder)."""
-    path = Path(os.fsdecode(os.fspath(path)))
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise OutputError(f"cannot write {path}: folder {folder} does not exist")
-    try:
-        st = os.stat(path)
-    except OSError:
-        st = None
-    if st is not None and not stat.S_ISREG(st.st_mode):
-        raise OutputError(f"cannot write {what} {path}: it is {kind_of(st.st_mode)}, not a regular file")
+    """Write one file atomically with ``write(file)`` (any format; the target is
+    checked with :func:`check_target` first)."""
+    path = check_target(path, what)
     return write_outputs([(OutputTarget(path, "", what), write)])[0]

@@ -12,12 +12,22 @@ import numpy as np
 from PIL import Image
 
 from ..errors import FileAccessError, RendererError, TextureError
-from .files import OutputTarget, atomic_write, check_distinct, check_output, read_bytes, write_outputs
+from .files import (OutputTarget, atomic_write, check_distinct, check_output, check_target, read_bytes,
+                    write_outputs)
 
 
 def _atomic_write(path, write) -> Path:
     """Write one file with ``write(file)`` atomically (see :mod:`renderer.io.files`)."""
     return atomic_write(path, write)
+
+
+def check_output_paths(paths) -> None:
+    """Refuse, before anything is rendered, output paths that cannot be written (see
+    :func:`renderer.io.files.check_target`: a missing or read-only folder, a folder,
+    FIFO or device where the file should be, a name too long) and two outputs on one
+    path."""
+    targets = [OutputTarget(check_target(p), "", f"output {Path(p).name}") for p in paths]
+    check_distinct(targets)
 
 
 def to_uint8(image) -> np.ndarray:
