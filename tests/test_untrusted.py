@@ -585,3 +585,65 @@ def test_budgets_are_checked_values():
     with pytest.raises(ArgumentError, match="max_triangles"):
         Budgets(max_triangles=0)
     assert Budgets().max_pixel_samples >= 7680 * 4320 * 4  # an 8K image at 4x fits the default
+
+
+def test_without_o_tmpfile_the_named_temporary_is_removed_on_errors_and_signals(tmp_path, monkeypatch):
+    from renderer.cli.safety import Terminated, terminations_raise
+
+    monkeypatch.delattr(os, "O_TMPFILE")
+    target = check_output(tmp_path / "x.png")
+    names = []
+
+    def encode(f):
+        f.write(b"partial")
+        names.extend(os.listdir(tmp_path))
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(5)  # the handler raises here
+
+    with pytest.raises(Terminated), terminations_raise():
+        write_outputs([(target, encode)])
+    assert len(names) == 1 and names[0].startswith(TEMP_PREFIX)  # a named temporary existed ...
+    assert os.listdir(tmp_path) == []  # ... and is gone
+    write_outputs([(target, lambda f: f.write(b"whole"))])
+    assert os.listdir(tmp_path) == ["x.png"] and (tmp_path / "x.png").read_bytes() == b"whole"
+
+
+def test_32_bit_integer_images_are_scaled_to_their_range(tmp_path):
+    from renderer.io.images import read_image
+
+    values = np.array([[0, 2 ** 30, 2 ** 31 - 1]], np.int32)
+    Image.fromarray(values).save(tmp_path / "i32.tif")
+    data, _ = read_image(tmp_path / "i32.tif")
+    np.testing.assert_allclose(data[0], [0, 0.5, 1.0], atol=1e-6)  # not 16-bit-scaled (nearly black)
+
+
+def test_gltf_external_buffers_are_read_through_the_sandbox(tmp_path):
+    pos = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
+    for folder in ("scenes", "private"):
+        (tmp_path / folder).mkdir()
+    (tmp_path / "scenes" / "buf.bin").write_bytes(pos)
+    (tmp_path / "private" / "buf.bin").write_bytes(pos)
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+           "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+           "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0],
+                          "max": [1, 1, 0]}],
+           "bufferViews": [{"buffer": 0, "byteLength": 36}], "buffers": [{"byteLength": 36, "uri": "buf.bin"}]}
+    (tmp_path / "scenes" / "in.gltf").write_text(json.dumps(doc))
+    doc["buffers"][0]["uri"] = "../private/buf.bin"
+    (tmp_path / "scenes" / "out.gltf").write_text(json.dumps(doc))
+    policy = ReadPolicy.confined([tmp_path / "scenes"])
+    path = str(tmp_path / "scenes" / "s.txt")
+    assert parse_scene(CAM + "mesh in.gltf\n", path=path, policy=policy).nodes[0].mesh.vertex_count == 3
+    assert parse_scene(CAM + "mesh out.gltf\n", path=path).nodes[0].mesh.vertex_count == 3
+    with pytest.raises(SceneError, match="private/buf.bin is outside the folders"):
+        parse_scene(CAM + "mesh out.gltf\n", path=path, policy=policy)
+
+
+def test_replay_takes_the_same_flags(gl_available, tmp_path):
+    (tmp_path / "s.txt").write_text(SCENE + "texture /etc/passwd\ncube 1\n")
+    (tmp_path / "k.txt").write_text("save\n")
+    line = one_error_line(cli("replay", tmp_path / "s.txt", tmp_path / "k.txt", "--out-dir", tmp_path, "--sandbox"))
+    assert "s.txt:6: texture: texture image /etc/passwd is outside" in line
+    (tmp_path / "k.txt").write_text("input r r r\nsave\n")
+    line = one_error_line(cli("replay", tmp_path / "s.txt", tmp_path / "k.txt", "--max-key-presses", "2"))
+    assert "k.txt:1: the key script expands to more than 2 key presses" in line
