@@ -647,3 +647,15 @@ def test_replay_takes_the_same_flags(gl_available, tmp_path):
     (tmp_path / "k.txt").write_text("input r r r\nsave\n")
     line = one_error_line(cli("replay", tmp_path / "s.txt", tmp_path / "k.txt", "--max-key-presses", "2"))
     assert "k.txt:1: the key script expands to more than 2 key presses" in line
+
+
+def test_per_pixel_outputs_are_checked_first_and_written_all_or_none(gl_available, tmp_path):
+    (tmp_path / "s.txt").write_text(SCENE)
+    (tmp_path / "o.depth.npy").mkdir()  # one target unusable: nothing at all is written
+    line = one_error_line(cli("render", tmp_path / "s.txt", "-o", tmp_path / "o.jpg", "--outputs", "color,depth"))
+    assert "o.depth.npy" in line and "is a directory" in line
+    assert sorted(os.listdir(tmp_path)) == ["o.depth.npy", "s.txt"]
+    (tmp_path / "o.depth.npy").rmdir()
+    assert cli("render", tmp_path / "s.txt", "-o", tmp_path / "o.jpg", "--outputs", "color,depth").returncode == 0
+    assert Image.open(tmp_path / "o.jpg").format == "JPEG"
+    assert sorted(os.listdir(tmp_path)) == ["o.camera.json", "o.depth.npy", "o.jpg", "s.txt"]

@@ -118,6 +118,7 @@ def _describe(result, name: str, samples: int) -> str:
 
 
 def cmd_render(args) -> int:
+    from ..io.files import check_output
     from ..io.images import OutputSet, check_output_paths, depth_to_uint16
     from ..render.offscreen import OffscreenRenderer
     from ..loaders.scene_file import load_scene
@@ -141,6 +142,8 @@ def cmd_render(args) -> int:
         outputs.add("depth", args.depth, "--depth image", mode="I;16")
     if names:
         check_output_paths([*output_paths(out, names).values(), *([args.depth] if args.depth else [])])
+        if "color" in names:
+            check_output(out, "output image")  # an image format of its extension
     options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe)
     result = None
     with located(scene, "size", applies=not args.size):  # a size the GL or the budget refuses, at its line

@@ -73,9 +73,14 @@ def load_json(path) -> dict:
     return data
 
 
-def save_npy(path, array: np.ndarray) -> Path:
-    """Write an array as a NumPy ``.npy`` file (exact dtype and values), atomically."""
+def npy_bytes(array: np.ndarray) -> bytes:
+    """An array as the bytes of a NumPy ``.npy`` file (exact dtype and values)."""
     buffer = io.BytesIO()
     np.save(buffer, np.ascontiguousarray(array), allow_pickle=False)
-    data = buffer.getvalue()
+    return buffer.getvalue()
+
+
+def save_npy(path, array: np.ndarray) -> Path:
+    """Write an array as a NumPy ``.npy`` file (exact dtype and values), atomically."""
+    data = npy_bytes(array)
     return _atomic_write(path, lambda f: f.write(data))

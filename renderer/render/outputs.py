@@ -199,19 +199,25 @@ class RenderResult:
         """Write every output beside ``image_path`` (see :func:`output_paths`): colour
         as PNG (RGB), depth, distance and normals as float32 ``.npy``, instance and
         segmentation as int32 ``.npy``, and the camera as JSON
-        (:meth:`camera_record`), each atomically, after checking every path.
-        Returns ``{name: path}``."""
-        from ..io.images import check_output_paths, save_png
-        from ..io.sidecar import save_json, save_npy
+        (:meth:`camera_record`), after checking every path; all of them or none
+        (:func:`renderer.io.files.write_outputs`). The colour image's format follows
+        its extension. Returns ``{name: path}``."""
+        from ..io.files import OutputTarget, check_output, write_outputs
+        from ..io.images import check_output_paths, image_encoder
+        from ..io.sidecar import json_text, npy_bytes
 
         paths = output_paths(image_path, self.outputs)
         check_output_paths(paths.values())
+        items = []
         for name in self.outputs:
             if name == "color":
-                save_png(paths[name], self.color[:, :, :3])
+                target = check_output(paths[name], "colour output")
+                items.append((target, image_encoder(target, self.color[:, :, :3])))
             else:
-                save_npy(paths[name], getattr(self, name))
-        save_json(paths["camera"], self.camera_record())
+                items.append((OutputTarget(paths[name], "npy", name), _writer(npy_bytes(getattr(self, name)))))
+        items.append((OutputTarget(paths["camera"], "json", "camera"),
+                      _writer(json_text(self.camera_record()).encode("utf-8"))))
+        write_outputs(items)
         return paths
 
     def images(self) -> dict:
@@ -240,3 +246,7 @@ class RenderResult:
 
     def __repr__(self) -> str:
         return f"<RenderResult {self.width}x{self.height} outputs={','.join(self.outputs)}>"
+
+
+def _writer(data: bytes):
+    return lambda f: f.write(data)
