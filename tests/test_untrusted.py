@@ -659,3 +659,25 @@ def test_per_pixel_outputs_are_checked_first_and_written_all_or_none(gl_availabl
     assert cli("render", tmp_path / "s.txt", "-o", tmp_path / "o.jpg", "--outputs", "color,depth").returncode == 0
     assert Image.open(tmp_path / "o.jpg").format == "JPEG"
     assert sorted(os.listdir(tmp_path)) == ["o.camera.json", "o.depth.npy", "o.jpg", "s.txt"]
+
+
+def test_a_texture_beyond_the_gl_limit_is_reported_at_its_line(gl_available, tmp_path):
+    from renderer.gl.context import create_context, gl_info
+
+    gl = create_context()
+    with gl.ctx:
+        limit = gl_info(gl.ctx)["max_texture_size"]
+    gl.release()
+    Image.fromarray(np.zeros((1, limit + 1, 3), np.uint8)).save(tmp_path / "wide.png")
+    (tmp_path / "s.txt").write_text(SCENE + "texture wide.png\ncube 1\n")
+    line = one_error_line(cli("render", tmp_path / "s.txt", "-o", tmp_path / "o.png"))
+    assert f"s.txt:6: texture wide.png is {limit + 1}x1, larger than this OpenGL's GL_MAX_TEXTURE_SIZE" in line
+    assert sorted(os.listdir(tmp_path)) == ["s.txt", "wide.png"]
+
+
+def test_huge_stereo_arguments_are_one_line(gl_available, tmp_path):
+    (tmp_path / "s.txt").write_text(SCENE)
+    line = one_error_line(cli("render", tmp_path / "s.txt", "-o", tmp_path / "o.png", "--stereo", "anaglyph",
+                              "--interocular", "1e20"))
+    assert "interocular distance 1e+20 is too large" in line
+    assert sorted(os.listdir(tmp_path)) == ["s.txt"]

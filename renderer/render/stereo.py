@@ -95,6 +95,9 @@ class StereoCamera:
             raise ArgumentError(f"interocular distance must be finite and not negative, got {interocular}")
         if not (math.isfinite(convergence) and convergence > 0.0):
             raise ArgumentError(f"convergence distance must be positive, got {convergence}")
+        if interocular > 1e6 * convergence:  # the eyes' frustum shifts would swamp their widths
+            raise ArgumentError(f"interocular distance {interocular:g} is too large for the convergence distance "
+                                f"{convergence:g} (at most a million times it)")
         self.camera = camera
         self.interocular = interocular
         self.convergence = convergence
