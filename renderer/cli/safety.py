@@ -10,6 +10,7 @@ import contextlib
 import os
 import re
 import signal
+import threading
 from dataclasses import fields
 from pathlib import Path
 
@@ -74,6 +75,10 @@ def guarded(timeout: float | None = None):
     (status 1). The previous handlers come back after the block."""
     import faulthandler
 
+    if threading.current_thread() is not threading.main_thread():  # signals are the main thread's
+        yield
+        return
+
     def expire(signum, frame):
         raise RenderTimeout(f"stopped after --timeout {timeout:g} seconds")
 
@@ -106,6 +111,9 @@ def terminations_raise():
     def terminate(signum, frame):
         raise Terminated(signum)
 
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
     previous = {}
     for sig in (signal.SIGTERM, signal.SIGHUP):
         if signal.getsignal(sig) is not signal.SIG_IGN:
