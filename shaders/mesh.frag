@@ -1,28 +1,13 @@
 #version 330 core
 // The colour of a fragment: per-pixel lighting for Phong shading, the interpolated
 // (Gouraud) or held (flat) vertex colours otherwise; the texture modulates the
-// primary (ambient + emission + diffuse) colour and the specular is added after.
+// primary (ambient + emission + diffuse) colour and the specular is added after;
+// the edges of an edges material are drawn over it (include/surface_in.glsl).
 #include "material.glsl"
 #include "lighting.glsl"
 #include "texturing.glsl"
 #include "output.glsl"
-
-#if SHADING == SHADING_PHONG
-in vec3 v_position;
-in vec3 v_normal;
-#if HAS_VERTEX_COLOR
-in vec3 v_color;
-#endif
-#elif SHADING == SHADING_GOURAUD
-in vec3 v_primary;
-in vec3 v_secondary;
-#else
-flat in vec3 v_primary;
-flat in vec3 v_secondary;
-#endif
-#if HAS_TEXTURE
-in vec2 v_texcoord;
-#endif
+#include "surface_in.glsl"
 
 out vec4 frag_color;
 
@@ -44,5 +29,5 @@ void main() {
 #if HAS_TEXTURE
     primary *= material_texel(v_texcoord);
 #endif
-    frag_color = vec4(encode_output(primary + secondary), 1.0);
+    frag_color = vec4(encode_output(with_edges(primary + secondary)), 1.0);
 }

@@ -5,11 +5,16 @@ module only executes it."""
 
 from __future__ import annotations
 
+from struct import error as struct_error
+
 import moderngl
 import numpy as np
 
+from ..errors import ShaderError
+
 from ..math import transforms
 from ..scene.light import MAX_LIGHTS, SpotLight
+from ..scene.mesh import MAX_TESSELLATION
 from .context import collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
 from .gpu_texture import GpuTexture
@@ -66,6 +71,9 @@ class SceneDrawer:
         self._light_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
         self.draw_calls = 0  # in the last draw()
+        self.count_primitives = False  # count the primitives generated (a GL query) in each draw()
+        self.primitives: int | None = None  # in the last draw(), where counted
+        self._query = None
 
     def program(self, variant):
         """The program of a variant key (see :mod:`renderer.render.variants`),
@@ -90,9 +98,22 @@ class SceneDrawer:
         ctx.cull_face = "back"
         ctx.front_face = "ccw"
         self.draw_calls = 0
+        self.primitives = None
         drawables = frame.drawables
         if not drawables:
+            self.primitives = 0 if self.count_primitives else None
             return
+        if self.count_primitives:
+            if self._query is None:  # one query, reused: moderngl's queries have no release()
+                self._query = ctx.query(primitives=True)
+            with self._query:
+                self._draw(frame, render_pass, drawables)
+            self.primitives = self._query.primitives
+        else:
+            self._draw(frame, render_pass, drawables)
+
+    def _draw(self, frame, render_pass, drawables) -> None:
+        ctx = self.ctx
         lights, normals, materials = render_pass.uses_lights, render_pass.uses_normals, render_pass.uses_materials
         model_views, normal_matrices = _matrices(frame.model_views, normals=normals)
         projection = _bytes(frame.projection.T)
@@ -103,6 +124,8 @@ class SceneDrawer:
                 self._light_buffer = ctx.buffer(reserve=len(block))
             self._light_buffer.write(block)
             self._light_buffer.bind_to_uniform_block(LIGHTS_BINDING)
+        pass_uniforms = dict(getattr(render_pass, "uniforms", {}))
+        pass_uniforms["viewport_size"] = tuple(float(x) for x in ctx.viewport[2:])
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None
         last_program = None
@@ -120,6 +143,8 @@ class SceneDrawer:
                 gpu = self.meshes.get(d.mesh)
                 m = d.material
                 variant = render_pass.variant(m, gpu, any_spot)
+                if variant is None:
+                    continue
                 prog = self.program(variant)
                 u = ready.get(prog.glo)
                 if u is None:
@@ -128,6 +153,8 @@ class SceneDrawer:
                     if lights:
                         u.set("num_lights", len(frame.lights))
                         u.bind_block("Lights", LIGHTS_BINDING)
+                    for name, value in pass_uniforms.items():
+                        u.value(name, value)
                 u.write("model_view", model_views[i])
                 if normal_matrices is not None:
                     u.write("normal_matrix", normal_matrices[i])
@@ -137,13 +164,37 @@ class SceneDrawer:
                     if variant.texture != "none":
                         self.textures.get(m.texture).use(0)
                         u.set("material_texture", 0)
+                    self._material_extras(u, m, variant, render_pass)
                     last_material, last_program = m, prog
+                if gpu.patches:
+                    _tessellation_uniforms(u, gpu.tessellation)
                 gpu.draw(prog)
                 self.draw_calls += 1
         finally:
             ctx.wireframe = False
             ctx.disable(moderngl.CULL_FACE)
             ctx.front_face = "ccw"
+
+    def _material_extras(self, u: "_Uniforms", m, variant, render_pass) -> None:
+        """What a material sets beyond its colours: its edges' colour and width, and
+        the uniforms of its user program (textures on units 1, 2, ...)."""
+        if getattr(variant, "edges", False):
+            color = m.edges if m.edges is not None else render_pass.edge_color
+            u.value("edge_color", tuple(color))
+            u.value("edge_width", float(m.edge_width))
+        program = getattr(m, "shader", None)
+        if program is None:
+            return
+        unit = 1
+        for name, value in program.uniforms.items():
+            if not isinstance(value, (int, float, tuple)):  # a Texture
+                self.textures.get(value).use(unit)
+                value, unit = unit, unit + 1
+            try:
+                u.value(name, value)
+            except (moderngl.Error, TypeError, ValueError, struct_error) as exc:
+                raise ShaderError(f"uniform {name!r} of program {program.name!r}: cannot set it to {value!r} "
+                                  f"({type(exc).__name__}: {exc}); check its type in the shader") from None
 
     def _uniforms(self, prog: moderngl.Program) -> "_Uniforms":
         u = self._uniform_cache.get(prog.glo)
@@ -201,10 +252,29 @@ class _Uniforms:
         if member is not None:
             member.value = value
 
+    def value(self, name: str, value) -> None:
+        """Set a uniform of any type (a float, an int, a tuple for vectors and matrices)."""
+        member = self._get(name)
+        if member is not None:
+            if isinstance(value, tuple) and member.dimension == 1 and len(value) == 1:
+                value = value[0]
+            member.value = value
+
     def bind_block(self, name: str, binding: int) -> None:
         member = self._get(name)
         if member is not None and member.binding != binding:
             member.binding = binding
+
+
+#: Patch edges are split so that each segment spans about this many pixels ("auto").
+TESS_PIXELS_PER_SEGMENT = 8.0
+
+
+def _tessellation_uniforms(u: "_Uniforms", level) -> None:
+    """shaders/bezier.tesc: a fixed level, or 0 for a level per edge from its length in pixels."""
+    u.value("tess_level", 0.0 if level == "auto" else float(level))
+    u.value("tess_max_level", float(MAX_TESSELLATION))
+    u.value("tess_pixels", TESS_PIXELS_PER_SEGMENT)
 
 
 def _bytes(value) -> bytes:

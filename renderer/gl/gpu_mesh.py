@@ -7,7 +7,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..scene.mesh import Mesh
+from ..scene.mesh import PATCH_SIZE, TRIANGLE_MODES, Mesh
 
 GL_MODES = {
     "points": moderngl.POINTS,
@@ -17,6 +17,7 @@ GL_MODES = {
     "triangles": moderngl.TRIANGLES,
     "triangle_strip": moderngl.TRIANGLE_STRIP,
     "triangle_fan": moderngl.TRIANGLE_FAN,
+    "patches": moderngl.PATCHES,
 }
 
 
@@ -30,6 +31,9 @@ class GpuMesh:
         self.mode = GL_MODES[mesh.mode]
         self.has_colors = mesh.colors is not None
         self.has_texcoords = mesh.texcoords is not None
+        self.has_triangles = mesh.mode in TRIANGLE_MODES
+        self.patches = mesh.mode == "patches"  # 16 control points a patch, tessellated by the GPU
+        self.tessellation = mesh.tessellation
         self.buffers = [ctx.buffer(mesh.positions.tobytes()), ctx.buffer(mesh.normals.tobytes())]
         self.content = [(self.buffers[0], "3f", "in_position"), (self.buffers[1], "3f", "in_normal")]
         if mesh.texcoords is not None:
@@ -51,6 +55,8 @@ class GpuMesh:
         return vao
 
     def draw(self, program: moderngl.Program, instances: int = 1) -> None:
+        if self.patches:
+            self.ctx.patch_vertices = PATCH_SIZE
         self.vao(program).render(self.mode, vertices=self.vertices, instances=instances)
 
     def release(self) -> None:

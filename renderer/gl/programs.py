@@ -3,7 +3,11 @@
 A program is given as a mapping of stage -> file name: ``vertex`` and ``fragment``
 (optionally ``tess_control``, ``tess_evaluation`` and ``geometry`` between them), or
 ``compute`` alone. Shader files may ``#include "name.glsl"`` other files (looked up
-beside the including file, then in ``shaders/include/``).
+beside the including file, then in the root's ``include/``, then in our own
+``shaders/include/``). A stage's file is a name under the root (``shaders/`` by
+default) or an absolute path: a user's own shader anywhere on disk, which can
+include our lighting, material and light blocks all the same, and whose errors name
+it by its own path (relative to the current folder where it is under it).
 
 The assembled source carries ``#line`` directives that give every file of a program
 its own range of line numbers: file ``k`` (counted across all the stages) has its
@@ -93,10 +97,7 @@ class ShaderSource:
         return f"#line {index * LINE_STRIDE + line} {index}"
 
     def _display(self, path: Path) -> str:
-        try:
-            return "shaders/" + path.relative_to(self.root).as_posix()
-        except ValueError:
-            return str(path)
+        return display_path(path, self.root)
 
     def _register(self, path: Path) -> int:
         self.files.append(self._display(path))
@@ -124,7 +125,7 @@ class ShaderSource:
         return out
 
     def _resolve(self, including: Path, name: str) -> Path | None:
-        for folder in (including.parent, self.root / "include"):
+        for folder in (including.parent, self.root / "include", _own_include()):
             candidate = (folder / name).resolve()
             if candidate.is_file():
                 return candidate
@@ -134,6 +135,28 @@ class ShaderSource:
         """Replace the driver's source-string numbers of this stage's files with
         the files' names."""
         return rewrite_log(log, [self])
+
+
+def display_path(path: Path, root: Path) -> str:
+    """How messages name a shader file: ``shaders/<name>`` under the root, else its
+    path relative to the current folder where it is under it, else the absolute path."""
+    path = Path(path)
+    try:
+        return "shaders/" + path.relative_to(root).as_posix()
+    except ValueError:
+        pass
+    try:
+        return path.resolve().relative_to(Path.cwd().resolve()).as_posix()
+    except (ValueError, OSError):
+        return str(path)
+
+
+def _own_include() -> Path:
+    """Our ``shaders/include/``, searched last by every shader (a user's too)."""
+    try:
+        return shader_root() / "include"
+    except ShaderError:
+        return Path("/nonexistent")
 
 
 def rewrite_log(log: str, sources: list[ShaderSource]) -> str:
@@ -203,7 +226,8 @@ def describe_failure(message: str, sources: list[ShaderSource]) -> str:
         failing = _failing_stage(lines, sources) or _named_stage(message, sources)
         if failing is not None:
             first = lines.splitlines()[0] if lines else ""
-            where = first.split(": ", 1)[0] if first.startswith("shaders/") else failing.files[0]
+            named = any(first.startswith(f + ":") for s in sources for f in s.files)
+            where = first.split(": ", 1)[0] if named else failing.files[0]
             return f"GLSL compile error in the {failing.stage} stage, {where}:\n{lines}"
     linked = " + ".join(s.files[0] for s in sources)
     return f"GLSL link error ({linked}):\n{lines}"

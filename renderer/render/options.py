@@ -15,12 +15,14 @@ DEFAULT_SIZE = (640, 480)  # the image size when neither the caller nor the scen
 class RenderOptions:
     """``shading`` and ``illumination`` replace every material's (``None``: each
     material's own); ``srgb`` encodes the output with the sRGB transfer function;
-    ``wireframe`` draws polygons as their outlines."""
+    ``wireframe`` draws polygons as their outlines; ``edges`` draws every
+    triangle's edges over the shaded surface (one pass, a geometry shader)."""
 
     shading: str | None = None
     illumination: str | None = None
     srgb: bool = False
     wireframe: bool = False
+    edges: bool = False
 
     def __post_init__(self):
         if self.shading is not None and self.shading not in SHADINGS:
@@ -29,3 +31,4 @@ class RenderOptions:
             raise ArgumentError(f"illumination must be one of {', '.join(ILLUMINATIONS)}, got {self.illumination!r}")
         object.__setattr__(self, "srgb", bool(self.srgb))
         object.__setattr__(self, "wireframe", bool(self.wireframe))
+        object.__setattr__(self, "edges", bool(self.edges))

@@ -37,6 +37,12 @@ class Material:
     ``double_sided``: ``None`` (the default) culls the back faces of closed meshes
     (:attr:`Mesh.closed`), which are never visible, and draws open ones from both
     sides; ``True`` never culls, ``False`` always culls back faces.
+
+    ``shader``: a :class:`~renderer.scene.program.Program` of your own GLSL files
+    (the stages it leaves out are ours). ``edges``: a colour to draw the triangles'
+    edges in over the shaded surface (one pass, a geometry shader; ``None``: none),
+    ``edge_width`` pixels wide. ``face_normals``: light every triangle with its own
+    geometric normal (faceted), whatever normals the mesh has.
     """
 
     ambient: tuple = (0.2, 0.2, 0.2)
@@ -50,6 +56,10 @@ class Material:
     texture: object = None  # a renderer.Texture: multiplies ambient, emission and diffuse
     uv_scale: tuple = (1.0, 1.0)  # texture coordinates are multiplied by this (repeats)
     double_sided: bool | None = None  # None: cull back faces of closed meshes; True: never; False: always
+    shader: object = None  # a renderer.Program: the user's own GLSL
+    edges: tuple | None = None  # wireframe colour over the shaded surface (None: no overlay)
+    edge_width: float = 1.0  # of the edges, in pixels
+    face_normals: bool = False  # light with each triangle's geometric normal
     name: str | None = field(default=None, compare=False)
 
     def __post_init__(self):
@@ -77,8 +87,21 @@ class Material:
         if self.double_sided is not None and not isinstance(self.double_sided, bool):
             raise ArgumentTypeError(f"double_sided must be True, False or None (decided per mesh), "
                                     f"got {self.double_sided!r}")
+        if self.shader is not None:
+            from .program import Program
+
+            if not isinstance(self.shader, Program):
+                raise ArgumentTypeError(f"shader must be a renderer.Program, got {type(self.shader).__name__}")
+        if self.edges is not None:
+            self.edges = rgb(self.edges, "edges")
+        self.edge_width = number(self.edge_width, "edge_width", "a positive number of pixels")
+        if not 0.0 < self.edge_width <= 64.0:
+            raise ArgumentError(f"edge_width must be a number of pixels in (0, 64], got {self.edge_width}")
+        if not isinstance(self.face_normals, bool):
+            raise ArgumentTypeError(f"face_normals must be True or False, got {self.face_normals!r}")
 
     def key(self) -> tuple:
         """A hashable summary, equal for materials that draw identically."""
         return (self.ambient, self.diffuse, self.specular, self.emission, self.shininess,
-                self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale, self.double_sided)
+                self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale, self.double_sided,
+                id(self.shader), self.edges, self.edge_width, self.face_normals)

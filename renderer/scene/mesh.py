@@ -19,8 +19,11 @@ PRIMITIVE_MODES = (
     "triangles",
     "triangle_strip",
     "triangle_fan",
+    "patches",
 )
 TRIANGLE_MODES = ("triangles", "triangle_strip", "triangle_fan")
+PATCH_SIZE = 16  # control points of a bicubic Bezier patch
+MAX_TESSELLATION = 64  # the least GL_MAX_TESS_GEN_LEVEL that GL 4.0 guarantees
 
 
 class Mesh:
@@ -33,7 +36,13 @@ class Mesh:
     texcoords  (N, 2) float, optional
     colors     (N, 3) or (N, 4) float in [0, 1], optional (replace the diffuse colour)
     indices    (M,) or (M, k) integers, optional; flattened in order
-    mode       one of :data:`PRIMITIVE_MODES`
+    mode       one of :data:`PRIMITIVE_MODES`; ``"patches"``: bicubic Bezier patches,
+               16 control points each (row by row: ``k % 4`` runs along the patch
+               parameter u, ``k // 4`` along v), tessellated on the GPU, their
+               normals from the patch derivatives and texture coordinates (u, v)
+    tessellation  for patches: ``"auto"`` (the default: each patch edge split by
+               its projected length in pixels, up to :data:`MAX_TESSELLATION`) or
+               a fixed level 1 .. 64 (each patch an N x N grid of quads)
     """
 
     def __init__(
@@ -45,6 +54,7 @@ class Mesh:
         indices=None,
         mode: str = "triangles",
         name: str | None = None,
+        tessellation=None,
     ):
         if mode not in PRIMITIVE_MODES:
             raise MeshError(f"unknown primitive mode {mode!r}; expected one of {', '.join(PRIMITIVE_MODES)}")
@@ -82,6 +92,14 @@ class Mesh:
             else:
                 normals = np.tile(np.float32([0, 0, 1]), (n, 1))
         self.normals = _array(normals, "normals", (3,), np.float32, n)
+        self.tessellation = None
+        if mode == "patches":
+            if self.element_count % PATCH_SIZE:
+                raise MeshError(f"a patch mesh needs {PATCH_SIZE} control points a patch, "
+                                f"got {self.element_count} (not a multiple of {PATCH_SIZE})")
+            self.tessellation = tessellation_level("auto" if tessellation is None else tessellation)
+        elif tessellation is not None:
+            raise MeshError(f"tessellation is for patch meshes (mode 'patches'), not {mode!r}")
 
     @property
     def vertex_count(self) -> int:
@@ -133,6 +151,16 @@ class Mesh:
     def __repr__(self) -> str:
         label = f" {self.name!r}" if self.name else ""
         return f"<Mesh{label} {self.mode} vertices={self.vertex_count} elements={self.element_count}>"
+
+
+def tessellation_level(value):
+    """``"auto"`` or a fixed tessellation level, an integer 1 .. MAX_TESSELLATION."""
+    if value == "auto":
+        return "auto"
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer, float)) or value != int(value) \
+            or not 1 <= value <= MAX_TESSELLATION:
+        raise MeshError(f"tessellation must be 'auto' or an integer level 1..{MAX_TESSELLATION}, got {value!r}")
+    return int(value)
 
 
 def _is_closed(positions: np.ndarray, triangles: np.ndarray) -> bool:

@@ -13,7 +13,10 @@ import numpy as np
 
 from .mesh import Mesh, MeshError
 
-__all__ = ["cube", "sphere", "plane", "cylinder", "cone", "torus", "teapot"]
+__all__ = ["cube", "sphere", "plane", "cylinder", "cone", "torus", "teapot", "bezier_patches"]
+
+#: The ``tessellation`` words of :func:`teapot` and :func:`bezier_patches`.
+TESSELLATIONS = ("cpu", "off", "gpu", "auto")
 
 
 def _positive(name: str, value: float) -> float:
@@ -117,15 +120,67 @@ def torus(major_radius: float = 1.0, minor_radius: float = 0.25, rings: int = 48
     return Mesh(pos.reshape(-1, 3), n.reshape(-1, 3), np.stack([uu, vv], -1).reshape(-1, 2), indices=idx, name="torus")
 
 
-def teapot(size: float = 1.0, grid: int = 10) -> Mesh:
-    """The Utah teapot tessellated from Newell's Bezier patches, placed and sized as
-    ``glutSolidTeapot(size)`` (y up, spout towards +x)."""
-    from .teapot import tessellate_teapot
+def teapot(size: float = 1.0, grid: int = 10, tessellation="cpu") -> Mesh:
+    """The Utah teapot from Newell's 32 Bezier patches, placed and sized as
+    ``glutSolidTeapot(size)`` (y up, spout towards +x).
+
+    ``tessellation``: ``"cpu"`` (or ``"off"``, the default) tessellates it here, each
+    patch a ``grid`` x ``grid`` lattice; ``"gpu"`` (or ``"auto"``) gives a patch mesh
+    (306 control points, 32 patches) that the GPU tessellates with a level per patch
+    edge from its length on screen; an integer N gives the same at the fixed level N
+    (each patch N x N quads, as ``grid=N`` on the CPU)."""
+    from .teapot import TEAPOT_PATCH_INDICES, TEAPOT_VERTICES, newell_to_glut, tessellate_teapot
 
     s = _positive("teapot size", size)
+    level = _gpu_level(tessellation)
+    if level is not None:
+        return Mesh(newell_to_glut(TEAPOT_VERTICES, s), indices=TEAPOT_PATCH_INDICES, mode="patches",
+                    tessellation=level, name="teapot")
     g = _count("teapot grid", grid, 1)
     pos, nrm, uv, idx = tessellate_teapot(s, g)
     return Mesh(pos, nrm, uv, indices=idx, name="teapot")
+
+
+def bezier_patches(control_points, indices=None, grid: int = 10, tessellation="cpu", name: str = "patches") -> Mesh:
+    """Bicubic Bezier patches: ``control_points`` (N, 3) and ``indices`` (P, 16) into
+    them (or, without indices, (P, 16, 3) or (P, 4, 4, 3) points), 16 a patch row by
+    row (``k % 4`` along u, ``k // 4`` along v). ``tessellation`` as for
+    :func:`teapot`: ``"cpu"`` a mesh of triangles here (``grid`` x ``grid`` quads a
+    patch, normals from the derivatives, texture coordinates (u, v)), ``"gpu"`` /
+    ``"auto"`` / N a patch mesh the GPU tessellates."""
+    from .teapot import tessellate_patches
+
+    level = _gpu_level(tessellation)
+    points = np.asarray(control_points, dtype=np.float64)
+    if indices is None:
+        if points.ndim < 2 or points.shape[-1] != 3 or points.size % 48:
+            raise MeshError(f"control_points must be (P, 16, 3) or (P, 4, 4, 3) without indices, got {points.shape}")
+        points = points.reshape(-1, 3)
+        indices = np.arange(len(points))
+    idx = np.asarray(indices)
+    if idx.size == 0 or idx.size % 16:
+        raise MeshError(f"patch indices must be 16 a patch, got {idx.size}")
+    if level is not None:
+        return Mesh(points, indices=idx, mode="patches", tessellation=level, name=name)
+    if points.ndim != 2 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
+        raise MeshError(f"control_points must be finite (N, 3), got {points.shape}")
+    idx = idx.astype(np.int64).reshape(-1, 16)
+    if idx.min() < 0 or idx.max() >= len(points):
+        raise MeshError(f"patch index out of range: indices must be in 0..{len(points) - 1}")
+    pos, nrm, uv, tri = tessellate_patches(points[idx].reshape(-1, 4, 4, 3), _count("grid", grid, 1))
+    return Mesh(pos, nrm, uv, indices=tri, name=name)
+
+
+def _gpu_level(tessellation):
+    """None for CPU tessellation, else the patch mesh's level ("auto" or N)."""
+    if isinstance(tessellation, str):
+        if tessellation not in TESSELLATIONS:
+            raise MeshError(f"tessellation must be one of {', '.join(TESSELLATIONS)} or a level 1..64, "
+                            f"got {tessellation!r}")
+        return None if tessellation in ("cpu", "off") else "auto"
+    from .mesh import tessellation_level
+
+    return tessellation_level(tessellation)
 
 
 def _grid_indices(rows: int, cols: int) -> np.ndarray:

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import ArgumentError
 
-__all__ = ["teapot_patches", "tessellate_teapot", "TEAPOT_VERTICES", "TEAPOT_PATCH_INDICES"]
+__all__ = ["teapot_patches", "tessellate_teapot", "tessellate_patches", "patch_surface", "newell_to_glut", "TEAPOT_VERTICES", "TEAPOT_PATCH_INDICES"]
 
 # fmt: off
 # The 306 control vertices of Newell's teapot (x, y, z), four per line.
@@ -197,12 +197,23 @@ def _eval_derivs(cp: np.ndarray, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarr
 
 
 def _newell_surface(grid: int):
-    """Evaluate all patches on the lattice in Newell's frame.
+    """Evaluate all teapot patches on the lattice in Newell's frame (see
+    :func:`patch_surface`); points on the axis of revolution get the exact axis
+    direction as their normal."""
+    return patch_surface(teapot_patches(), grid, axis_poles=True)
 
-    Returns (t, pos, nrm) with t the (grid+1,) parameter values, pos (32, G, G, 3)
-    and unit, outward nrm (32, G, G, 3), indexed [patch, v-row, u-column].
+
+def patch_surface(cp: np.ndarray, grid: int, axis_poles: bool = False):
+    """Evaluate bicubic patches on the lattice of their parameters.
+
+    ``cp``: (P, 4, 4, 3) control points, ``[patch, v-row, u-column]``. Returns (t,
+    pos, nrm) with t the (grid+1,) parameter values, pos (P, G, G, 3) and unit
+    normals dP/du x dP/dv, nrm (P, G, G, 3), indexed [patch, v-row, u-column].
+    Where that cross product vanishes (a patch edge collapsed to a point, as at the
+    teapot's poles) the derivatives are taken a little inside the patch; with
+    ``axis_poles``, such points on the z axis get the exact axis direction.
     """
-    cp = teapot_patches()
+    cp = np.asarray(cp, dtype=np.float64)
     n = grid + 1
     t = np.linspace(0.0, 1.0, n)
     b, db = _bernstein(t)
@@ -227,16 +238,61 @@ def _newell_surface(grid: int):
         vv = np.where(vv < 0.5, vv + h, vv - h)
         du2, dv2 = _eval_derivs(cp[p_idx], uu, vv)
         fixed = np.cross(du2, dv2)
-        # Points on the axis of revolution: snap to the exact axis direction.
-        on_axis = np.all(np.abs(pos[p_idx, a_idx, b_idx, :2]) < 1e-9, axis=-1)
-        axis_dir = np.zeros_like(fixed)
-        axis_dir[:, 2] = np.where(fixed[:, 2] >= 0.0, 1.0, -1.0)
-        fixed = np.where(on_axis[:, None], axis_dir, fixed)
+        if axis_poles:
+            # Points on the axis of revolution: snap to the exact axis direction.
+            on_axis = np.all(np.abs(pos[p_idx, a_idx, b_idx, :2]) < 1e-9, axis=-1)
+            axis_dir = np.zeros_like(fixed)
+            axis_dir[:, 2] = np.where(fixed[:, 2] >= 0.0, 1.0, -1.0)
+            fixed = np.where(on_axis[:, None], axis_dir, fixed)
         nrm[p_idx, a_idx, b_idx] = fixed
         length = np.linalg.norm(nrm, axis=-1)
 
-    nrm = nrm / length[..., None]
+    nrm = nrm / np.maximum(length, 1e-300)[..., None]
     return t, pos, nrm
+
+
+def tessellate_patches(cp: np.ndarray, grid: int = 10, axis_poles: bool = False):
+    """Triangulate bicubic patches ``cp`` (P, 4, 4, 3) on a (grid+1)^2 lattice of
+    their parameters each: ``(positions, normals, texcoords, indices)`` as
+    :func:`tessellate_teapot` returns them (positions and normals in float64), in
+    the control points' own frame."""
+    grid = int(grid)
+    if grid < 1:
+        raise ArgumentError(f"grid must be >= 1, got {grid!r}")
+    t, pos, nrm = patch_surface(cp, grid, axis_poles)
+    count = len(pos)
+    n = grid + 1
+    per_patch = n * n
+
+    # Texcoords: (u, v) = (column parameter, row parameter).
+    uu, vv = np.meshgrid(t, t, indexing="xy")  # uu[a, b] = t[b], vv[a, b] = t[a]
+    uv = np.stack([uu, vv], axis=-1).reshape(1, per_patch, 2)
+    texcoords = np.broadcast_to(uv, (count, per_patch, 2)).reshape(-1, 2)
+
+    # Two triangles per lattice quad; (v00, v01, v11) has face normal ~ du x dv.
+    a, b = np.meshgrid(np.arange(grid), np.arange(grid), indexing="ij")
+    v00 = (a * n + b).ravel()
+    v01 = v00 + 1
+    v10 = v00 + n
+    v11 = v10 + 1
+    quad_tris = np.concatenate(
+        [np.stack([v00, v01, v11], axis=-1), np.stack([v00, v11, v10], axis=-1)]
+    )
+    tris = []
+    flat_pos = pos.reshape(count, per_patch, 3)
+    for p in range(count):
+        pa, pb, pc = (flat_pos[p][quad_tris[:, k]] for k in range(3))
+        area2 = np.linalg.norm(np.cross(pb - pa, pc - pa), axis=-1)
+        tris.append(quad_tris[area2 > 1e-12] + p * per_patch)
+    indices = np.concatenate(tris).astype(np.uint32)
+    return pos.reshape(-1, 3), nrm.reshape(-1, 3), np.ascontiguousarray(texcoords, dtype=np.float32), indices
+
+
+def newell_to_glut(points: np.ndarray, size: float) -> np.ndarray:
+    """Newell's frame -> glutSolidTeapot(size)'s: 0.5 size (x, z - 1.5, -y)."""
+    p = np.asarray(points, dtype=np.float64)
+    half = 0.5 * size
+    return np.stack([half * p[..., 0], half * (p[..., 2] - 1.5), -half * p[..., 1]], axis=-1)
 
 
 def tessellate_teapot(size: float = 1.0, grid: int = 10):
@@ -262,42 +318,8 @@ def tessellate_teapot(size: float = 1.0, grid: int = 10):
     if grid < 1:
         raise ArgumentError(f"grid must be >= 1, got {grid!r}")
 
-    t, pos, nrm = _newell_surface(grid)
-    n = grid + 1
-    per_patch = n * n
-
-    # Texcoords: (u, v) = (column parameter, row parameter).
-    uu, vv = np.meshgrid(t, t, indexing="xy")  # uu[a, b] = t[b], vv[a, b] = t[a]
-    uv = np.stack([uu, vv], axis=-1).reshape(1, per_patch, 2)
-    texcoords = np.broadcast_to(uv, (32, per_patch, 2)).reshape(-1, 2)
-
-    # Two triangles per lattice quad; (v00, v01, v11) has face normal ~ du x dv.
-    a, b = np.meshgrid(np.arange(grid), np.arange(grid), indexing="ij")
-    v00 = (a * n + b).ravel()
-    v01 = v00 + 1
-    v10 = v00 + n
-    v11 = v10 + 1
-    quad_tris = np.concatenate(
-        [np.stack([v00, v01, v11], axis=-1), np.stack([v00, v11, v10], axis=-1)]
-    )
-    tris = []
-    flat_pos = pos.reshape(32, per_patch, 3)
-    for p in range(32):
-        pa, pb, pc = (flat_pos[p][quad_tris[:, k]] for k in range(3))
-        area2 = np.linalg.norm(np.cross(pb - pa, pc - pa), axis=-1)
-        tris.append(quad_tris[area2 > 1e-12] + p * per_patch)
-    indices = np.concatenate(tris).astype(np.uint32)
-
-    # Newell -> glutSolidTeapot frame.
-    half = 0.5 * size
-    p_n = pos.reshape(-1, 3)
-    n_n = nrm.reshape(-1, 3)
-    positions = np.stack([half * p_n[:, 0], half * (p_n[:, 2] - 1.5), -half * p_n[:, 1]], axis=-1)
-    normals = np.stack([n_n[:, 0], n_n[:, 2], -n_n[:, 1]], axis=-1)
-
-    return (
-        positions.astype(np.float32),
-        normals.astype(np.float32),
-        np.ascontiguousarray(texcoords, dtype=np.float32),
-        np.ascontiguousarray(indices),
-    )
+    pos, nrm, texcoords, indices = tessellate_patches(teapot_patches(), grid, axis_poles=True)
+    # Newell -> glutSolidTeapot frame (a rotation and a uniform scale: normals turn alike).
+    positions = newell_to_glut(pos, size)
+    normals = np.stack([nrm[:, 0], nrm[:, 2], -nrm[:, 1]], axis=-1)
+    return positions.astype(np.float32), normals.astype(np.float32), texcoords, indices

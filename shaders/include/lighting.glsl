@@ -1,3 +1,5 @@
+#ifndef LIGHTING_GLSL
+#define LIGHTING_GLSL
 // The course's lighting equation, in eye space (the eye at the origin):
 //   I = A + E + sum_i att_i L_i (D max(N.L, 0) + specular_i)
 // att_i = 1 / (kc + kl d + kq d^2) for point and spot lights, 1 for directional ones;
@@ -83,3 +85,4 @@ void light_sums(vec3 position, vec3 normal, vec3 diffuse, vec3 specular, float s
         specular_sum += radiance * spec;
     }
 }
+#endif  // LIGHTING_GLSL

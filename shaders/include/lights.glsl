@@ -1,3 +1,5 @@
+#ifndef LIGHTS_GLSL
+#define LIGHTS_GLSL
 // Lights, in eye coordinates (already transformed by the model-view where they
 // were declared). position.w = 0: a directional light whose xyz points toward the
 // light; w = 1: a point or spot light at xyz. attenuation = (kc, kl, kq).
@@ -19,3 +21,4 @@ layout(std140) uniform Lights {
     vec4 light_attenuation[MAX_LIGHTS];  // kc, kl, kq
     vec4 light_spot[MAX_LIGHTS];         // direction from the light, cos(cutoff)
 };
+#endif  // LIGHTS_GLSL

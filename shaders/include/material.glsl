@@ -1,3 +1,5 @@
+#ifndef MATERIAL_GLSL
+#define MATERIAL_GLSL
 // The material of the object being drawn (see renderer/material.py). Where the
 // lighting equation runs (SHADING) and which formula it uses (ILLUMINATION) are
 // compiled in, like the other features of a program variant (HAS_TEXTURE,
@@ -41,3 +43,4 @@ uniform vec4 material_data[4];
 // ambient + emission + diffuse; specular is added on top).
 uniform sampler2D material_texture;
 #endif
+#endif  // MATERIAL_GLSL

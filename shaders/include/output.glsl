@@ -1,3 +1,5 @@
+#ifndef OUTPUT_GLSL
+#define OUTPUT_GLSL
 // The final colour: linear, as OpenGL and the course produce it, or encoded with the
 // exact sRGB transfer function (IEC 61966-2-1) when OUTPUT_SRGB is set.
 #ifndef OUTPUT_SRGB
@@ -13,3 +15,4 @@ vec3 encode_output(vec3 linear) {
 #endif
     return c;
 }
+#endif  // OUTPUT_GLSL

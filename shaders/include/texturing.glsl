@@ -1,3 +1,5 @@
+#ifndef TEXTURING_GLSL
+#define TEXTURING_GLSL
 // Sampling the material's texture at interpolated texture coordinates.
 // HAS_TEXTURE TEXTURE_SAMPLED: the sampler's own wrap mode (repeat or clamp to edge);
 // HAS_TEXTURE TEXTURE_MIRRORED: mirrored repeat, folded here on a clamp-to-edge texture, with the
@@ -14,3 +16,4 @@ vec3 material_texel(vec2 texcoord) {
 #endif
 }
 #endif
+#endif  // TEXTURING_GLSL
