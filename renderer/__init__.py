@@ -19,6 +19,8 @@ from .scene.graph import Node, Scene
 from .scene.light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
 from .scene.material import Material
 from .scene.mesh import Mesh
+from .scene.program import Program
+from .scene.render_texture import RenderTexture
 from .scene.texture import Texture, checkerboard
 
 __version__ = "0.1.0"
@@ -35,11 +37,17 @@ _LAZY = {
     "PngWriter": ("renderer.io.png_writer", "PngWriter"),
     "stereo": ("renderer.render.stereo", None),
     "png_writer": ("renderer.io.png_writer", None),
+    "post": ("renderer.render.post", None),
+    "ToneMap": ("renderer.render.post", "ToneMap"),
+    "FXAA": ("renderer.render.post", "FXAA"),
+    "Outline": ("renderer.render.post", "Outline"),
+    "Blur": ("renderer.render.post", "Blur"),
+    "UserPass": ("renderer.render.post", "UserPass"),
 }
 
 __all__ = [
     "ArgumentError", "ArgumentTypeError", "Camera", "DirectionalLight", "GLUnavailableError", "MAX_LIGHTS",
-    "Material", "MatrixStack", "MatrixStackError", "Mesh", "MeshError", "Node", "PointLight", "RendererError",
+    "Material", "MatrixStack", "MatrixStackError", "Mesh", "MeshError", "Node", "PointLight", "Program", "RenderTexture", "RendererError",
     "Scene", "SceneError", "ShaderError", "SizeError", "SpotLight", "Texture", "TextureError", "checkerboard",
     "shapes", "transforms", *_LAZY,
 ]

@@ -17,7 +17,7 @@ from ..scene.light import MAX_LIGHTS, SpotLight
 from ..scene.mesh import MAX_TESSELLATION
 from .context import collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
-from .gpu_texture import GpuTexture
+from .gpu_texture import GpuTexture, gpu_texture
 from .programs import ProgramLibrary
 from .resource_cache import ResourceCache
 
@@ -65,7 +65,7 @@ class SceneDrawer:
             limits = gl_info(ctx)
         self.programs = ProgramLibrary(ctx)
         self.meshes: ResourceCache[GpuMesh] = ResourceCache(lambda mesh: GpuMesh(ctx, mesh))
-        self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: GpuTexture(ctx, tex, limits))
+        self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: gpu_texture(ctx, tex, limits))
         self._uniform_cache: dict[int, _Uniforms] = {}
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None

@@ -90,3 +90,54 @@ def _downscale(image: np.ndarray, max_size: int) -> np.ndarray:
         return out[:, :, None] if squeeze else out
     channels = [np.asarray(Image.fromarray(image[:, :, c]).resize(size, Image.LANCZOS)) for c in range(image.shape[2])]
     return np.stack(channels, axis=2).astype(np.float32)
+
+
+class GpuRenderTexture:
+    """The GL side of a :class:`~renderer.scene.render_texture.RenderTexture`: an
+    RGBA8 texture with a depth buffer, as a framebuffer to draw its image into."""
+
+    def __init__(self, ctx: moderngl.Context, texture, limits: dict):
+        w, h = texture.size
+        if max(w, h) > limits["max_texture_size"]:
+            raise SizeError(f"render texture {texture.name or ''} is {w}x{h}, larger than this OpenGL's "
+                            f"GL_MAX_TEXTURE_SIZE of {limits['max_texture_size']}")
+        self.ctx = ctx
+        self.size = (w, h)
+        self.mipmaps = texture.uses_mipmaps
+        self.texture = ctx.texture((w, h), 4)
+        if self.mipmaps:
+            self.texture.build_mipmaps()
+        self.texture.filter = GL_FILTERS[texture.filter]
+        if texture.filter == "anisotropic":
+            self.texture.anisotropy = float(ctx.max_anisotropy)
+        self.texture.repeat_x = self.texture.repeat_y = texture.wrap == "repeat"
+        self.mirrored = texture.wrap == "mirrored-repeat"
+        self._depth = ctx.depth_renderbuffer((w, h))
+        self.fbo = ctx.framebuffer(color_attachments=[self.texture], depth_attachment=self._depth)
+
+    def use_target(self, background) -> None:
+        """Bind the framebuffer, cleared to ``background`` (and depth 1)."""
+        self.fbo.use()
+        self.ctx.viewport = (0, 0, *self.size)
+        self.fbo.clear(*background, 1.0, depth=1.0)
+
+    def finish(self) -> None:
+        """After drawing: regenerate the mipmaps, where the filter uses them."""
+        if self.mipmaps:
+            self.texture.build_mipmaps()
+
+    def use(self, location: int = 0) -> None:
+        self.texture.use(location)
+
+    def release(self) -> None:
+        for obj in (self.fbo, self._depth, self.texture):
+            obj.release()
+
+
+def gpu_texture(ctx: moderngl.Context, texture: Texture, limits: dict):
+    """The GPU copy of a texture: uploaded (a Texture) or drawn into (a RenderTexture)."""
+    from ..scene.render_texture import RenderTexture
+
+    if isinstance(texture, RenderTexture):
+        return GpuRenderTexture(ctx, texture, limits)
+    return GpuTexture(ctx, texture, limits)

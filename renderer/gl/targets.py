@@ -8,21 +8,22 @@ import numpy as np
 
 
 class ColorTarget:
-    """Where a frame is drawn: RGBA8 colour and a depth buffer, multisampled when
-    ``samples > 1`` and then resolved into a single-sampled copy for readback."""
+    """Where a frame is drawn: RGBA8 colour (or ``dtype="f4"``, float, for passes
+    over the image) and a depth buffer, multisampled when ``samples > 1`` and then
+    resolved into a single-sampled copy for readback."""
 
-    def __init__(self, ctx: moderngl.Context, width: int, height: int, samples: int):
+    def __init__(self, ctx: moderngl.Context, width: int, height: int, samples: int, dtype: str = "f1"):
         self.ctx = ctx
         self.size = (width, height)
         self.samples = samples
         ms = samples if samples > 1 else 0
         self._objects = []
-        color = ctx.renderbuffer(self.size, components=4, samples=ms)
+        color = ctx.renderbuffer(self.size, components=4, samples=ms, dtype=dtype)
         depth = ctx.depth_renderbuffer(self.size, samples=ms)
         self.draw_fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
         self._objects += [self.draw_fbo, color, depth]
         if ms:
-            resolve = ctx.renderbuffer(self.size, components=4)
+            resolve = ctx.renderbuffer(self.size, components=4, dtype=dtype)
             self.read_fbo = ctx.framebuffer(color_attachments=[resolve])
             self._objects += [self.read_fbo, resolve]
         else:

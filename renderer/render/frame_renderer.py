@@ -25,6 +25,14 @@ class FrameRenderer:
     def draw(self, frame: Frame, render_pass) -> None:
         self.drawer.draw(frame, render_pass)
 
+    def update_render_textures(self, scene, frame: Frame, options) -> None:
+        """Draw the image of every render texture the frame's materials use (each
+        from its own camera, of its own scene or this one) into its texture, before
+        the frame that shows it (see :mod:`renderer.render.render_texture`)."""
+        from .render_texture import update_render_textures
+
+        update_render_textures(self, scene, frame, options)
+
     @property
     def failed(self) -> bool:
         """Whether a program failed to compile in this context (moderngl then

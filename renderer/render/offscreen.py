@@ -6,14 +6,15 @@ import threading
 
 import numpy as np
 
-from ..errors import RendererError
+from ..errors import ArgumentError, RendererError
 from ..gl.context import GLContext, create_context, gl_info
 from ..gl.targets import ColorTarget, DepthTarget
 from ..scene.camera import Camera
 from ..scene.graph import Scene
 from .frame_renderer import FrameRenderer
 from .options import RenderOptions
-from .passes import ColorPass, DepthPass
+from .passes import ColorPass, DepthPass, NormalsPass, SurfaceDataPass
+from .post import check_chain, encode
 from .sizes import check_size
 
 _DEPTH_PASS = DepthPass()
@@ -49,6 +50,8 @@ class OffscreenRenderer:
                 self.width, self.height, self.samples = check_size(width, height, samples, self.limits)
                 self._color = ColorTarget(self._gl.ctx, self.width, self.height, self.samples)
                 self._depth: DepthTarget | None = None
+                self._hdr: ColorTarget | None = None  # float colour, for passes over the image
+                self._post = None  # gl.post.PostProcessor, made on first use
                 self._frames = FrameRenderer(self._gl, self.limits)
         except BaseException:
             self._gl.release()
@@ -80,7 +83,8 @@ class OffscreenRenderer:
 
     # --------------------------------------------------------------------------------
     def render(self, scene: Scene, camera: Camera | None = None, object_transform=None, *,
-               shading: str | None = None, illumination: str | None = None) -> np.ndarray:
+               shading: str | None = None, illumination: str | None = None, edges: bool = False,
+               normals: str | None = None, normal_length: float | None = None, post=None) -> np.ndarray:
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
         multisampling.
@@ -88,16 +92,67 @@ class OffscreenRenderer:
         ``object_transform`` (4x4) is applied to geometry between the view and the
         scene (model-view = view @ object_transform @ world) but not to lights, as the
         course's HW2 viewer applies its translate/scale controls. ``shading`` and
-        ``illumination`` override every material's for this frame."""
-        options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb)
+        ``illumination`` override every material's for this frame.
+
+        ``edges=True`` draws every triangle's edges over the shaded surfaces (as a
+        material's ``edges`` does for its own). ``normals="vertex"`` or ``"face"``
+        draws the normals as lines ``normal_length`` long (default: a 20th of the
+        scene's size). ``post`` is a chain of passes over the image
+        (:mod:`renderer.render.post`: ``ToneMap``, ``FXAA``, ``Outline``, ``Blur``,
+        ``UserPass``), run in order after the scene is drawn."""
+        chain = check_chain(post)
+        options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb, edges=edges,
+                                hdr=bool(chain))
+        normal_pass = None
+        if normals is not None:
+            normal_pass = NormalsPass(normals, normal_length if normal_length is not None
+                                      else _normal_length(scene))
         with self._lock:
             gl = self._context()
             with gl.ctx:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
-                self._color.use()
-                self._color.clear(frame.background)
+                self._frames.update_render_textures(scene, frame, options)
+                target = self._color
+                if chain:
+                    if self._hdr is None:
+                        self._hdr = ColorTarget(gl.ctx, self.width, self.height, self.samples, dtype="f4")
+                    target = self._hdr
+                target.use()
+                target.clear(frame.background)
                 self._frames.draw(frame, ColorPass(options))
-                return self._color.read()
+                if normal_pass is not None:
+                    self._frames.draw(frame, normal_pass)
+                if not chain:
+                    return self._color.read()
+                post = self._post_processor()
+                post.resolve(target.draw_fbo)
+                if any(effect.needs_surface for effect in chain):
+                    post.use_surface()
+                    self._frames.draw(frame, SurfaceDataPass())
+                return encode(post.read(post.run(_steps(chain))), self.srgb)
+
+    def post_process(self, image: np.ndarray, post, surface: np.ndarray | None = None) -> np.ndarray:
+        """Run a chain of passes over the image (:mod:`renderer.render.post`) on
+        ``image``: (H, W, 3|4) float (linear) or uint8 (as 0..1) of this renderer's
+        size, top row first; ``surface`` (H, W, 4) float: eye-space normals and
+        depth, for passes that need them. Returns float32 (H, W, 4), unclamped."""
+        chain = check_chain(post)
+        image = _float_image(image, (self.height, self.width), "image")
+        if surface is not None:
+            surface = _float_image(surface, (self.height, self.width), "surface")
+        with self._lock:
+            gl = self._context()
+            with gl.ctx:
+                post_gl = self._post_processor()
+                post_gl.upload(image, surface)
+                return post_gl.read(post_gl.run(_steps(chain)))
+
+    def _post_processor(self):
+        if self._post is None:
+            from ..gl.post import PostProcessor
+
+            self._post = PostProcessor(self._context().ctx, self._frames.drawer.programs, self.width, self.height)
+        return self._post
 
     def render_depth(self, scene: Scene, camera: Camera | None = None, object_transform=None) -> np.ndarray:
         """Eye-space depth (distance along the viewing direction, ``-z_eye``) per
@@ -129,8 +184,9 @@ class OffscreenRenderer:
             with gl.ctx:
                 self._frames.release()
                 self._color.release()
-                if self._depth is not None:
-                    self._depth.release()
+                for extra in (self._depth, self._hdr, self._post):
+                    if extra is not None:
+                        extra.release()
         finally:
             gl.release()  # collects what is left, then pools or destroys the context
 
@@ -149,5 +205,30 @@ class OffscreenRenderer:
     def __repr__(self) -> str:
         state = "closed" if self._gl is None else self._gl.backend
         return f"<OffscreenRenderer {self.width}x{self.height} samples={self.samples} {state}>"
+
+
+def _steps(chain) -> list:
+    return [step for effect in chain for step in effect.steps()]
+
+
+def _normal_length(scene: Scene) -> float:
+    """A 20th of the scene's bounding-box diagonal (1 for an empty scene)."""
+    bounds = scene.bounds() if isinstance(scene, Scene) else None
+    if bounds is None:
+        return 1.0
+    return float(np.linalg.norm(bounds[1] - bounds[0])) / 20.0 or 1.0
+
+
+def _float_image(image, shape: tuple, name: str) -> np.ndarray:
+    """An (H, W, 3|4) image as float32 RGBA (uint8 scaled to 0..1; alpha 1 added)."""
+    a = np.asarray(image)
+    if a.ndim != 3 or a.shape[:2] != shape or a.shape[2] not in (3, 4):
+        raise ArgumentError(f"{name} must be ({shape[0]}, {shape[1]}, 3 or 4), the renderer's size, got {a.shape}")
+    a = a.astype(np.float32) / 255.0 if a.dtype == np.uint8 else a.astype(np.float32)
+    if a.shape[2] == 3:
+        a = np.concatenate([a, np.ones(shape + (1,), np.float32)], axis=2)
+    if not np.all(np.isfinite(a)):
+        raise ArgumentError(f"{name} must be finite")
+    return a
 
 

@@ -23,6 +23,7 @@ class RenderOptions:
     srgb: bool = False
     wireframe: bool = False
     edges: bool = False
+    hdr: bool = False  # colours neither clamped nor encoded: passes over the image follow
 
     def __post_init__(self):
         if self.shading is not None and self.shading not in SHADINGS:
@@ -32,3 +33,4 @@ class RenderOptions:
         object.__setattr__(self, "srgb", bool(self.srgb))
         object.__setattr__(self, "wireframe", bool(self.wireframe))
         object.__setattr__(self, "edges", bool(self.edges))
+        object.__setattr__(self, "hdr", bool(self.hdr))

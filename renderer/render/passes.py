@@ -62,7 +62,7 @@ class ColorPass:
         user, user_defines = program.key() if program is not None else ((), ())
         return MeshVariant(shading, o.illumination or material.illumination, texture,
                            mesh.has_colors, any_spot, o.srgb, getattr(mesh, "patches", False), edges, face_normals,
-                           user, user_defines, program is not None and mesh.has_texcoords)
+                           user, user_defines, program is not None and mesh.has_texcoords, o.hdr)
 
 
 @dataclass(frozen=True)

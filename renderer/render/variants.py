@@ -55,6 +55,7 @@ class MeshVariant:
     user: tuple = ()
     user_defines: tuple = ()
     texcoords: bool = False
+    hdr: bool = False
 
     def __post_init__(self):
         choice(self.shading, "shading", SHADINGS)
@@ -93,6 +94,8 @@ class MeshVariant:
             defines.update(HAS_GEOMETRY=1, HAS_EDGES=int(self.edges), FACE_NORMALS=int(self.face_normals))
         if self.texcoords:
             defines["HAS_TEXCOORDS"] = 1
+        if self.hdr:
+            defines["OUTPUT_HDR"] = 1
         if self.user:
             defines["USER_PROGRAM"] = 1
             defines.update(dict(self.user_defines))
