@@ -17,17 +17,19 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ...errors import SceneError, TextureError
+from ...errors import ArgumentError, SceneError, TextureError
 from ...math import transforms
 from ...scene import shapes
 from ...scene.camera import Camera
 from ...scene.light import DirectionalLight, PointLight, SpotLight
 from ...scene.material import ILLUMINATIONS, SHADINGS
+from ...scene.mesh import MAX_TESSELLATION
+from ...scene.program import Program
 from ...scene.texture import Texture
 from ..meshes import load_mesh
 from .state import HW2_FAR, HW2_NEAR, TRIANGLES, State
-from .tokens import (Line, colour, coordinates, count, fmt, indices, no_arguments, numbers, rest_of_line, unquote,
-                     word)
+from .tokens import (Line, colour, coordinates, count, fmt, index_list, indices, name_and_numbers, no_arguments,
+                     numbers, rest_of_line, unquote, word)
 
 # The scene file's filter words and the Texture filters they stand for.
 TEXTURE_FILTERS = {"nearest": "nearest", "linear": "linear", "mipmap": "nearest-mipmap", "trilinear": "trilinear",
@@ -170,6 +172,91 @@ def texture(state: State, line: Line, name: str):
     state.set_material("texture", image)
 
 
+def shader(state: State, line: Line, text: str):
+    """shader FILE [FILE ...]: a user program of these GLSL files (their stages from
+    their suffixes; paths relative to the scene file) for the objects that follow;
+    shader none: ours again."""
+    if text == "none":
+        state.set_material("shader", None)
+        return
+    names = [unquote(n) for n in text.split()]
+    if not names:
+        raise line.expect_error(0)
+    paths = [state.resolve(n) for n in names]
+    try:
+        program = state.cached(("shader", *map(str, paths)), lambda: Program.from_files(*paths))
+    except ArgumentError as exc:
+        raise line.error(f"shader: {exc}") from None
+    state.set_material("shader", program)
+
+
+def uniform(state: State, line: Line, value):
+    """uniform NAME v1 [v2 v3 v4]: a uniform of the current shader, for the objects
+    that follow (a copy of the program with it set; earlier objects keep theirs)."""
+    name, numbers_ = value
+    program = state.mat["shader"]
+    if program is None:
+        raise line.error("uniform: no shader is set: a `shader FILE ...` line must come first")
+    if len(numbers_) in (9, 16):
+        size = 3 if len(numbers_) == 9 else 4
+        numbers_ = np.array(numbers_).reshape(size, size)
+    elif len(numbers_) == 1:
+        numbers_ = numbers_[0]
+    try:
+        state.set_material("shader", program.copy(**{name: numbers_}))
+    except ArgumentError as exc:
+        raise line.error(f"uniform: {exc}") from None
+
+
+def edges(state: State, line: Line, v):
+    """edges r g b [width]: draw the triangles' edges over the surfaces that follow;
+    edges off: don't."""
+    if v == ["off"]:
+        state.set_material("edges", None)
+        return
+    if len(v) not in (3, 4):
+        raise line.expect_error()
+    values = line.floats(v)
+    line.check_colour(values[:3])
+    if len(values) == 4:
+        if not 0 < values[3] <= 64:
+            raise line.error(f"edges: the width must be in (0, 64] pixels, got {values[3]:g}")
+        state.set_material("edge_width", values[3])
+    state.set_material("edges", tuple(values[:3]))
+
+
+def face_normals(state: State, line: Line, value: str):
+    state.set_material("face_normals", value == "on")
+
+
+def tessellation(state: State, line: Line, value: str):
+    """tessellation auto|N|off: how the teapots and patches that follow are
+    tessellated: on the GPU by their size on screen, on the GPU at level N, or on
+    the CPU (the default)."""
+    if value in ("auto", "off"):
+        state.tessellation = "cpu" if value == "off" else "auto"
+        return
+    try:
+        level = float(value)
+    except ValueError:
+        level = math.nan
+    if not math.isfinite(level) or level != int(level) or not 1 <= level <= MAX_TESSELLATION:
+        raise line.error(f"tessellation expects auto, off or a level 1..{MAX_TESSELLATION}, got {value!r}")
+    state.tessellation = int(level)
+
+
+def patch(state: State, line: Line, idx):
+    """patch i0 ... i15: a bicubic Bezier patch of 16 vertices of the vertex pile, row
+    by row (i % 4 along u), tessellated as the tessellation line says."""
+    n = len(state.piles["vertex"])
+    bad = next((i for i in idx if not 0 <= i < n), None)
+    if bad is not None:
+        valid = f"valid indices are 0..{n - 1}" if n else "no vertex has been defined yet"
+        raise line.error(f"patch: index {bad} is out of range: the vertex pile has {n} "
+                         f"{'vertex' if n == 1 else 'vertices'} ({valid})")
+    state.patch_batch_for(line).indices.extend(idx)
+
+
 # lights -------------------------------------------------------------------------------
 def light(state: State, line: Line, v):
     """HW2's light: w = 0 a directional light, else a point light at (x, y, z) / w."""
@@ -239,8 +326,9 @@ def sphere(state: State, line: Line, v):
 
 def teapot(state: State, line: Line, v):
     s = line.positive("size", v[0])
+    level = state.tessellation
     try:
-        mesh = state.cached(("teapot", s), lambda: shapes.teapot(s))
+        mesh = state.cached(("teapot", s, level), lambda: shapes.teapot(s, tessellation=level))
     except ImportError as exc:
         raise line.error(f"teapot: the teapot geometry is not available ({exc})") from None
     state.add_mesh(mesh, state.stack.top)
@@ -364,4 +452,10 @@ COMMANDS: dict[str, Command] = {
     "vertexnormaltex": Command(vertex, coordinates(8),
                                "8 numbers (position x y z, normal x y z, texture coordinates u v)"),
     "trinormaltex": Command(triangle, indices, "3 numbers (vertexnormaltex indices, counting from 0)"),
+    "shader": Command(shader, rest_of_line, "GLSL file paths (.vert, .tesc, .tese, .geom, .frag), or none"),
+    "uniform": Command(uniform, name_and_numbers, "a uniform name and 1 to 4, 9 or 16 numbers"),
+    "edges": Command(edges, lambda line: line.args, "3 or 4 numbers (colour r g b, optional width in pixels), or off"),
+    "facenormals": Command(face_normals, word(("on", "off")), "1 word (on: light each triangle with its own normal; off)"),
+    "tessellation": Command(tessellation, word(), f"1 word (auto, off or a level 1..{MAX_TESSELLATION})"),
+    "patch": Command(patch, index_list(16), "16 numbers (vertex indices of a bicubic Bezier patch, row by row)"),
 }

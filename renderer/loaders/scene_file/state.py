@@ -85,6 +85,21 @@ class Batch:
         self.triangles: dict[str, list[int]] = {cmd: [] for cmd in TRIANGLES}
 
 
+class PatchBatch:
+    """Consecutive ``patch`` lines that share a transform, a material and a
+    tessellation: 16 vertex-pile indices each."""
+
+    __slots__ = ("key", "line", "matrix", "material", "tessellation", "indices")
+
+    def __init__(self, key, line: int, matrix: np.ndarray, material: Material, tessellation):
+        self.key = key
+        self.line = line
+        self.matrix = matrix
+        self.material = material
+        self.tessellation = tessellation
+        self.indices: list[int] = []
+
+
 class State:
     """Everything the commands of one scene file change (see the module docstring).
     ``path`` names the file in messages; relative asset paths resolve against
@@ -98,13 +113,15 @@ class State:
         self.mat = {"ambient": (0.2, 0.2, 0.2), "diffuse": (0.0, 0.0, 0.0), "specular": (0.0, 0.0, 0.0),
                     "emission": (0.0, 0.0, 0.0), "shininess": 0.0, "shading": "phong",
                     "illumination": "blinn-phong", "roughness": 0.5, "texture": None, "uv_scale": (1.0, 1.0),
-                    "double_sided": None}
+                    "double_sided": None, "shader": None, "edges": None, "edge_width": 1.0, "face_normals": False}
         self.mver = 0  # changes with every material command
         self._material_cache: dict[tuple, Material] = {}
         self._asset_cache: dict[tuple, object] = {}
         self.attenuation = (1.0, 0.0, 0.0)
         self.piles = {"vertex": Pile(3), "vertexnormal": Pile(6), "vertextex": Pile(5), "vertexnormaltex": Pile(8)}
         self.batch: Batch | None = None
+        self.tessellation = "cpu"  # of teapots and patches: "cpu", "auto" or a fixed GPU level
+        self.patches: PatchBatch | None = None
         self.nodes: list[Node] = []
         self.nlights = 0
         self.ngeometry = 0
@@ -180,8 +197,19 @@ class State:
             batch = self.batch = Batch(key, line.number, self.stack.top, self.material())
         return batch
 
+    def patch_batch_for(self, line: Line) -> "PatchBatch":
+        """The batch of patches a ``patch`` line joins: the current one if the
+        transform, the material and the tessellation are unchanged, else a new one."""
+        key = (self.tver, self.mver, self.tessellation)
+        batch = self.patches
+        if batch is None or batch.key != key:
+            self.flush()
+            batch = self.patches = PatchBatch(key, line.number, self.stack.top, self.material(), self.tessellation)
+        return batch
+
     def flush(self):
-        """Turn the current batch, if any, into a node."""
+        """Turn the current batches, if any, into nodes."""
+        self._flush_patches()
         batch, self.batch = self.batch, None
         if batch is None:
             return
@@ -205,6 +233,22 @@ class State:
                         name="triangles")
         except Exception as exc:
             raise SceneError(f"tri: cannot build the triangles that start here: {exc}", self.path, batch.line) from exc
+        self.nodes.append(Node(mesh=mesh, material=batch.material, matrix=batch.matrix))
+        self.ngeometry += 1
+
+    def _flush_patches(self):
+        batch, self.patches = self.patches, None
+        if batch is None:
+            return
+        from ...scene.shapes import bezier_patches
+
+        try:
+            points = self.piles["vertex"].array()
+            used = np.unique(np.array(batch.indices, dtype=np.int64))
+            remap = np.searchsorted(used, np.array(batch.indices, dtype=np.int64))
+            mesh = bezier_patches(points[used], remap, tessellation=batch.tessellation, name="patches")
+        except Exception as exc:
+            raise SceneError(f"patch: cannot build the patches that start here: {exc}", self.path, batch.line) from exc
         self.nodes.append(Node(mesh=mesh, material=batch.material, matrix=batch.matrix))
         self.ngeometry += 1
 

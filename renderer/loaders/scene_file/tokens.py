@@ -181,12 +181,28 @@ def count(line: Line) -> int:
 
 def indices(line: Line) -> tuple[int, int, int]:
     """Three whole numbers (vertex indices; their range is the command's to check)."""
-    if len(line.args) != 3:
+    return index_list(3)(line)
+
+
+def index_list(n: int):
+    """``n`` whole numbers (vertex indices; their range is the command's to check)."""
+
+    def check(line: Line) -> tuple[int, ...]:
+        if len(line.args) != n:
+            raise line.expect_error()
+        try:
+            return tuple(map(int, line.args))
+        except ValueError:  # "1.0" is an index too, and the others get their message
+            return tuple(line.integer(t, "a vertex index") for t in line.args)
+
+    return check
+
+
+def name_and_numbers(line: Line) -> tuple[str, list[float]]:
+    """A name, then 1 to 4, 9 or 16 finite numbers."""
+    if len(line.args) - 1 not in (1, 2, 3, 4, 9, 16):
         raise line.expect_error()
-    try:
-        return tuple(map(int, line.args))
-    except ValueError:  # "1.0" is an index too, and the others get their message
-        return tuple(line.integer(t, "a vertex index") for t in line.args)
+    return line.args[0], line.floats(line.args[1:])
 
 
 def word(choices=None):
