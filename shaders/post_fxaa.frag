@@ -22,7 +22,8 @@ void main() {
         frag_color = vec4(rgb_m, 1.0);
         return;
     }
-    vec2 dir = vec2(-((nw + ne) - (sw + se)), (nw + sw) - (ne + se));
+    // Along the edge: perpendicular to the luma gradient (north is +y here).
+    vec2 dir = vec2((nw + ne) - (sw + se), (nw + sw) - (ne + se));
     float reduce = max((nw + ne + sw + se) * 0.25 * REDUCE_MUL, REDUCE_MIN);
     float scale = 1.0 / (min(abs(dir.x), abs(dir.y)) + reduce);
     dir = clamp(dir * scale, vec2(-SPAN_MAX), vec2(SPAN_MAX)) * texel;
