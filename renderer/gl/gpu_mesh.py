@@ -30,9 +30,9 @@ class GpuMesh:
         self.ctx = ctx
         self.mode = GL_MODES[mesh.mode]
         self.has_colors = mesh.colors is not None
-        self.has_texcoords = mesh.texcoords is not None
-        self.has_triangles = mesh.mode in TRIANGLE_MODES
         self.patches = mesh.mode == "patches"  # 16 control points a patch, tessellated by the GPU
+        self.has_texcoords = mesh.texcoords is not None or self.patches  # patches: (u, v) from the TES
+        self.has_triangles = mesh.mode in TRIANGLE_MODES
         self.tessellation = mesh.tessellation
         self.buffers = [ctx.buffer(mesh.positions.tobytes()), ctx.buffer(mesh.normals.tobytes())]
         self.content = [(self.buffers[0], "3f", "in_position"), (self.buffers[1], "3f", "in_normal")]
