@@ -605,3 +605,23 @@ def test_renderer_view_command_runs_the_loop_until_q(xvfb_display, gl_available,
     assert ran["size"] == (200, 80)
     assert "ms/frame" in ran["title"] and "side-by-side" in ran["title"]
     assert "press h" in capsys.readouterr().out
+
+
+def test_keys_draw_edges_and_normals_as_offscreen_does(make_viewer):
+    from renderer.loaders.scene_file import load_scene
+
+    scene = load_scene(SPHERES)
+    v = make_viewer(scene)
+    char = callback(v, "char")
+    cam = v.camera()
+    char(v.window.handle, ord("e"))
+    assert v.state.edges
+    v.render_frame()
+    assert_same_image(v.read_back_buffer(), offscreen(scene, cam, (160, 120), edges=True))
+    char(v.window.handle, ord("e"))
+    for expected in ("vertex", "face", None):
+        char(v.window.handle, ord("n"))
+        assert v.state.normals == expected
+    char(v.window.handle, ord("n"))
+    v.render_frame()
+    assert_same_image(v.read_back_buffer(), offscreen(scene, cam, (160, 120), normals="vertex"))

@@ -13,7 +13,7 @@ from ..scene.camera import Camera
 from ..scene.graph import Scene
 from .frame_renderer import FrameRenderer
 from .options import RenderOptions
-from .passes import ColorPass, DepthPass, NormalsPass, SurfaceDataPass
+from .passes import ColorPass, DepthPass, NormalsPass, SurfaceDataPass, normal_length_for
 from .post import check_chain, encode
 from .sizes import check_size
 
@@ -106,7 +106,7 @@ class OffscreenRenderer:
         normal_pass = None
         if normals is not None:
             normal_pass = NormalsPass(normals, normal_length if normal_length is not None
-                                      else _normal_length(scene))
+                                      else normal_length_for(scene))
         with self._lock:
             gl = self._context()
             with gl.ctx:
@@ -209,14 +209,6 @@ class OffscreenRenderer:
 
 def _steps(chain) -> list:
     return [step for effect in chain for step in effect.steps()]
-
-
-def _normal_length(scene: Scene) -> float:
-    """A 20th of the scene's bounding-box diagonal (1 for an empty scene)."""
-    bounds = scene.bounds() if isinstance(scene, Scene) else None
-    if bounds is None:
-        return 1.0
-    return float(np.linalg.norm(bounds[1] - bounds[0])) / 20.0 or 1.0
 
 
 def _float_image(image, shape: tuple, name: str) -> np.ndarray:

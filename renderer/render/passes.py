@@ -78,6 +78,15 @@ class DepthPass:
         return _DEPTH_PATCHES if _patches(mesh) else _DEPTH
 
 
+def normal_length_for(scene) -> float:
+    """The default length of normal lines: a 20th of the scene's bounding-box
+    diagonal (1 for a scene without geometry)."""
+    bounds = scene.bounds() if hasattr(scene, "bounds") else None
+    if bounds is None:
+        return 1.0
+    return float(((bounds[1] - bounds[0]) ** 2).sum() ** 0.5) / 20.0 or 1.0
+
+
 def _patches(mesh) -> bool:
     return getattr(mesh, "patches", False)
 

@@ -17,11 +17,13 @@ class ViewState:
     illumination: str | None = None
     srgb: bool = False
     wireframe: bool = False
+    edges: bool = False
+    normals: str | None = None  # normal lines: "vertex", "face" or None
     lights_on: bool = True
     lights_off: set = field(default_factory=set)  # indices of lights switched off
 
     def options(self) -> RenderOptions:
-        return RenderOptions(self.shading, self.illumination, self.srgb, self.wireframe)
+        return RenderOptions(self.shading, self.illumination, self.srgb, self.wireframe, edges=self.edges)
 
     def light_enabled(self, index: int) -> bool:
         return self.lights_on and index not in self.lights_off
@@ -30,6 +32,10 @@ class ViewState:
         parts = [f"shading {self.shading or 'own'}", f"illumination {self.illumination or 'own'}"]
         if self.wireframe:
             parts.append("wireframe")
+        if self.edges:
+            parts.append("edges")
+        if self.normals:
+            parts.append(f"{self.normals} normals")
         if not self.lights_on:
             parts.append("lights off")
         elif self.lights_off:

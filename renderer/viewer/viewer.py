@@ -26,7 +26,7 @@ from ..gl.window import Window, WindowEvents
 from ..math import transforms
 from ..render.frame_renderer import FrameRenderer
 from ..render.options import DEFAULT_SIZE
-from ..render.passes import ColorPass
+from ..render.passes import NORMAL_LINES, ColorPass, NormalsPass, normal_length_for
 from ..render.stereo import MODES as STEREO_MODES
 from ..scene.camera import Camera
 from ..scene.graph import Scene
@@ -182,6 +182,13 @@ class Viewer(WindowEvents):
     def _do_toggle_wireframe(self, _) -> None:
         self.state.wireframe = not self.state.wireframe
 
+    def _do_toggle_edges(self, _) -> None:
+        self.state.edges = not self.state.edges
+
+    def _do_next_normals(self, _) -> None:
+        cycle = (None, *NORMAL_LINES)
+        self.state.normals = cycle[(cycle.index(self.state.normals) + 1) % len(cycle)]
+
     def _do_toggle_lights(self, _) -> None:
         self.state.lights_on = not self.state.lights_on
 
@@ -224,6 +231,8 @@ class Viewer(WindowEvents):
         frame = self.renderer.frame(self.scene, camera, viewport[2] / viewport[3], self.object_transform())
         frame.lights = [light for i, light in enumerate(frame.lights) if self.state.light_enabled(i)]
         self.renderer.draw(frame, ColorPass(self.state.options()))
+        if self.state.normals is not None:
+            self.renderer.draw(frame, NormalsPass(self.state.normals, normal_length_for(self.scene)))
 
     def render_frame(self) -> tuple[int, int, int, int]:
         """Draw the current view into the back buffer (not shown until
