@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from ..errors import ArgumentTypeError, TextureError
 from .camera import Camera
-from .texture import FILTERS, WRAPS, Texture
+from .texture import Texture, check_sampling
 
 
 class RenderTexture(Texture):
@@ -32,15 +32,10 @@ class RenderTexture(Texture):
         for label, value in (("width", width), ("height", height)):
             if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 16384:
                 raise TextureError(f"{label} must be a whole number of pixels, 1 to 16384, got {value!r}")
-        if filter not in FILTERS:
-            raise TextureError(f"unknown texture filter {filter!r}; use one of {', '.join(FILTERS)}")
-        if wrap not in WRAPS:
-            raise TextureError(f"unknown texture wrap mode {wrap!r}; use one of {', '.join(WRAPS)}")
+        self.filter, self.wrap = check_sampling(filter, wrap)
         self.camera = camera
         self.scene = scene
         self.size = (width, height)
-        self.filter = filter
-        self.wrap = wrap
         self.downscale = False
         self.anisotropy = None
         self.path = None

@@ -40,12 +40,7 @@ class Texture:
     def __init__(self, source, *, levels=None, filter: str = "trilinear", wrap: str = "repeat",
                  srgb: bool | None = None, downscale: bool = False, anisotropy: float | None = None,
                  name: str | None = None):
-        if filter not in FILTERS:
-            raise TextureError(f"unknown texture filter {filter!r}; use one of {', '.join(FILTERS)}")
-        if wrap not in WRAPS:
-            raise TextureError(f"unknown texture wrap mode {wrap!r}; use one of {', '.join(WRAPS)}")
-        self.filter = filter
-        self.wrap = wrap
+        self.filter, self.wrap = check_sampling(filter, wrap)
         self.downscale = bool(downscale)
         self.anisotropy = anisotropy
         self.path = None
@@ -91,6 +86,15 @@ class Texture:
     def __repr__(self) -> str:
         return (f"<Texture {self.name or ''} {self.width}x{self.height}x{self.image.shape[2]} "
                 f"{self.filter} {self.wrap}{' srgb' if self.srgb else ''}>")
+
+
+def check_sampling(filter: str, wrap: str) -> tuple[str, str]:
+    """A texture's filter (one of :data:`FILTERS`) and wrap mode (one of :data:`WRAPS`)."""
+    if filter not in FILTERS:
+        raise TextureError(f"unknown texture filter {filter!r}; use one of {', '.join(FILTERS)}")
+    if wrap not in WRAPS:
+        raise TextureError(f"unknown texture wrap mode {wrap!r}; use one of {', '.join(WRAPS)}")
+    return filter, wrap
 
 
 def checkerboard(size: int = 256, squares: int = 8, color_a=(1.0, 1.0, 1.0), color_b=(0.1, 0.1, 0.1)) -> np.ndarray:
