@@ -1,9 +1,12 @@
 #version 410 core
 // Between the vertex (or tessellation) stages and mesh.frag, one triangle at a time:
-// HAS_EDGES hands on each vertex's window-space distance to the opposite edge (its
-// height), interpolated without perspective, so that the fragment stage knows its
-// distance in pixels to the three edges and draws them over the surface
+// HAS_EDGES hands on the triangle's three corners in window coordinates, unchanged
+// across it (flat), so that the fragment stage measures its distance in pixels to
+// the three edges from gl_FragCoord and draws them over the surface
 // (include/surface_in.glsl, with_edges), antialiased and of constant width in pixels.
+// (Not heights interpolated without perspective: a triangle clipped at the side of
+// the view gets new corners, and llvmpipe does not interpolate noperspective values
+// at them linearly in window space.)
 // FACE_NORMALS replaces the vertex normals by the triangle's geometric normal (turned
 // to the side the vertex normals are on), so a smooth mesh is lit faceted.
 // Everything else is passed on, under the names surface_in.glsl reads (g_...).
@@ -46,19 +49,19 @@ in vec2 v_texcoord[];
 out vec2 g_texcoord;
 #endif
 #if HAS_EDGES
-uniform vec2 viewport_size;
-noperspective out vec3 g_edge;
+uniform vec4 viewport;  // x, y, width, height
+flat out vec2 g_corner0;
+flat out vec2 g_corner1;
+flat out vec2 g_corner2;
 #endif
 
 void main() {
 #if HAS_EDGES
     vec2 w[3];
     for (int i = 0; i < 3; ++i) {
-        w[i] = gl_in[i].gl_Position.xy / gl_in[i].gl_Position.w * 0.5 * viewport_size;
+        vec2 ndc = gl_in[i].gl_Position.xy / gl_in[i].gl_Position.w;
+        w[i] = viewport.xy + (ndc * 0.5 + 0.5) * viewport.zw;
     }
-    vec2 e0 = w[2] - w[1], e1 = w[2] - w[0], e2 = w[1] - w[0];
-    float area = abs(e1.x * e2.y - e1.y * e2.x);  // twice the triangle's area, in pixels
-    vec3 height = vec3(area / max(length(e0), 1e-9), area / max(length(e1), 1e-9), area / max(length(e2), 1e-9));
 #endif
 #if FACE_NORMALS && SHADING == SHADING_PHONG
     vec3 face = cross(v_position[1] - v_position[0], v_position[2] - v_position[0]);
@@ -86,8 +89,9 @@ void main() {
         g_texcoord = v_texcoord[i];
 #endif
 #if HAS_EDGES
-        g_edge = vec3(0.0);
-        g_edge[i] = height[i];
+        g_corner0 = w[0];
+        g_corner1 = w[1];
+        g_corner2 = w[2];
 #endif
         EmitVertex();
     }

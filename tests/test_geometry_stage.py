@@ -37,7 +37,7 @@ def _pixel_centres(mask, height):
     return np.stack([xs + 0.5, height - (ys + 0.5)], axis=1)
 
 
-@pytest.mark.parametrize("distance", [4.0, 8.0])
+@pytest.mark.parametrize("distance", [3.0, 8.0])  # at 3 the plane is clipped at the image's sides
 def test_edge_pixels_are_where_the_projected_edges_are_at_their_width(make_renderer, distance):
     size = (120, 90)
     mesh = shapes.plane(2.0, 1.5, segments=2)

@@ -125,6 +125,7 @@ class SceneDrawer:
             self._light_buffer.write(block)
             self._light_buffer.bind_to_uniform_block(LIGHTS_BINDING)
         pass_uniforms = dict(getattr(render_pass, "uniforms", {}))
+        pass_uniforms["viewport"] = tuple(float(x) for x in ctx.viewport)
         pass_uniforms["viewport_size"] = tuple(float(x) for x in ctx.viewport[2:])
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None

@@ -28,7 +28,7 @@ SUFFIXES = {".vert": "vertex", ".tesc": "tess_control", ".tese": "tess_evaluatio
             ".frag": "fragment"}
 #: Uniforms the renderer sets itself: a user uniform may not take their names.
 RESERVED_UNIFORMS = frozenset({"model_view", "projection", "normal_matrix", "material_data", "material_texture",
-                               "num_lights", "tess_level", "tess_max_level", "tess_pixels", "viewport_size",
+                               "num_lights", "tess_level", "tess_max_level", "tess_pixels", "viewport_size", "viewport",
                                "edge_color", "edge_width", "normal_length", "normal_color"})
 _IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
