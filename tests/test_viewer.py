@@ -625,3 +625,21 @@ def test_keys_draw_edges_and_normals_as_offscreen_does(make_viewer):
     char(v.window.handle, ord("n"))
     v.render_frame()
     assert_same_image(v.read_back_buffer(), offscreen(scene, cam, (160, 120), normals="vertex"))
+
+
+def test_the_viewer_draws_render_textures_as_offscreen_does(make_viewer):
+    from renderer import Camera, RenderTexture
+
+    content = Scene(background=(0.2, 0.1, 0.0))
+    content.add(shapes.sphere(0.8), material=emissive((0.1, 0.8, 0.3)))
+    second = Camera.perspective(40).look_at((0, 0, 4), (0, 0, 0), (0, 1, 0))
+    room = Scene(background=(0, 0, 0.3))
+    room.add(shapes.plane(2.0, 1.5), material=Material(ambient=(0, 0, 0), emission=(1, 1, 1),
+                                                       texture=RenderTexture(second, 64, 48, scene=content)))
+    room.camera = Camera.perspective(45).look_at((0.5, 0.3, 3), (0, 0, 0), (0, 1, 0))
+    v = make_viewer(room)
+    cam = v.camera()
+    v.render_frame()
+    shown = v.read_back_buffer()
+    assert_same_image(shown, offscreen(room, cam, (160, 120)))
+    assert (np.abs(shown[..., :3].astype(int) - (26, 204, 77)) <= 3).all(axis=2).sum() > 100  # the sphere, shown

@@ -227,10 +227,12 @@ class Viewer(WindowEvents):
         return StereoCamera(camera, interocular, convergence)
 
     def _draw(self, camera: Camera, viewport: tuple[int, int, int, int]) -> None:
-        self.window.screen.set_viewport(viewport)
         frame = self.renderer.frame(self.scene, camera, viewport[2] / viewport[3], self.object_transform())
         frame.lights = [light for i, light in enumerate(frame.lights) if self.state.light_enabled(i)]
-        self.renderer.draw(frame, ColorPass(self.state.options()))
+        options = self.state.options()
+        self.renderer.update_render_textures(self.scene, frame, options)  # may bind their framebuffers
+        self.window.screen.use(viewport)
+        self.renderer.draw(frame, ColorPass(options))
         if self.state.normals is not None:
             self.renderer.draw(frame, NormalsPass(self.state.normals, normal_length_for(self.scene)))
 
