@@ -92,3 +92,30 @@ def test_python_dash_m_and_help():
     assert res.returncode == 0 and "render" in res.stdout and "info" in res.stdout
     res = run("render", "--help")
     assert "--samples" in res.stdout and "--depth" in res.stdout
+
+
+def test_post_edges_and_normals_flags_render_what_python_does(make_renderer, tmp_path):
+    from renderer.loaders.scene_file import load_scene
+    from renderer.render.post import Blur, ToneMap
+
+    out = tmp_path / "post.png"
+    res = run("render", SCENES / "spheres.txt", "-o", out, "--size", "96x72", "--samples", "1",
+              "--post", "blur:2,tonemap:1.5:aces", "--edges", "--normals", "vertex")
+    assert res.returncode == 0, res.stderr
+    expected = make_renderer(96, 72).render(load_scene(SCENES / "spheres.txt"), edges=True, normals="vertex",
+                                            post=[Blur(2), ToneMap(1.5, "aces")])
+    assert np.abs(np.asarray(Image.open(out)).astype(int) - expected[..., :3].astype(int)).max() <= 1
+
+
+@pytest.mark.parametrize("spec, words", [
+    ("sharpen", "unknown effect 'sharpen'"),
+    ("blur:x", "radius must be a number"),
+    ("blur:0", "radius must be a whole number of pixels, 1 to 32"),
+    ("fxaa,,blur", "an empty effect"),
+    ("missing.frag", "file not found: missing.frag"),
+])
+def test_bad_post_specs_are_one_line_and_write_nothing(tmp_path, spec, words):
+    out = tmp_path / "x.png"
+    res = run("render", SCENES / "spheres.txt", "-o", out, "--post", spec)
+    assert res.returncode == 2 and not out.exists()
+    assert res.stderr.startswith("renderer: error: post") and words in res.stderr and res.stderr.count("\n") == 1

@@ -41,6 +41,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help="encode colours with the sRGB transfer function (default: linear, as OpenGL and the course)")
     render.add_argument("--lenient", action="store_true",
                         help="warn about and skip unknown commands instead of failing, as the course's parser did")
+    render.add_argument("--edges", action="store_true", help="draw every triangle's edges over the shaded surfaces")
+    render.add_argument("--normals", choices=("vertex", "face"), help="draw normals as short lines")
+    render.add_argument("--post", metavar="EFFECTS",
+                        help="passes over the image, in order, comma-separated: tonemap[:EXPOSURE[:CURVE]], fxaa, "
+                             "outline[:DEPTH[:DEGREES]], blur[:RADIUS[:SIGMA]] or a .frag file")
     render.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend (default: RENDERER_GL, else egl then osmesa)")
     add_stereo_arguments(render, "write")
 
@@ -82,12 +87,17 @@ def cmd_render(args) -> int:
     from ..render.offscreen import OffscreenRenderer
     from ..loaders.scene_file import load_scene
 
+    from ..render.post import parse_chain
+
+    post = parse_chain(args.post) if args.post else None  # before the scene: a bad spec costs no loading
     scene = load_scene(args.scene, lenient=args.lenient)
     width, height = args.size or scene.size or DEFAULT_SIZE
     out = _output_path(args, scene)
     stereo = getattr(args, "stereo", None)
     if stereo and args.depth:
         raise RendererError("--depth cannot be combined with --stereo (which eye's depth?); render the depth without --stereo")
+    if stereo and (post or args.edges or args.normals):
+        raise RendererError("--post, --edges and --normals cannot be combined with --stereo yet; render without --stereo")
     with OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb) as r:
         if stereo:
             from ..render.stereo import render_stereo
@@ -95,7 +105,8 @@ def cmd_render(args) -> int:
             image = render_stereo(r, scene, mode=stereo, interocular=args.interocular, convergence=args.convergence,
                                   shading=args.shading, illumination=args.illumination)
         else:
-            image = r.render(scene, shading=args.shading, illumination=args.illumination)
+            image = r.render(scene, shading=args.shading, illumination=args.illumination, edges=args.edges,
+                             normals=args.normals, post=post)
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
@@ -142,6 +153,9 @@ def cmd_view(args) -> int:
     from ..loaders.scene_file import load_scene
     from ..viewer.viewer import Viewer
 
+    from ..render.post import parse_chain
+
+    post = parse_chain(args.post) if args.post else None  # before the scene: a bad spec costs no loading
     scene = load_scene(args.scene, lenient=args.lenient)
     width, height = args.size or scene.size or DEFAULT_SIZE
     viewer = Viewer(scene, width, height, controls=args.controls, samples=args.samples, stereo=args.stereo,

@@ -201,6 +201,55 @@ def check_chain(post) -> list:
     return list(post)
 
 
+def parse_chain(spec: str) -> list:
+    """A chain from its text, as the command line's ``--post`` takes it: effects
+    separated by commas, each a name with ``:``-separated arguments: ``tonemap[:EXPOSURE[:CURVE]]``,
+    ``fxaa``, ``outline[:DEPTH_THRESHOLD[:NORMAL_DEGREES]]``, ``blur[:RADIUS[:SIGMA]]``, or
+    the path of a fragment shader file (a user pass)."""
+    chain = []
+    for item in (part.strip() for part in spec.split(",")):
+        if not item:
+            raise ArgumentError(f"post: an empty effect in {spec!r}")
+        name, *args = item.split(":")
+        maker = _NAMED.get(name.lower())
+        if maker is None:
+            if name.endswith(".frag"):
+                chain.append(UserPass(item))
+                continue
+            raise ArgumentError(f"post: unknown effect {name!r}; use tonemap, fxaa, outline, blur or a .frag file")
+        try:
+            chain.append(maker(*args))
+        except TypeError:
+            raise ArgumentError(f"post: too many arguments for {name!r}: {item!r}") from None
+        except ArgumentError as exc:
+            message = str(exc)
+            raise ArgumentError(message if message.startswith("post:") else f"post: {item}: {message}") from None
+    return chain
+
+
+def _float(text: str, what: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ArgumentError(f"post: {what} must be a number, got {text!r}") from None
+
+
+def _int(text: str, what: str) -> int:
+    value = _float(text, what)
+    if value != int(value):
+        raise ArgumentError(f"post: {what} must be a whole number, got {text!r}")
+    return int(value)
+
+
+_NAMED = {
+    "tonemap": lambda exposure="1", curve="reinhard": ToneMap(_float(exposure, "exposure"), curve),
+    "fxaa": lambda: FXAA(),
+    "outline": lambda depth="0.05", degrees="45": Outline(depth_threshold=_float(depth, "depth_threshold"),
+                                                          normal_degrees=_float(degrees, "normal_degrees")),
+    "blur": lambda radius="2", sigma=None: Blur(_int(radius, "radius"), None if sigma is None else _float(sigma, "sigma")),
+}
+
+
 def encode(linear: np.ndarray, srgb: bool = False) -> np.ndarray:
     """The chain's float result as the uint8 image the renderer returns: clamped to
     [0, 1], sRGB-encoded where asked, rounded."""
