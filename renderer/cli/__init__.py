@@ -153,9 +153,6 @@ def cmd_view(args) -> int:
     from ..loaders.scene_file import load_scene
     from ..viewer.viewer import Viewer
 
-    from ..render.post import parse_chain
-
-    post = parse_chain(args.post) if args.post else None  # before the scene: a bad spec costs no loading
     scene = load_scene(args.scene, lenient=args.lenient)
     width, height = args.size or scene.size or DEFAULT_SIZE
     viewer = Viewer(scene, width, height, controls=args.controls, samples=args.samples, stereo=args.stereo,
