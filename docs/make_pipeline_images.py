@@ -118,8 +118,8 @@ def geometry(size=(240, 180)) -> Image.Image:
     edged.add(PointLight((2.5, 3.0, 4.0), (1, 1, 1)))
     with OffscreenRenderer(*size, samples=4) as r:
         images = [r.render(edged, camera),
-                  r.render(sphere_scene, camera, normals="vertex", normal_length=0.3),
-                  r.render(sphere_scene, camera, normals="face", normal_length=0.3),
+                  r.render(sphere_scene, camera, normal_lines="vertex", normal_length=0.3),
+                  r.render(sphere_scene, camera, normal_lines="face", normal_length=0.3),
                   r.render(faceted, camera)]
     return _strip(images, ["edges (one pass)", "normals per vertex", "normals per face", "face_normals=True"])
 

@@ -3,15 +3,18 @@
 // (Gouraud) or held (flat) vertex colours otherwise; the texture modulates the
 // primary (ambient + emission + diffuse) colour and the specular is added after;
 // the edges of an edges material are drawn over it (include/surface_in.glsl).
+// An unlit material (UNLIT) is its vertex or diffuse colour, Gouraud-interpolated.
 #include "material.glsl"
 #include "lighting.glsl"
 #include "texturing.glsl"
 #include "output.glsl"
+#include "points.glsl"
 #include "surface_in.glsl"
 
 out vec4 frag_color;
 
 void main() {
+    clip_point();
 #if SHADING == SHADING_PHONG
 #if HAS_VERTEX_COLOR
     vec3 diffuse = v_color;

@@ -100,9 +100,9 @@ def test_post_edges_and_normals_flags_render_what_python_does(make_renderer, tmp
 
     out = tmp_path / "post.png"
     res = run("render", SCENES / "spheres.txt", "-o", out, "--size", "96x72", "--samples", "1",
-              "--post", "blur:2,tonemap:1.5:aces", "--edges", "--normals", "vertex")
+              "--post", "blur:2,tonemap:1.5:aces", "--edges", "--normal-lines", "vertex")
     assert res.returncode == 0, res.stderr
-    expected = make_renderer(96, 72).render(load_scene(SCENES / "spheres.txt"), edges=True, normals="vertex",
+    expected = make_renderer(96, 72).render(load_scene(SCENES / "spheres.txt"), edges=True, normal_lines="vertex",
                                             post=[Blur(2), ToneMap(1.5, "aces")])
     assert np.abs(np.asarray(Image.open(out)).astype(int) - expected[..., :3].astype(int)).max() <= 1
 

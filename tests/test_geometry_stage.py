@@ -100,7 +100,7 @@ def test_normal_lines_point_along_a_spheres_analytic_normals(make_renderer):
     scene = Scene(background=(0, 0, 0))
     scene.add(mesh, material=Material(ambient=(0, 0, 0), emission=(0, 0, 0.6)))
     camera = Camera.orthographic(2.0, 2.0, near=1, far=10).look_at((0, 0, 5), (0, 0, 0), (0, 1, 0))
-    image = make_renderer(size, size).render(scene, camera, normals="vertex", normal_length=0.5).astype(int)
+    image = make_renderer(size, size).render(scene, camera, normal_lines="vertex", normal_length=0.5).astype(int)
     yellow = (image[..., 0] > 128) & (image[..., 1] > 128) & (image[..., 2] < 64)
     p = mesh.positions.astype(np.float64)
     tips = p + 0.5 * p / np.linalg.norm(p, axis=1, keepdims=True)  # the analytic normal, 0.5 long
@@ -124,7 +124,7 @@ def test_face_normal_lines_start_at_centroids_along_the_triangles_normals(make_r
     scene = Scene(background=(0, 0, 0))
     scene.add(mesh, material=Material(ambient=(0, 0, 0)))
     camera = Camera.orthographic(2.0, 2.0, near=1, far=10).look_at((0, 0, 5), (0, 0, 0), (0, 1, 0))
-    image = make_renderer(size, size).render(scene, camera, normals="face", normal_length=0.6).astype(int)
+    image = make_renderer(size, size).render(scene, camera, normal_lines="face", normal_length=0.6).astype(int)
     yellow = (image[..., 0] > 128) & (image[..., 1] > 128) & (image[..., 2] < 64)
     p = mesh.positions.astype(np.float64)
     tri = mesh.triangles()
@@ -182,7 +182,23 @@ def test_bad_normal_options_are_refused(make_renderer):
     r = make_renderer(8, 8)
     scene = Scene()
     scene.add(shapes.cube())
-    with pytest.raises(ArgumentError, match="normals must be one of vertex, face"):
-        r.render(scene, normals="smooth")
+    with pytest.raises(ArgumentError, match="normal_lines must be one of vertex, face"):
+        r.render(scene, normal_lines="smooth")
     with pytest.raises(ArgumentError, match="normal_length must be a positive number"):
-        r.render(scene, normals="vertex", normal_length=-1)
+        r.render(scene, normal_lines="vertex", normal_length=-1)
+
+
+def test_objects_sharing_a_mesh_each_get_their_edges(make_renderer):
+    """Objects that share a mesh and a program are otherwise drawn in one instanced
+    call; with edges (our geometry stage) each is drawn alone, and each shows them."""
+    mesh = shapes.plane(0.8, 0.8)
+    scene = Scene(background=(0, 0, 0))
+    for x in (-1.0, 0.0, 1.0):
+        scene.add(mesh, material=GREY, matrix=transforms.translate(x, 0, 0))
+    camera = Camera.orthographic(1.5, 0.5, near=1, far=10).look_at((0, 0, 5), (0, 0, 0), (0, 1, 0))
+    r = make_renderer(150, 50)
+    image = r.render(scene, camera).astype(int)
+    edge = (image[..., :3].sum(axis=2) > 0) & (image[..., 1] < 64)
+    for x0 in (0, 50, 100):
+        assert edge[:, x0: x0 + 50].sum() > 60
+    assert r._frames.drawer.draw_calls == 3

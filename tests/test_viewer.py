@@ -100,6 +100,7 @@ def make_viewer(xvfb_display, gl_available):
         kwargs.setdefault("vsync", False)
         v = Viewer(scene, width, height, **kwargs)
         made.append(v)
+        _note_window_implementation(v)
         return v
 
     yield make
@@ -150,16 +151,50 @@ def predicted(camera, point, size):
     return transforms.project(point, np.eye(4), camera.view, proj, (0, 0, w, h)).window[:2]
 
 
+# The window's GL implementation (GL_RENDERER) and the headless backend drawn by the
+# same one, found once per session: Xvfb's GLX is Mesa's software rasterizer, and so is
+# EGL on a machine without a GPU; on one with a GPU, EGL may be the GPU's driver while
+# OSMesa stays Mesa's. Images are compared within 1 level where one implementation
+# draws both, and within rounding but for silhouettes where none matches.
+_IMPLEMENTATION = {}
+
+
+def _note_window_implementation(viewer):
+    if "window" in _IMPLEMENTATION:
+        return
+    from renderer.errors import GLUnavailableError
+    from renderer.render.offscreen import OffscreenRenderer
+
+    with viewer.window.ctx:
+        _IMPLEMENTATION["window"] = viewer.window.ctx.info["GL_RENDERER"]
+    _IMPLEMENTATION["backend"] = None
+    for backend in ("egl", "osmesa"):
+        try:
+            with OffscreenRenderer(4, 4, samples=1, backend=backend) as r:
+                with r.ctx:
+                    same = r.ctx.info["GL_RENDERER"] == _IMPLEMENTATION["window"]
+        except GLUnavailableError:
+            continue
+        if same:
+            _IMPLEMENTATION["backend"] = backend
+            break
+
+
 def offscreen(scene, camera, size, object_transform=None, **kwargs):
     from renderer.render.offscreen import OffscreenRenderer
 
-    with OffscreenRenderer(size[0], size[1], samples=1) as r:
+    with OffscreenRenderer(size[0], size[1], samples=1, backend=_IMPLEMENTATION.get("backend")) as r:
         return r.render(scene, camera, object_transform, **kwargs)
 
 
 def assert_same_image(a, b, tol=1):
     assert a.shape[:2] == b.shape[:2]
     diff = np.abs(a[..., :3].astype(int) - b[..., :3].astype(int))
+    if _IMPLEMENTATION and _IMPLEMENTATION.get("backend") is None:  # two implementations
+        worst = diff.max(axis=2)
+        assert (worst <= max(tol, 2)).mean() >= 0.98 and np.median(worst) <= tol, \
+            f"{(worst > 2).mean():.2%} of pixels differ by more than 2 ({_IMPLEMENTATION['window']} window)"
+        return
     assert diff.max() <= tol, f"max difference {diff.max()} at {np.argwhere(diff > tol)[:3].tolist()}"
 
 
@@ -528,6 +563,27 @@ def test_stereo_window_shows_what_render_stereo_writes(make_viewer, mode):
         assert_same_image(v.read_back_buffer(), expected)
 
 
+def test_multi_view_key_shows_each_camera_in_its_cell_as_render_grid(make_viewer):
+    from renderer.render.offscreen import OffscreenRenderer
+
+    scene = marker_scene()
+    v = make_viewer(scene, 160, 120)
+    callback(v, "char")(v.window.handle, ord("m"))
+    assert v.grid and "multi-view" in v.title()
+    v.render_frame()
+    shown = v.read_back_buffer()
+    cameras = v.cameras()
+    assert len(cameras) == 4
+    with OffscreenRenderer(80, 60, samples=1, backend=_IMPLEMENTATION.get("backend")) as r:
+        expected = r.render_grid(scene, cameras)  # the same cells, each 80x60
+    assert_same_image(shown, expected)
+    # the front view (top right) shows the markers where its orthographic camera puts them
+    front = shown[:60, 80:]
+    np.testing.assert_allclose(centroid(front, 0), predicted(cameras[1], (1, 0, 0), (80, 60)), atol=0.75)
+    callback(v, "char")(v.window.handle, ord("m"))
+    assert not v.grid
+
+
 # --------------------------------------------------------------------------------------
 def test_view_without_a_display_says_so_in_one_line():
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
@@ -621,10 +677,10 @@ def test_keys_draw_edges_and_normals_as_offscreen_does(make_viewer):
     char(v.window.handle, ord("e"))
     for expected in ("vertex", "face", None):
         char(v.window.handle, ord("n"))
-        assert v.state.normals == expected
+        assert v.state.normal_lines == expected
     char(v.window.handle, ord("n"))
     v.render_frame()
-    assert_same_image(v.read_back_buffer(), offscreen(scene, cam, (160, 120), normals="vertex"))
+    assert_same_image(v.read_back_buffer(), offscreen(scene, cam, (160, 120), normal_lines="vertex"))
 
 
 def test_the_viewer_draws_render_textures_as_offscreen_does(make_viewer):

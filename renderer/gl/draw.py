@@ -11,7 +11,6 @@ import moderngl
 import numpy as np
 
 from ..errors import ShaderError
-
 from ..math import transforms
 from ..scene.light import MAX_LIGHTS, SpotLight
 from ..scene.mesh import MAX_TESSELLATION
@@ -24,15 +23,26 @@ from .resource_cache import ResourceCache
 _F4 = np.float32
 NO_SPOT = -2.0  # cos(cutoff) below -1: no cone
 LIGHTS_BINDING = 0  # the uniform-buffer binding point of the Lights block
+def _instance_layout(normals: bool, materials: bool, ids: bool) -> tuple[str, tuple[str, ...]]:
+    """The per-instance attributes of an instanced draw (shaders/mesh.vert,
+    depth.vert, gbuffer.vert, include/material.glsl): (moderngl format, names)."""
+    parts = [("16f", "instance_model_view")] + [("9f", "instance_normal_matrix")] * normals \
+        + [("16f", "instance_material")] * materials + [("1i", "instance_object_id")] * ids
+    return " ".join(f for f, _ in parts) + "/i", tuple(n for _, n in parts)
+
+
+# (uses normals, uses materials, ids) -> (moderngl format, attribute names)
+INSTANCE_LAYOUTS = {(n, m, i): _instance_layout(n, m, i) for n in (True, False) for m in (True, False)
+                    for i in (True, False)}
 
 
 def light_block(view: np.ndarray, lights) -> tuple[bool, bytes]:
-    """The Lights uniform block (shaders/include/lights.glsl, std140): four arrays
-    of MAX_LIGHTS vec4s, in eye space. Returns (any spot light, bytes)."""
-    block = np.zeros((4, MAX_LIGHTS, 4), _F4)
-    position, color, attenuation, spot = block
-    attenuation[:, 0] = 1.0
-    spot[:, 3] = NO_SPOT
+    """The Lights uniform block (shaders/include/lights.glsl, std140): MAX_LIGHTS
+    records of four vec4s (position, colour, attenuation, spot), in eye space.
+    Returns (any spot light, bytes)."""
+    block = np.zeros((MAX_LIGHTS, 4, 4), _F4)
+    block[:, 2, 0] = 1.0  # attenuation kc
+    block[:, 3, 3] = NO_SPOT
     any_spot = False
     for i, placed in enumerate(lights):
         light = placed.light
@@ -42,15 +52,16 @@ def light_block(view: np.ndarray, lights) -> tuple[bool, bytes]:
             h = np.append(h[:3] / h[3], 1.0)
         else:
             h[3] = 0.0
-        position[i] = h
-        color[i, :3] = light.color
-        attenuation[i, :3] = light.attenuation
+        position, color, attenuation, spot = block[i]
+        position[:] = h
+        color[:3] = light.color
+        attenuation[:3] = light.attenuation
         if isinstance(light, SpotLight) and light.cutoff != 180.0:
             # OpenGL transforms the spot direction by the model-view's upper 3x3.
             d = to_eye[:3, :3] @ np.asarray(light.direction)
-            spot[i, :3] = d / np.linalg.norm(d)
-            spot[i, 3] = np.cos(np.radians(light.cutoff))
-            color[i, 3] = light.exponent
+            spot[:3] = d / np.linalg.norm(d)
+            spot[3] = np.cos(np.radians(light.cutoff))
+            color[3] = light.exponent
             any_spot = True
     return any_spot, block.tobytes()
 
@@ -71,9 +82,12 @@ class SceneDrawer:
         self._light_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
         self.draw_calls = 0  # in the last draw()
+        self.instancing = True  # draw objects sharing a mesh and a program in one call (off: one call each)
         self.count_primitives = False  # count the primitives generated (a GL query) in each draw()
         self.primitives: int | None = None  # in the last draw(), where counted
         self._query = None
+        self.point_size_range = limits.get("point_size_range", (1.0, 1.0))
+        self.line_width_range = limits.get("line_width_range", (1.0, 1.0))
 
     def program(self, variant):
         """The program of a variant key (see :mod:`renderer.render.variants`),
@@ -88,7 +102,13 @@ class SceneDrawer:
 
     def draw(self, frame, render_pass) -> None:
         """Draw every drawable of ``frame`` with ``render_pass`` into the bound
-        framebuffer (already cleared by the caller)."""
+        framebuffer (already cleared by the caller).
+
+        Consecutive objects that share a mesh and a program are drawn in one
+        instanced call where the pass allows it (see :func:`draw_batches`). Each
+        object's material sets the point size, line width and wireframe of its call
+        (see :class:`_Sizes`); a wireframe is never back-face culled (the back
+        faces show through it); the pass's ``ids`` go to ``object_id``."""
         ctx = self.ctx
         self.meshes.collect()
         self.textures.collect()
@@ -98,10 +118,9 @@ class SceneDrawer:
         ctx.cull_face = "back"
         ctx.front_face = "ccw"
         self.draw_calls = 0
-        self.primitives = None
+        self.primitives = 0 if self.count_primitives else None
         drawables = frame.drawables
         if not drawables:
-            self.primitives = 0 if self.count_primitives else None
             return
         if self.count_primitives:
             if self._query is None:  # one query, reused: moderngl's queries have no release()
@@ -115,8 +134,6 @@ class SceneDrawer:
     def _draw(self, frame, render_pass, drawables) -> None:
         ctx = self.ctx
         lights, normals, materials = render_pass.uses_lights, render_pass.uses_normals, render_pass.uses_materials
-        model_views, normal_matrices = _matrices(frame.model_views, normals=normals)
-        projection = _bytes(frame.projection.T)
         any_spot = False
         if lights:
             any_spot, block = light_block(frame.view, frame.lights)
@@ -124,6 +141,14 @@ class SceneDrawer:
                 self._light_buffer = ctx.buffer(reserve=len(block))
             self._light_buffer.write(block)
             self._light_buffer.bind_to_uniform_block(LIGHTS_BINDING)
+        gpus = [self.meshes.get(d.mesh) for d in drawables]
+        variants = [render_pass.variant(d.material, g, any_spot, len(frame.lights)) for d, g in zip(drawables, gpus)]
+        batches = draw_batches(frame, variants, self.instancing and render_pass.instancing)
+        model_views = _column_major(frame.model_views)  # (N, 16) float32
+        normal_matrices = _column_major(_normal_matrices(frame.model_views)) if normals else None  # (N, 9)
+        projection = _bytes(frame.projection.T)
+        ids = render_pass.ids
+        layout = INSTANCE_LAYOUTS[(normals, materials, ids is not None)]
         pass_uniforms = dict(getattr(render_pass, "uniforms", {}))
         pass_uniforms["viewport"] = tuple(float(x) for x in ctx.viewport)
         pass_uniforms["viewport_size"] = tuple(float(x) for x in ctx.viewport[2:])
@@ -131,22 +156,24 @@ class SceneDrawer:
         last_material = None
         last_program = None
         culling, clockwise = False, False
-        ctx.wireframe = render_pass.wireframe
+        sizes = _Sizes(ctx, self.point_size_range, self.line_width_range, render_pass.wireframe)
         try:
-            for i, d in enumerate(drawables):
-                cull, cw = bool(frame.cull_back[i]), bool(frame.mirrored[i])
+            for variant, members in batches:
+                if variant is None:  # the pass leaves these objects out
+                    continue
+                first = members[0]
+                sizes.apply(drawables[first].material, gpus[first], render_pass.wireframe)
+                cull = bool(frame.cull_back[first]) and not sizes.wireframe
+                cw = bool(frame.mirrored[first])
                 if cull != culling:
                     (ctx.enable if cull else ctx.disable)(moderngl.CULL_FACE)
                     culling = cull
                 if cw != clockwise:
                     ctx.front_face = "cw" if cw else "ccw"
                     clockwise = cw
-                gpu = self.meshes.get(d.mesh)
-                m = d.material
-                variant = render_pass.variant(m, gpu, any_spot)
-                if variant is None:
-                    continue
-                prog = self.program(variant)
+                gpu, m = gpus[first], drawables[first].material
+                instanced = len(members) > 1
+                prog = self.program(variant.instancing() if instanced else variant)
                 u = ready.get(prog.glo)
                 if u is None:
                     u = ready[prog.glo] = self._uniforms(prog)
@@ -156,23 +183,38 @@ class SceneDrawer:
                         u.bind_block("Lights", LIGHTS_BINDING)
                     for name, value in pass_uniforms.items():
                         u.value(name, value)
-                u.write("model_view", model_views[i])
-                if normal_matrices is not None:
-                    u.write("normal_matrix", normal_matrices[i])
-                if materials and (m is not last_material or prog is not last_program):
-                    for name, data in self._material_bytes(m):
-                        u.write(name, data)
-                    if variant.texture != "none":
-                        self.textures.get(m.texture).use(0)
-                        u.set("material_texture", 0)
-                    self._material_extras(u, m, variant, render_pass)
-                    last_material, last_program = m, prog
-                if gpu.patches:
-                    _tessellation_uniforms(u, gpu.tessellation)
-                gpu.draw(prog)
+                if materials and getattr(variant, "texture", "none") != "none" \
+                        and (instanced or m is not last_material or prog is not last_program):
+                    self.textures.get(m.texture).use(0)
+                    u.set("material_texture", 0)
+                if instanced:
+                    columns = [model_views[members]]
+                    if normals:
+                        columns.append(normal_matrices[members])
+                    if materials:
+                        columns.append(np.stack([self._material_array(drawables[i].material) for i in members]))
+                    if ids is not None:  # int32 bits in the float32 rows
+                        columns.append(np.array([ids[i] for i in members], np.int32).view(_F4)[:, None])
+                    data = np.ascontiguousarray(np.hstack(columns), dtype=_F4)
+                    gpu.draw_instanced(prog, data.tobytes(), len(members), layout)
+                    last_material = None
+                else:
+                    u.write("model_view", model_views[first].tobytes())
+                    if normals:
+                        u.write("normal_matrix", normal_matrices[first].tobytes())
+                    if ids is not None:
+                        u.set("object_id", ids[first])
+                    if materials and (m is not last_material or prog is not last_program):
+                        u.write("material_data", self._material_array(m).tobytes())
+                        self._material_extras(u, m, variant, render_pass)
+                        last_material, last_program = m, prog
+                    if gpu.patches:
+                        _tessellation_uniforms(u, gpu.tessellation)
+                    gpu.draw(prog)
                 self.draw_calls += 1
         finally:
             ctx.wireframe = False
+            sizes.reset()
             ctx.disable(moderngl.CULL_FACE)
             ctx.front_face = "ccw"
 
@@ -203,17 +245,17 @@ class SceneDrawer:
             u = self._uniform_cache[prog.glo] = _Uniforms(prog)
         return u
 
-    def _material_bytes(self, m) -> list:
+    def _material_array(self, m) -> np.ndarray:
+        """The material as shaders/include/material.glsl packs it: four vec4s (16
+        float32), one uniform write per material, or one mat4 per instance."""
         key = m.key()
         cached = self._material_cache.get(id(m))
         if cached is None or cached[0] != key or cached[1] is not m:
-            # shaders/include/material.glsl: four vec4s, one uniform write per material
             packed = np.array([[*m.ambient, m.shininess], [*m.diffuse, m.roughness], [*m.specular, m.uv_scale[0]],
-                               [*m.emission, m.uv_scale[1]]])
-            data = [("material_data", _bytes(packed))]
+                               [*m.emission, m.uv_scale[1]]], dtype=_F4).reshape(16)
             if len(self._material_cache) > 4096:
                 self._material_cache.clear()
-            cached = self._material_cache[id(m)] = (key, m, data)
+            cached = self._material_cache[id(m)] = (key, m, packed)
         return cached[2]
 
     def release(self) -> None:
@@ -226,6 +268,38 @@ class SceneDrawer:
         if self._light_buffer is not None:
             self._light_buffer.release()
             self._light_buffer = None
+
+
+class _Sizes:
+    """Point size, line width and polygon mode per call, set only when they
+    change: a point mesh takes its material's ``point_size``, a line mesh or a
+    wireframe its ``line_width`` (each clamped to the range the GL supports), and a
+    material's ``wireframe`` adds to the pass's."""
+
+    def __init__(self, ctx: moderngl.Context, points: tuple, lines: tuple, wireframe: bool):
+        self.ctx, self.points, self.lines = ctx, points, lines
+        ctx.point_size = ctx.line_width = self.point_size = self.line_width = 1.0
+        ctx.wireframe = self.wireframe = wireframe
+
+    def apply(self, m, gpu, wireframe: bool) -> None:
+        ctx = self.ctx
+        wire = wireframe or m.wireframe
+        if wire != self.wireframe:
+            ctx.wireframe = self.wireframe = wire
+        if gpu.is_points:
+            size = min(max(m.point_size, self.points[0]), self.points[1])
+            if size != self.point_size:
+                ctx.point_size = self.point_size = size
+        elif gpu.is_lines or wire:
+            width = min(max(m.line_width, self.lines[0]), self.lines[1])
+            if width != self.line_width:
+                ctx.line_width = self.line_width = width
+
+    def reset(self) -> None:
+        if self.point_size != 1.0:
+            self.ctx.point_size = 1.0
+        if self.line_width != 1.0:
+            self.ctx.line_width = 1.0
 
 
 class _Uniforms:
@@ -246,12 +320,20 @@ class _Uniforms:
     def write(self, name: str, data: bytes) -> None:
         member = self._get(name)
         if member is not None:
-            member.write(data)
+            # A uniform array whose tail no code reads is shortened by the compiler
+            # (an unlit program reads only the first vec4s of material_data).
+            size = member.array_length * member.dimension * 4
+            member.write(data if len(data) <= size else data[:size])
 
     def set(self, name: str, value: int) -> None:
         member = self._get(name)
         if member is not None:
             member.value = value
+
+    def bind_block(self, name: str, binding: int) -> None:
+        member = self._get(name)
+        if member is not None and member.binding != binding:
+            member.binding = binding
 
     def value(self, name: str, value) -> None:
         """Set a uniform of any type (a float, an int, a tuple for vectors and matrices)."""
@@ -260,11 +342,6 @@ class _Uniforms:
             if isinstance(value, tuple) and member.dimension == 1 and len(value) == 1:
                 value = value[0]
             member.value = value
-
-    def bind_block(self, name: str, binding: int) -> None:
-        member = self._get(name)
-        if member is not None and member.binding != binding:
-            member.binding = binding
 
 
 #: Patch edges are split so that each segment spans about this many pixels ("auto").
@@ -282,19 +359,43 @@ def _bytes(value) -> bytes:
     return np.ascontiguousarray(value, dtype=_F4).tobytes()
 
 
-def _matrices(model_views: np.ndarray, normals: bool = True) -> tuple[list[bytes], list[bytes] | None]:
-    """Column-major float32 bytes of every drawable's model-view and (when
-    ``normals``) normal matrix (the inverse transpose of its upper 3x3), in one batch."""
-    mv_t = np.ascontiguousarray(model_views.transpose(0, 2, 1), dtype=_F4)  # column-major per matrix
-    if not normals:
-        return [m.tobytes() for m in mv_t], None
+def _column_major(matrices: np.ndarray) -> np.ndarray:
+    """(N, k, k) matrices as (N, k*k) float32 rows in GL's column-major order."""
+    n, k = matrices.shape[0], matrices.shape[1]
+    return np.ascontiguousarray(matrices.transpose(0, 2, 1), dtype=_F4).reshape(n, k * k)
+
+
+def _normal_matrices(model_views: np.ndarray) -> np.ndarray:
+    """The inverse transpose of each model-view's upper 3x3, in one batch."""
     upper = model_views[:, :3, :3]
     try:
-        normal = np.linalg.inv(upper).transpose(0, 2, 1)
+        return np.linalg.inv(upper).transpose(0, 2, 1)
     except np.linalg.LinAlgError:  # a singular one among them: take each alone
-        normal = np.array([_normal_matrix(a) for a in upper])
-    nm_t = np.ascontiguousarray(normal.transpose(0, 2, 1), dtype=_F4)
-    return [m.tobytes() for m in mv_t], [m.tobytes() for m in nm_t]
+        return np.array([_normal_matrix(a) for a in upper])
+
+
+def draw_batches(frame, variants: list, instancing: bool) -> list[tuple[object, list[int]]]:
+    """The draw calls: ``(variant, drawable indices)`` per call, in the scene's order.
+
+    With ``instancing``, a run of consecutive objects drawn alike (the same variant,
+    texture, mesh, culling and winding, point size, line width and wireframe) is one
+    instanced call. Only consecutive
+    ones: drawing in another order (sorted by program, or nearest first) changes
+    which of two coplanar surfaces wins the depth test, and the course's scenes have
+    such surfaces (it changed 430 pixels of demo.txt), so the scene's order is kept."""
+    batches: list[tuple[object, list[int]]] = []
+    last = None
+    for i, d in enumerate(frame.drawables):
+        texture = d.material.texture if getattr(variants[i], "texture", "none") != "none" else None
+        m = d.material
+        key = (variants[i], id(texture), id(d.mesh), bool(frame.cull_back[i]), bool(frame.mirrored[i]),
+               m.point_size, m.line_width, m.wireframe)
+        if instancing and key == last and getattr(variants[i], "instanceable", True):
+            batches[-1][1].append(i)
+        else:
+            batches.append((variants[i], [i]))
+        last = key
+    return batches
 
 
 def _normal_matrix(upper: np.ndarray) -> np.ndarray:

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import ArgumentError, ArgumentTypeError
 from ..scene.camera import Camera
-from ..scene.framing import resolve_camera
+from ..scene.framing import frame_camera
 from ..scene.graph import Drawable, PlacedLight, Scene
 from ..scene.light import MAX_LIGHTS
 from .culling import cull_back_faces, mirrored, outside_frustum
@@ -34,6 +34,11 @@ class Frame:
     cull_back: np.ndarray
     mirrored: np.ndarray
     skipped: int = 0
+    camera: Camera | None = None  # the camera seen through, and its near/far planes
+    near: float | None = None
+    far: float | None = None
+    scene_drawables: list | None = None  # every drawable of the scene, in traversal order, seen or not
+    visible: np.ndarray | None = None  # for each of ``drawables``, its index in ``scene_drawables``
 
 
 def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_transform=None) -> Frame:
@@ -55,12 +60,16 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
     drawables, lights, cameras = scene.collect()
     if len(lights) > MAX_LIGHTS:
         raise ArgumentError(f"the scene has {len(lights)} lights; at most {MAX_LIGHTS} are supported")
-    view, projection = resolve_camera(scene, camera, aspect, drawables, cameras)
+    camera, near, far = frame_camera(scene, camera, drawables, cameras)
+    view, projection = camera.view, camera.projection_matrix(aspect, near, far)
     object_view = view if object_transform is None else view @ object_transform
     model_views = object_view @ np.array([d.world for d in drawables]) if drawables else np.zeros((0, 4, 4))
+    everything = drawables
     outside = outside_frustum(drawables, model_views, projection)
+    visible = np.flatnonzero(~outside) if len(drawables) else np.zeros(0, np.int64)
     if outside.any():
         drawables = [d for d, out in zip(drawables, outside) if not out]
         model_views = model_views[~outside]
     return Frame(view, projection, drawables, lights, scene.background, object_view, model_views,
-                 cull_back_faces(drawables, model_views, projection), mirrored(model_views), int(outside.sum()))
+                 cull_back_faces(drawables, model_views, projection), mirrored(model_views), int(outside.sum()),
+                 camera, near, far, everything, visible)

@@ -6,14 +6,18 @@ import threading
 
 import numpy as np
 
-from ..errors import ArgumentError, RendererError
+from ..errors import ArgumentError, ArgumentTypeError, RendererError
 from ..gl.context import GLContext, create_context, gl_info
-from ..gl.targets import ColorTarget, DepthTarget
+from ..gl.targets import ColorTarget, DepthTarget, GeometryTarget
+from ..math.checks import choice
 from ..scene.camera import Camera
 from ..scene.graph import Scene
 from .frame_renderer import FrameRenderer
+from .grid import tile
 from .options import RenderOptions
-from .passes import ColorPass, DepthPass, NormalsPass, SurfaceDataPass, normal_length_for
+from .outputs import (GEOMETRY_OUTPUTS, NORMAL_SPACES, RenderResult, check_outputs, drawable_classes, instance_ids,
+                      normals_in, segmentation_image)
+from .passes import ColorPass, DepthPass, GeometryPass, NormalsPass, SurfaceDataPass, normal_length_for
 from .post import check_chain, encode
 from .sizes import check_size
 
@@ -50,6 +54,7 @@ class OffscreenRenderer:
                 self.width, self.height, self.samples = check_size(width, height, samples, self.limits)
                 self._color = ColorTarget(self._gl.ctx, self.width, self.height, self.samples)
                 self._depth: DepthTarget | None = None
+                self._geometry: GeometryTarget | None = None
                 self._hdr: ColorTarget | None = None  # float colour, for passes over the image
                 self._post = None  # gl.post.PostProcessor, made on first use
                 self._frames = FrameRenderer(self._gl, self.limits)
@@ -83,8 +88,9 @@ class OffscreenRenderer:
 
     # --------------------------------------------------------------------------------
     def render(self, scene: Scene, camera: Camera | None = None, object_transform=None, *,
-               shading: str | None = None, illumination: str | None = None, edges: bool = False,
-               normals: str | None = None, normal_length: float | None = None, post=None) -> np.ndarray:
+               shading: str | None = None, illumination: str | None = None, wireframe: bool = False,
+               outputs=None, normal_space: str = "camera", classes: dict | None = None, edges: bool = False,
+               normal_lines: str | None = None, normal_length: float | None = None, post=None):
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
         multisampling.
@@ -92,44 +98,76 @@ class OffscreenRenderer:
         ``object_transform`` (4x4) is applied to geometry between the view and the
         scene (model-view = view @ object_transform @ world) but not to lights, as the
         course's HW2 viewer applies its translate/scale controls. ``shading`` and
-        ``illumination`` override every material's for this frame.
+        ``illumination`` override every material's for this frame; ``wireframe``
+        draws every polygon as its outline.
+
+        With ``outputs`` (names from ``"color"``, ``"depth"``, ``"distance"``,
+        ``"normals"``, ``"instance"``, ``"segmentation"``, or one comma-separated
+        string) the result is a :class:`~renderer.render.outputs.RenderResult`
+        holding each. Colour is drawn as above; all the others are drawn together in
+        one single-sampled pass into float and integer targets, so ids and classes
+        are exact integers at every pixel whatever ``samples`` is. ``normal_space``
+        is ``"camera"`` (OpenGL eye axes), ``"opencv"`` (x right, y down, z
+        forward) or ``"world"``. ``"segmentation"`` needs ``classes``, a dict of node
+        (or node name) -> class number; a class given to a node applies to its
+        subtree. Instance ids are :func:`~renderer.render.outputs.instance_ids`:
+        ``Node(id=...)``, else traversal order; ``result.instances`` says which.
 
         ``edges=True`` draws every triangle's edges over the shaded surfaces (as a
-        material's ``edges`` does for its own). ``normals="vertex"`` or ``"face"``
+        material's ``edges`` does for its own). ``normal_lines="vertex"`` or ``"face"``
         draws the normals as lines ``normal_length`` long (default: a 20th of the
         scene's size). ``post`` is a chain of passes over the image
         (:mod:`renderer.render.post`: ``ToneMap``, ``FXAA``, ``Outline``, ``Blur``,
-        ``UserPass``), run in order after the scene is drawn."""
+        ``UserPass``), run on the colour in order after the scene is drawn."""
         chain = check_chain(post)
-        options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb, edges=edges,
-                                hdr=bool(chain))
+        options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb, wireframe=wireframe,
+                                edges=edges, hdr=bool(chain))
         normal_pass = None
-        if normals is not None:
-            normal_pass = NormalsPass(normals, normal_length if normal_length is not None
+        if normal_lines is not None:
+            normal_pass = NormalsPass(normal_lines, normal_length if normal_length is not None
                                       else normal_length_for(scene))
+        names = None if outputs is None else check_outputs(outputs)
+        if names is not None:
+            choice(normal_space, "normal_space", NORMAL_SPACES)
+            if "segmentation" in names and classes is None:
+                raise ArgumentError("the segmentation output needs classes: a dict of node (or node name) -> class")
         with self._lock:
             gl = self._context()
             with gl.ctx:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
-                self._frames.update_render_textures(scene, frame, options)
-                target = self._color
-                if chain:
-                    if self._hdr is None:
-                        self._hdr = ColorTarget(gl.ctx, self.width, self.height, self.samples, dtype="f4")
-                    target = self._hdr
-                target.use()
-                target.clear(frame.background)
-                self._frames.draw(frame, ColorPass(options))
-                if normal_pass is not None:
-                    self._frames.draw(frame, normal_pass)
-                if not chain:
-                    return self._color.read()
-                post = self._post_processor()
-                post.resolve(target.draw_fbo)
-                if any(effect.needs_surface for effect in chain):
-                    post.use_surface()
-                    self._frames.draw(frame, SurfaceDataPass())
-                return encode(post.read(post.run(_steps(chain))), self.srgb)
+                color = None
+                if names is None or "color" in names:
+                    color = self._render_color(scene, frame, options, chain, normal_pass)
+                if names is None:
+                    return color
+                result = RenderResult(self.width, self.height, frame.camera, frame.near, frame.far, names,
+                                      normal_space, color=color)
+                if any(n in GEOMETRY_OUTPUTS for n in names):
+                    self._render_geometry(frame, names, options, classes, result)
+                return result
+
+    def _render_color(self, scene, frame, options, chain, normal_pass) -> np.ndarray:
+        """The colour of a frame (render textures first, normal lines over it), and
+        the passes over the image of ``chain`` after it, as uint8."""
+        self._frames.update_render_textures(scene, frame, options)
+        target = self._color
+        if chain:
+            if self._hdr is None:
+                self._hdr = ColorTarget(self._context().ctx, self.width, self.height, self.samples, dtype="f4")
+            target = self._hdr
+        target.use()
+        target.clear(frame.background)
+        self._frames.draw(frame, ColorPass(options))
+        if normal_pass is not None:
+            self._frames.draw(frame, normal_pass)
+        if not chain:
+            return target.read()
+        post = self._post_processor()
+        post.resolve(target.draw_fbo)
+        if any(effect.needs_surface for effect in chain):
+            post.use_surface()
+            self._frames.draw(frame, SurfaceDataPass())
+        return encode(post.read(post.run(_steps(chain))), self.srgb)
 
     def post_process(self, image: np.ndarray, post, surface: np.ndarray | None = None) -> np.ndarray:
         """Run a chain of passes over the image (:mod:`renderer.render.post`) on
@@ -153,6 +191,52 @@ class OffscreenRenderer:
 
             self._post = PostProcessor(self._context().ctx, self._frames.drawer.programs, self.width, self.height)
         return self._post
+
+    def _render_geometry(self, frame, names, options, classes, result: RenderResult) -> None:
+        # Ids and classes are those of the whole scene (so an object keeps its id when
+        # others leave the view), taken for the drawables the frame draws.
+        every = frame.scene_drawables if frame.scene_drawables is not None else frame.drawables
+        seen = frame.visible if frame.visible is not None else range(len(every))
+        all_ids, result.instances = instance_ids(every)
+        ids = tuple(all_ids[i] for i in seen)
+        labels = None
+        if "segmentation" in names:
+            all_labels = drawable_classes(every, classes)
+            labels = tuple(all_labels[i] for i in seen)
+        if self._geometry is None:
+            self._geometry = GeometryTarget(self._context().ctx, self.width, self.height)
+        self._geometry.use()
+        self._frames.draw(frame, GeometryPass(ids, options.wireframe))
+        data = self._geometry.read(normals="normals" in names, depths="depth" in names or "distance" in names,
+                                   ids="instance" in names or "segmentation" in names)
+        if "depth" in names:
+            result.depth = data["depth"]
+        if "distance" in names:
+            result.distance = data["distance"]
+        if "normals" in names:
+            result.normals = normals_in(data["normals"], data["covered"], result.normal_space, frame.object_view)
+        if "instance" in names:
+            result.instance = data["ids"]
+        if labels is not None:
+            result.segmentation = segmentation_image(data["ids"], ids, labels)
+
+    def render_grid(self, scene: Scene, cameras, columns: int | None = None, **kwargs) -> np.ndarray:
+        """Render ``scene`` through each of ``cameras`` and return one image of them
+        as a grid (row-major from the top left, each cell the renderer's size;
+        ``columns`` default: as square as possible), (rows H, columns W, 4) uint8.
+        Keyword arguments go to :meth:`render` (``shading``, ``wireframe``, ...)."""
+        try:
+            cameras = list(cameras)
+        except TypeError:
+            raise ArgumentTypeError(f"cameras must be a sequence of Cameras, got {type(cameras).__name__}") from None
+        if not cameras:
+            raise ArgumentError("render_grid needs at least one camera")
+        if kwargs.get("outputs") is not None:
+            raise ArgumentError("render_grid renders colour only; call render(..., outputs=...) per camera")
+        from .grid import grid_shape
+
+        grid_shape(len(cameras), columns)  # a bad column count fails before rendering
+        return tile([self.render(scene, c, **kwargs) for c in cameras], columns)
 
     def render_depth(self, scene: Scene, camera: Camera | None = None, object_transform=None) -> np.ndarray:
         """Eye-space depth (distance along the viewing direction, ``-z_eye``) per
@@ -184,7 +268,7 @@ class OffscreenRenderer:
             with gl.ctx:
                 self._frames.release()
                 self._color.release()
-                for extra in (self._depth, self._hdr, self._post):
+                for extra in (self._depth, self._geometry, self._hdr, self._post):
                     if extra is not None:
                         extra.release()
         finally:

@@ -9,26 +9,47 @@ A pass says:
 * ``uses_lights``: the lights' uniform block is written and bound;
 * ``uses_normals``: normal matrices are computed and set;
 * ``uses_materials``: material uniforms and textures are set per object;
-* ``wireframe``: polygons are drawn as lines;
-* :meth:`variant` ``(material, mesh, any_spot)``: the key of the program that
-  draws one object (``mesh`` tells ``has_texcoords``, ``has_colors``,
-  ``has_triangles`` and ``patches``), or ``None`` to leave the object out;
+* ``wireframe``: polygons are drawn as lines (for every object; a material's own
+  ``wireframe`` adds to it);
+* ``ids``: ``None``, or one integer per drawable of the frame, the ``object_id``
+  uniform of each (per instance, in instanced calls);
+* ``instancing``: objects that share a mesh and a program may be drawn in one
+  instanced call (their variant's ``instancing()``), with matrices, and materials
+  where ``uses_materials``, per instance;
+* :meth:`variant` ``(material, mesh, any_spot, light_count)``: the key of the
+  program that draws one object (``mesh`` tells ``has_texcoords``,
+  ``has_colors``, ``is_points``, ``has_triangles`` and ``patches``), or ``None``
+  to leave the object out; a variant whose ``instanceable`` is False draws one
+  object a call;
 * ``uniforms`` (optional): values set once per program and frame;
 * ``edge_color`` (optional): the edges' colour of materials that give none.
+
+Every pass draws points with their material's size and shape and lines with its
+width (the drawer sets the sizes; the variant compiles the shape in), so that all
+the outputs of one frame cover the same pixels.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
-from .options import RenderOptions
 from ..errors import ArgumentError
 from ..math.checks import choice, number
-from .variants import DepthVariant, MeshVariant, NormalsVariant, SurfaceDataVariant
+from .options import RenderOptions
+from .variants import (LIGHT_BUCKETS, DepthVariant, GeometryVariant, MeshVariant, NormalsVariant, SurfaceDataVariant,
+                       light_bucket)
 
-_DEPTH = DepthVariant()
-_DEPTH_PATCHES = DepthVariant(patches=True)
 NORMAL_LINES = ("vertex", "face")
+
+_DEPTH = {False: DepthVariant(), True: DepthVariant(round_points=True)}
+_GEOMETRY = {False: GeometryVariant(), True: GeometryVariant(round_points=True)}
+_DEPTH_PATCHES = DepthVariant(patches=True)
+
+
+def round_points(material, mesh) -> bool:
+    """Whether this object is points drawn as discs."""
+    return mesh.is_points and material.point_shape == "round"
 
 
 @dataclass(frozen=True)
@@ -41,41 +62,77 @@ class ColorPass:
     uses_lights = True
     uses_normals = True
     uses_materials = True
+    ids = None
+    instancing = True
     edge_color = (0.0, 0.0, 0.0)  # of the edges the edges option draws on materials without their own
 
     @property
     def wireframe(self) -> bool:
         return self.options.wireframe
 
-    def variant(self, material, mesh, any_spot: bool) -> MeshVariant:
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> MeshVariant:
         texture = "none"
         if material.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"
         o = self.options
-        surface = getattr(mesh, "has_triangles", True) or getattr(mesh, "patches", False)
-        edges = surface and (getattr(material, "edges", None) is not None or o.edges)
-        face_normals = surface and getattr(material, "face_normals", False)
-        program = getattr(material, "shader", None)
+        round_ = round_points(material, mesh)
+        if material.unlit:  # the colour as given, interpolated (or held, with flat shading forced)
+            shading = "flat" if o.shading == "flat" else "gouraud"
+            return MeshVariant(shading, "blinn-phong", texture, mesh.has_colors, False, o.srgb,
+                               lights=LIGHT_BUCKETS[0], unlit=True, round_points=round_)
+        surface = getattr(mesh, "has_triangles", True) or _patches(mesh)
+        edges = surface and (material.edges is not None or o.edges)
+        face_normals = surface and material.face_normals
+        program = material.shader
         shading = o.shading or material.shading
         if program is not None or face_normals:
             shading = "phong"  # a user's program, and face normals, get the Phong interface
         user, user_defines = program.key() if program is not None else ((), ())
         return MeshVariant(shading, o.illumination or material.illumination, texture,
-                           mesh.has_colors, any_spot, o.srgb, getattr(mesh, "patches", False), edges, face_normals,
-                           user, user_defines, program is not None and mesh.has_texcoords, o.hdr)
+                           mesh.has_colors, any_spot, o.srgb, lights=light_bucket(light_count), round_points=round_,
+                           patches=_patches(mesh), edges=edges, face_normals=face_normals, user=user,
+                           user_defines=user_defines, texcoords=program is not None and mesh.has_texcoords,
+                           hdr=o.hdr)
+
+
+class _UnlitPass:
+    """A pass that draws no lights and no materials, only geometry, with the
+    program of the object's point shape (``_VARIANTS``)."""
+
+    uses_lights = False
+    uses_materials = False
+    instancing = True
+    _VARIANTS: ClassVar[dict]
+
+    def variant(self, material, mesh, any_spot: bool, light_count: int):
+        if _patches(mesh) and self._VARIANTS is _DEPTH:
+            return _DEPTH_PATCHES
+        return self._VARIANTS[round_points(material, mesh)]
 
 
 @dataclass(frozen=True)
-class DepthPass:
+class DepthPass(_UnlitPass):
     """Exact eye-space depth (``-z_eye``) into a float target."""
 
-    uses_lights = False
-    uses_normals = False
-    uses_materials = False
-    wireframe = False
+    wireframe: bool = False
 
-    def variant(self, material, mesh, any_spot: bool) -> DepthVariant:
-        return _DEPTH_PATCHES if _patches(mesh) else _DEPTH
+    uses_normals = False
+    ids = None
+    _VARIANTS = _DEPTH
+
+
+@dataclass(frozen=True)
+class GeometryPass(_UnlitPass):
+    """The exact per-pixel outputs of a frame in one drawing, single-sampled into
+    the targets of :class:`~renderer.gl.targets.GeometryTarget`: unit eye-space
+    normals, eye-space depth, distance along the ray and, from ``ids`` (one per
+    drawable), instance ids."""
+
+    ids: tuple = ()
+    wireframe: bool = False
+
+    uses_normals = True
+    _VARIANTS = _GEOMETRY
 
 
 def normal_length_for(scene) -> float:
@@ -91,8 +148,20 @@ def _patches(mesh) -> bool:
     return getattr(mesh, "patches", False)
 
 
+class _SurfacePass:
+    """A pass after our vertex (or tessellation) stages with Phong shading's
+    outputs: normals, no lights, no materials, one object a call."""
+
+    uses_lights = False
+    uses_normals = True
+    uses_materials = False
+    wireframe = False
+    ids = None
+    instancing = False
+
+
 @dataclass(frozen=True)
-class NormalsPass:
+class NormalsPass(_SurfacePass):
     """Normals as short lines over what the colour pass drew (depth tested): one
     per vertex (``per="vertex"``) or one per face from its centroid (``"face"``),
     ``length`` long in eye-space units, in ``color``. Objects without triangles are
@@ -102,13 +171,8 @@ class NormalsPass:
     length: float = 0.1
     color: tuple = (1.0, 1.0, 0.0)
 
-    uses_lights = False
-    uses_normals = True
-    uses_materials = False
-    wireframe = False
-
     def __post_init__(self):
-        choice(self.per, "normals", NORMAL_LINES)
+        choice(self.per, "normal_lines", NORMAL_LINES)
         length = number(self.length, "normal_length", "a positive number")
         if length <= 0:
             raise ArgumentError(f"normal_length must be a positive number, got {length}")
@@ -118,21 +182,16 @@ class NormalsPass:
     def uniforms(self) -> dict:
         return {"normal_length": self.length, "normal_color": tuple(self.color)}
 
-    def variant(self, material, mesh, any_spot: bool):
+    def variant(self, material, mesh, any_spot: bool, light_count: int):
         if not (getattr(mesh, "has_triangles", True) or _patches(mesh)):
             return None
-        return NormalsVariant(self.per == "face", _patches(mesh))
+        return NormalsVariant(_patches(mesh), self.per == "face")
 
 
 @dataclass(frozen=True)
-class SurfaceDataPass:
+class SurfaceDataPass(_SurfacePass):
     """Eye-space unit normals (RGB) and depth ``-z_eye`` (A) into a float target,
     for the passes over the image that look at the surfaces (outlines)."""
 
-    uses_lights = False
-    uses_normals = True
-    uses_materials = False
-    wireframe = False
-
-    def variant(self, material, mesh, any_spot: bool) -> SurfaceDataVariant:
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> SurfaceDataVariant:
         return SurfaceDataVariant(_patches(mesh))

@@ -2,7 +2,9 @@
 
 A variant key names its program's stages (shader files) and turns its fields into
 the ``#define`` block the shaders are compiled with (:meth:`defines`); the GL layer's
-program library caches one program per key. Features are compiled in rather than
+program library caches one program per key. ``companions()`` are compiled with it;
+``instancing()`` is the key of the same program drawing many objects that share a
+mesh in one instanced call (matrices and material per instance). Features are compiled in rather than
 branched on at run time, so a program does only the work its materials need.
 Symbolic values (``SHADING_PHONG``) are the names the shaders define
 (``shaders/include/material.glsl``), so no Python ordering has to match them.
@@ -11,16 +13,22 @@ Symbolic values (``SHADING_PHONG``) are the names the shaders define
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 from ..math.checks import choice
 from ..scene.light import MAX_LIGHTS
 from ..scene.material import ILLUMINATIONS, SHADINGS
 
 TEXTURE_MODES = ("none", "sampled", "mirrored")  # mirrored: mirrored repeat, folded in the shader
+# Light capacities a program is compiled for: a loop over an array the size of the
+# scene's lights costs llvmpipe less than one over MAX_LIGHTS (about 10 % of a frame
+# with 2 lights), and all of them are compiled together.
+LIGHT_BUCKETS = (2, 8, MAX_LIGHTS)
 
 
-def _symbol(prefix: str, word: str) -> str:
-    return f"{prefix}_{word.upper().replace('-', '_')}"
+def light_bucket(count: int) -> int:
+    """The smallest light capacity that holds ``count`` lights."""
+    return next(b for b in LIGHT_BUCKETS if b >= count)
 
 
 #: The stages that draw a patch mesh (bicubic Bezier patches tessellated on the GPU).
@@ -34,6 +42,10 @@ def _vertex_stages(patches: bool) -> dict:
     return dict(PATCH_STAGES) if patches else {"vertex": "mesh.vert"}
 
 
+def _symbol(prefix: str, word: str) -> str:
+    return f"{prefix}_{word.upper().replace('-', '_')}"
+
+
 @dataclass(frozen=True)
 class MeshVariant:
     """The lit colour program of ``shaders/mesh.{vert,frag}``; for patch meshes
@@ -41,7 +53,9 @@ class MeshVariant:
     ``face_normals`` our geometry stage ``surface.geom`` sits before the fragment
     stage; ``user`` gives (stage, file) pairs of a user's own program that replace
     ours, compiled with ``user_defines`` on top and, where ``texcoords``, the
-    mesh's texture coordinates handed on (``HAS_TEXCOORDS``)."""
+    mesh's texture coordinates handed on (``HAS_TEXCOORDS``); ``hdr`` leaves the
+    colour unclamped for passes over the image. Those programs draw one object a
+    call (``instanceable`` is False)."""
 
     shading: str = "phong"
     illumination: str = "blinn-phong"
@@ -49,6 +63,10 @@ class MeshVariant:
     vertex_colors: bool = False
     spot: bool = False
     srgb: bool = False
+    instanced: bool = False  # matrices and material per instance (one call for many objects)
+    lights: int = MAX_LIGHTS  # the capacity of the light array (one of LIGHT_BUCKETS)
+    unlit: bool = False  # no lighting: vertex or diffuse colour (compiled with flat or Gouraud shading)
+    round_points: bool = False  # points are discs (shaders/include/points.glsl)
     patches: bool = False
     edges: bool = False
     face_normals: bool = False
@@ -61,11 +79,20 @@ class MeshVariant:
         choice(self.shading, "shading", SHADINGS)
         choice(self.illumination, "illumination", ILLUMINATIONS)
         choice(self.texture, "texture", TEXTURE_MODES)
+        choice(self.lights, "lights", LIGHT_BUCKETS)
+        assert not (self.unlit and self.shading == "phong")
 
     @property
     def our_geometry(self) -> bool:
         """Whether our geometry stage runs (a user's geometry shader replaces it)."""
         return (self.edges or self.face_normals) and "geometry" not in dict(self.user)
+
+    @property
+    def instanceable(self) -> bool:
+        """Whether many objects may be drawn by this program in one instanced call:
+        not with patches, our geometry stage or a user's program (their stages take
+        one object's uniforms)."""
+        return not (self.patches or self.edges or self.face_normals or self.user)
 
     @property
     def stages(self) -> dict:
@@ -78,13 +105,16 @@ class MeshVariant:
 
     def defines(self) -> dict:
         return {
-            "MAX_LIGHTS": MAX_LIGHTS,
+            "MAX_LIGHTS": self.lights,
             "SHADING": _symbol("SHADING", self.shading),
             "ILLUMINATION": _symbol("ILLUMINATION", self.illumination),
             "HAS_TEXTURE": _symbol("TEXTURE", self.texture),
             "HAS_VERTEX_COLOR": int(self.vertex_colors),
             "HAS_SPOT": int(self.spot),
             "OUTPUT_SRGB": int(self.srgb),
+            "INSTANCED": int(self.instanced),
+            "UNLIT": int(self.unlit),
+            "ROUND_POINTS": int(self.round_points),
             **self._feature_defines(),
         }
 
@@ -103,14 +133,41 @@ class MeshVariant:
 
     def companions(self) -> tuple["MeshVariant", ...]:
         """Variants compiled together with this one, so that a later change of the
-        lights (a spot light added or removed) never has to compile a program."""
-        return (replace(self, spot=not self.spot),)
+        lights (more or fewer, a spot light added or removed) never has to compile a
+        program: every light capacity, with and without spot-light code (none for
+        an unlit one, which no light changes)."""
+        if self.unlit:
+            return ()
+        return tuple(replace(self, lights=b, spot=spot) for b in LIGHT_BUCKETS for spot in (False, True)
+                     if (b, spot) != (self.lights, self.spot))
+
+    def instancing(self) -> "MeshVariant":
+        """The same program drawing many objects in one instanced call."""
+        return replace(self, instanced=True)
 
 
 @dataclass(frozen=True)
-class DepthVariant:
+class _ShapeOnlyVariant:
+    """A program whose only features are the point shape and instancing
+    (position-only passes)."""
+
+    round_points: bool = False
+    instanced: bool = False
+
+    def defines(self) -> dict:
+        return {"ROUND_POINTS": int(self.round_points), "INSTANCED": int(self.instanced)}
+
+    def companions(self) -> tuple:
+        return ()
+
+    def instancing(self):
+        return replace(self, instanced=True)
+
+
+@dataclass(frozen=True)
+class DepthVariant(_ShapeOnlyVariant):
     """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only; patch
-    meshes are tessellated by ``bezier.{vert,tesc,tese}`` first."""
+    meshes are tessellated by ``bezier.{vert,tesc,tese}`` first (one a call)."""
 
     patches: bool = False
 
@@ -120,46 +177,58 @@ class DepthVariant:
             return {**PATCH_STAGES, "fragment": "depth.frag"}
         return {"vertex": "depth.vert", "fragment": "depth.frag"}
 
+    @property
+    def instanceable(self) -> bool:
+        return not self.patches
+
     def defines(self) -> dict:
-        return {"DEPTH_ONLY": 1} if self.patches else {}
+        return {**super().defines(), **({"DEPTH_ONLY": 1} if self.patches else {})}
+
+
+@dataclass(frozen=True)
+class GeometryVariant(_ShapeOnlyVariant):
+    """The exact per-pixel outputs (``shaders/gbuffer.{vert,frag}``): unit normal,
+    depth, distance along the ray and instance id, into three targets at once;
+    instanced, the id comes per instance with the matrices."""
+
+    stages: ClassVar[dict] = {"vertex": "gbuffer.vert", "fragment": "gbuffer.frag"}
+
+
+@dataclass(frozen=True)
+class _OneObjectVariant:
+    """A program after our vertex or tessellation stages with Phong shading's
+    outputs, one object a call."""
+
+    patches: bool = False
+    instanceable = False
+
+    def defines(self) -> dict:
+        return {"MAX_LIGHTS": LIGHT_BUCKETS[0], "SHADING": "SHADING_PHONG"}
 
     def companions(self) -> tuple:
         return ()
 
 
 @dataclass(frozen=True)
-class NormalsVariant:
-    """Normals drawn as short lines (``shaders/normals.{geom,frag}`` after our
-    vertex or tessellation stages with Phong shading's outputs): one per vertex,
-    or one per face from its centroid (``per_face``)."""
+class NormalsVariant(_OneObjectVariant):
+    """Normals drawn as short lines (``shaders/normals.{geom,frag}``): one per
+    vertex, or one per face from its centroid (``per_face``)."""
 
     per_face: bool = False
-    patches: bool = False
 
     @property
     def stages(self) -> dict:
         return {**_vertex_stages(self.patches), "geometry": "normals.geom", "fragment": "normals.frag"}
 
     def defines(self) -> dict:
-        return {"MAX_LIGHTS": MAX_LIGHTS, "SHADING": "SHADING_PHONG", "NORMALS_PER_FACE": int(self.per_face)}
-
-    def companions(self) -> tuple:
-        return ()
+        return {**super().defines(), "NORMALS_PER_FACE": int(self.per_face)}
 
 
 @dataclass(frozen=True)
-class SurfaceDataVariant:
+class SurfaceDataVariant(_OneObjectVariant):
     """Eye-space unit normal and depth per pixel, for passes over the image
     (``shaders/post_surface.frag``: RGB the normal, A the depth ``-z_eye``)."""
-
-    patches: bool = False
 
     @property
     def stages(self) -> dict:
         return {**_vertex_stages(self.patches), "fragment": "post_surface.frag"}
-
-    def defines(self) -> dict:
-        return {"MAX_LIGHTS": MAX_LIGHTS, "SHADING": "SHADING_PHONG"}
-
-    def companions(self) -> tuple:
-        return ()

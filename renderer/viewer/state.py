@@ -18,7 +18,7 @@ class ViewState:
     srgb: bool = False
     wireframe: bool = False
     edges: bool = False
-    normals: str | None = None  # normal lines: "vertex", "face" or None
+    normal_lines: str | None = None  # "vertex", "face" or None
     lights_on: bool = True
     lights_off: set = field(default_factory=set)  # indices of lights switched off
 
@@ -34,8 +34,8 @@ class ViewState:
             parts.append("wireframe")
         if self.edges:
             parts.append("edges")
-        if self.normals:
-            parts.append(f"{self.normals} normals")
+        if self.normal_lines:
+            parts.append(f"{self.normal_lines} normal lines")
         if not self.lights_on:
             parts.append("lights off")
         elif self.lights_off:

@@ -5,7 +5,8 @@
 // vertex shader. For Phong shading: eye-space position and normal (and the vertex
 // colour); for flat and Gouraud shading the lighting equation is evaluated here,
 // per vertex, each colour clamped to [0, 1] as OpenGL's fixed pipeline does (flat
-// shading holds the provoking, last, vertex's colour across the primitive). Texture
+// shading holds the provoking, last, vertex's colour across the primitive; an unlit
+// material, UNLIT, keeps its vertex or diffuse colour). Texture
 // coordinates go on when the material has a texture (HAS_TEXTURE) or the program
 // asks for them (HAS_TEXCOORDS: a user's shader on a mesh that has them).
 #include "material.glsl"
@@ -39,6 +40,9 @@ void emit_surface(vec3 position, vec3 normal, vec2 texcoord, vec3 diffuse) {
 #if HAS_VERTEX_COLOR
     v_color = diffuse;
 #endif
+#elif UNLIT
+    v_primary = clamp(diffuse, 0.0, 1.0);
+    v_secondary = vec3(0.0);
 #else
     vec3 d, s;
     light_sums(position, normal, diffuse, material_specular, material_shininess, material_roughness, d, s);
