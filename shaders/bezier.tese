@@ -4,17 +4,24 @@
 // Where a derivative vanishes or the two are parallel (a patch edge collapsed to a
 // point, as at the teapot's lid and bottom poles) the normal is taken a little
 // inside the patch, which is its limit there up to O(h). DEPTH_ONLY: eye-space depth
-// alone, for render_depth.
+// alone, for render_depth; OBJECT_ID: the object's id handed on too (gbuffer.frag).
 layout(quads, equal_spacing, ccw) in;
 
 #ifndef DEPTH_ONLY
 #define DEPTH_ONLY 0
+#endif
+#ifndef OBJECT_ID
+#define OBJECT_ID 0
 #endif
 #if DEPTH_ONLY
 out float v_depth;
 #else
 #include "surface_out.glsl"
 uniform mat3 normal_matrix;
+#endif
+#if OBJECT_ID
+uniform int object_id;
+flat out int v_object_id;
 #endif
 
 in vec3 tc_position[];
@@ -64,6 +71,9 @@ void main() {
         n = cross(du2, dv2);
     }
     emit_surface(eye.xyz / eye.w, normal_matrix * n, vec2(u, v), material_diffuse);
+#endif
+#if OBJECT_ID
+    v_object_id = object_id;
 #endif
     gl_Position = projection * eye;
 }

@@ -189,3 +189,19 @@ def test_bad_tessellation_lines_name_the_file_and_line(text, words):
 def test_bad_patch_meshes_are_refused(call, words):
     with pytest.raises(MeshError, match=words):
         call()
+
+
+def test_the_outputs_of_a_gpu_teapot_are_those_of_the_cpu_one(make_renderer):
+    """Depth, normals and ids through the patch stages (render(outputs=...)) agree
+    with the CPU teapot's away from the silhouette."""
+    r = make_renderer(96, 72)
+    camera = _camera()
+    gpu = r.render(_scene(shapes.teapot(1.0, tessellation=12)), camera, outputs="depth,normals,instance")
+    cpu = r.render(_scene(shapes.teapot(1.0, grid=12)), camera, outputs="depth,normals,instance")
+    covered = np.isfinite(cpu.depth)
+    inside = covered & ~_near(~covered, 2)
+    assert inside.sum() > 500 and np.isfinite(gpu.depth[inside]).all()
+    assert np.percentile(np.abs(gpu.depth[inside] - cpu.depth[inside]), 99) < 0.02
+    cosine = (gpu.normals * cpu.normals).sum(axis=2)[inside]
+    assert np.percentile(cosine, 5) > 0.99
+    np.testing.assert_array_equal(gpu.instance[inside], cpu.instance[inside])

@@ -45,6 +45,7 @@ NORMAL_LINES = ("vertex", "face")
 _DEPTH = {False: DepthVariant(), True: DepthVariant(round_points=True)}
 _GEOMETRY = {False: GeometryVariant(), True: GeometryVariant(round_points=True)}
 _DEPTH_PATCHES = DepthVariant(patches=True)
+_GEOMETRY_PATCHES = GeometryVariant(patches=True)
 
 
 def round_points(material, mesh) -> bool:
@@ -105,8 +106,8 @@ class _UnlitPass:
     _VARIANTS: ClassVar[dict]
 
     def variant(self, material, mesh, any_spot: bool, light_count: int):
-        if _patches(mesh) and self._VARIANTS is _DEPTH:
-            return _DEPTH_PATCHES
+        if _patches(mesh):
+            return _DEPTH_PATCHES if self._VARIANTS is _DEPTH else _GEOMETRY_PATCHES
         return self._VARIANTS[round_points(material, mesh)]
 
 

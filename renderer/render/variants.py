@@ -13,7 +13,6 @@ Symbolic values (``SHADING_PHONG``) are the names the shaders define
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import ClassVar
 
 from ..math.checks import choice
 from ..scene.light import MAX_LIGHTS
@@ -191,7 +190,22 @@ class GeometryVariant(_ShapeOnlyVariant):
     depth, distance along the ray and instance id, into three targets at once;
     instanced, the id comes per instance with the matrices."""
 
-    stages: ClassVar[dict] = {"vertex": "gbuffer.vert", "fragment": "gbuffer.frag"}
+    patches: bool = False
+
+    @property
+    def stages(self) -> dict:
+        if self.patches:
+            return {**PATCH_STAGES, "fragment": "gbuffer.frag"}
+        return {"vertex": "gbuffer.vert", "fragment": "gbuffer.frag"}
+
+    @property
+    def instanceable(self) -> bool:
+        return not self.patches
+
+    def defines(self) -> dict:
+        if self.patches:  # bezier.tese with Phong shading's outputs and the object's id
+            return {**super().defines(), "MAX_LIGHTS": LIGHT_BUCKETS[0], "SHADING": "SHADING_PHONG", "OBJECT_ID": 1}
+        return super().defines()
 
 
 @dataclass(frozen=True)
