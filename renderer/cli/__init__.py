@@ -45,6 +45,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help="encode colours with the sRGB transfer function (default: linear, as OpenGL and the course)")
     render.add_argument("--lenient", action="store_true",
                         help="warn about and skip unknown commands instead of failing, as the course's parser did")
+    render.add_argument("--edges", action="store_true", help="draw every triangle's edges over the shaded surfaces")
+    render.add_argument("--normal-lines", choices=("vertex", "face"), help="draw normals as short lines")
+    render.add_argument("--post", metavar="EFFECTS",
+                        help="passes over the image, in order, comma-separated: tonemap[:EXPOSURE[:CURVE]], fxaa, "
+                             "outline[:DEPTH[:DEGREES]], blur[:RADIUS[:SIGMA]] or a .frag file")
     render.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend (default: RENDERER_GL, else egl then osmesa)")
     render.add_argument("--outputs", metavar="LIST",
                         help="comma-separated outputs of " + ", ".join(CLI_OUTPUTS) + ": colour as OUT.png, the others "
@@ -115,7 +120,10 @@ def cmd_render(args) -> int:
     from ..render.offscreen import OffscreenRenderer
     from ..loaders.scene_file import load_scene
 
+    from ..render.post import parse_chain
+
     names = _output_names(args)
+    post = parse_chain(args.post) if args.post else None  # before the scene: a bad spec costs no loading
     scene = load_scene(args.scene, lenient=args.lenient)
     width, height = args.size or scene.size or DEFAULT_SIZE
     out = _output_path(args, scene)
@@ -126,7 +134,10 @@ def cmd_render(args) -> int:
         raise RendererError("--outputs cannot be combined with --stereo; render the outputs without --stereo")
     files = output_paths(out, names) if names else {"color": out}
     check_output_paths([*files.values(), *([args.depth] if args.depth else [])])
-    options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe)
+    if stereo and (post or args.edges or args.normal_lines):
+        raise RendererError("--post, --edges and --normal-lines cannot be combined with --stereo yet; render without --stereo")
+    options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe, edges=args.edges,
+                   normal_lines=args.normal_lines, post=post)
     result = None
     with OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb) as r:
         if stereo:

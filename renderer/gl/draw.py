@@ -5,14 +5,18 @@ module only executes it."""
 
 from __future__ import annotations
 
+from struct import error as struct_error
+
 import moderngl
 import numpy as np
 
+from ..errors import ShaderError
 from ..math import transforms
 from ..scene.light import MAX_LIGHTS, SpotLight
+from ..scene.mesh import MAX_TESSELLATION
 from .context import collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
-from .gpu_texture import GpuTexture
+from .gpu_texture import GpuTexture, gpu_texture
 from .programs import ProgramLibrary
 from .resource_cache import ResourceCache
 
@@ -72,13 +76,16 @@ class SceneDrawer:
             limits = gl_info(ctx)
         self.programs = ProgramLibrary(ctx)
         self.meshes: ResourceCache[GpuMesh] = ResourceCache(lambda mesh: GpuMesh(ctx, mesh))
-        self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: GpuTexture(ctx, tex, limits))
+        self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: gpu_texture(ctx, tex, limits))
         self._uniform_cache: dict[int, _Uniforms] = {}
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
         self.draw_calls = 0  # in the last draw()
         self.instancing = True  # draw objects sharing a mesh and a program in one call (off: one call each)
+        self.count_primitives = False  # count the primitives generated (a GL query) in each draw()
+        self.primitives: int | None = None  # in the last draw(), where counted
+        self._query = None
         self.point_size_range = limits.get("point_size_range", (1.0, 1.0))
         self.line_width_range = limits.get("line_width_range", (1.0, 1.0))
 
@@ -111,9 +118,21 @@ class SceneDrawer:
         ctx.cull_face = "back"
         ctx.front_face = "ccw"
         self.draw_calls = 0
+        self.primitives = 0 if self.count_primitives else None
         drawables = frame.drawables
         if not drawables:
             return
+        if self.count_primitives:
+            if self._query is None:  # one query, reused: moderngl's queries have no release()
+                self._query = ctx.query(primitives=True)
+            with self._query:
+                self._draw(frame, render_pass, drawables)
+            self.primitives = self._query.primitives
+        else:
+            self._draw(frame, render_pass, drawables)
+
+    def _draw(self, frame, render_pass, drawables) -> None:
+        ctx = self.ctx
         lights, normals, materials = render_pass.uses_lights, render_pass.uses_normals, render_pass.uses_materials
         any_spot = False
         if lights:
@@ -130,6 +149,9 @@ class SceneDrawer:
         projection = _bytes(frame.projection.T)
         ids = render_pass.ids
         layout = INSTANCE_LAYOUTS[(normals, materials, ids is not None)]
+        pass_uniforms = dict(getattr(render_pass, "uniforms", {}))
+        pass_uniforms["viewport"] = tuple(float(x) for x in ctx.viewport)
+        pass_uniforms["viewport_size"] = tuple(float(x) for x in ctx.viewport[2:])
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None
         last_program = None
@@ -137,6 +159,8 @@ class SceneDrawer:
         sizes = _Sizes(ctx, self.point_size_range, self.line_width_range, render_pass.wireframe)
         try:
             for variant, members in batches:
+                if variant is None:  # the pass leaves these objects out
+                    continue
                 first = members[0]
                 sizes.apply(drawables[first].material, gpus[first], render_pass.wireframe)
                 cull = bool(frame.cull_back[first]) and not sizes.wireframe
@@ -157,6 +181,8 @@ class SceneDrawer:
                     if lights:
                         u.set("num_lights", len(frame.lights))
                         u.bind_block("Lights", LIGHTS_BINDING)
+                    for name, value in pass_uniforms.items():
+                        u.value(name, value)
                 if materials and getattr(variant, "texture", "none") != "none" \
                         and (instanced or m is not last_material or prog is not last_program):
                     self.textures.get(m.texture).use(0)
@@ -180,7 +206,10 @@ class SceneDrawer:
                         u.set("object_id", ids[first])
                     if materials and (m is not last_material or prog is not last_program):
                         u.write("material_data", self._material_array(m).tobytes())
+                        self._material_extras(u, m, variant, render_pass)
                         last_material, last_program = m, prog
+                    if gpu.patches:
+                        _tessellation_uniforms(u, gpu.tessellation)
                     gpu.draw(prog)
                 self.draw_calls += 1
         finally:
@@ -188,6 +217,27 @@ class SceneDrawer:
             sizes.reset()
             ctx.disable(moderngl.CULL_FACE)
             ctx.front_face = "ccw"
+
+    def _material_extras(self, u: "_Uniforms", m, variant, render_pass) -> None:
+        """What a material sets beyond its colours: its edges' colour and width, and
+        the uniforms of its user program (textures on units 1, 2, ...)."""
+        if getattr(variant, "edges", False):
+            color = m.edges if m.edges is not None else render_pass.edge_color
+            u.value("edge_color", tuple(color))
+            u.value("edge_width", float(m.edge_width))
+        program = getattr(m, "shader", None)
+        if program is None:
+            return
+        unit = 1
+        for name, value in program.uniforms.items():
+            if not isinstance(value, (int, float, tuple)):  # a Texture
+                self.textures.get(value).use(unit)
+                value, unit = unit, unit + 1
+            try:
+                u.value(name, value)
+            except (moderngl.Error, TypeError, ValueError, struct_error) as exc:
+                raise ShaderError(f"uniform {name!r} of program {program.name!r}: cannot set it to {value!r} "
+                                  f"({type(exc).__name__}: {exc}); check its type in the shader") from None
 
     def _uniforms(self, prog: moderngl.Program) -> "_Uniforms":
         u = self._uniform_cache.get(prog.glo)
@@ -285,6 +335,25 @@ class _Uniforms:
         if member is not None and member.binding != binding:
             member.binding = binding
 
+    def value(self, name: str, value) -> None:
+        """Set a uniform of any type (a float, an int, a tuple for vectors and matrices)."""
+        member = self._get(name)
+        if member is not None:
+            if isinstance(value, tuple) and member.dimension == 1 and len(value) == 1:
+                value = value[0]
+            member.value = value
+
+
+#: Patch edges are split so that each segment spans about this many pixels ("auto").
+TESS_PIXELS_PER_SEGMENT = 8.0
+
+
+def _tessellation_uniforms(u: "_Uniforms", level) -> None:
+    """shaders/bezier.tesc: a fixed level, or 0 for a level per edge from its length in pixels."""
+    u.value("tess_level", 0.0 if level == "auto" else float(level))
+    u.value("tess_max_level", float(MAX_TESSELLATION))
+    u.value("tess_pixels", TESS_PIXELS_PER_SEGMENT)
+
 
 def _bytes(value) -> bytes:
     return np.ascontiguousarray(value, dtype=_F4).tobytes()
@@ -321,7 +390,7 @@ def draw_batches(frame, variants: list, instancing: bool) -> list[tuple[object, 
         m = d.material
         key = (variants[i], id(texture), id(d.mesh), bool(frame.cull_back[i]), bool(frame.mirrored[i]),
                m.point_size, m.line_width, m.wireframe)
-        if instancing and key == last:
+        if instancing and key == last and getattr(variants[i], "instanceable", True):
             batches[-1][1].append(i)
         else:
             batches.append((variants[i], [i]))

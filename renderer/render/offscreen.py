@@ -17,7 +17,8 @@ from .grid import tile
 from .options import RenderOptions
 from .outputs import (GEOMETRY_OUTPUTS, NORMAL_SPACES, RenderResult, check_outputs, drawable_classes, instance_ids,
                       normals_in, segmentation_image)
-from .passes import ColorPass, DepthPass, GeometryPass
+from .passes import ColorPass, DepthPass, GeometryPass, NormalsPass, SurfaceDataPass, normal_length_for
+from .post import check_chain, encode
 from .sizes import check_size
 
 _DEPTH_PASS = DepthPass()
@@ -54,6 +55,8 @@ class OffscreenRenderer:
                 self._color = ColorTarget(self._gl.ctx, self.width, self.height, self.samples)
                 self._depth: DepthTarget | None = None
                 self._geometry: GeometryTarget | None = None
+                self._hdr: ColorTarget | None = None  # float colour, for passes over the image
+                self._post = None  # gl.post.PostProcessor, made on first use
                 self._frames = FrameRenderer(self._gl, self.limits)
         except BaseException:
             self._gl.release()
@@ -86,7 +89,8 @@ class OffscreenRenderer:
     # --------------------------------------------------------------------------------
     def render(self, scene: Scene, camera: Camera | None = None, object_transform=None, *,
                shading: str | None = None, illumination: str | None = None, wireframe: bool = False,
-               outputs=None, normal_space: str = "camera", classes: dict | None = None):
+               outputs=None, normal_space: str = "camera", classes: dict | None = None, edges: bool = False,
+               normal_lines: str | None = None, normal_length: float | None = None, post=None):
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
         multisampling.
@@ -107,8 +111,21 @@ class OffscreenRenderer:
         forward) or ``"world"``. ``"segmentation"`` needs ``classes``, a dict of node
         (or node name) -> class number; a class given to a node applies to its
         subtree. Instance ids are :func:`~renderer.render.outputs.instance_ids`:
-        ``Node(id=...)``, else traversal order; ``result.instances`` says which."""
-        options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb, wireframe=wireframe)
+        ``Node(id=...)``, else traversal order; ``result.instances`` says which.
+
+        ``edges=True`` draws every triangle's edges over the shaded surfaces (as a
+        material's ``edges`` does for its own). ``normal_lines="vertex"`` or ``"face"``
+        draws the normals as lines ``normal_length`` long (default: a 20th of the
+        scene's size). ``post`` is a chain of passes over the image
+        (:mod:`renderer.render.post`: ``ToneMap``, ``FXAA``, ``Outline``, ``Blur``,
+        ``UserPass``), run on the colour in order after the scene is drawn."""
+        chain = check_chain(post)
+        options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb, wireframe=wireframe,
+                                edges=edges, hdr=bool(chain))
+        normal_pass = None
+        if normal_lines is not None:
+            normal_pass = NormalsPass(normal_lines, normal_length if normal_length is not None
+                                      else normal_length_for(scene))
         names = None if outputs is None else check_outputs(outputs)
         if names is not None:
             choice(normal_space, "normal_space", NORMAL_SPACES)
@@ -120,10 +137,7 @@ class OffscreenRenderer:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
                 color = None
                 if names is None or "color" in names:
-                    self._color.use()
-                    self._color.clear(frame.background)
-                    self._frames.draw(frame, ColorPass(options))
-                    color = self._color.read()
+                    color = self._render_color(scene, frame, options, chain, normal_pass)
                 if names is None:
                     return color
                 result = RenderResult(self.width, self.height, frame.camera, frame.near, frame.far, names,
@@ -131,6 +145,52 @@ class OffscreenRenderer:
                 if any(n in GEOMETRY_OUTPUTS for n in names):
                     self._render_geometry(frame, names, options, classes, result)
                 return result
+
+    def _render_color(self, scene, frame, options, chain, normal_pass) -> np.ndarray:
+        """The colour of a frame (render textures first, normal lines over it), and
+        the passes over the image of ``chain`` after it, as uint8."""
+        self._frames.update_render_textures(scene, frame, options)
+        target = self._color
+        if chain:
+            if self._hdr is None:
+                self._hdr = ColorTarget(self._context().ctx, self.width, self.height, self.samples, dtype="f4")
+            target = self._hdr
+        target.use()
+        target.clear(frame.background)
+        self._frames.draw(frame, ColorPass(options))
+        if normal_pass is not None:
+            self._frames.draw(frame, normal_pass)
+        if not chain:
+            return target.read()
+        post = self._post_processor()
+        post.resolve(target.draw_fbo)
+        if any(effect.needs_surface for effect in chain):
+            post.use_surface()
+            self._frames.draw(frame, SurfaceDataPass())
+        return encode(post.read(post.run(_steps(chain))), self.srgb)
+
+    def post_process(self, image: np.ndarray, post, surface: np.ndarray | None = None) -> np.ndarray:
+        """Run a chain of passes over the image (:mod:`renderer.render.post`) on
+        ``image``: (H, W, 3|4) float (linear) or uint8 (as 0..1) of this renderer's
+        size, top row first; ``surface`` (H, W, 4) float: eye-space normals and
+        depth, for passes that need them. Returns float32 (H, W, 4), unclamped."""
+        chain = check_chain(post)
+        image = _float_image(image, (self.height, self.width), "image")
+        if surface is not None:
+            surface = _float_image(surface, (self.height, self.width), "surface")
+        with self._lock:
+            gl = self._context()
+            with gl.ctx:
+                post_gl = self._post_processor()
+                post_gl.upload(image, surface)
+                return post_gl.read(post_gl.run(_steps(chain)))
+
+    def _post_processor(self):
+        if self._post is None:
+            from ..gl.post import PostProcessor
+
+            self._post = PostProcessor(self._context().ctx, self._frames.drawer.programs, self.width, self.height)
+        return self._post
 
     def _render_geometry(self, frame, names, options, classes, result: RenderResult) -> None:
         # Ids and classes are those of the whole scene (so an object keeps its id when
@@ -208,10 +268,9 @@ class OffscreenRenderer:
             with gl.ctx:
                 self._frames.release()
                 self._color.release()
-                if self._depth is not None:
-                    self._depth.release()
-                if self._geometry is not None:
-                    self._geometry.release()
+                for extra in (self._depth, self._geometry, self._hdr, self._post):
+                    if extra is not None:
+                        extra.release()
         finally:
             gl.release()  # collects what is left, then pools or destroys the context
 
@@ -230,5 +289,22 @@ class OffscreenRenderer:
     def __repr__(self) -> str:
         state = "closed" if self._gl is None else self._gl.backend
         return f"<OffscreenRenderer {self.width}x{self.height} samples={self.samples} {state}>"
+
+
+def _steps(chain) -> list:
+    return [step for effect in chain for step in effect.steps()]
+
+
+def _float_image(image, shape: tuple, name: str) -> np.ndarray:
+    """An (H, W, 3|4) image as float32 RGBA (uint8 scaled to 0..1; alpha 1 added)."""
+    a = np.asarray(image)
+    if a.ndim != 3 or a.shape[:2] != shape or a.shape[2] not in (3, 4):
+        raise ArgumentError(f"{name} must be ({shape[0]}, {shape[1]}, 3 or 4), the renderer's size, got {a.shape}")
+    a = a.astype(np.float32) / 255.0 if a.dtype == np.uint8 else a.astype(np.float32)
+    if a.shape[2] == 3:
+        a = np.concatenate([a, np.ones(shape + (1,), np.float32)], axis=2)
+    if not np.all(np.isfinite(a)):
+        raise ArgumentError(f"{name} must be finite")
+    return a
 
 

@@ -18,7 +18,11 @@ A pass says:
   where ``uses_materials``, per instance;
 * :meth:`variant` ``(material, mesh, any_spot, light_count)``: the key of the
   program that draws one object (``mesh`` tells ``has_texcoords``,
-  ``has_colors`` and ``is_points``).
+  ``has_colors``, ``is_points``, ``has_triangles`` and ``patches``), or ``None``
+  to leave the object out; a variant whose ``instanceable`` is False draws one
+  object a call;
+* ``uniforms`` (optional): values set once per program and frame;
+* ``edge_color`` (optional): the edges' colour of materials that give none.
 
 Every pass draws points with their material's size and shape and lines with its
 width (the drawer sets the sizes; the variant compiles the shape in), so that all
@@ -30,11 +34,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar
 
+from ..errors import ArgumentError
+from ..math.checks import choice, number
 from .options import RenderOptions
-from .variants import LIGHT_BUCKETS, DepthVariant, GeometryVariant, MeshVariant, light_bucket
+from .variants import (LIGHT_BUCKETS, DepthVariant, GeometryVariant, MeshVariant, NormalsVariant, SurfaceDataVariant,
+                       light_bucket)
+
+NORMAL_LINES = ("vertex", "face")
 
 _DEPTH = {False: DepthVariant(), True: DepthVariant(round_points=True)}
 _GEOMETRY = {False: GeometryVariant(), True: GeometryVariant(round_points=True)}
+_DEPTH_PATCHES = DepthVariant(patches=True)
+_GEOMETRY_PATCHES = GeometryVariant(patches=True)
 
 
 def round_points(material, mesh) -> bool:
@@ -54,6 +65,7 @@ class ColorPass:
     uses_materials = True
     ids = None
     instancing = True
+    edge_color = (0.0, 0.0, 0.0)  # of the edges the edges option draws on materials without their own
 
     @property
     def wireframe(self) -> bool:
@@ -69,8 +81,19 @@ class ColorPass:
             shading = "flat" if o.shading == "flat" else "gouraud"
             return MeshVariant(shading, "blinn-phong", texture, mesh.has_colors, False, o.srgb,
                                lights=LIGHT_BUCKETS[0], unlit=True, round_points=round_)
-        return MeshVariant(o.shading or material.shading, o.illumination or material.illumination, texture,
-                           mesh.has_colors, any_spot, o.srgb, lights=light_bucket(light_count), round_points=round_)
+        surface = getattr(mesh, "has_triangles", True) or _patches(mesh)
+        edges = surface and (material.edges is not None or o.edges)
+        face_normals = surface and material.face_normals
+        program = material.shader
+        shading = o.shading or material.shading
+        if program is not None or face_normals:
+            shading = "phong"  # a user's program, and face normals, get the Phong interface
+        user, user_defines = program.key() if program is not None else ((), ())
+        return MeshVariant(shading, o.illumination or material.illumination, texture,
+                           mesh.has_colors, any_spot, o.srgb, lights=light_bucket(light_count), round_points=round_,
+                           patches=_patches(mesh), edges=edges, face_normals=face_normals, user=user,
+                           user_defines=user_defines, texcoords=program is not None and mesh.has_texcoords,
+                           hdr=o.hdr)
 
 
 class _UnlitPass:
@@ -83,6 +106,8 @@ class _UnlitPass:
     _VARIANTS: ClassVar[dict]
 
     def variant(self, material, mesh, any_spot: bool, light_count: int):
+        if _patches(mesh):
+            return _DEPTH_PATCHES if self._VARIANTS is _DEPTH else _GEOMETRY_PATCHES
         return self._VARIANTS[round_points(material, mesh)]
 
 
@@ -109,3 +134,65 @@ class GeometryPass(_UnlitPass):
 
     uses_normals = True
     _VARIANTS = _GEOMETRY
+
+
+def normal_length_for(scene) -> float:
+    """The default length of normal lines: a 20th of the scene's bounding-box
+    diagonal (1 for a scene without geometry)."""
+    bounds = scene.bounds() if hasattr(scene, "bounds") else None
+    if bounds is None:
+        return 1.0
+    return float(((bounds[1] - bounds[0]) ** 2).sum() ** 0.5) / 20.0 or 1.0
+
+
+def _patches(mesh) -> bool:
+    return getattr(mesh, "patches", False)
+
+
+class _SurfacePass:
+    """A pass after our vertex (or tessellation) stages with Phong shading's
+    outputs: normals, no lights, no materials, one object a call."""
+
+    uses_lights = False
+    uses_normals = True
+    uses_materials = False
+    wireframe = False
+    ids = None
+    instancing = False
+
+
+@dataclass(frozen=True)
+class NormalsPass(_SurfacePass):
+    """Normals as short lines over what the colour pass drew (depth tested): one
+    per vertex (``per="vertex"``) or one per face from its centroid (``"face"``),
+    ``length`` long in eye-space units, in ``color``. Objects without triangles are
+    left out."""
+
+    per: str = "vertex"
+    length: float = 0.1
+    color: tuple = (1.0, 1.0, 0.0)
+
+    def __post_init__(self):
+        choice(self.per, "normal_lines", NORMAL_LINES)
+        length = number(self.length, "normal_length", "a positive number")
+        if length <= 0:
+            raise ArgumentError(f"normal_length must be a positive number, got {length}")
+        object.__setattr__(self, "length", length)
+
+    @property
+    def uniforms(self) -> dict:
+        return {"normal_length": self.length, "normal_color": tuple(self.color)}
+
+    def variant(self, material, mesh, any_spot: bool, light_count: int):
+        if not (getattr(mesh, "has_triangles", True) or _patches(mesh)):
+            return None
+        return NormalsVariant(_patches(mesh), self.per == "face")
+
+
+@dataclass(frozen=True)
+class SurfaceDataPass(_SurfacePass):
+    """Eye-space unit normals (RGB) and depth ``-z_eye`` (A) into a float target,
+    for the passes over the image that look at the surfaces (outlines)."""
+
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> SurfaceDataVariant:
+        return SurfaceDataVariant(_patches(mesh))

@@ -13,7 +13,6 @@ Symbolic values (``SHADING_PHONG``) are the names the shaders define
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import ClassVar
 
 from ..math.checks import choice
 from ..scene.light import MAX_LIGHTS
@@ -31,13 +30,31 @@ def light_bucket(count: int) -> int:
     return next(b for b in LIGHT_BUCKETS if b >= count)
 
 
+#: The stages that draw a patch mesh (bicubic Bezier patches tessellated on the GPU).
+PATCH_STAGES = {"vertex": "bezier.vert", "tess_control": "bezier.tesc", "tess_evaluation": "bezier.tese"}
+#: Our geometry stage between the vertex (or tessellation) stages and mesh.frag:
+#: edges drawn over the surface, and face normals.
+SURFACE_GEOMETRY = "surface.geom"
+
+
+def _vertex_stages(patches: bool) -> dict:
+    return dict(PATCH_STAGES) if patches else {"vertex": "mesh.vert"}
+
+
 def _symbol(prefix: str, word: str) -> str:
     return f"{prefix}_{word.upper().replace('-', '_')}"
 
 
 @dataclass(frozen=True)
 class MeshVariant:
-    """The lit colour program of ``shaders/mesh.{vert,frag}``."""
+    """The lit colour program of ``shaders/mesh.{vert,frag}``; for patch meshes
+    (``patches``) the vertex stage is ``bezier.{vert,tesc,tese}``; with ``edges`` or
+    ``face_normals`` our geometry stage ``surface.geom`` sits before the fragment
+    stage; ``user`` gives (stage, file) pairs of a user's own program that replace
+    ours, compiled with ``user_defines`` on top and, where ``texcoords``, the
+    mesh's texture coordinates handed on (``HAS_TEXCOORDS``); ``hdr`` leaves the
+    colour unclamped for passes over the image. Those programs draw one object a
+    call (``instanceable`` is False)."""
 
     shading: str = "phong"
     illumination: str = "blinn-phong"
@@ -49,8 +66,13 @@ class MeshVariant:
     lights: int = MAX_LIGHTS  # the capacity of the light array (one of LIGHT_BUCKETS)
     unlit: bool = False  # no lighting: vertex or diffuse colour (compiled with flat or Gouraud shading)
     round_points: bool = False  # points are discs (shaders/include/points.glsl)
-
-    stages: ClassVar[dict] = {"vertex": "mesh.vert", "fragment": "mesh.frag"}
+    patches: bool = False
+    edges: bool = False
+    face_normals: bool = False
+    user: tuple = ()
+    user_defines: tuple = ()
+    texcoords: bool = False
+    hdr: bool = False
 
     def __post_init__(self):
         choice(self.shading, "shading", SHADINGS)
@@ -58,6 +80,27 @@ class MeshVariant:
         choice(self.texture, "texture", TEXTURE_MODES)
         choice(self.lights, "lights", LIGHT_BUCKETS)
         assert not (self.unlit and self.shading == "phong")
+
+    @property
+    def our_geometry(self) -> bool:
+        """Whether our geometry stage runs (a user's geometry shader replaces it)."""
+        return (self.edges or self.face_normals) and "geometry" not in dict(self.user)
+
+    @property
+    def instanceable(self) -> bool:
+        """Whether many objects may be drawn by this program in one instanced call:
+        not with patches, our geometry stage or a user's program (their stages take
+        one object's uniforms)."""
+        return not (self.patches or self.edges or self.face_normals or self.user)
+
+    @property
+    def stages(self) -> dict:
+        stages = _vertex_stages(self.patches)
+        if self.edges or self.face_normals:
+            stages["geometry"] = SURFACE_GEOMETRY
+        stages["fragment"] = "mesh.frag"
+        stages.update(dict(self.user))
+        return stages
 
     def defines(self) -> dict:
         return {
@@ -71,7 +114,21 @@ class MeshVariant:
             "INSTANCED": int(self.instanced),
             "UNLIT": int(self.unlit),
             "ROUND_POINTS": int(self.round_points),
+            **self._feature_defines(),
         }
+
+    def _feature_defines(self) -> dict:
+        defines = {}
+        if self.our_geometry:
+            defines.update(HAS_GEOMETRY=1, HAS_EDGES=int(self.edges), FACE_NORMALS=int(self.face_normals))
+        if self.texcoords:
+            defines["HAS_TEXCOORDS"] = 1
+        if self.hdr:
+            defines["OUTPUT_HDR"] = 1
+        if self.user:
+            defines["USER_PROGRAM"] = 1
+            defines.update(dict(self.user_defines))
+        return defines
 
     def companions(self) -> tuple["MeshVariant", ...]:
         """Variants compiled together with this one, so that a later change of the
@@ -108,9 +165,23 @@ class _ShapeOnlyVariant:
 
 @dataclass(frozen=True)
 class DepthVariant(_ShapeOnlyVariant):
-    """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only."""
+    """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only; patch
+    meshes are tessellated by ``bezier.{vert,tesc,tese}`` first (one a call)."""
 
-    stages: ClassVar[dict] = {"vertex": "depth.vert", "fragment": "depth.frag"}
+    patches: bool = False
+
+    @property
+    def stages(self) -> dict:
+        if self.patches:
+            return {**PATCH_STAGES, "fragment": "depth.frag"}
+        return {"vertex": "depth.vert", "fragment": "depth.frag"}
+
+    @property
+    def instanceable(self) -> bool:
+        return not self.patches
+
+    def defines(self) -> dict:
+        return {**super().defines(), **({"DEPTH_ONLY": 1} if self.patches else {})}
 
 
 @dataclass(frozen=True)
@@ -119,4 +190,59 @@ class GeometryVariant(_ShapeOnlyVariant):
     depth, distance along the ray and instance id, into three targets at once;
     instanced, the id comes per instance with the matrices."""
 
-    stages: ClassVar[dict] = {"vertex": "gbuffer.vert", "fragment": "gbuffer.frag"}
+    patches: bool = False
+
+    @property
+    def stages(self) -> dict:
+        if self.patches:
+            return {**PATCH_STAGES, "fragment": "gbuffer.frag"}
+        return {"vertex": "gbuffer.vert", "fragment": "gbuffer.frag"}
+
+    @property
+    def instanceable(self) -> bool:
+        return not self.patches
+
+    def defines(self) -> dict:
+        if self.patches:  # bezier.tese with Phong shading's outputs and the object's id
+            return {**super().defines(), "MAX_LIGHTS": LIGHT_BUCKETS[0], "SHADING": "SHADING_PHONG", "OBJECT_ID": 1}
+        return super().defines()
+
+
+@dataclass(frozen=True)
+class _OneObjectVariant:
+    """A program after our vertex or tessellation stages with Phong shading's
+    outputs, one object a call."""
+
+    patches: bool = False
+    instanceable = False
+
+    def defines(self) -> dict:
+        return {"MAX_LIGHTS": LIGHT_BUCKETS[0], "SHADING": "SHADING_PHONG"}
+
+    def companions(self) -> tuple:
+        return ()
+
+
+@dataclass(frozen=True)
+class NormalsVariant(_OneObjectVariant):
+    """Normals drawn as short lines (``shaders/normals.{geom,frag}``): one per
+    vertex, or one per face from its centroid (``per_face``)."""
+
+    per_face: bool = False
+
+    @property
+    def stages(self) -> dict:
+        return {**_vertex_stages(self.patches), "geometry": "normals.geom", "fragment": "normals.frag"}
+
+    def defines(self) -> dict:
+        return {**super().defines(), "NORMALS_PER_FACE": int(self.per_face)}
+
+
+@dataclass(frozen=True)
+class SurfaceDataVariant(_OneObjectVariant):
+    """Eye-space unit normal and depth per pixel, for passes over the image
+    (``shaders/post_surface.frag``: RGB the normal, A the depth ``-z_eye``)."""
+
+    @property
+    def stages(self) -> dict:
+        return {**_vertex_stages(self.patches), "fragment": "post_surface.frag"}

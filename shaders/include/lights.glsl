@@ -1,3 +1,5 @@
+#ifndef LIGHTS_GLSL
+#define LIGHTS_GLSL
 // Lights, in eye coordinates (already transformed by the model-view where they
 // were declared). position.w = 0: a directional light whose xyz points toward the
 // light; w = 1: a point or spot light at xyz. attenuation = (kc, kl, kq).
@@ -26,3 +28,4 @@ uniform int num_lights;
 layout(std140) uniform Lights {
     Light lights[MAX_LIGHTS];
 };
+#endif  // LIGHTS_GLSL
