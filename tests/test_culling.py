@@ -19,6 +19,10 @@ def test_closed_meshes_are_recognized():
     for mesh in (shapes.cube(), shapes.sphere(), shapes.sphere(1, 64, 32), shapes.torus(), shapes.cylinder(),
                  shapes.cone()):
         assert mesh.closed, mesh
+        # the shapes declare it; the same arrays without the declaration are judged closed too
+        assert Mesh(mesh.positions, mesh.normals, indices=mesh.indices).closed, mesh
+    for mesh in (shapes.plane(), shapes.cylinder(caps=False), shapes.cone(cap=False)):
+        assert not mesh.closed and not Mesh(mesh.positions, indices=mesh.indices).closed, mesh
     cube = shapes.cube()
     tris = cube.triangles()
     open_meshes = {

@@ -40,6 +40,9 @@ class Mesh:
                16 control points each (row by row: ``k % 4`` runs along the patch
                parameter u, ``k // 4`` along v), tessellated on the GPU, their
                normals from the patch derivatives and texture coordinates (u, v)
+    closed     whether the mesh bounds a solid, facing out (:attr:`closed`): ``None``
+               (the default) decides it from the triangles on first use; a maker
+               that knows (the shapes) says so, which costs nothing
     tessellation  for patches: ``"auto"`` (the default: each patch edge split by
                its projected length in pixels, up to :data:`MAX_TESSELLATION`) or
                a fixed level 1 .. 64 (each patch an N x N grid of quads)
@@ -55,12 +58,16 @@ class Mesh:
         mode: str = "triangles",
         name: str | None = None,
         tessellation=None,
+        closed: bool | None = None,
     ):
         if mode not in PRIMITIVE_MODES:
             raise MeshError(f"unknown primitive mode {mode!r}; expected one of {', '.join(PRIMITIVE_MODES)}")
         self.mode = mode
         self.name = name
-        self._bounds = self._corners = self._closed = None
+        if closed is not None and not isinstance(closed, bool):
+            raise MeshError(f"closed must be True, False or None (decided from the triangles), got {closed!r}")
+        self._bounds = self._corners = None
+        self._closed = closed if mode in TRIANGLE_MODES else (False if closed is not None else None)
         self.positions = _array(positions, "positions", (3,), np.float32)
         n = len(self.positions)
         if n == 0:
@@ -167,33 +174,41 @@ def _is_closed(positions: np.ndarray, triangles: np.ndarray) -> bool:
     """The test of :attr:`Mesh.closed`, on vertex positions and (T, 3) triangles.
     (trimesh's ``is_watertight`` and ``is_winding_consistent`` answer the same, but
     on a processed copy of the mesh with its caches: several times the memory of
-    the arrays for a mesh of millions of triangles, at upload time.)"""
+    the arrays for a mesh of millions of triangles, at upload time.) One sort of the
+    edges: each edge, as (smaller vertex, larger vertex, direction bit), must occur
+    exactly once in each direction."""
     if len(triangles) == 0:
         return False
     # Vertices closer than a millionth of the mesh's size are one (a sphere's seam
     # and poles repeat positions up to rounding).
-    p64 = positions.astype(np.float64)
-    lo = p64.min(axis=0)
-    extent = float((p64.max(axis=0) - lo).max()) or 1.0
-    cells = np.rint((p64 - lo) * (1e6 / extent)).astype(np.int64)  # each in 0 .. 1e6 < 2**20
+    lo = positions.min(axis=0).astype(np.float64)
+    extent = float((positions.max(axis=0) - lo).max()) or 1.0
+    cells = np.rint((positions - lo) * (1e6 / extent)).astype(np.int64)  # each in 0 .. 1e6 < 2**20
     _, merged = np.unique((cells[:, 0] << 40) | (cells[:, 1] << 20) | cells[:, 2], return_inverse=True)
-    tri = merged.reshape(-1)[triangles]
+    del cells
+    tri = merged.reshape(-1).astype(np.int64)[triangles]
     tri = tri[(tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 2] != tri[:, 0])]  # drop degenerate
     if len(tri) < 4:
         return False
-    n = np.int64(merged.max() + 1)
-    a = tri.reshape(-1).astype(np.int64)
-    b = tri[:, [1, 2, 0]].reshape(-1).astype(np.int64)
-    edges = np.sort(a * n + b)
-    if np.any(edges[1:] == edges[:-1]):
-        return False  # a directed edge used twice: inconsistent winding or more than two faces
-    if not np.array_equal(edges, np.sort(b * n + a)):
-        return False  # an edge without its opposite: a hole (boundary edge)
-    x, y, z = p64.T
-    i, j, k = triangles.T
-    volume = (x[i] * (y[j] * z[k] - z[j] * y[k]) + y[i] * (z[j] * x[k] - x[j] * z[k])
-              + z[i] * (x[j] * y[k] - y[j] * x[k])).sum() / 6.0  # sum of the tetrahedra on the origin
-    return bool(volume > 0)
+    n = int(merged.max()) + 1
+    a, b = tri.reshape(-1), np.roll(tri, -1, axis=1).reshape(-1)
+    keys = (np.minimum(a, b) * n + np.maximum(a, b)) * 2 + (a > b)
+    del a, b, tri
+    keys.sort()
+    # sorted, a closed and consistently wound mesh gives pairs (2e, 2e + 1): edge e once each way
+    if not (np.all(keys[0::2] % 2 == 0) and np.all(keys[1::2] - keys[0::2] == 1)):
+        return False
+    return _signed_volume(positions, triangles) > 0
+
+
+def _signed_volume(positions: np.ndarray, triangles: np.ndarray, chunk: int = 1 << 18) -> float:
+    """The volume the triangles enclose, positive when they face out (the sum of the
+    tetrahedra they make with the origin), in chunks to bound the memory."""
+    total = 0.0
+    for start in range(0, len(triangles), chunk):
+        p = positions[triangles[start:start + chunk]].astype(np.float64)  # (C, 3, 3)
+        total += float(np.einsum("ij,ij->", p[:, 0], np.cross(p[:, 1], p[:, 2])))
+    return total / 6.0
 
 
 def triangles_from(order: np.ndarray, mode: str) -> np.ndarray:

@@ -54,7 +54,7 @@ def cube(size: float = 1.0) -> Mesh:
             nrm.append(n)
             uv.append((su, sv))
         idx += [base, base + 1, base + 2, base, base + 2, base + 3]
-    return Mesh(pos, nrm, uv, indices=idx, name="cube")
+    return Mesh(pos, nrm, uv, indices=idx, name="cube", closed=True)
 
 
 def sphere(radius: float = 1.0, slices: int = 20, stacks: int = 20) -> Mesh:
@@ -71,7 +71,8 @@ def sphere(radius: float = 1.0, slices: int = 20, stacks: int = 20) -> Mesh:
     n = np.stack([np.sin(phi) * np.sin(theta), -np.cos(phi), np.sin(phi) * np.cos(theta)], axis=-1)
     pos = (r * n).reshape(-1, 3)
     idx = _grid_indices(stacks, slices)
-    return Mesh(pos, n.reshape(-1, 3), np.stack([uu, vv], -1).reshape(-1, 2), indices=_drop_degenerate(pos, idx), name="sphere")
+    return Mesh(pos, n.reshape(-1, 3), np.stack([uu, vv], -1).reshape(-1, 2), indices=_drop_degenerate(pos, idx), name="sphere",
+                closed=True)
 
 
 def plane(width: float = 1.0, height: float = 1.0, segments: int = 1) -> Mesh:
@@ -84,7 +85,7 @@ def plane(width: float = 1.0, height: float = 1.0, segments: int = 1) -> Mesh:
     uu, vv = np.meshgrid(t, t)
     pos = np.stack([(uu - 0.5) * w, (vv - 0.5) * h, np.zeros_like(uu)], -1).reshape(-1, 3)
     nrm = np.tile([0.0, 0.0, 1.0], (len(pos), 1))
-    return Mesh(pos, nrm, np.stack([uu, vv], -1).reshape(-1, 2), indices=_grid_indices(s, s), name="plane")
+    return Mesh(pos, nrm, np.stack([uu, vv], -1).reshape(-1, 2), indices=_grid_indices(s, s), name="plane", closed=False)
 
 
 def cylinder(radius: float = 0.5, height: float = 1.0, slices: int = 32, caps: bool = True) -> Mesh:
@@ -117,7 +118,7 @@ def torus(major_radius: float = 1.0, minor_radius: float = 0.25, rings: int = 48
     # rows run around the tube (phi), columns around the axis (theta): with theta
     # increasing, (d/dtheta) x (d/dphi) points outward.
     idx = _grid_indices(sides, rings)
-    return Mesh(pos.reshape(-1, 3), n.reshape(-1, 3), np.stack([uu, vv], -1).reshape(-1, 2), indices=idx, name="torus")
+    return Mesh(pos.reshape(-1, 3), n.reshape(-1, 3), np.stack([uu, vv], -1).reshape(-1, 2), indices=idx, name="torus", closed=True)
 
 
 def teapot(size: float = 1.0, grid: int = 10, tessellation="cpu") -> Mesh:
@@ -239,4 +240,5 @@ def _lathe(radii, height, slices, caps, name) -> Mesh:
         for i in range(slices):
             a, b = centre + 1 + i, centre + 2 + i
             idx.append((centre, a, b) if facing > 0 else (centre, b, a))
-    return Mesh(pos, nrm, uv, indices=idx, name=name)
+    closed = bool(caps[0] or radii[0] == 0) and bool(caps[1] or radii[1] == 0)
+    return Mesh(pos, nrm, uv, indices=idx, name=name, closed=closed)
