@@ -19,6 +19,7 @@ from .scene.graph import Node, Scene
 from .scene.light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
 from .scene.material import Material
 from .scene.mesh import Mesh
+from .scene.pbr_material import PbrMaterial, TextureInput
 from .scene.texture import Texture, checkerboard
 
 __version__ = "0.1.0"
@@ -26,6 +27,7 @@ __version__ = "0.1.0"
 # Loaded on first use, so that ``import renderer`` stays cheap and needs no OpenGL:
 # name -> (module, attribute; None for the module itself).
 _LAZY = {
+    "load": ("renderer.loaders.meshes", "load"),
     "load_scene": ("renderer.loaders.scene_file", "load_scene"),
     "parse_scene": ("renderer.loaders.scene_file", "parse_scene"),
     "OffscreenRenderer": ("renderer.render.offscreen", "OffscreenRenderer"),
@@ -39,8 +41,8 @@ _LAZY = {
 
 __all__ = [
     "ArgumentError", "ArgumentTypeError", "Camera", "DirectionalLight", "GLUnavailableError", "MAX_LIGHTS",
-    "Material", "MatrixStack", "MatrixStackError", "Mesh", "MeshError", "Node", "PointLight", "RendererError",
-    "Scene", "SceneError", "ShaderError", "SizeError", "SpotLight", "Texture", "TextureError", "checkerboard",
+    "Material", "MatrixStack", "MatrixStackError", "Mesh", "MeshError", "Node", "PbrMaterial", "PointLight", "RendererError",
+    "Scene", "SceneError", "ShaderError", "SizeError", "SpotLight", "Texture", "TextureError", "TextureInput", "checkerboard",
     "shapes", "transforms", *_LAZY,
 ]
 

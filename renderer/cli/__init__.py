@@ -99,7 +99,8 @@ def cmd_render(args) -> int:
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
-    save_png(out, image[:, :, :3])
+    transparent = not stereo and scene.background_alpha < 1.0  # RGBA, straight alpha; else RGB as always
+    save_png(out, image if transparent else image[:, :, :3])
     if stereo:
         print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
               f"samples={args.samples})")

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..math import transforms
 from ..scene.light import MAX_LIGHTS, SpotLight
+from ..scene.pbr_material import PbrMaterial
 from .context import collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
 from .gpu_texture import GpuTexture
@@ -106,10 +107,16 @@ class SceneDrawer:
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None
         last_program = None
-        culling, clockwise = False, False
+        culling, clockwise, blending = False, False, False
+        blended = getattr(frame, "blended", None)
+        fbo = ctx.fbo
         ctx.wireframe = render_pass.wireframe
         try:
             for i, d in enumerate(drawables):
+                blend = materials and blended is not None and bool(blended[i])
+                if blend != blending:
+                    _blending(ctx, fbo, blend)
+                    blending = blend
                 cull, cw = bool(frame.cull_back[i]), bool(frame.mirrored[i])
                 if cull != culling:
                     (ctx.enable if cull else ctx.disable)(moderngl.CULL_FACE)
@@ -132,15 +139,20 @@ class SceneDrawer:
                 if normal_matrices is not None:
                     u.write("normal_matrix", normal_matrices[i])
                 if materials and (m is not last_material or prog is not last_program):
-                    for name, data in self._material_bytes(m):
-                        u.write(name, data)
-                    if variant.texture != "none":
-                        self.textures.get(m.texture).use(0)
-                        u.set("material_texture", 0)
+                    if isinstance(m, PbrMaterial):
+                        self._use_pbr(u, m, variant.maps)
+                    else:
+                        for name, data in self._material_bytes(m):
+                            u.write(name, data)
+                        if variant.texture != "none":
+                            self.textures.get(m.texture).use(0)
+                            u.set("material_texture", 0)
                     last_material, last_program = m, prog
                 gpu.draw(prog)
                 self.draw_calls += 1
         finally:
+            if blending:
+                _blending(ctx, fbo, False)
             ctx.wireframe = False
             ctx.disable(moderngl.CULL_FACE)
             ctx.front_face = "ccw"
@@ -163,6 +175,34 @@ class SceneDrawer:
                 self._material_cache.clear()
             cached = self._material_cache[id(m)] = (key, m, data)
         return cached[2]
+
+    def _use_pbr(self, u: "_Uniforms", m: PbrMaterial, maps) -> None:
+        """A PbrMaterial's uniforms (shaders/include/pbr.glsl) and its maps on
+        texture units 0-4, in the order of PbrMaterial.TEXTURES."""
+        key = m.key()
+        cached = self._material_cache.get(id(m))
+        if cached is None or cached[0] != key or cached[1] is not m:
+            data = np.zeros((9, 4), _F4)
+            data[0] = m.base_color
+            data[1] = (*m.emissive, m.metallic)
+            data[2] = (*m.ambient, m.roughness)
+            data[3, :3] = (m.normal_scale, m.occlusion_strength, m.alpha_cutoff)
+            flat_sets, flat_mirror = data[4:6].reshape(-1), data[6:9].reshape(-1)
+            for k, slot in enumerate(m.TEXTURES):
+                t = getattr(m, slot)
+                if t is not None:
+                    flat_sets[k] = t.texcoord
+                    flat_mirror[2 * k:2 * k + 2] = (t.texture.wrap_s == "mirrored-repeat",
+                                                    t.texture.wrap_t == "mirrored-repeat")
+            if len(self._material_cache) > 4096:
+                self._material_cache.clear()
+            cached = self._material_cache[id(m)] = (key, m, [("pbr_data", data.tobytes())])
+        for name, data in cached[2]:
+            u.write_vec4s(name, data)
+        for unit, slot in enumerate(m.TEXTURES):
+            if slot in maps:
+                self.textures.get(getattr(m, slot).texture).use(unit)
+                u.set(_PBR_SAMPLERS[slot], unit)
 
     def release(self) -> None:
         self.meshes.release()
@@ -196,6 +236,13 @@ class _Uniforms:
         if member is not None:
             member.write(data)
 
+    def write_vec4s(self, name: str, data: bytes) -> None:
+        """A vec4 array, as far as the program keeps it (the compiler may drop
+        the unused tail)."""
+        member = self._get(name)
+        if member is not None:
+            member.write(data[:16 * member.array_length])
+
     def set(self, name: str, value: int) -> None:
         member = self._get(name)
         if member is not None:
@@ -205,6 +252,23 @@ class _Uniforms:
         member = self._get(name)
         if member is not None and member.binding != binding:
             member.binding = binding
+
+
+_PBR_SAMPLERS = {slot: slot.replace("_texture", "_map") for slot in PbrMaterial.TEXTURES}
+
+
+def _blending(ctx: moderngl.Context, fbo, on: bool) -> None:
+    """Blending of premultiplied colour (the colour and the alpha channel both
+    ONE, ONE_MINUS_SRC_ALPHA, so alpha accumulates coverage) without depth writes,
+    for blended materials; or back to opaque drawing."""
+    if on:
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
+    else:
+        ctx.disable(moderngl.BLEND)
+        ctx.blend_func = moderngl.DEFAULT_BLENDING
+    if fbo is not None:
+        fbo.depth_mask = not on
 
 
 def _bytes(value) -> bytes:

@@ -30,6 +30,8 @@ class GpuMesh:
         self.mode = GL_MODES[mesh.mode]
         self.has_colors = mesh.colors is not None
         self.has_texcoords = mesh.texcoords is not None
+        self.has_tangents = getattr(mesh, "tangents", None) is not None
+        self.has_texcoords1 = getattr(mesh, "texcoords1", None) is not None
         self.buffers = [ctx.buffer(mesh.positions.tobytes()), ctx.buffer(mesh.normals.tobytes())]
         self.content = [(self.buffers[0], "3f", "in_position"), (self.buffers[1], "3f", "in_normal")]
         if mesh.texcoords is not None:
@@ -38,6 +40,11 @@ class GpuMesh:
         if mesh.colors is not None:
             self.buffers.append(ctx.buffer(np.ascontiguousarray(mesh.colors, np.float32).tobytes()))
             self.content.append((self.buffers[-1], "4f", "in_color"))
+        for attribute, values, layout in (("in_tangent", getattr(mesh, "tangents", None), "4f"),
+                                          ("in_texcoord1", getattr(mesh, "texcoords1", None), "2f")):
+            if values is not None:
+                self.buffers.append(ctx.buffer(values.tobytes()))
+                self.content.append((self.buffers[-1], layout, attribute))
         self.index_buffer = ctx.buffer(mesh.indices.tobytes()) if mesh.indices is not None else None
         self.vertices = mesh.element_count
         self._vaos: dict[int, moderngl.VertexArray] = {}

@@ -66,8 +66,8 @@ class GpuTexture:
         # Mirrored repeat is done in the shader on top of clamp-to-edge (moderngl has no
         # GL_MIRRORED_REPEAT); bilinear filtering at the mirror seam then sees the
         # edge texel twice, exactly as GL_MIRRORED_REPEAT does.
-        repeat = texture.wrap == "repeat"
-        self.texture.repeat_x = self.texture.repeat_y = repeat
+        self.texture.repeat_x = texture.wrap_s == "repeat"
+        self.texture.repeat_y = texture.wrap_t == "repeat"
         self.mirrored = texture.wrap == "mirrored-repeat"
 
     def use(self, location: int = 0) -> None:

@@ -32,10 +32,11 @@ class ColorTarget:
         self.draw_fbo.use()
         self.ctx.viewport = (0, 0, *self.size)
 
-    def clear(self, rgb) -> None:
-        """Clear colour (opaque ``rgb``) and depth."""
+    def clear(self, rgb, alpha: float = 1.0) -> None:
+        """Clear colour (``rgb`` with ``alpha``, premultiplied, as blended
+        materials draw) and depth."""
         r, g, b = rgb
-        self.draw_fbo.clear(r, g, b, 1.0, depth=1.0)
+        self.draw_fbo.clear(r * alpha, g * alpha, b * alpha, alpha, depth=1.0)
 
     def read(self) -> np.ndarray:
         """The frame as (H, W, 4) uint8, top row first."""

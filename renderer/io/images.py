@@ -58,6 +58,21 @@ def to_uint8(image) -> np.ndarray:
     raise RendererError(f"image data must be uint8 or float, got {a.dtype}")
 
 
+def straight_alpha(premultiplied: np.ndarray, background=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """An (H, W, 4) uint8 image with premultiplied colours as straight alpha:
+    colour divided by alpha (rounded); fully transparent pixels take the
+    ``background`` colour (so viewers that ignore alpha show it)."""
+    a = premultiplied[:, :, 3:4].astype(np.float64)
+    rgb = premultiplied[:, :, :3].astype(np.float64)
+    out = np.empty_like(premultiplied)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        straight = np.where(a > 0, np.round(np.minimum(rgb * 255.0 / a, 255.0)), 0.0)
+    bg = np.round(np.clip(np.asarray(background, np.float64), 0.0, 1.0) * 255.0)
+    out[:, :, :3] = np.where(a > 0, straight, bg).astype(np.uint8)
+    out[:, :, 3] = premultiplied[:, :, 3]
+    return out
+
+
 def save_png(path, image, compress_level: int = 6) -> Path:
     """Write an (H, W[, C]) image, top row first, as PNG, atomically."""
     img = Image.fromarray(np.ascontiguousarray(to_uint8(image)))
@@ -98,19 +113,22 @@ def save_uint16_png(path, values: np.ndarray) -> Path:
     return _atomic_write(path, lambda f: img.save(f, format="PNG"))
 
 
-def read_image(path: Path, what: str = "image"):
+def read_image(path: Path, what: str = "image", data: bytes | None = None):
     """Decode an image file into an array, top row first: 8-bit images as uint8
     RGB or RGBA, integer greyscale (Pillow modes I;16 and I) divided by 65535 into
     float32, float greyscale as float32. Returns ``(array, srgb)``, ``srgb`` saying whether the
     file declares sRGB colours (sRGB or gAMA chunk, sRGB ICC profile). Raises
-    :class:`TextureError` (``what`` names the image in the message)."""
+    :class:`TextureError` (``what`` names the image in the message). With ``data``
+    (the file's bytes, e.g. an image embedded in a glTF file) ``path`` only names it."""
+    import io
+
     from PIL import Image
 
-    if not path.is_file():
+    if data is None and not path.is_file():
         problem = "is a directory, not an image" if path.is_dir() else "not found"
         raise TextureError(f"{what} {problem}: {path}")
     try:
-        with Image.open(path) as img:
+        with Image.open(path if data is None else io.BytesIO(data)) as img:
             img.load()
             info = dict(img.info)
             mode = img.mode

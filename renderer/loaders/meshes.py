@@ -1,58 +1,71 @@
-"""Mesh files (OBJ, PLY, STL, glTF and the other formats trimesh reads) as renderer
-Meshes, and :func:`unit_rows`, the normalization of normals that mesh building shares."""
+"""Model files as scene subtrees: :func:`load` (``renderer.load``) reads glTF 2.0
+with :mod:`.gltf` and OBJ (with its MTL materials), PLY (with vertex colours), STL
+and the other formats trimesh reads through trimesh, keeping every part apart with
+its own material; and :func:`unit_rows`, the normalization of normals that mesh
+building shares."""
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import SceneError
-from ..scene.mesh import Mesh
+from ..errors import RendererError, SceneError
+from ..scene.graph import Node
+from ..scene.material import Material
+from ..scene.pbr_material import PbrMaterial
+from .gltf import load_gltf
 
-__all__ = ["load_mesh", "unit_rows"]
+__all__ = ["load", "unit_rows"]
+
+GLTF_SUFFIXES = (".gltf", ".glb")
 
 
-def load_mesh(path) -> tuple[Mesh, np.ndarray | None]:
-    """A mesh file as one Mesh, and the base-colour image (an (h, w, 3 or 4) uint8
-    array) of its first part, or None.
+def load(path, material: Material | PbrMaterial | None = None) -> Node:
+    """A model file as a Node (named after the file) whose subtree holds one Node
+    per node of the file (its name and matrix) and one Mesh + material per part
+    (per glTF primitive). Parts that bring no material of their own (STL, OBJ
+    without MTL) get ``material`` (default: a grey course Material). Any problem
+    raises :class:`~renderer.errors.SceneError` naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        what = "is a directory, not a model file" if path.is_dir() else "not a regular file" if path.exists() \
+            else "file not found"
+        raise SceneError(what, str(path))
+    if path.suffix.lower() in GLTF_SUFFIXES:
+        node = load_gltf(path)
+    else:
+        node = _load_trimesh(path, material)
+    if not any(True for _ in _meshes(node)):
+        raise SceneError("the file has no triangles", str(path))
+    return node
 
-    A file's several parts are merged, each placed by the file's own node
-    transforms; the normals are the file's (trimesh computes them where it has
-    none); texture coordinates are kept when every part has them. A file with no
-    triangles raises :class:`~renderer.errors.SceneError`; trimesh's own errors pass
-    through."""
+
+def _load_trimesh(path: Path, material) -> Node:
     import trimesh
 
-    path = Path(path)
-    loaded = trimesh.load(str(path))
-    parts = []
-    if isinstance(loaded, trimesh.Trimesh):
-        parts.append(loaded)
-    elif isinstance(loaded, trimesh.Scene):
-        for node in loaded.graph.nodes_geometry:
-            transform, geom_name = loaded.graph[node]
-            geom = loaded.geometry.get(geom_name)
-            if isinstance(geom, trimesh.Trimesh):
-                g = geom.copy()
-                g.apply_transform(transform)
-                parts.append(g)
-    parts = [p for p in parts if len(p.faces) and len(p.vertices)]
-    if not parts:
-        raise SceneError("the file has no triangles")
-    positions, normals, uvs, indices = [], [], [], []
-    offset = 0
-    for p in parts:
-        positions.append(np.asarray(p.vertices, dtype=np.float64))
-        normals.append(np.asarray(p.vertex_normals, dtype=np.float64))  # the file's, if it has them
-        uv = getattr(p.visual, "uv", None)
-        uvs.append(None if uv is None or np.shape(uv) != (len(p.vertices), 2) else np.asarray(uv, np.float64))
-        indices.append(np.asarray(p.faces, dtype=np.int64) + offset)
-        offset += len(p.vertices)
-    texcoords = np.concatenate(uvs) if all(u is not None for u in uvs) else None
-    mesh = Mesh(np.concatenate(positions), unit_rows(np.concatenate(normals), (0.0, 0.0, 1.0)), texcoords,
-                indices=np.concatenate(indices), name=path.stem)
-    return mesh, _base_color_image(parts[0])
+    log = logging.getLogger("trimesh")
+    level, log.level = log.level, logging.CRITICAL + 1  # trimesh logs tracebacks where it falls back
+    try:
+        loaded = trimesh.load(str(path))
+        node = Node.from_trimesh(loaded, material)
+    except RendererError as exc:
+        raise SceneError(str(exc), str(path)) from None
+    except Exception as exc:
+        raise SceneError(f"cannot read it: {type(exc).__name__}: {exc}", str(path)) from None
+    finally:
+        log.level = level
+    if node.name is None:
+        node.name = path.stem
+    return node
+
+
+def _meshes(node: Node):
+    if node.mesh is not None:
+        yield node.mesh
+    for child in node.children:
+        yield from _meshes(child)
 
 
 def unit_rows(v: np.ndarray, fallback) -> np.ndarray:
@@ -63,15 +76,3 @@ def unit_rows(v: np.ndarray, fallback) -> np.ndarray:
     out[:] = fallback
     out[ok] = v[ok] / length[ok, None]
     return out
-
-
-def _base_color_image(part) -> np.ndarray | None:
-    """The base-colour image of a trimesh part (OBJ map_Kd, glTF baseColorTexture)."""
-    material = getattr(part.visual, "material", None)
-    image = getattr(material, "image", None) or getattr(material, "baseColorTexture", None)
-    if image is None:
-        return None
-    try:
-        return np.asarray(image.convert("RGBA" if "A" in image.mode else "RGB"))
-    except Exception:
-        return None

@@ -22,7 +22,9 @@ class Frame:
     objects to draw (those inside the view frustum), with, per object, its
     ``model_views`` (N, 4, 4), whether its back faces are culled (``cull_back``)
     and whether its model-view mirrors it (``mirrored``); ``skipped`` counts the
-    objects outside the frustum."""
+    objects outside the frustum. Blended objects (``blended``) come after the
+    opaque ones, sorted back to front by the eye-space depth of their bounding
+    boxes' centres."""
 
     view: np.ndarray
     projection: np.ndarray
@@ -34,6 +36,8 @@ class Frame:
     cull_back: np.ndarray
     mirrored: np.ndarray
     skipped: int = 0
+    blended: np.ndarray | None = None  # per object: blended over what is behind (None: nothing is)
+    background_alpha: float = 1.0
 
 
 def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_transform=None) -> Frame:
@@ -62,5 +66,24 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
     if outside.any():
         drawables = [d for d, out in zip(drawables, outside) if not out]
         model_views = model_views[~outside]
+    drawables, model_views, blended = blended_last(drawables, model_views)
     return Frame(view, projection, drawables, lights, scene.background, object_view, model_views,
-                 cull_back_faces(drawables, model_views, projection), mirrored(model_views), int(outside.sum()))
+                 cull_back_faces(drawables, model_views, projection), mirrored(model_views), int(outside.sum()),
+                 blended, getattr(scene, "background_alpha", 1.0))
+
+
+def blended_last(drawables: list[Drawable], model_views: np.ndarray):
+    """The drawables (and their model-views) with the blended ones moved after the
+    opaque ones, those sorted farthest first (eye-space depth of the bounding box
+    centre, ties in scene order); and the (N,) bool blended mask, or None when no
+    object is blended (the order is then untouched)."""
+    flags = np.array([bool(getattr(d.material, "blended", False)) for d in drawables], bool)
+    if not flags.any():
+        return drawables, model_views, None
+    centres = np.array([d.mesh.bounds().mean(axis=0) for d in drawables])
+    depth = np.einsum("nj,nj->n", model_views[:, 2, :3], centres) + model_views[:, 2, 3]  # z_eye, < 0 in front
+    opaque = np.flatnonzero(~flags)
+    late = np.flatnonzero(flags)
+    late = late[np.argsort(depth[late], kind="stable")]  # most negative z (farthest) first
+    order = np.concatenate([opaque, late])
+    return [drawables[i] for i in order], model_views[order], flags[order]

@@ -9,6 +9,7 @@ import numpy as np
 from ..errors import RendererError
 from ..gl.context import GLContext, create_context, gl_info
 from ..gl.targets import ColorTarget, DepthTarget
+from ..io.images import straight_alpha
 from ..scene.camera import Camera
 from ..scene.graph import Scene
 from .frame_renderer import FrameRenderer
@@ -83,7 +84,9 @@ class OffscreenRenderer:
                shading: str | None = None, illumination: str | None = None) -> np.ndarray:
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
-        multisampling.
+        multisampling. With a transparent background (``Scene(background=(r, g, b,
+        a))``, a < 1) the alpha channel is coverage and the colours straight (not
+        premultiplied) alpha; otherwise alpha is 255.
 
         ``object_transform`` (4x4) is applied to geometry between the view and the
         scene (model-view = view @ object_transform @ world) but not to lights, as the
@@ -95,9 +98,10 @@ class OffscreenRenderer:
             with gl.ctx:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
                 self._color.use()
-                self._color.clear(frame.background)
+                self._color.clear(frame.background, frame.background_alpha)
                 self._frames.draw(frame, ColorPass(options))
-                return self._color.read()
+                image = self._color.read()
+        return image if frame.background_alpha >= 1.0 else straight_alpha(image, frame.background)
 
     def render_depth(self, scene: Scene, camera: Camera | None = None, object_transform=None) -> np.ndarray:
         """Eye-space depth (distance along the viewing direction, ``-z_eye``) per

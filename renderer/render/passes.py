@@ -19,7 +19,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .options import RenderOptions
-from .variants import DepthVariant, MeshVariant
+from ..scene.pbr_material import PbrMaterial
+from .variants import DepthVariant, MeshVariant, PbrVariant
 
 _DEPTH = DepthVariant()
 
@@ -39,7 +40,9 @@ class ColorPass:
     def wireframe(self) -> bool:
         return self.options.wireframe
 
-    def variant(self, material, mesh, any_spot: bool) -> MeshVariant:
+    def variant(self, material, mesh, any_spot: bool) -> MeshVariant | PbrVariant:
+        if isinstance(material, PbrMaterial):
+            return PbrVariant.of(material, mesh, any_spot, self.options.srgb)
         texture = "none"
         if material.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"

@@ -16,6 +16,7 @@ from typing import ClassVar
 from ..math.checks import choice
 from ..scene.light import MAX_LIGHTS
 from ..scene.material import ILLUMINATIONS, SHADINGS
+from ..scene.pbr_material import ALPHA_MODES, PbrMaterial
 
 TEXTURE_MODES = ("none", "sampled", "mirrored")  # mirrored: mirrored repeat, folded in the shader
 
@@ -56,6 +57,55 @@ class MeshVariant:
     def companions(self) -> tuple["MeshVariant", ...]:
         """Variants compiled together with this one, so that a later change of the
         lights (a spot light added or removed) never has to compile a program."""
+        return (replace(self, spot=not self.spot),)
+
+
+@dataclass(frozen=True)
+class PbrVariant:
+    """The glTF metallic-roughness program of ``shaders/pbr.{vert,frag}``: which
+    maps, vertex data and alpha mode it compiles in (always per-fragment)."""
+
+    maps: frozenset = frozenset()  # slots of PbrMaterial.TEXTURES that are sampled
+    tangents: bool = False  # the mesh's tangents; else a frame from screen derivatives
+    texcoords1: bool = False
+    vertex_colors: bool = False
+    alpha_mode: str = "opaque"
+    spot: bool = False
+    srgb: bool = False
+
+    stages: ClassVar[dict] = {"vertex": "pbr.vert", "fragment": "pbr.frag"}
+
+    def __post_init__(self):
+        for slot in self.maps:
+            choice(slot, "maps", PbrMaterial.TEXTURES)
+        choice(self.alpha_mode, "alpha_mode", ALPHA_MODES)
+
+    @classmethod
+    def of(cls, material, mesh, any_spot: bool, srgb: bool) -> "PbrVariant":
+        """The variant that draws ``material`` on ``mesh`` (which tells
+        ``has_texcoords``, ``has_texcoords1``, ``has_tangents``, ``has_colors``):
+        a map whose texture-coordinate set the mesh lacks is left out."""
+        sets = (mesh.has_texcoords, getattr(mesh, "has_texcoords1", False))
+        maps = frozenset(slot for slot, t in material.textures() if sets[t.texcoord])
+        return cls(maps, "normal_texture" in maps and getattr(mesh, "has_tangents", False),
+                   any(getattr(material, s).texcoord == 1 for s in maps), mesh.has_colors,
+                   material.alpha_mode, any_spot, srgb)
+
+    def defines(self) -> dict:
+        flags = {f"HAS_{slot.upper().replace('_TEXTURE', '_MAP')}": int(slot in self.maps)
+                 for slot in PbrMaterial.TEXTURES}
+        return {
+            "MAX_LIGHTS": MAX_LIGHTS,
+            **flags,
+            "HAS_TANGENTS": int(self.tangents),
+            "HAS_TEXCOORD1": int(self.texcoords1),
+            "HAS_VERTEX_COLOR": int(self.vertex_colors),
+            "ALPHA_MODE": _symbol("ALPHA", self.alpha_mode),
+            "HAS_SPOT": int(self.spot),
+            "OUTPUT_SRGB": int(self.srgb),
+        }
+
+    def companions(self) -> tuple["PbrVariant", ...]:
         return (replace(self, spot=not self.spot),)
 
 

@@ -14,21 +14,23 @@ from typing import Iterator
 import numpy as np
 
 from ..errors import ArgumentError, ArgumentTypeError
+from ..math.checks import numbers
 from ..math.matrix_stack import MatrixStack
 from .camera import Camera
 from .light import DirectionalLight, PointLight, SpotLight
 from .material import Material, rgb
 from .mesh import Mesh
+from .pbr_material import PbrMaterial
 
 
 class Node:
     """One node of the graph."""
 
-    def __init__(self, mesh: Mesh | None = None, material: Material | None = None, matrix=None,
+    def __init__(self, mesh: Mesh | None = None, material: Material | PbrMaterial | None = None, matrix=None,
                  children=(), light: PointLight | DirectionalLight | SpotLight | None = None,
                  camera: Camera | None = None, name: str | None = None):
         _check_type("mesh", mesh, Mesh, "a renderer.Mesh")
-        _check_type("material", material, Material, "a renderer.Material")
+        _check_type("material", material, (Material, PbrMaterial), "a renderer.Material or PbrMaterial")
         _check_type("light", light, (PointLight, DirectionalLight, SpotLight),
                     "a PointLight, DirectionalLight or SpotLight")
         _check_type("camera", camera, Camera, "a renderer.Camera")
@@ -41,6 +43,25 @@ class Node:
         self.light = light
         self.camera = camera
         self.name = name
+
+    @classmethod
+    def from_trimesh(cls, obj, material: Material | PbrMaterial | None = None) -> "Node":
+        """A ``trimesh.Trimesh`` or ``trimesh.Scene`` as a subtree: one Node per
+        node of the trimesh scene graph (its name and matrix), a Mesh and the
+        part's own material where it has one (OBJ's MTL, glTF's PBR material, see
+        :mod:`renderer.scene.trimesh_convert`); ``material`` (default a grey
+        course Material) for parts without one."""
+        from .trimesh_convert import convert
+
+        def build(item) -> Node:
+            mat = item.material if item.material is not None else material
+            node = Node(mesh=item.mesh, material=mat if item.mesh is not None else None, matrix=item.matrix,
+                        name=item.name)
+            for child in item.children:
+                node.add(build(child))
+            return node
+
+        return build(convert(obj))
 
     def add(self, child: "Node") -> "Node":
         """Append a child and return it."""
@@ -58,7 +79,7 @@ class Node:
 class Drawable:
     node: Node
     mesh: Mesh
-    material: Material
+    material: Material | PbrMaterial
     world: np.ndarray
 
 
@@ -73,7 +94,9 @@ class PlacedLight:
 
 
 class Scene:
-    """The root of a graph, plus what is not geometry: background colour, and the
+    """The root of a graph, plus what is not geometry: background colour (``(r, g,
+    b)``, or ``(r, g, b, a)`` with a < 1 for a transparent background: rendered
+    images then carry coverage in their alpha channel, as straight alpha), and the
     camera a scene file declared (used when :meth:`OffscreenRenderer.render` is given
     none).
 
@@ -85,7 +108,7 @@ class Scene:
                  size: tuple[int, int] | None = None, output: str | None = None, name: str | None = None,
                  dialect: str | None = None, source: str | None = None, maxdepth: int | None = None):
         self.nodes: list[Node] = list(nodes)
-        self.background = rgb(background, "background")
+        self.background, self.background_alpha = _background(background)
         if camera is not None and not isinstance(camera, Camera):
             raise ArgumentTypeError(f"camera must be a renderer.Camera or None, got {type(camera).__name__}")
         self.camera = camera
@@ -97,6 +120,12 @@ class Scene:
         self.dialect = dialect
         self.source = source
         self.maxdepth = maxdepth
+
+    @classmethod
+    def from_trimesh(cls, obj, **kwargs) -> "Scene":
+        """A Scene holding :meth:`Node.from_trimesh` of ``obj`` (``kwargs`` go to
+        :class:`Scene`)."""
+        return cls(nodes=[Node.from_trimesh(obj)], **kwargs)
 
     def add(self, item, matrix=None, **kwargs) -> Node:
         """Add a node; a bare Mesh, light or Camera is wrapped in a new node."""
@@ -158,6 +187,18 @@ class Scene:
     def __repr__(self) -> str:
         d, l, _ = self.collect()
         return f"<Scene {self.name or ''} drawables={len(d)} lights={len(l)}>"
+
+
+def _background(value) -> tuple[tuple, float]:
+    """(r, g, b) and alpha (1 unless given): alpha below 1 makes the background
+    transparent in the output image (its alpha channel is then coverage)."""
+    a = numbers(value, "background", "3 or 4 numbers (r g b [a])")
+    alpha = 1.0
+    if a.size == 4:
+        alpha = float(a[3])
+        if not 0.0 <= alpha <= 1.0:
+            raise ArgumentError(f"background alpha must be in [0, 1], got {alpha}")
+    return rgb(a[:3] if a.size == 4 else a, "background"), alpha
 
 
 def _check_type(name: str, value, types, expected: str) -> None:

@@ -31,7 +31,12 @@ class Mesh:
                normals for triangle modes when missing, (0, 0, 1) for points and lines
                (OpenGL's default current normal)
     texcoords  (N, 2) float, optional
-    colors     (N, 3) or (N, 4) float in [0, 1], optional (replace the diffuse colour)
+    colors     (N, 3) or (N, 4) float in [0, 1], optional (replace the diffuse colour
+               of a course Material, multiply a PbrMaterial's base colour)
+    tangents   (N, 4) float, optional: xyz the direction of increasing u, w = +-1
+               the handedness (bitangent = w cross(normal, tangent)), as glTF's
+               TANGENT; used by normal maps
+    texcoords1 (N, 2) float, optional: a second set of texture coordinates
     indices    (M,) or (M, k) integers, optional; flattened in order
     mode       one of :data:`PRIMITIVE_MODES`
     """
@@ -45,6 +50,8 @@ class Mesh:
         indices=None,
         mode: str = "triangles",
         name: str | None = None,
+        tangents=None,
+        texcoords1=None,
     ):
         if mode not in PRIMITIVE_MODES:
             raise MeshError(f"unknown primitive mode {mode!r}; expected one of {', '.join(PRIMITIVE_MODES)}")
@@ -82,6 +89,35 @@ class Mesh:
             else:
                 normals = np.tile(np.float32([0, 0, 1]), (n, 1))
         self.normals = _array(normals, "normals", (3,), np.float32, n)
+        self.tangents = None if tangents is None else _array(tangents, "tangents", (4,), np.float32, n)
+        self.texcoords1 = None if texcoords1 is None else _array(texcoords1, "texcoords1", (2,), np.float32, n)
+
+    @classmethod
+    def from_trimesh(cls, mesh, name: str | None = None) -> "Mesh":
+        """A ``trimesh.Trimesh`` as a Mesh: its vertices, faces, vertex normals
+        (the file's, or trimesh's area-weighted ones), texture coordinates (when it
+        has one pair per vertex) and vertex colours (when it has them, as PLY
+        files do). Its material is not part of a Mesh: see
+        :meth:`renderer.Scene.from_trimesh`."""
+        import trimesh
+
+        if not isinstance(mesh, trimesh.Trimesh):
+            raise MeshError(f"Mesh.from_trimesh expects a trimesh.Trimesh, got {type(mesh).__name__}")
+        if len(mesh.vertices) == 0 or len(mesh.faces) == 0:
+            raise MeshError("the trimesh has no triangles")
+        positions = np.asarray(mesh.vertices, dtype=np.float64)
+        normals = np.asarray(mesh.vertex_normals, dtype=np.float64)
+        length = np.linalg.norm(normals, axis=1)
+        ok = np.isfinite(length) & (length > 0)
+        normals = np.where(ok[:, None], normals / np.where(ok, length, 1.0)[:, None], [0.0, 0.0, 1.0])
+        visual = mesh.visual
+        uv = getattr(visual, "uv", None)
+        texcoords = np.asarray(uv, np.float64) if uv is not None and np.shape(uv) == (len(positions), 2) else None
+        colors = None
+        if getattr(visual, "kind", None) == "vertex":
+            colors = np.asarray(visual.vertex_colors, np.float64) / 255.0
+        return cls(positions, normals, texcoords, colors, indices=np.asarray(mesh.faces, np.int64),
+                   name=name or mesh.metadata.get("name") or None)
 
     @property
     def vertex_count(self) -> int:

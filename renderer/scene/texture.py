@@ -30,7 +30,7 @@ class Texture:
     the mipmap levels below the base (each half the size of the one before, down to
     any level); without it mipmaps are generated on upload (``glGenerateMipmap``)
     for the filters that use them. ``filter``: one of :data:`FILTERS`; ``wrap``: one
-    of :data:`WRAPS`. ``srgb``: whether the colours are sRGB-encoded (sampled through
+    of :data:`WRAPS`, or a pair of them (along u, along v). ``srgb``: whether the colours are sRGB-encoded (sampled through
     an sRGB format so lighting sees linear values); ``None`` decides from the file
     (a PNG's sRGB or gAMA chunk, or an sRGB ICC profile) and is False for arrays.
     ``downscale``: shrink an image larger than the GL's maximum texture size
@@ -42,10 +42,13 @@ class Texture:
                  name: str | None = None):
         if filter not in FILTERS:
             raise TextureError(f"unknown texture filter {filter!r}; use one of {', '.join(FILTERS)}")
-        if wrap not in WRAPS:
-            raise TextureError(f"unknown texture wrap mode {wrap!r}; use one of {', '.join(WRAPS)}")
+        pair = tuple(wrap) if isinstance(wrap, (tuple, list)) and len(wrap) == 2 else (wrap, wrap)
+        for w in pair:
+            if w not in WRAPS:
+                raise TextureError(f"unknown texture wrap mode {w!r}; use one of {', '.join(WRAPS)}")
         self.filter = filter
-        self.wrap = wrap
+        self.wrap_s, self.wrap_t = pair  # along u and along v
+        self.wrap = pair[0] if pair[0] == pair[1] else pair
         self.downscale = bool(downscale)
         self.anisotropy = anisotropy
         self.path = None

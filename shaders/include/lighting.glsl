@@ -9,29 +9,7 @@
 //                     F = S + (1 - S)(1 - V.H)^5 (Schlick).
 // light_sums returns the diffuse and the specular sums separately, so that a
 // texture can modulate the first and not the second (GL_SEPARATE_SPECULAR_COLOR).
-#include "lights.glsl"
-
-const float PI = 3.14159265358979;
-
-float ggx_distribution(float n_dot_h, float alpha) {
-    float a2 = alpha * alpha;
-    float k = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0;
-    return a2 / (PI * k * k);
-}
-
-// V = G / (4 N.L N.V), height-correlated Smith (glTF 2.0, appendix B).
-float smith_visibility(float n_dot_l, float n_dot_v, float alpha) {
-    float a2 = alpha * alpha;
-    float gv = n_dot_l * sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2);
-    float gl = n_dot_v * sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2);
-    float g = gv + gl;
-    return g > 0.0 ? 0.5 / g : 0.0;
-}
-
-float phong_power(float x, float shininess) {
-    // pow(0, 0) is undefined in GLSL; OpenGL's fixed pipeline treats it as 1.
-    return shininess == 0.0 ? 1.0 : pow(x, shininess);
-}
+#include "brdf.glsl"
 
 void light_sums(vec3 position, vec3 normal, vec3 diffuse, vec3 specular, float shininess, float roughness,
                 out vec3 diffuse_sum, out vec3 specular_sum) {
@@ -41,28 +19,9 @@ void light_sums(vec3 position, vec3 normal, vec3 diffuse, vec3 specular, float s
     specular_sum = vec3(0.0);
     float alpha = roughness * roughness;
     for (int i = 0; i < num_lights; ++i) {
-        vec4 lp = light_position[i];
-        vec3 L;
-        float attenuation = 1.0;
-        if (lp.w == 0.0) {
-            L = normalize(lp.xyz);
-        } else {
-            vec3 to_light = lp.xyz - position;
-            float d = length(to_light);
-            L = to_light / d;
-            vec3 k = light_attenuation[i].xyz;
-            attenuation = 1.0 / (k.x + k.y * d + k.z * d * d);
-#if HAS_SPOT
-            vec4 spot = light_spot[i];
-            if (spot.w >= -1.0) {
-                float c = dot(-L, spot.xyz);
-                if (c < spot.w) continue;
-                attenuation *= phong_power(max(c, 0.0), light_color[i].w);
-            }
-#endif
-        }
+        vec3 L, radiance;
+        if (!light_incidence(i, position, L, radiance)) continue;
         float n_dot_l = max(dot(N, L), 0.0);
-        vec3 radiance = attenuation * light_color[i].rgb;
         diffuse_sum += radiance * diffuse * n_dot_l;
         vec3 spec;
 #if ILLUMINATION == ILLUMINATION_PHONG

@@ -22,11 +22,12 @@ from ...math import transforms
 from ...scene import shapes
 from ...scene.camera import Camera
 from ...scene.light import DirectionalLight, PointLight, SpotLight
-from ...scene.material import ILLUMINATIONS, SHADINGS
+from ...scene.graph import Node
+from ...scene.material import ILLUMINATIONS, SHADINGS, Material
 from ...scene.texture import Texture
-from ..meshes import load_mesh
+from ..meshes import load
 from .state import HW2_FAR, HW2_NEAR, TRIANGLES, State
-from .tokens import (Line, colour, coordinates, count, fmt, indices, no_arguments, numbers, rest_of_line, unquote,
+from .tokens import (Line, colour, colour_alpha, coordinates, count, fmt, indices, no_arguments, numbers, rest_of_line, unquote,
                      word)
 
 # The scene file's filter words and the Texture filters they stand for.
@@ -252,8 +253,8 @@ def cube(state: State, line: Line, v):
 
 
 def mesh(state: State, line: Line, name: str):
-    """A mesh file, with its own base-colour image (if it has one and texture
-    coordinates) as the texture of the current material."""
+    """A model file (:func:`renderer.load`) with the current transform: every part
+    keeps its own place and material; parts with none take the current material."""
     name = unquote(name)
     if not name:
         raise line.expect_error(0)
@@ -262,18 +263,26 @@ def mesh(state: State, line: Line, name: str):
         what = ("is a directory, not a mesh file" if resolved.is_dir()
                 else "not a regular file" if resolved.exists() else "file not found")
         raise line.error(f"mesh: {what}: {resolved}")
-    material = None
     try:
-        loaded, image = state.cached(("mesh", str(resolved)), lambda: load_mesh(resolved))
-        if image is not None and loaded.texcoords is not None:
-            base_colour = state.cached(("mesh-texture", str(resolved)),
-                                       lambda: Texture(image, srgb=True, name=resolved.name))
-            material = state.material(texture=base_colour)
+        loaded = state.cached(("mesh", str(resolved)), lambda: load(resolved, _NO_MATERIAL))
     except SceneError as exc:
         raise line.error(f"mesh: {exc.message}: {resolved}") from None
     except Exception as exc:
         raise line.error(f"mesh: cannot read {resolved}: {type(exc).__name__}: {exc}") from None
-    state.add_mesh(loaded, state.stack.top, material)
+    state.add_node(_instance(loaded, state.material()), state.stack.top)
+
+
+_NO_MATERIAL = Material(name="(the scene file's current material)")
+
+
+def _instance(node: Node, material) -> Node:
+    """A copy of a loaded subtree (sharing its meshes) whose parts without a
+    material of their own get ``material``."""
+    copy = Node(mesh=node.mesh, material=material if node.material is _NO_MATERIAL else node.material,
+                matrix=node.matrix, name=node.name)
+    for child in node.children:
+        copy.add(_instance(child, material))
+    return copy
 
 
 # HW3 vertices and triangles -----------------------------------------------------------
@@ -331,7 +340,7 @@ COMMANDS: dict[str, Command] = {
     "diffuse": Command(material_field, colour, _RGB),
     "specular": Command(material_field, colour, _RGB),
     "emission": Command(material_field, colour, _RGB),
-    "background": Command(background, colour, _RGB),
+    "background": Command(background, colour_alpha, "3 or 4 numbers (r g b, optional alpha: 0 is transparent)"),
     "shininess": Command(shininess, numbers(1), "1 number (the specular exponent)"),
     "roughness": Command(roughness, numbers(1), "1 number (the Torrance-Sparrow roughness, in (0, 1])"),
     "shading": Command(material_field, word(SHADINGS), f"1 word ({', '.join(SHADINGS)})"),
@@ -355,7 +364,7 @@ COMMANDS: dict[str, Command] = {
     "trinormal": Command(triangle, indices, "3 numbers (vertexnormal indices, counting from 0)", dialect="hw3"),
     "output": Command(output, word(), "1 name (the image file to write)", dialect="hw3"),
     "maxdepth": Command(maxdepth, count, "1 number (the ray recursion depth)", dialect="hw3"),
-    "mesh": Command(mesh, rest_of_line, "a file path (OBJ, PLY, STL or glTF)"),
+    "mesh": Command(mesh, rest_of_line, "a file path (glTF, OBJ, PLY, STL)"),
     "texture": Command(texture, rest_of_line, "an image path and optionally a filter "
                        "(nearest, linear, mipmap, trilinear, anisotropic), or none"),
     "texscale": Command(texscale, numbers(2), "2 numbers (repeats along u and v)"),

@@ -162,6 +162,13 @@ class State:
         self.nodes.append(Node(mesh=mesh, material=material or self.material(), matrix=matrix))
         self.ngeometry += 1
 
+    def add_node(self, node: Node, matrix: np.ndarray):
+        """A loaded subtree, placed by ``matrix`` (the transform in effect)."""
+        self.flush()
+        node.matrix = matrix @ node.matrix
+        self.nodes.append(node)
+        self.ngeometry += 1
+
     def add_light(self, line: Line, light):
         self.flush()
         if self.nlights >= MAX_LIGHTS:

@@ -169,6 +169,15 @@ def colour(line: Line) -> tuple[float, float, float]:
     return rgb
 
 
+def colour_alpha(line: Line) -> tuple[float, ...]:
+    """r g b, optionally an alpha in [0, 1], none negative (alpha kept)."""
+    values = tuple(_three_or_four(line))
+    line.check_colour(values[:3])
+    if len(values) == 4 and not 0.0 <= values[3] <= 1.0:
+        raise line.error(f"{line.cmd}: alpha must be in [0, 1], got {fmt(values[3:])}")
+    return values
+
+
 def count(line: Line) -> int:
     """One whole number, not negative."""
     if len(line.args) != 1:

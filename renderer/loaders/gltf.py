@@ -1,0 +1,417 @@
+"""glTF 2.0 files (``.gltf`` with its buffers and images, ``.glb``) as a scene
+subtree: one :class:`~renderer.Node` per glTF node (its name, its matrix or
+translation/rotation/scale, its children), one :class:`~renderer.Mesh` and
+:class:`~renderer.PbrMaterial` per primitive.
+
+The document is read by pygltflib (JSON and GLB containers, typed objects with
+the specification's defaults); the binary data (accessors, strides, normalized
+integers, sparse accessors, embedded and external images) is decoded here with
+numpy. trimesh's glTF reader is not used because it drops what a faithful render
+needs: samplers (wrap and filter modes), the second texture-coordinate set and
+each texture's ``texCoord``, the file's tangents, the normal map's scale, the
+occlusion strength and ``KHR_materials_emissive_strength``.
+
+Not read: animations, skins and morph targets (the file's rest pose is drawn),
+cameras, ``KHR_lights_punctual`` and ``KHR_texture_transform``.
+"""
+
+from __future__ import annotations
+
+import base64
+import urllib.parse
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import RendererError, SceneError
+from ..io.images import read_image
+from ..math import transforms
+from ..scene.graph import Node
+from ..scene.mesh import Mesh, triangles_from
+from ..scene.pbr_material import PbrMaterial, TextureInput
+from ..scene.tangents import generate_tangents
+from ..scene.texture import Texture
+
+__all__ = ["load_gltf"]
+
+_COMPONENTS = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
+_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+_MODES = {0: "points", 1: "lines", 2: "line_loop", 3: "line_strip", 4: "triangles", 5: "triangle_strip",
+          6: "triangle_fan"}
+_WRAPS = {10497: "repeat", 33071: "clamp-to-edge", 33648: "mirrored-repeat"}
+# glTF minFilter -> the renderer's filter (magFilter NEAREST with no mipmaps -> nearest).
+_MIN_FILTERS = {9728: "nearest", 9729: "linear", 9984: "nearest-mipmap", 9985: "trilinear", 9986: "trilinear",
+                9987: "trilinear"}
+
+
+class _Error(Exception):
+    """A problem with the file, said in words; :func:`load_gltf` adds the path."""
+
+
+def load_gltf(path) -> Node:
+    """The default scene of a glTF file (else its first, else every root node)
+    as a Node named after the file, whose children are the scene's root nodes.
+    Any problem with the file, its buffers or its images raises
+    :class:`~renderer.errors.SceneError` naming the file."""
+    path = Path(path)
+    try:
+        return _Reader(path).scene()
+    except _Error as exc:
+        raise SceneError(str(exc), str(path)) from None
+    except SceneError:
+        raise
+    except RendererError as exc:
+        raise SceneError(str(exc), str(path)) from None
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, OSError, UnicodeError) as exc:
+        raise SceneError(f"not a readable glTF 2.0 file ({type(exc).__name__}: {exc})", str(path)) from None
+
+
+class _Reader:
+    def __init__(self, path: Path):
+        import pygltflib
+
+        if not path.is_file():
+            raise _Error("file not found" if not path.exists() else "not a regular file")
+        self.path = path
+        self.folder = path.parent
+        data = path.read_bytes()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # pygltflib warns (and goes on) where we raise below
+            if data[:4] == b"glTF":
+                doc = pygltflib.GLTF2.load_from_bytes(data)
+                self.blob = doc.binary_blob() if doc is not None else None
+            else:
+                try:
+                    text = data.decode("utf-8-sig")
+                except UnicodeDecodeError:
+                    raise _Error("not a glTF file (neither JSON nor the binary GLB container)") from None
+                doc = pygltflib.GLTF2.from_json(text, infer_missing=True)
+                self.blob = None
+        if doc is None or doc.asset is None:
+            raise _Error("not a glTF file (no JSON chunk or no asset)")
+        version = str(getattr(doc.asset, "version", "") or "")
+        if not version.startswith("2."):
+            raise _Error(f"glTF version {version or '?'} is not supported (only 2.x)")
+        self.doc = doc
+        self._buffers: dict[int, bytes] = {}
+        self._images: dict[int, tuple] = {}
+        self._textures: dict[tuple, Texture] = {}
+        self._materials: dict[int, PbrMaterial] = {}
+        self._default_material: PbrMaterial | None = None
+
+    # ---------------------------------------------------------------------------------
+    def scene(self) -> Node:
+        doc = self.doc
+        nodes = doc.nodes or []
+        if doc.scenes:
+            index = doc.scene if doc.scene is not None else 0
+            roots = list(_item(doc.scenes, index, "scene").nodes or [])
+        else:
+            children = {c for n in nodes for c in (n.children or [])}
+            roots = [i for i in range(len(nodes)) if i not in children]
+        root = Node(name=self.path.stem)
+        for i in roots:
+            root.add(self.node(i, ()))
+        return root
+
+    def node(self, index: int, ancestors: tuple) -> Node:
+        if index in ancestors:
+            raise _Error(f"node {index} is its own ancestor (the node hierarchy has a cycle)")
+        n = _item(self.doc.nodes, index, "node")
+        node = Node(matrix=_node_matrix(n, index), name=n.name if n.name is not None else f"node {index}")
+        if n.mesh is not None:
+            parts = self.mesh(n.mesh)
+            if len(parts) == 1:
+                node.mesh, node.material = parts[0]
+            else:
+                for mesh, material in parts:
+                    node.add(Node(mesh=mesh, material=material, name=mesh.name))
+        for child in n.children or []:
+            node.add(self.node(child, ancestors + (index,)))
+        return node
+
+    # meshes ----------------------------------------------------------------------------
+    def mesh(self, index: int) -> list:
+        m = _item(self.doc.meshes, index, "mesh")
+        name = m.name if m.name is not None else f"mesh {index}"
+        parts = []
+        for k, prim in enumerate(m.primitives or []):
+            where = f"mesh {index} ({name}) primitive {k}"
+            mesh = self.primitive(prim, where, name if len(m.primitives) == 1 else f"{name}/{k}")
+            if mesh is not None:
+                material = self.material(prim.material) if prim.material is not None else self.default_material()
+                parts.append((mesh, material))
+        return parts
+
+    def primitive(self, prim, where: str, name: str):
+        a = prim.attributes
+        if getattr(a, "POSITION", None) is None:
+            raise _Error(f"{where} has no POSITION attribute")
+        mode = _MODES.get(4 if prim.mode is None else prim.mode)
+        if mode is None:
+            raise _Error(f"{where}: unknown primitive mode {prim.mode}")
+        positions = self.accessor(a.POSITION, f"{where} POSITION", ("VEC3",))
+        n = len(positions)
+        if n == 0:
+            return None
+
+        def attribute(key, types):
+            index = getattr(a, key, None)
+            if index is None:
+                return None
+            values = self.accessor(index, f"{where} {key}", types)
+            if len(values) != n:
+                raise _Error(f"{where}: {key} has {len(values)} entries for {n} positions")
+            return values
+
+        normals = attribute("NORMAL", ("VEC3",))
+        tangents = attribute("TANGENT", ("VEC4",))
+        uv0, uv1 = attribute("TEXCOORD_0", ("VEC2",)), attribute("TEXCOORD_1", ("VEC2",))
+        colors = attribute("COLOR_0", ("VEC3", "VEC4"))
+        indices = None
+        if prim.indices is not None:
+            indices = self.accessor(prim.indices, f"{where} indices", ("SCALAR",)).astype(np.int64).reshape(-1)
+            if len(indices) and (indices.min() < 0 or indices.max() >= n):
+                raise _Error(f"{where}: an index is out of range (the primitive has {n} vertices)")
+            if len(indices) == 0:
+                return None
+        # glTF's texture coordinates have (0, 0) at the image's top-left; the renderer's at its bottom-left.
+        uv0, uv1 = (None if uv is None else np.column_stack([uv[:, 0], 1.0 - uv[:, 1]]) for uv in (uv0, uv1))
+        triangle_mode = mode in ("triangles", "triangle_strip", "triangle_fan")
+        if normals is None and triangle_mode:
+            # The specification asks for flat normals: one vertex per triangle corner.
+            order = triangles_from(indices if indices is not None else np.arange(n), mode).reshape(-1)
+            if len(order) == 0:
+                return None
+            positions, uv0, uv1, colors, tangents = (None if x is None else x[order]
+                                                     for x in (positions, uv0, uv1, colors, tangents))
+            p = positions.reshape(-1, 3, 3).astype(np.float64)
+            face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+            length = np.linalg.norm(face, axis=1, keepdims=True)
+            face = np.where(length > 0, face / np.where(length > 0, length, 1.0), [0.0, 0.0, 1.0])
+            normals = np.repeat(face, 3, axis=0)
+            indices, mode = None, "triangles"
+        elif normals is not None:
+            length = np.linalg.norm(normals, axis=1, keepdims=True)
+            normals = np.where(length > 0, normals / np.where(length > 0, length, 1.0), [0.0, 0.0, 1.0])
+        mesh_kwargs = dict(texcoords=uv0, colors=colors, indices=indices, mode=mode, name=name, texcoords1=uv1)
+        mesh = Mesh(positions, normals, tangents=tangents, **mesh_kwargs)
+        if tangents is None and triangle_mode and prim.material is not None:
+            normal_map = _item(self.doc.materials, prim.material, "material").normalTexture
+            uv = uv1 if normal_map is not None and (normal_map.texCoord or 0) == 1 else uv0
+            if normal_map is not None and uv is not None:
+                tangents = generate_tangents(mesh.positions, mesh.normals, uv, mesh.triangles())
+                mesh = Mesh(mesh.positions, mesh.normals, tangents=tangents, **mesh_kwargs)
+        return mesh
+
+    # materials -------------------------------------------------------------------------
+    def default_material(self) -> PbrMaterial:
+        """The specification's default material: white, metallic 1, roughness 1."""
+        if self._default_material is None:
+            self._default_material = PbrMaterial(name="default")
+        return self._default_material
+
+    def material(self, index: int) -> PbrMaterial:
+        cached = self._materials.get(index)
+        if cached is not None:
+            return cached
+        m = _item(self.doc.materials, index, "material")
+        where = f"material {index} ({m.name})" if m.name else f"material {index}"
+        pbr = m.pbrMetallicRoughness
+        base = _factor(getattr(pbr, "baseColorFactor", None), [1.0, 1.0, 1.0, 1.0])
+        emissive = _factor(m.emissiveFactor, [0.0, 0.0, 0.0])
+        strength = ((m.extensions or {}).get("KHR_materials_emissive_strength") or {}).get("emissiveStrength", 1.0)
+        normal, occlusion = m.normalTexture, m.occlusionTexture
+        mode = (m.alphaMode or "OPAQUE").lower()
+        if mode not in ("opaque", "mask", "blend"):
+            raise _Error(f"{where}: unknown alphaMode {m.alphaMode!r}")
+        try:
+            material = PbrMaterial(
+                base_color=base,
+                metallic=_factor(getattr(pbr, "metallicFactor", None), 1.0),
+                roughness=_factor(getattr(pbr, "roughnessFactor", None), 1.0),
+                base_color_texture=self.texture_input(getattr(pbr, "baseColorTexture", None), True, where),
+                metallic_roughness_texture=self.texture_input(getattr(pbr, "metallicRoughnessTexture", None), False,
+                                                              where),
+                normal_texture=self.texture_input(normal, False, where),
+                normal_scale=_factor(getattr(normal, "scale", None), 1.0),
+                occlusion_texture=self.texture_input(occlusion, False, where),
+                occlusion_strength=_factor(getattr(occlusion, "strength", None), 1.0),
+                emissive=[c * float(strength) for c in emissive],
+                emissive_texture=self.texture_input(m.emissiveTexture, True, where),
+                alpha_mode=mode,
+                alpha_cutoff=_factor(m.alphaCutoff, 0.5),
+                double_sided=bool(m.doubleSided),  # glTF: single-sided means back faces are culled
+                name=m.name,
+            )
+        except RendererError as exc:
+            raise _Error(f"{where}: {exc}") from None
+        self._materials[index] = material
+        return material
+
+    def texture_input(self, info, srgb: bool, where: str) -> TextureInput | None:
+        if info is None or info.index is None:
+            return None
+        texcoord = info.texCoord or 0
+        if texcoord not in (0, 1):
+            raise _Error(f"{where}: texCoord {texcoord} is not supported (only TEXCOORD_0 and TEXCOORD_1)")
+        return TextureInput(self.texture(info.index, srgb, where), texcoord)
+
+    def texture(self, index: int, srgb: bool, where: str) -> Texture:
+        key = (index, srgb)
+        cached = self._textures.get(key)
+        if cached is not None:
+            return cached
+        t = _item(self.doc.textures, index, "texture")
+        if t.source is None:
+            raise _Error(f"{where}: texture {index} has no image (its image format needs an extension)")
+        image, label = self.image(t.source)
+        sampler = _item(self.doc.samplers, t.sampler, "sampler") if t.sampler is not None else None
+        wrap_s = _WRAPS.get(getattr(sampler, "wrapS", None) or 10497)
+        wrap_t = _WRAPS.get(getattr(sampler, "wrapT", None) or 10497)
+        if wrap_s is None or wrap_t is None:
+            raise _Error(f"sampler {t.sampler}: unknown wrap mode")
+        min_filter = getattr(sampler, "minFilter", None)
+        mag_filter = getattr(sampler, "magFilter", None)
+        filter = _MIN_FILTERS.get(min_filter, "trilinear")
+        if filter == "nearest" or (min_filter is None and mag_filter == 9728):
+            filter = "nearest" if mag_filter in (None, 9728) else "linear"
+        if srgb and image.dtype != np.uint8:
+            image = np.round(np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8)
+        texture = Texture(image, filter=filter, wrap=(wrap_s, wrap_t), srgb=srgb, name=label)
+        self._textures[key] = texture
+        return texture
+
+    def image(self, index: int) -> tuple[np.ndarray, str]:
+        cached = self._images.get(index)
+        if cached is not None:
+            return cached
+        im = _item(self.doc.images, index, "image")
+        label = im.name or (im.uri if im.uri and not im.uri.startswith("data:") else f"image {index}")
+        what = f"image {index} ({label})"
+        if im.uri is not None:
+            data, where = self.uri(im.uri, what)
+        elif im.bufferView is not None:
+            data, where = self.buffer_view(im.bufferView, what), self.path
+        else:
+            raise _Error(f"{what} has neither a uri nor a bufferView")
+        array, _ = read_image(Path(where), what, data=data)
+        self._images[index] = (array, label)
+        return self._images[index]
+
+    # binary data -------------------------------------------------------------------------
+    def uri(self, uri: str, what: str) -> tuple[bytes, Path]:
+        if uri.startswith("data:"):
+            head, _, payload = uri.partition(",")
+            if ";base64" not in head:
+                return urllib.parse.unquote_to_bytes(payload), self.path
+            try:
+                return base64.b64decode(payload, validate=False), self.path
+            except ValueError as exc:
+                raise _Error(f"{what}: bad base64 data ({exc})") from None
+        file = self.folder / urllib.parse.unquote(uri)
+        if not file.is_file():
+            raise _Error(f"{what}: file not found: {file}")
+        return file.read_bytes(), file
+
+    def buffer(self, index: int) -> bytes:
+        data = self._buffers.get(index)
+        if data is None:
+            b = _item(self.doc.buffers, index, "buffer")
+            if b.uri is None:
+                if index != 0 or self.blob is None:
+                    raise _Error(f"buffer {index} has no uri and the file has no binary chunk")
+                data = self.blob
+            else:
+                data, _ = self.uri(b.uri, f"buffer {index}")
+            if b.byteLength is not None and len(data) < b.byteLength:
+                raise _Error(f"buffer {index} is truncated: {len(data)} bytes of {b.byteLength}")
+            self._buffers[index] = data
+        return data
+
+    def buffer_view(self, index: int, what: str) -> bytes:
+        v = _item(self.doc.bufferViews, index, "bufferView")
+        data = self.buffer(v.buffer)
+        start = v.byteOffset or 0
+        end = start + (v.byteLength or 0)
+        if end > len(data):
+            raise _Error(f"{what}: bufferView {index} runs past the end of buffer {v.buffer}")
+        return data[start:end]
+
+    def accessor(self, index: int, what: str, types: tuple) -> np.ndarray:
+        acc = _item(self.doc.accessors, index, "accessor")
+        if acc.type not in types:
+            raise _Error(f"{what}: accessor {index} is {acc.type}, expected {' or '.join(types)}")
+        dtype = _COMPONENTS.get(acc.componentType)
+        if dtype is None:
+            raise _Error(f"{what}: accessor {index} has unknown componentType {acc.componentType}")
+        width, count = _WIDTH[acc.type], int(acc.count or 0)
+        if acc.bufferView is None:
+            values = np.zeros((count, width), dtype)
+        else:
+            values = self._strided(acc.bufferView, acc.byteOffset or 0, dtype, width, count, what)
+        if acc.sparse is not None and acc.sparse.count:
+            s = acc.sparse
+            idx_type = _COMPONENTS.get(s.indices.componentType)
+            where = self._strided(s.indices.bufferView, s.indices.byteOffset or 0, idx_type, 1, s.count, what)
+            where = where.reshape(-1).astype(np.int64)
+            if where.size and (where.min() < 0 or where.max() >= count):
+                raise _Error(f"{what}: a sparse index of accessor {index} is out of range")
+            values = values.copy()
+            values[where] = self._strided(s.values.bufferView, s.values.byteOffset or 0, dtype, width, s.count, what)
+        out = values.astype(np.float64)
+        if acc.normalized and dtype != np.float32:
+            out = np.maximum(out / float(np.iinfo(dtype).max), -1.0)
+        if not np.all(np.isfinite(out)):
+            raise _Error(f"{what}: accessor {index} holds NaN or infinity")
+        return out
+
+    def _strided(self, view_index, offset: int, dtype, width: int, count: int, what: str) -> np.ndarray:
+        view = _item(self.doc.bufferViews, view_index, "bufferView")
+        data = self.buffer_view(view_index, what)
+        item = np.dtype(dtype).itemsize * width
+        stride = view.byteStride or item
+        need = offset + stride * (count - 1) + item if count else 0
+        if need > len(data):
+            raise _Error(f"{what}: the accessor runs past the end of bufferView {view_index}")
+        raw = np.frombuffer(data, np.uint8, count=max(need - offset, 0), offset=offset) if count else np.zeros(0, np.uint8)
+        if stride == item:
+            return raw.view(np.dtype(dtype).newbyteorder("<")).reshape(count, width)
+        rows = np.lib.stride_tricks.as_strided(raw, shape=(count, item), strides=(stride, 1))
+        return np.ascontiguousarray(rows).view(np.dtype(dtype).newbyteorder("<")).reshape(count, width)
+
+
+def _item(items, index, what: str):
+    if items is None or not isinstance(index, int) or not 0 <= index < len(items):
+        raise _Error(f"{what} {index} does not exist (the file has {len(items or [])})")
+    return items[index]
+
+
+def _factor(value, default):
+    return default if value is None else value
+
+
+def _node_matrix(n, index: int) -> np.ndarray:
+    if n.matrix is not None and list(n.matrix) != [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]:
+        m = np.asarray(n.matrix, np.float64)
+        if m.size != 16:
+            raise _Error(f"node {index}: matrix must have 16 numbers, got {m.size}")
+        return m.reshape(4, 4).T  # column-major in the file
+    t = np.asarray(_factor(n.translation, [0.0, 0.0, 0.0]), np.float64)
+    q = np.asarray(_factor(n.rotation, [0.0, 0.0, 0.0, 1.0]), np.float64)
+    s = np.asarray(_factor(n.scale, [1.0, 1.0, 1.0]), np.float64)
+    if t.size != 3 or q.size != 4 or s.size != 3:
+        raise _Error(f"node {index}: translation, rotation and scale need 3, 4 and 3 numbers")
+    return transforms.translate(*t) @ _quaternion(q) @ transforms.scale(*s)
+
+
+def _quaternion(q: np.ndarray) -> np.ndarray:
+    """The rotation of a unit quaternion (x, y, z, w), as a 4x4 matrix."""
+    norm = np.linalg.norm(q)
+    x, y, z, w = q / norm if norm > 0 else (0.0, 0.0, 0.0, 1.0)
+    r = np.eye(4)
+    r[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                 [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                 [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+    return r

@@ -1,0 +1,66 @@
+// The glTF 2.0 metallic-roughness material (renderer/scene/pbr_material.py), its
+// textures and the BRDF of the specification's appendix B, lit by the course's
+// lights in eye space. Which textures, vertex data and alpha mode a program has is
+// compiled in (renderer/render/variants.py, PbrVariant.defines()).
+#define ALPHA_OPAQUE 0
+#define ALPHA_MASK 1
+#define ALPHA_BLEND 2
+#ifndef ALPHA_MODE
+#define ALPHA_MODE ALPHA_OPAQUE
+#endif
+#ifndef HAS_BASE_COLOR_MAP
+#define HAS_BASE_COLOR_MAP 0
+#endif
+#ifndef HAS_METALLIC_ROUGHNESS_MAP
+#define HAS_METALLIC_ROUGHNESS_MAP 0
+#endif
+#ifndef HAS_NORMAL_MAP
+#define HAS_NORMAL_MAP 0
+#endif
+#ifndef HAS_OCCLUSION_MAP
+#define HAS_OCCLUSION_MAP 0
+#endif
+#ifndef HAS_EMISSIVE_MAP
+#define HAS_EMISSIVE_MAP 0
+#endif
+#ifndef HAS_TANGENTS
+#define HAS_TANGENTS 0
+#endif
+#ifndef HAS_TEXCOORD1
+#define HAS_TEXCOORD1 0
+#endif
+#ifndef HAS_VERTEX_COLOR
+#define HAS_VERTEX_COLOR 0
+#endif
+#include "brdf.glsl"
+
+// Packed in vec4s, one uniform write per material (renderer/gl/draw.py, _pbr_bytes):
+//   0 base colour (linear RGBA)       1 emissive rgb, metallic
+//   2 ambient rgb, roughness          3 normal scale, occlusion strength, alpha cutoff, -
+//   4 texture-coordinate set of the base colour, metallic-roughness, normal, occlusion maps
+//   5 that of the emissive map        6, 7, 8 per map and axis (s, t): 1 = mirrored repeat
+uniform vec4 pbr_data[9];
+#define pbr_base_color (pbr_data[0])
+#define pbr_emissive (pbr_data[1].rgb)
+#define pbr_metallic (pbr_data[1].a)
+#define pbr_ambient (pbr_data[2].rgb)
+#define pbr_roughness (pbr_data[2].a)
+#define pbr_normal_scale (pbr_data[3].x)
+#define pbr_occlusion_strength (pbr_data[3].y)
+#define pbr_alpha_cutoff (pbr_data[3].z)
+
+// glTF's BRDF times pi (the course's light convention: a white light head-on on a
+// white Lambertian surface gives 1), for one light.
+vec3 pbr_brdf(vec3 N, vec3 V, vec3 L, vec3 base, float metallic, float alpha) {
+    vec3 H = normalize(L + V);
+    float n_dot_l = max(dot(N, L), 0.0);
+    float n_dot_v = max(dot(N, V), 1e-4);
+    float n_dot_h = max(dot(N, H), 0.0);
+    float x = pow(1.0 - max(dot(V, H), 0.0), 5.0);
+    float specular = ggx_distribution(n_dot_h, alpha) * smith_visibility(n_dot_l, n_dot_v, alpha);
+    float f_dielectric = 0.04 + 0.96 * x;
+    vec3 f_metal = base + (vec3(1.0) - base) * x;
+    vec3 dielectric = (1.0 - f_dielectric) * base / PI + vec3(f_dielectric * specular);
+    vec3 metal = f_metal * specular;
+    return PI * mix(dielectric, metal, metallic);
+}
