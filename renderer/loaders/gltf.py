@@ -18,6 +18,7 @@ cameras, ``KHR_lights_punctual`` and ``KHR_texture_transform``.
 from __future__ import annotations
 
 import base64
+import struct
 import urllib.parse
 import warnings
 from pathlib import Path
@@ -63,7 +64,7 @@ def load_gltf(path) -> Node:
         raise
     except RendererError as exc:
         raise SceneError(str(exc), str(path)) from None
-    except (ValueError, TypeError, KeyError, IndexError, AttributeError, OSError, UnicodeError) as exc:
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, OSError, UnicodeError, struct.error) as exc:
         raise SceneError(f"not a readable glTF 2.0 file ({type(exc).__name__}: {exc})", str(path)) from None
 
 
@@ -79,15 +80,16 @@ class _Reader:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # pygltflib warns (and goes on) where we raise below
             if data[:4] == b"glTF":
-                doc = pygltflib.GLTF2.load_from_bytes(data)
-                self.blob = doc.binary_blob() if doc is not None else None
+                text, self.blob = _glb_chunks(data)
             else:
-                try:
-                    text = data.decode("utf-8-sig")
-                except UnicodeDecodeError:
-                    raise _Error("not a glTF file (neither JSON nor the binary GLB container)") from None
-                doc = pygltflib.GLTF2.from_json(text, infer_missing=True)
-                self.blob = None
+                text, self.blob = data, None
+            try:
+                text = text.decode("utf-8-sig")
+            except UnicodeDecodeError:
+                raise _Error("not a glTF file (neither JSON nor the binary GLB container)") from None
+            if not text.strip():
+                raise _Error("the file is empty")
+            doc = pygltflib.GLTF2.from_json(text, infer_missing=True)
         if doc is None or doc.asset is None:
             raise _Error("not a glTF file (no JSON chunk or no asset)")
         version = str(getattr(doc.asset, "version", "") or "")
@@ -380,6 +382,27 @@ class _Reader:
             return raw.view(np.dtype(dtype).newbyteorder("<")).reshape(count, width)
         rows = np.lib.stride_tricks.as_strided(raw, shape=(count, item), strides=(stride, 1))
         return np.ascontiguousarray(rows).view(np.dtype(dtype).newbyteorder("<")).reshape(count, width)
+
+
+def _glb_chunks(data: bytes) -> tuple[bytes, bytes | None]:
+    """The JSON and BIN chunks of a GLB container, checked against its lengths."""
+    if len(data) < 20:
+        raise _Error(f"truncated GLB file ({len(data)} bytes)")
+    version, length = struct.unpack_from("<II", data, 4)
+    if version != 2:
+        raise _Error(f"GLB container version {version} is not supported (only 2)")
+    if length > len(data):
+        raise _Error(f"truncated GLB file: {len(data)} bytes of {length}")
+    chunks, offset = {}, 12
+    while offset + 8 <= length:
+        size, kind = struct.unpack_from("<I4s", data, offset)
+        if offset + 8 + size > length:
+            raise _Error("truncated GLB file: a chunk runs past the end")
+        chunks.setdefault(kind, data[offset + 8:offset + 8 + size])
+        offset += 8 + size  # chunk lengths include their padding
+    if b"JSON" not in chunks:
+        raise _Error("GLB file without a JSON chunk")
+    return chunks[b"JSON"], chunks.get(b"BIN\0")
 
 
 def _item(items, index, what: str):
