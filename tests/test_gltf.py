@@ -71,6 +71,31 @@ def test_node_hierarchy_matrices_and_names(tmp_path):
     np.testing.assert_allclose((world @ [0.25, 0, 0, 1])[:3], [0, 2.5, 1], atol=1e-12)
 
 
+def test_cameras_and_punctual_lights(tmp_path):
+    g = Gltf()
+    p, n, uv, idx = quad()
+    g.node(mesh=g.mesh([g.primitive(p, n, uv, idx)]))
+    g.doc["cameras"] = [{"type": "perspective", "perspective": {"yfov": 0.5, "znear": 0.2, "zfar": 50}}]
+    g.doc["extensions"] = {"KHR_lights_punctual": {"lights": [
+        {"type": "directional", "color": [1, 0.5, 0.25], "intensity": 3.0},
+        {"type": "spot", "intensity": 2.0, "spot": {"outerConeAngle": 0.5}}]}}
+    g.node(name="cam", camera=0, translation=(0, 0, 5))
+    g.node(name="sun", rotation=(-np.sin(np.pi / 8), 0, 0, np.cos(np.pi / 8)),  # -45 degrees about x
+           extensions={"KHR_lights_punctual": {"light": 0}})
+    g.node(name="spot", translation=(0, 2, 0), extensions={"KHR_lights_punctual": {"light": 1}})
+    scene = Scene([renderer.load(g.save(tmp_path / "lit.gltf"))])
+    _, lights, cameras = scene.collect()
+    (camera, world), = cameras
+    assert camera.fovy == pytest.approx(np.degrees(0.5)) and (camera.near, camera.far) == (0.2, 50)
+    np.testing.assert_allclose(world, T.translate(0, 0, 5))
+    sun, spot = lights
+    # a directional light shines down its node's -z: toward the light is +z, turned -45 degrees about x
+    np.testing.assert_allclose(sun.world_homogeneous(), [0, np.sqrt(0.5), np.sqrt(0.5), 0], atol=1e-9)
+    assert sun.light.color == pytest.approx((3 / np.pi, 1.5 / np.pi, 0.75 / np.pi))
+    assert spot.light.cutoff == pytest.approx(np.degrees(0.5)) and spot.light.attenuation == (0, 0, 1)
+    np.testing.assert_allclose(spot.world_homogeneous(), [0, 2, 0, 1])
+
+
 def test_primitives_of_one_mesh_become_child_nodes(tmp_path):
     g = Gltf()
     p, n, uv, idx = quad()
@@ -193,7 +218,8 @@ def test_from_trimesh(tmp_path):
 
 def test_scene_file_mesh_line_keeps_parts_apart(tmp_path):
     two_part_file(tmp_path)
-    (tmp_path / "s.txt").write_text(CAM + "translate 0 1 0\ndiffuse 0 1 0\nmesh two.glb\nmesh two.glb\n")
+    (tmp_path / "s.txt").write_text(CAM + "translate 0 1 0\ndiffuse 0 1 0\nambient 0.1 0.1 0.1\n"
+                                    "mesh two.glb\nmesh two.glb\n")
     scene = load_scene(tmp_path / "s.txt")
     parts = [(n, w) for n, w in scene.traverse() if n.mesh is not None]
     assert len(parts) == 4
@@ -204,6 +230,7 @@ def test_scene_file_mesh_line_keeps_parts_apart(tmp_path):
     assert g1.mesh is g2.mesh and g1.material is g2.material  # loaded once, placed twice
     np.testing.assert_allclose(w1, T.translate(0, 1, 0) @ T.translate(-2, 0, 0))
     assert by_name["red part"][0][0].material.base_color[:3] == pytest.approx((0.8, 0.05, 0.05))
+    assert g1.material.ambient == (0.1, 0.1, 0.1)  # the scene file's ambient light, on the file's own material
 
 
 def test_scene_file_background_alpha(tmp_path):
@@ -240,6 +267,8 @@ BROKEN = {
     "bad reference": (lambda d: d["meshes"][0]["primitives"][0].update(material=7), "material 7 does not exist"),
     "version 1": (lambda d: d["asset"].update(version="1.0"), "version 1.0 is not supported"),
     "node cycle": (lambda d: d["nodes"][0].update(children=[0]), "cycle"),
+    "required extension": (lambda d: d.update(extensionsRequired=["KHR_draco_mesh_compression"]),
+                           "requires glTF extension KHR_draco_mesh_compression"),
 }
 
 
@@ -260,6 +289,16 @@ def test_not_gltf_at_all(tmp_path):
             renderer.load(tmp_path / name)
     with pytest.raises(SceneError, match="file not found"):
         renderer.load(tmp_path / "absent.glb")
+
+
+def test_obj_with_missing_material_library_or_texture(tmp_path):
+    obj = tmp_path / "a.obj"
+    obj.write_text("mtllib a.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl wood\nf 1 2 3\n")
+    with pytest.raises(SceneError, match=r"a.obj: material library not found: .*a.mtl"):
+        renderer.load(obj)
+    (tmp_path / "a.mtl").write_text("newmtl wood\nKd 1 1 1\nmap_Kd -s 1 1 1 wood.png\n")
+    with pytest.raises(SceneError, match=r"a.obj: texture image not found: .*wood.png \(map_Kd in a.mtl\)"):
+        renderer.load(obj)
 
 
 def test_cli_reports_a_broken_model_in_one_line(tmp_path, capsys):

@@ -11,22 +11,11 @@ import pytest
 from PIL import Image
 
 import renderer
-from renderer import Camera, DirectionalLight, Material, PbrMaterial, PointLight, Scene, shapes
+from renderer import Camera, DirectionalLight, Material, PbrMaterial, Scene, shapes
 from renderer import transforms as T
 
 from gltf_files import Gltf, quad
-
-W = H = 64
-EYE = np.array([0.0, 0.0, 4.0])
-
-
-def camera(half=1.0):
-    """Orthographic view straight down -z onto the plane z = 0, eye at (0, 0, 4)."""
-    return Camera.orthographic(half, half, near=0.1, far=20).look_at(EYE, (0, 0, 0), (0, 1, 0))
-
-
-def world_of(row, col, half=1.0):
-    return np.array([((col + 0.5) / W * 2 - 1) * half, (1 - (row + 0.5) / H * 2) * half, 0.0])
+from test_shading import EYE, H, W, camera, ggx, smith_v, world_of  # the view onto z = 0, GGX, Smith
 
 
 def brdf_pi(n, l, v, base, metallic, roughness):
@@ -35,9 +24,7 @@ def brdf_pi(n, l, v, base, metallic, roughness):
     h = (l + v) / np.linalg.norm(l + v)
     alpha = roughness ** 2
     n_l, n_v, n_h, v_h = max(n @ l, 0.0), max(n @ v, 1e-4), max(n @ h, 0.0), max(v @ h, 0.0)
-    d = alpha ** 2 / (math.pi * (n_h ** 2 * (alpha ** 2 - 1) + 1) ** 2)
-    vis = 0.5 / (n_l * math.sqrt(n_v ** 2 * (1 - alpha ** 2) + alpha ** 2)
-                 + n_v * math.sqrt(n_l ** 2 * (1 - alpha ** 2) + alpha ** 2))
+    d, vis = ggx(n_h, alpha), smith_v(n_l, n_v, alpha)
     base = np.asarray(base, float)
     fresnel_dielectric = 0.04 + 0.96 * (1 - v_h) ** 5
     fresnel_metal = base + (1 - base) * (1 - v_h) ** 5

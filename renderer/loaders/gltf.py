@@ -11,13 +11,15 @@ needs: samplers (wrap and filter modes), the second texture-coordinate set and
 each texture's ``texCoord``, the file's tangents, the normal map's scale, the
 occlusion strength and ``KHR_materials_emissive_strength``.
 
-Not read: animations, skins and morph targets (the file's rest pose is drawn),
-cameras, ``KHR_lights_punctual`` and ``KHR_texture_transform``.
+Cameras become camera nodes and ``KHR_lights_punctual`` lights light nodes. Not
+read: animations, skins and morph targets (the file's rest pose is drawn),
+``KHR_texture_transform`` and other material extensions.
 """
 
 from __future__ import annotations
 
 import base64
+import math
 import struct
 import urllib.parse
 import warnings
@@ -28,7 +30,9 @@ import numpy as np
 from ..errors import RendererError, SceneError
 from ..io.images import read_image
 from ..math import transforms
+from ..scene.camera import Camera
 from ..scene.graph import Node
+from ..scene.light import DirectionalLight, PointLight, SpotLight
 from ..scene.mesh import Mesh, triangles_from
 from ..scene.pbr_material import PbrMaterial, TextureInput
 from ..scene.tangents import generate_tangents
@@ -44,6 +48,10 @@ _WRAPS = {10497: "repeat", 33071: "clamp-to-edge", 33648: "mirrored-repeat"}
 # glTF minFilter -> the renderer's filter (magFilter NEAREST with no mipmaps -> nearest).
 _MIN_FILTERS = {9728: "nearest", 9729: "linear", 9984: "nearest-mipmap", 9985: "trilinear", 9986: "trilinear",
                 9987: "trilinear"}
+
+
+#: The extensions read; a file that requires any other is refused with a message.
+SUPPORTED_EXTENSIONS = frozenset(("KHR_lights_punctual", "KHR_materials_emissive_strength"))
 
 
 class _Error(Exception):
@@ -95,6 +103,10 @@ class _Reader:
         version = str(getattr(doc.asset, "version", "") or "")
         if not version.startswith("2."):
             raise _Error(f"glTF version {version or '?'} is not supported (only 2.x)")
+        unsupported = sorted(set(doc.extensionsRequired or []) - SUPPORTED_EXTENSIONS)
+        if unsupported:
+            raise _Error(f"the file requires glTF extension{'s' * (len(unsupported) > 1)} {', '.join(unsupported)}, "
+                         f"which this renderer does not read (it reads {', '.join(sorted(SUPPORTED_EXTENSIONS))})")
         self.doc = doc
         self._buffers: dict[int, bytes] = {}
         self._images: dict[int, tuple] = {}
@@ -122,6 +134,11 @@ class _Reader:
             raise _Error(f"node {index} is its own ancestor (the node hierarchy has a cycle)")
         n = _item(self.doc.nodes, index, "node")
         node = Node(matrix=_node_matrix(n, index), name=n.name if n.name is not None else f"node {index}")
+        if n.camera is not None:
+            node.camera = self.camera(n.camera)
+        light = ((n.extensions or {}).get("KHR_lights_punctual") or {}).get("light")
+        if light is not None:
+            node.light = self.light(light)
         if n.mesh is not None:
             parts = self.mesh(n.mesh)
             if len(parts) == 1:
@@ -132,6 +149,46 @@ class _Reader:
         for child in n.children or []:
             node.add(self.node(child, ancestors + (index,)))
         return node
+
+    # cameras and lights --------------------------------------------------------------------
+    def camera(self, index: int) -> Camera:
+        """A glTF camera (looking down its node's -z, y up: the node's world
+        matrix places it, as a camera node's does)."""
+        c = _item(self.doc.cameras, index, "camera")
+        try:
+            if c.type == "orthographic":
+                o = c.orthographic
+                return Camera.orthographic(o.xmag, o.ymag, near=o.znear, far=o.zfar)
+            p = c.perspective
+            if p is None or p.yfov is None:
+                raise _Error(f"camera {index}: no perspective.yfov")
+            return Camera.perspective(math.degrees(p.yfov), aspect=p.aspectRatio, near=p.znear or 0.1,
+                                      far=p.zfar)  # no zfar: fitted to the scene
+        except RendererError as exc:
+            raise _Error(f"camera {index}: {exc}") from None
+
+    def light(self, index: int):
+        """A KHR_lights_punctual light. glTF's intensities (candela, lux) meet the
+        BRDF without the course's factor pi, so the colour is intensity x colour / pi;
+        point and spot lights fall off with the inverse square; a spot light's cone
+        is its outer cone angle, with a hard edge (OpenGL's spot, exponent 0)."""
+        lights = ((self.doc.extensions or {}).get("KHR_lights_punctual") or {}).get("lights") or []
+        if not isinstance(index, int) or not 0 <= index < len(lights):
+            raise _Error(f"KHR_lights_punctual light {index} does not exist (the file has {len(lights)})")
+        light = lights[index]
+        colour = [c * float(light.get("intensity", 1.0)) / math.pi for c in light.get("color", [1.0, 1.0, 1.0])]
+        kind = light.get("type")
+        try:
+            if kind == "directional":
+                return DirectionalLight((0.0, 0.0, 1.0), colour)
+            if kind == "point":
+                return PointLight((0.0, 0.0, 0.0), colour, attenuation=(0.0, 0.0, 1.0))
+            if kind == "spot":
+                outer = math.degrees(float((light.get("spot") or {}).get("outerConeAngle", math.pi / 4)))
+                return SpotLight((0.0, 0.0, 0.0), (0.0, 0.0, -1.0), min(outer, 90.0), 0.0, colour, (0.0, 0.0, 1.0))
+        except RendererError as exc:
+            raise _Error(f"KHR_lights_punctual light {index}: {exc}") from None
+        raise _Error(f"KHR_lights_punctual light {index}: unknown type {kind!r}")
 
     # meshes ----------------------------------------------------------------------------
     def mesh(self, index: int) -> list:

@@ -42,8 +42,33 @@ def load(path, material: Material | PbrMaterial | None = None) -> Node:
     return node
 
 
+def _check_obj_references(path: Path) -> None:
+    """An OBJ's material libraries and their ``map_Kd`` images must exist (trimesh
+    would drop them with only a log line)."""
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as exc:
+        raise SceneError(f"cannot read it: {exc}", str(path)) from None
+    for line in text.splitlines():
+        words = line.split(None, 1)
+        if len(words) != 2 or words[0] != "mtllib":
+            continue
+        library = path.parent / words[1].strip()
+        if not library.is_file():
+            raise SceneError(f"material library not found: {library}", str(path))
+        for entry in library.read_text(encoding="utf-8", errors="replace").splitlines():
+            parts = entry.split()
+            if len(parts) >= 2 and parts[0].lower() == "map_kd":
+                image = library.parent / parts[-1]
+                if not image.is_file():
+                    raise SceneError(f"texture image not found: {image} (map_Kd in {library.name})", str(path))
+
+
 def _load_trimesh(path: Path, material) -> Node:
     import trimesh
+
+    if path.suffix.lower() == ".obj":
+        _check_obj_references(path)
 
     log = logging.getLogger("trimesh")
     level, log.level = log.level, logging.CRITICAL + 1  # trimesh logs tracebacks where it falls back

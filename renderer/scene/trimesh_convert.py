@@ -43,6 +43,8 @@ def convert(obj) -> Item:
     if isinstance(obj, trimesh.Trimesh):
         mesh, material = _part(obj, obj.metadata.get("name"), {})
         return Item(mesh.name, np.eye(4), mesh, material, [])
+    if isinstance(obj, trimesh.PointCloud) or hasattr(obj, "entities"):  # points, or a Path2D/Path3D of lines
+        raise MeshError(f"the file has no triangles (trimesh reads it as a {type(obj).__name__})")
     if not isinstance(obj, trimesh.Scene):
         raise MeshError(f"expected a trimesh.Trimesh or trimesh.Scene, got {type(obj).__name__}")
     edges = obj.graph.transforms.edge_data  # (parent, child) -> {"matrix": ..., "geometry": ...}
@@ -117,6 +119,8 @@ def _material(m, textures: dict):
         )
     if isinstance(m, trimesh.visual.material.SimpleMaterial):
         raw = getattr(m, "kwargs", None) or {}
+        if not raw and getattr(m, "_name", None) is None:
+            return None  # trimesh's stand-in for a file that names no material (an OBJ without MTL)
 
         def given(key, fallback):
             value = raw.get(key)

@@ -11,6 +11,7 @@ here, unless an existing one fits).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from typing import Any, NamedTuple
@@ -269,19 +270,28 @@ def mesh(state: State, line: Line, name: str):
         raise line.error(f"mesh: {exc.message}: {resolved}") from None
     except Exception as exc:
         raise line.error(f"mesh: cannot read {resolved}: {type(exc).__name__}: {exc}") from None
-    state.add_node(_instance(loaded, state.material()), state.stack.top)
+    state.add_node(_instance(loaded, state), state.stack.top)
 
 
 _NO_MATERIAL = Material(name="(the scene file's current material)")
 
 
-def _instance(node: Node, material) -> Node:
+def _instance(node: Node, state: State) -> Node:
     """A copy of a loaded subtree (sharing its meshes) whose parts without a
-    material of their own get ``material``."""
-    copy = Node(mesh=node.mesh, material=material if node.material is _NO_MATERIAL else node.material,
-                matrix=node.matrix, name=node.name)
+    material of their own get the current material, and whose own materials take
+    the current lighting state: ``ambient`` (for a PbrMaterial, its ambient light),
+    and for course materials (OBJ's MTL) ``shading``, ``illumination`` and
+    ``roughness``; each adapted material is made once per state."""
+    m = node.material
+    if m is _NO_MATERIAL:
+        m = state.material()
+    elif m is not None:
+        keys = ("ambient", "shading", "illumination", "roughness") if isinstance(m, Material) else ("ambient",)
+        lighting = {k: state.mat[k] for k in keys}
+        m = state.cached(("mesh-material", id(m), *lighting.values()), lambda: dataclasses.replace(m, **lighting))
+    copy = Node(mesh=node.mesh, material=m, matrix=node.matrix, name=node.name)
     for child in node.children:
-        copy.add(_instance(child, material))
+        copy.add(_instance(child, state))
     return copy
 
 
