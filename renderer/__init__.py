@@ -15,6 +15,7 @@ from .math import transforms
 from .math.matrix_stack import MatrixStack
 from .scene import shapes
 from .scene.camera import Camera
+from .scene.environment import Environment
 from .scene.graph import Node, Scene
 from .scene.light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
 from .scene.material import Material
@@ -40,7 +41,7 @@ _LAZY = {
 }
 
 __all__ = [
-    "ArgumentError", "ArgumentTypeError", "Camera", "DirectionalLight", "GLUnavailableError", "MAX_LIGHTS",
+    "ArgumentError", "ArgumentTypeError", "Camera", "DirectionalLight", "Environment", "GLUnavailableError", "MAX_LIGHTS",
     "Material", "MatrixStack", "MatrixStackError", "Mesh", "MeshError", "Node", "PbrMaterial", "PointLight", "RendererError",
     "Scene", "SceneError", "ShaderError", "SizeError", "SpotLight", "Texture", "TextureError", "TextureInput", "checkerboard",
     "shapes", "transforms", *_LAZY,

@@ -100,6 +100,9 @@ void main() {
         * (sample_map(occlusion_map, texcoord_set(pbr_data[4].w), pbr_data[7].zw).r - 1.0);
 #endif
     color += pbr_ambient * base.rgb * occlusion;
+#if HAS_ENVIRONMENT
+    color += occlusion * environment_light(N, V, base.rgb, metallic, roughness);
+#endif
     vec3 emissive = pbr_emissive;
 #if HAS_EMISSIVE_MAP
     emissive *= sample_map(emissive_map, texcoord_set(pbr_data[5].x), pbr_data[8].xy).rgb;

@@ -259,7 +259,8 @@ def test_two_parts_of_one_file_render_in_their_own_colours(make_renderer, tmp_pa
     parent = g.node(name="parent", rotation=(0, 0, math.sin(math.pi / 4), math.cos(math.pi / 4)),
                     children=[g.node(root=False, mesh=g.mesh([g.primitive(p, n, uv, idx, b)]), translation=(0.5, 0, 0))])
     g.node(mesh=g.mesh([g.primitive(p, n, uv, idx, a)]), translation=(-0.5, -0.5, 0))
-    (tmp_path / "s.txt").write_text("camera 0 0 4 0 0 0 0 1 0 45\ndirectional 0 0 1 1 1 1\nmesh parts.glb\n")
+    (tmp_path / "s.txt").write_text("camera 0 0 4 0 0 0 0 1 0 45\nambient 0 0 0\ndirectional 0 0 1 1 1 1\n"
+                                    "mesh parts.glb\n")
     g.save(tmp_path / "parts.glb")
     del parent
     scene = renderer.load_scene(tmp_path / "s.txt")

@@ -66,6 +66,7 @@ class SceneDrawer:
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
+        self._background_vaos: dict = {}  # program -> the attribute-less vertex array of draw_background
         self.draw_calls = 0  # in the last draw()
 
     def program(self, variant):
@@ -109,6 +110,9 @@ class SceneDrawer:
         last_program = None
         culling, clockwise, blending = False, False, False
         blended = getattr(frame, "blended", None)
+        environment = getattr(frame, "environment", None) if materials else None
+        if environment is not None:
+            self.textures.get(environment.texture).use(ENVIRONMENT_UNIT)
         fbo = ctx.fbo
         ctx.wireframe = render_pass.wireframe
         try:
@@ -135,6 +139,8 @@ class SceneDrawer:
                     if lights:
                         u.set("num_lights", len(frame.lights))
                         u.bind_block("Lights", LIGHTS_BINDING)
+                    if environment is not None:
+                        _environment_uniforms(u, frame.view, environment)
                 u.write("model_view", model_views[i])
                 if normal_matrices is not None:
                     u.write("normal_matrix", normal_matrices[i])
@@ -204,7 +210,31 @@ class SceneDrawer:
                 self.textures.get(getattr(m, slot).texture).use(unit)
                 u.set(_PBR_SAMPLERS[slot], unit)
 
+    def draw_background(self, frame, variant) -> None:
+        """The frame's environment image behind everything, in the direction of
+        each pixel (a triangle over the viewport; no depth test, no depth write)."""
+        environment = frame.environment
+        prog = self.program(variant)
+        u = self._uniforms(prog)
+        rotation = np.array(frame.view, dtype=np.float64)
+        rotation[:3, 3] = 0.0
+        u.write("clip_to_direction", _bytes(np.linalg.inv(frame.projection @ rotation).T))
+        u.write("environment_intensity", _bytes(environment.intensity))
+        self.textures.get(environment.image).use(0)
+        u.set("background_map", 0)
+        vao = self._background_vaos.get(prog.glo)
+        if vao is None:
+            vao = self._background_vaos[prog.glo] = self.ctx.vertex_array(prog, [])
+        self.ctx.disable(moderngl.DEPTH_TEST)
+        try:
+            vao.render(moderngl.TRIANGLES, vertices=3)
+        finally:
+            self.ctx.enable(moderngl.DEPTH_TEST)
+
     def release(self) -> None:
+        for vao in self._background_vaos.values():
+            vao.release()
+        self._background_vaos.clear()
         self.meshes.release()
         self.textures.release()
         self.programs.release()
@@ -255,6 +285,17 @@ class _Uniforms:
 
 
 _PBR_SAMPLERS = {slot: slot.replace("_texture", "_map") for slot in PbrMaterial.TEXTURES}
+ENVIRONMENT_UNIT = len(PbrMaterial.TEXTURES)  # after the material's maps
+
+
+def _environment_uniforms(u: "_Uniforms", view: np.ndarray, environment) -> None:
+    """shaders/include/pbr.glsl's environment: the prefiltered chain, the
+    irradiance coefficients, the eye-to-world rotation."""
+    u.set("environment_map", ENVIRONMENT_UNIT)
+    u.write("environment_sh", _bytes(environment.sh))
+    u.write("environment_levels", _bytes(environment.texture.levels and len(environment.texture.levels)))
+    u.write("environment_intensity", _bytes(environment.intensity))
+    u.write("eye_to_world", _bytes(np.linalg.inv(np.asarray(view, np.float64)[:3, :3]).T))  # column-major
 
 
 def _blending(ctx: moderngl.Context, fbo, on: bool) -> None:

@@ -38,6 +38,7 @@ class Frame:
     skipped: int = 0
     blended: np.ndarray | None = None  # per object: blended over what is behind (None: nothing is)
     background_alpha: float = 1.0
+    environment: object = None  # the scene's Environment, or None
 
 
 def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_transform=None) -> Frame:
@@ -69,7 +70,7 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
     drawables, model_views, blended = blended_last(drawables, model_views)
     return Frame(view, projection, drawables, lights, scene.background, object_view, model_views,
                  cull_back_faces(drawables, model_views, projection), mirrored(model_views), int(outside.sum()),
-                 blended, getattr(scene, "background_alpha", 1.0))
+                 blended, getattr(scene, "background_alpha", 1.0), getattr(scene, "environment", None))
 
 
 def blended_last(drawables: list[Drawable], model_views: np.ndarray):

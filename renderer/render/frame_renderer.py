@@ -3,9 +3,12 @@ the piece the offscreen renderer and the viewer's window share."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from ..gl.context import GLContext, gl_info
 from ..gl.draw import SceneDrawer
 from .frame import Frame, setup_frame
+from .passes import ColorPass
 
 
 class FrameRenderer:
@@ -23,6 +26,15 @@ class FrameRenderer:
         return setup_frame(scene, camera, aspect, object_transform)
 
     def draw(self, frame: Frame, render_pass) -> None:
+        """Draw ``frame`` with ``render_pass``; a colour pass of a frame with an
+        Environment first draws it as the background (if it says so) and lights
+        PbrMaterial surfaces with it."""
+        environment = getattr(frame, "environment", None)
+        if isinstance(render_pass, ColorPass) and environment is not None:
+            if not render_pass.environment:
+                render_pass = replace(render_pass, environment=True)
+            if environment.background:
+                self.drawer.draw_background(frame, render_pass.background_variant())
         self.drawer.draw(frame, render_pass)
 
     @property

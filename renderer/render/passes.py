@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 from .options import RenderOptions
 from ..scene.pbr_material import PbrMaterial
-from .variants import DepthVariant, MeshVariant, PbrVariant
+from .variants import BackgroundVariant, DepthVariant, MeshVariant, PbrVariant
 
 _DEPTH = DepthVariant()
 
@@ -31,6 +31,7 @@ class ColorPass:
     illumination overrides, sRGB output, wireframe)."""
 
     options: RenderOptions = field(default_factory=RenderOptions)
+    environment: bool = False  # the frame has an Environment: PbrMaterial surfaces are lit by it
 
     uses_lights = True
     uses_normals = True
@@ -42,13 +43,18 @@ class ColorPass:
 
     def variant(self, material, mesh, any_spot: bool) -> MeshVariant | PbrVariant:
         if isinstance(material, PbrMaterial):
-            return PbrVariant.of(material, mesh, any_spot, self.options.srgb)
+            return PbrVariant.of(material, mesh, any_spot, self.options.srgb, self.environment)
         texture = "none"
         if material.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"
         o = self.options
         return MeshVariant(o.shading or material.shading, o.illumination or material.illumination, texture,
                            mesh.has_colors, any_spot, o.srgb)
+
+
+    def background_variant(self) -> BackgroundVariant:
+        """The program that draws the frame's environment behind the scene."""
+        return BackgroundVariant(self.options.srgb)
 
 
 @dataclass(frozen=True)

@@ -72,6 +72,7 @@ class PbrVariant:
     alpha_mode: str = "opaque"
     spot: bool = False
     srgb: bool = False
+    environment: bool = False  # image-based ambient light
 
     stages: ClassVar[dict] = {"vertex": "pbr.vert", "fragment": "pbr.frag"}
 
@@ -81,7 +82,7 @@ class PbrVariant:
         choice(self.alpha_mode, "alpha_mode", ALPHA_MODES)
 
     @classmethod
-    def of(cls, material, mesh, any_spot: bool, srgb: bool) -> "PbrVariant":
+    def of(cls, material, mesh, any_spot: bool, srgb: bool, environment: bool = False) -> "PbrVariant":
         """The variant that draws ``material`` on ``mesh`` (which tells
         ``has_texcoords``, ``has_texcoords1``, ``has_tangents``, ``has_colors``):
         a map whose texture-coordinate set the mesh lacks is left out."""
@@ -89,7 +90,7 @@ class PbrVariant:
         maps = frozenset(slot for slot, t in material.textures() if sets[t.texcoord])
         return cls(maps, "normal_texture" in maps and getattr(mesh, "has_tangents", False),
                    any(getattr(material, s).texcoord == 1 for s in maps), mesh.has_colors,
-                   material.alpha_mode, any_spot, srgb)
+                   material.alpha_mode, any_spot, srgb, environment)
 
     def defines(self) -> dict:
         flags = {f"HAS_{slot.upper().replace('_TEXTURE', '_MAP')}": int(slot in self.maps)
@@ -103,10 +104,26 @@ class PbrVariant:
             "ALPHA_MODE": _symbol("ALPHA", self.alpha_mode),
             "HAS_SPOT": int(self.spot),
             "OUTPUT_SRGB": int(self.srgb),
+            "HAS_ENVIRONMENT": int(self.environment),
         }
 
     def companions(self) -> tuple["PbrVariant", ...]:
         return (replace(self, spot=not self.spot),)
+
+
+@dataclass(frozen=True)
+class BackgroundVariant:
+    """The environment drawn behind the scene (``shaders/background.{vert,frag}``)."""
+
+    srgb: bool = False
+
+    stages: ClassVar[dict] = {"vertex": "background.vert", "fragment": "background.frag"}
+
+    def defines(self) -> dict:
+        return {"OUTPUT_SRGB": int(self.srgb)}
+
+    def companions(self) -> tuple:
+        return ()
 
 
 @dataclass(frozen=True)

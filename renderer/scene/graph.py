@@ -17,6 +17,7 @@ from ..errors import ArgumentError, ArgumentTypeError
 from ..math.checks import numbers
 from ..math.matrix_stack import MatrixStack
 from .camera import Camera
+from .environment import Environment
 from .light import DirectionalLight, PointLight, SpotLight
 from .material import Material, rgb
 from .mesh import Mesh
@@ -98,7 +99,8 @@ class Scene:
     b)``, or ``(r, g, b, a)`` with a < 1 for a transparent background: rendered
     images then carry coverage in their alpha channel, as straight alpha), and the
     camera a scene file declared (used when :meth:`OffscreenRenderer.render` is given
-    none).
+    none), and an optional :class:`~renderer.Environment` (image-based ambient
+    light for PbrMaterial surfaces, and the background).
 
     What a scene file said about itself is kept too: ``size`` (width, height),
     ``output`` (the image name), ``dialect`` (``"hw2"`` or ``"hw3"``), ``source`` (the
@@ -106,8 +108,11 @@ class Scene:
 
     def __init__(self, nodes=(), background=(0.0, 0.0, 0.0), camera: Camera | None = None,
                  size: tuple[int, int] | None = None, output: str | None = None, name: str | None = None,
-                 dialect: str | None = None, source: str | None = None, maxdepth: int | None = None):
+                 dialect: str | None = None, source: str | None = None, maxdepth: int | None = None,
+                 environment: Environment | None = None):
         self.nodes: list[Node] = list(nodes)
+        _check_type("environment", environment, Environment, "a renderer.Environment")
+        self.environment = environment
         self.background, self.background_alpha = _background(background)
         if camera is not None and not isinstance(camera, Camera):
             raise ArgumentTypeError(f"camera must be a renderer.Camera or None, got {type(camera).__name__}")

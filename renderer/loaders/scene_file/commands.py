@@ -22,6 +22,7 @@ from ...errors import SceneError, TextureError
 from ...math import transforms
 from ...scene import shapes
 from ...scene.camera import Camera
+from ...scene.environment import Environment
 from ...scene.light import DirectionalLight, PointLight, SpotLight
 from ...scene.graph import Node
 from ...scene.material import ILLUMINATIONS, SHADINGS, Material
@@ -81,6 +82,33 @@ def camera(state: State, line: Line, v):
 
 def background(state: State, line: Line, rgb):
     state.background = rgb
+
+
+def environment(state: State, line: Line, rest: str):
+    """environment PATH [intensity], or environment none: the image-based ambient
+    light of PbrMaterial surfaces, and the background."""
+    if rest == "none":
+        state.environment = None
+        return
+    intensity = 1.0
+    parts = rest.rsplit(None, 1)
+    if len(parts) == 2:
+        try:
+            intensity = float(parts[1])
+            rest = parts[0].strip()
+        except ValueError:
+            pass
+    if not math.isfinite(intensity) or intensity < 0:
+        raise line.error(f"environment: intensity must be a non-negative number, got {parts[1]}")
+    name = unquote(rest)
+    if not name:
+        raise line.expect_error(0)
+    resolved = state.resolve(name)
+    try:
+        state.environment = state.cached(("environment", str(resolved), intensity),
+                                         lambda: Environment(resolved, intensity=intensity))
+    except TextureError as exc:
+        raise line.error(f"environment: {exc}") from None
 
 
 # transforms ---------------------------------------------------------------------------
@@ -374,6 +402,8 @@ COMMANDS: dict[str, Command] = {
     "trinormal": Command(triangle, indices, "3 numbers (vertexnormal indices, counting from 0)", dialect="hw3"),
     "output": Command(output, word(), "1 name (the image file to write)", dialect="hw3"),
     "maxdepth": Command(maxdepth, count, "1 number (the ray recursion depth)", dialect="hw3"),
+    "environment": Command(environment, rest_of_line, "an equirectangular image path and optionally an intensity, "
+                           "or none"),
     "mesh": Command(mesh, rest_of_line, "a file path (glTF, OBJ, PLY, STL)"),
     "texture": Command(texture, rest_of_line, "an image path and optionally a filter "
                        "(nearest, linear, mipmap, trilinear, anisotropic), or none"),

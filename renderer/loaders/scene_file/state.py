@@ -115,6 +115,7 @@ class State:
         self.maxdepth: int | None = None
         self.camera: Camera | None = None
         self.background = None
+        self.environment = None
 
     # transforms -----------------------------------------------------------------------
     def transform(self, line: Line, matrix: np.ndarray):
@@ -236,4 +237,4 @@ class State:
             background = HW2_BACKGROUND if dialect == "hw2" else HW3_BACKGROUND
         return Scene(nodes=self.nodes, background=background, camera=self.camera, size=self.size,
                      output=self.output, name=Path(self.path).stem, dialect=dialect, source=self.path,
-                     maxdepth=self.maxdepth)
+                     maxdepth=self.maxdepth, environment=self.environment)

@@ -1,0 +1,9 @@
+#version 330 core
+// A triangle covering the viewport, at the far plane: the environment behind the scene.
+out vec2 v_ndc;
+
+void main() {
+    vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
+    v_ndc = p;
+    gl_Position = vec4(p, 1.0, 1.0);
+}
