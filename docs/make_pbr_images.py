@@ -1,7 +1,8 @@
 """Render the README's glTF pictures with the project itself: a metallic x roughness
 grid of the glTF metallic-roughness material, and a textured, normal-mapped asset
 built here procedurally (tiles: base colour, metallic-roughness, normal and
-occlusion maps), written as a .glb by trimesh and read back by ``renderer.load``.
+occlusion maps), written as a .glb by trimesh and read back by ``renderer.load``;
+both lit by point lights and a procedural sky (``renderer.Environment``).
 
     python docs/make_pbr_images.py        # writes docs/images/pbr_grid.png, docs/images/pbr_asset.png
 """
@@ -15,7 +16,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 import renderer
-from renderer import Camera, DirectionalLight, OffscreenRenderer, PbrMaterial, PointLight, Scene, shapes
+from renderer import Camera, DirectionalLight, Environment, OffscreenRenderer, PbrMaterial, PointLight, Scene, shapes
 from renderer import transforms as T
 
 OUT = Path(__file__).resolve().parent / "images"
@@ -28,14 +29,29 @@ def lights(scene: Scene) -> None:
     scene.add(DirectionalLight((0.3, -0.6, 0.4), (0.25, 0.25, 0.3)))  # a fill from below
 
 
+def sky(width: int = 512) -> np.ndarray:
+    """A procedural equirectangular environment (linear HDR): a blue sky brightening
+    to the horizon, a sun, a warm grey ground."""
+    from renderer.scene.environment import directions
+
+    d, _ = directions(width // 2, width)
+    up = d[..., 1:2]
+    zenith, horizon, ground = np.array([0.15, 0.3, 0.75]), np.array([0.8, 0.85, 0.9]), np.array([0.25, 0.22, 0.2])
+    t = np.clip(up, 0, 1) ** 0.5
+    image = np.where(up > 0, horizon * (1 - t) + zenith * t, ground * (1 - 0.5 * np.clip(-up * 3, 0, 1)))
+    sun = np.array([-0.5, 0.6, 0.62]) / np.linalg.norm([-0.5, 0.6, 0.62])
+    image = image + 60.0 * (d @ sun > np.cos(np.radians(2.5)))[..., None] * np.array([1.0, 0.95, 0.85])
+    return image.astype(np.float32)
+
+
 def material_grid(cell: int = 120) -> Image.Image:
-    """Rows: metallic 0 to 1; columns: roughness 0 to 1; a gold-ish base colour."""
-    scene = Scene(background=(0.06, 0.06, 0.07))
+    """Rows: metallic 0 to 1; columns: roughness 0 to 1; a gold-ish base colour, lit
+    by the procedural sky (image-based ambient) and the point lights."""
+    scene = Scene(background=(0.06, 0.06, 0.07), environment=Environment(sky(), intensity=0.6, background=False))
     ball = shapes.sphere(0.42, 64, 32)
     for i, metallic in enumerate(LEVELS):
         for j, roughness in enumerate(LEVELS):
-            m = PbrMaterial(base_color=(0.95, 0.64, 0.38), metallic=metallic, roughness=roughness,
-                            ambient=(0.05, 0.05, 0.06))
+            m = PbrMaterial(base_color=(0.95, 0.64, 0.38), metallic=metallic, roughness=roughness)
             scene.add(ball, material=m, matrix=T.translate(j - 2.0, 2.0 - i, 0))
     lights(scene)
     camera = Camera.orthographic(2.55, 2.55, near=0.1, far=20).look_at((0, 0, 8), (0, 0, 0), (0, 1, 0))
@@ -109,10 +125,7 @@ def asset_file(folder: Path) -> Path:
 def asset(size=(480, 360)) -> Image.Image:
     with tempfile.TemporaryDirectory() as folder:
         model = renderer.load(asset_file(Path(folder)))
-    for node, _ in Scene([model]).traverse():
-        if node.material is not None:
-            node.material.ambient = (0.3, 0.3, 0.32)  # no environment light: a constant ambient instead
-    scene = Scene(background=(0.06, 0.06, 0.07))
+    scene = Scene(environment=Environment(sky(), intensity=0.8))
     scene.add(model, matrix=T.rotate((1, 0, 0), 25) @ T.rotate((0, 1, 0), -30))
     lights(scene)
     camera = Camera.perspective(30).look_at((0, 0.8, 7), (0, 0, 0), (0, 1, 0))
