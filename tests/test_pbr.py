@@ -138,6 +138,28 @@ def test_normal_map_tilt_moves_diffuse_shading_by_the_predicted_amount(make_rend
     assert abs(got_mapped[0] - got_flat[0] * decoded[2]) < 3 / 255
 
 
+def test_file_tangents_orient_the_normal_map(make_renderer, tmp_path):
+    """The file's TANGENT: bitangent = w cross(normal, tangent); w = -1 turns +y of the map over."""
+    texel = np.round((np.array([0.0, 0.5, math.sqrt(0.75)]) + 1) / 2 * 255).astype(np.uint8)  # tilted toward +y
+    light = DirectionalLight((0.0, 1.0, 1.0), (0.8, 0.8, 0.8))
+    r = make_renderer(W, H)
+    values = {}
+    for w in (1.0, -1.0):
+        g = Gltf()
+        p, n, uv, idx = quad(2.0)
+        mat = g.material(base_color=[1, 1, 1, 1], metallic=0.0, roughness=1.0, normalTexture={
+            "index": g.texture(np.tile(texel, (2, 2, 1)), sampler={"magFilter": 9728, "minFilter": 9728})})
+        g.node(mesh=g.mesh([g.primitive(p, n, uv, idx, mat, tangents=[[1, 0, 0, w]] * 4)]))
+        values[w] = rgb(r.render(scene_of(renderer.load(g.save(tmp_path / f"t{w}.glb")), light), camera()), 32, 32)[0]
+    decoded = texel / 255.0 * 2 - 1
+    decoded /= np.linalg.norm(decoded)
+    l = np.array([0.0, 1.0, 1.0]) / math.sqrt(2)
+    for w, normal in ((1.0, decoded), (-1.0, decoded * [1, -1, 1])):
+        want = 0.8 * brdf_pi(normal, l, EYE - world_of(32, 32), (1, 1, 1), 0, 1)[0] * (normal @ l)
+        assert values[w] == pytest.approx(want, abs=2 / 255), w
+    assert values[1.0] > values[-1.0] + 0.2
+
+
 def test_normal_map_without_tangents_uses_the_texture_coordinates_frame(make_renderer):
     """A Python-built mesh without tangents: the frame comes from screen derivatives."""
     tilt = np.array([0.5, 0.0, math.sqrt(0.75)])
