@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import ArgumentError, ArgumentTypeError
 from ..math.checks import choice, number, numbers, vector
-from .material import rgb
+from .material import POINT_SHAPES, rgb
 
 ALPHA_MODES = ("opaque", "mask", "blend")
 
@@ -91,8 +91,12 @@ class PbrMaterial:
     opaque objects, back to front, without depth writes). ``double_sided`` as for
     :class:`~renderer.Material`; back faces of double-sided surfaces are lit with
     the normal turned toward the viewer. Textures are :class:`~renderer.Texture`
-    or :class:`TextureInput` (to choose a texture-coordinate set).
+    or :class:`TextureInput` (to choose a texture-coordinate set). ``point_size``,
+    ``point_shape``, ``line_width`` and ``wireframe`` are those of
+    :class:`~renderer.Material`.
     """
+
+    unlit = False  # always lit (see Material.unlit for the course's unlit colours)
 
     base_color: tuple = (1.0, 1.0, 1.0, 1.0)
     metallic: float = 1.0
@@ -109,6 +113,10 @@ class PbrMaterial:
     alpha_cutoff: float = 0.5
     double_sided: bool | None = None
     ambient: tuple = (0.0, 0.0, 0.0)
+    point_size: float = 1.0
+    point_shape: str = "square"
+    line_width: float = 1.0
+    wireframe: bool = False
     name: str | None = field(default=None, compare=False)
 
     #: The slots that may hold a texture, in the order the GL layer binds them.
@@ -138,6 +146,15 @@ class PbrMaterial:
         if self.double_sided is not None and not isinstance(self.double_sided, bool):
             raise ArgumentTypeError(f"double_sided must be True, False or None (decided per mesh), "
                                     f"got {self.double_sided!r}")
+        if not isinstance(self.wireframe, (bool, np.bool_)):
+            raise ArgumentTypeError(f"wireframe must be True or False, got {self.wireframe!r}")
+        self.wireframe = bool(self.wireframe)
+        for size in ("point_size", "line_width"):
+            v = number(getattr(self, size), size, "a positive number of pixels")
+            if v <= 0:
+                raise ArgumentError(f"{size} must be a positive number of pixels, got {v}")
+            setattr(self, size, v)
+        choice(self.point_shape, "point_shape", POINT_SHAPES)
 
     @property
     def blended(self) -> bool:
@@ -153,4 +170,5 @@ class PbrMaterial:
         textures = tuple((id(t.texture), t.texcoord) if t is not None else None
                          for t in (getattr(self, s) for s in self.TEXTURES))
         return (self.base_color, self.metallic, self.roughness, self.normal_scale, self.occlusion_strength,
-                self.emissive, self.alpha_mode, self.alpha_cutoff, self.double_sided, self.ambient, textures)
+                self.emissive, self.alpha_mode, self.alpha_cutoff, self.double_sided, self.ambient, textures,
+                self.point_size, self.point_shape, self.line_width, self.wireframe)

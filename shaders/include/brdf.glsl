@@ -30,7 +30,7 @@ float phong_power(float x, float shininess) {
 // its colour times attenuation (and spot factor). False where a spot light's cone
 // leaves the point dark.
 bool light_incidence(int i, vec3 position, out vec3 L, out vec3 radiance) {
-    vec4 lp = light_position[i];
+    vec4 lp = lights[i].position;
     float attenuation = 1.0;
     if (lp.w == 0.0) {
         L = normalize(lp.xyz);
@@ -38,20 +38,20 @@ bool light_incidence(int i, vec3 position, out vec3 L, out vec3 radiance) {
         vec3 to_light = lp.xyz - position;
         float d = length(to_light);
         L = to_light / d;
-        vec3 k = light_attenuation[i].xyz;
+        vec3 k = lights[i].attenuation.xyz;
         attenuation = 1.0 / (k.x + k.y * d + k.z * d * d);
 #if HAS_SPOT
-        vec4 spot = light_spot[i];
+        vec4 spot = lights[i].spot;
         if (spot.w >= -1.0) {
             float c = dot(-L, spot.xyz);
             if (c < spot.w) {
                 radiance = vec3(0.0);
                 return false;
             }
-            attenuation *= phong_power(max(c, 0.0), light_color[i].w);
+            attenuation *= phong_power(max(c, 0.0), lights[i].color.w);
         }
 #endif
     }
-    radiance = attenuation * light_color[i].rgb;
+    radiance = attenuation * lights[i].color.rgb;
     return true;
 }
