@@ -310,3 +310,23 @@ def test_cli_reports_a_broken_model_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"renderer: error: {tmp_path / 's.txt'}:2: mesh: ")
     assert "missing.png" in err[0] and not (tmp_path / "out.png").exists()
+
+
+@pytest.mark.parametrize("kwargs,kind,words", [
+    (dict(metallic=1.5), ValueError, "metallic must be in [0, 1]"),
+    (dict(roughness="rough"), ValueError, "roughness must be a number in [0, 1]"),
+    (dict(base_color=(1, 1)), ValueError, "base_color must be 3 or 4 numbers"),
+    (dict(base_color=(1, 1, 1, 2)), ValueError, "alpha at most 1"),
+    (dict(alpha_mode="sometimes"), ValueError, "alpha_mode must be one of opaque, mask, blend"),
+    (dict(normal_texture="bumps.png"), TypeError, "normal_texture must be a renderer.Texture"),
+    (dict(double_sided="yes"), TypeError, "double_sided must be True, False or None"),
+    (dict(point_size=0), ValueError, "point_size must be a positive number of pixels"),
+])
+def test_pbr_material_checks_its_arguments(kwargs, kind, words):
+    from renderer import RendererError
+
+    with pytest.raises(kind) as info:
+        PbrMaterial(**kwargs)
+    assert isinstance(info.value, RendererError) and words in str(info.value)
+    with pytest.raises(ValueError, match="texcoord must be 0 or 1"):
+        renderer.TextureInput(Texture(np.zeros((2, 2, 3), np.uint8)), texcoord=2)

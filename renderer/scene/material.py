@@ -25,6 +25,25 @@ def rgb(value, name: str = "colour") -> tuple[float, float, float]:
     return (float(a[0]), float(a[1]), float(a[2]))
 
 
+def check_drawing(m, flags) -> None:
+    """The fields every material kind shares, checked (and normalized) in place:
+    ``double_sided``, the boolean ``flags``, ``point_size``, ``line_width`` and
+    ``point_shape``."""
+    if m.double_sided is not None and not isinstance(m.double_sided, bool):
+        raise ArgumentTypeError(f"double_sided must be True, False or None (decided per mesh), "
+                                f"got {m.double_sided!r}")
+    for flag in flags:
+        if not isinstance(getattr(m, flag), (bool, np.bool_)):
+            raise ArgumentTypeError(f"{flag} must be True or False, got {getattr(m, flag)!r}")
+        setattr(m, flag, bool(getattr(m, flag)))
+    for size in ("point_size", "line_width"):
+        v = number(getattr(m, size), size, "a positive number of pixels")
+        if v <= 0:
+            raise ArgumentError(f"{size} must be a positive number of pixels, got {v}")
+        setattr(m, size, v)
+    choice(m.point_shape, "point_shape", POINT_SHAPES)
+
+
 @dataclass(eq=False)
 class Material:
     """What a surface reflects. With lights L_i and attenuation att_i the colour is
@@ -87,19 +106,7 @@ class Material:
         if su == 0 or sv == 0:
             raise ArgumentError(f"uv_scale must be two finite, non-zero numbers, got {self.uv_scale}")
         self.uv_scale = (float(su), float(sv))
-        if self.double_sided is not None and not isinstance(self.double_sided, bool):
-            raise ArgumentTypeError(f"double_sided must be True, False or None (decided per mesh), "
-                                    f"got {self.double_sided!r}")
-        for flag in ("unlit", "wireframe"):
-            if not isinstance(getattr(self, flag), (bool, np.bool_)):
-                raise ArgumentTypeError(f"{flag} must be True or False, got {getattr(self, flag)!r}")
-            setattr(self, flag, bool(getattr(self, flag)))
-        for size in ("point_size", "line_width"):
-            v = number(getattr(self, size), size, "a positive number of pixels")
-            if v <= 0:
-                raise ArgumentError(f"{size} must be a positive number of pixels, got {v}")
-            setattr(self, size, v)
-        choice(self.point_shape, "point_shape", POINT_SHAPES)
+        check_drawing(self, ("unlit", "wireframe"))
 
     def key(self) -> tuple:
         """A hashable summary, equal for materials that draw identically."""

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import ArgumentError, ArgumentTypeError
 from ..math.checks import choice, number, numbers, vector
-from .material import POINT_SHAPES, rgb
+from .material import check_drawing, rgb
 
 ALPHA_MODES = ("opaque", "mask", "blend")
 
@@ -143,18 +143,7 @@ class PbrMaterial:
             raise ArgumentError(f"alpha_cutoff must be a non-negative number, got {self.alpha_cutoff}")
         for slot in self.TEXTURES:
             setattr(self, slot, _texture_input(getattr(self, slot), slot))
-        if self.double_sided is not None and not isinstance(self.double_sided, bool):
-            raise ArgumentTypeError(f"double_sided must be True, False or None (decided per mesh), "
-                                    f"got {self.double_sided!r}")
-        if not isinstance(self.wireframe, (bool, np.bool_)):
-            raise ArgumentTypeError(f"wireframe must be True or False, got {self.wireframe!r}")
-        self.wireframe = bool(self.wireframe)
-        for size in ("point_size", "line_width"):
-            v = number(getattr(self, size), size, "a positive number of pixels")
-            if v <= 0:
-                raise ArgumentError(f"{size} must be a positive number of pixels, got {v}")
-            setattr(self, size, v)
-        choice(self.point_shape, "point_shape", POINT_SHAPES)
+        check_drawing(self, ("wireframe",))
 
     @property
     def blended(self) -> bool:
