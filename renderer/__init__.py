@@ -15,10 +15,12 @@ from .math import transforms
 from .math.matrix_stack import MatrixStack
 from .scene import shapes
 from .scene.camera import Camera
+from .scene.environment import Environment
 from .scene.graph import Node, Scene
 from .scene.light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
 from .scene.material import Material
 from .scene.mesh import Mesh
+from .scene.pbr_material import PbrMaterial, TextureInput
 from .scene.program import Program
 from .scene.render_texture import RenderTexture
 from .scene.texture import Texture, checkerboard
@@ -28,6 +30,7 @@ __version__ = "0.1.0"
 # Loaded on first use, so that ``import renderer`` stays cheap and needs no OpenGL:
 # name -> (module, attribute; None for the module itself).
 _LAZY = {
+    "load": ("renderer.loaders.meshes", "load"),
     "load_scene": ("renderer.loaders.scene_file", "load_scene"),
     "parse_scene": ("renderer.loaders.scene_file", "parse_scene"),
     "OffscreenRenderer": ("renderer.render.offscreen", "OffscreenRenderer"),
@@ -49,9 +52,10 @@ _LAZY = {
 }
 
 __all__ = [
-    "ArgumentError", "ArgumentTypeError", "Camera", "DirectionalLight", "GLUnavailableError", "MAX_LIGHTS",
-    "Material", "MatrixStack", "MatrixStackError", "Mesh", "MeshError", "Node", "PointLight", "Program", "RenderTexture", "RendererError",
-    "Scene", "SceneError", "ShaderError", "SizeError", "SpotLight", "Texture", "TextureError", "checkerboard",
+    "ArgumentError", "ArgumentTypeError", "Camera", "DirectionalLight", "Environment", "GLUnavailableError",
+    "MAX_LIGHTS", "Material", "MatrixStack", "MatrixStackError", "Mesh", "MeshError", "Node", "PbrMaterial",
+    "PointLight", "Program", "RenderTexture", "RendererError", "Scene", "SceneError", "ShaderError", "SizeError",
+    "SpotLight", "Texture", "TextureError", "TextureInput", "checkerboard",
     "shapes", "transforms", *_LAZY,
 ]
 

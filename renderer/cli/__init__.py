@@ -157,7 +157,8 @@ def cmd_render(args) -> int:
         for name, path in result.save(out).items():
             print(f"wrote {path} ({_describe(result, name, args.samples)})")
     else:
-        save_png(out, image[:, :, :3])
+        transparent = not stereo and scene.background_alpha < 1.0  # RGBA, straight alpha; else RGB as always
+        save_png(out, image if transparent else image[:, :, :3])
         if stereo:
             print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
                   f"samples={args.samples})")

@@ -14,6 +14,7 @@ from ..errors import ShaderError
 from ..math import transforms
 from ..scene.light import MAX_LIGHTS, SpotLight
 from ..scene.mesh import MAX_TESSELLATION
+from ..scene.pbr_material import PbrMaterial
 from .context import collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
 from .gpu_texture import GpuTexture, gpu_texture
@@ -81,6 +82,7 @@ class SceneDrawer:
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
+        self._background_vaos: dict = {}  # program -> the attribute-less vertex array of draw_background
         self.draw_calls = 0  # in the last draw()
         self.instancing = True  # draw objects sharing a mesh and a program in one call (off: one call each)
         self.count_primitives = False  # count the primitives generated (a GL query) in each draw()
@@ -155,13 +157,22 @@ class SceneDrawer:
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None
         last_program = None
-        culling, clockwise = False, False
+        culling, clockwise, blending = False, False, False
+        blended = getattr(frame, "blended", None) if materials else None
+        environment = getattr(frame, "environment", None) if materials else None
+        if environment is not None:
+            self.textures.get(environment.texture).use(ENVIRONMENT_UNIT)
+        fbo = ctx.fbo
         sizes = _Sizes(ctx, self.point_size_range, self.line_width_range, render_pass.wireframe)
         try:
             for variant, members in batches:
                 if variant is None:  # the pass leaves these objects out
                     continue
                 first = members[0]
+                blend = blended is not None and bool(blended[first])
+                if blend != blending:
+                    _blending(ctx, fbo, blend)
+                    blending = blend
                 sizes.apply(drawables[first].material, gpus[first], render_pass.wireframe)
                 cull = bool(frame.cull_back[first]) and not sizes.wireframe
                 cw = bool(frame.mirrored[first])
@@ -183,6 +194,8 @@ class SceneDrawer:
                         u.bind_block("Lights", LIGHTS_BINDING)
                     for name, value in pass_uniforms.items():
                         u.value(name, value)
+                    if environment is not None:
+                        _environment_uniforms(u, frame.view, environment)
                 if materials and getattr(variant, "texture", "none") != "none" \
                         and (instanced or m is not last_material or prog is not last_program):
                     self.textures.get(m.texture).use(0)
@@ -205,14 +218,19 @@ class SceneDrawer:
                     if ids is not None:
                         u.set("object_id", ids[first])
                     if materials and (m is not last_material or prog is not last_program):
-                        u.write("material_data", self._material_array(m).tobytes())
-                        self._material_extras(u, m, variant, render_pass)
+                        if isinstance(m, PbrMaterial):
+                            self._use_pbr(u, m, variant.maps)
+                        else:
+                            u.write("material_data", self._material_array(m).tobytes())
+                            self._material_extras(u, m, variant, render_pass)
                         last_material, last_program = m, prog
                     if gpu.patches:
                         _tessellation_uniforms(u, gpu.tessellation)
                     gpu.draw(prog)
                 self.draw_calls += 1
         finally:
+            if blending:
+                _blending(ctx, fbo, False)
             ctx.wireframe = False
             sizes.reset()
             ctx.disable(moderngl.CULL_FACE)
@@ -258,7 +276,58 @@ class SceneDrawer:
             cached = self._material_cache[id(m)] = (key, m, packed)
         return cached[2]
 
+    def _use_pbr(self, u: "_Uniforms", m: PbrMaterial, maps) -> None:
+        """A PbrMaterial's uniforms (shaders/include/pbr.glsl) and its maps on
+        texture units 0-4, in the order of PbrMaterial.TEXTURES."""
+        key = m.key()
+        cached = self._material_cache.get(id(m))
+        if cached is None or cached[0] != key or cached[1] is not m:
+            data = np.zeros((9, 4), _F4)
+            data[0] = m.base_color
+            data[1] = (*m.emissive, m.metallic)
+            data[2] = (*m.ambient, m.roughness)
+            data[3, :3] = (m.normal_scale, m.occlusion_strength, m.alpha_cutoff)
+            flat_sets, flat_mirror = data[4:6].reshape(-1), data[6:9].reshape(-1)
+            for k, slot in enumerate(m.TEXTURES):
+                t = getattr(m, slot)
+                if t is not None:
+                    flat_sets[k] = t.texcoord
+                    flat_mirror[2 * k:2 * k + 2] = (t.texture.wrap_s == "mirrored-repeat",
+                                                    t.texture.wrap_t == "mirrored-repeat")
+            if len(self._material_cache) > 4096:
+                self._material_cache.clear()
+            cached = self._material_cache[id(m)] = (key, m, data.tobytes())
+        u.write("pbr_data", cached[2])
+        for unit, slot in enumerate(m.TEXTURES):
+            if slot in maps:
+                self.textures.get(getattr(m, slot).texture).use(unit)
+                u.set(_PBR_SAMPLERS[slot], unit)
+
+    def draw_background(self, frame, variant) -> None:
+        """The frame's environment image behind everything, in the direction of
+        each pixel (a triangle over the viewport; no depth test, no depth write)."""
+        environment = frame.environment
+        prog = self.program(variant)
+        u = self._uniforms(prog)
+        rotation = np.array(frame.view, dtype=np.float64)
+        rotation[:3, 3] = 0.0
+        u.write("clip_to_direction", _bytes(np.linalg.inv(frame.projection @ rotation).T))
+        u.write("environment_intensity", _bytes(environment.intensity))
+        self.textures.get(environment.image).use(0)
+        u.set("background_map", 0)
+        vao = self._background_vaos.get(prog.glo)
+        if vao is None:
+            vao = self._background_vaos[prog.glo] = self.ctx.vertex_array(prog, [])
+        self.ctx.disable(moderngl.DEPTH_TEST)
+        try:
+            vao.render(moderngl.TRIANGLES, vertices=3)
+        finally:
+            self.ctx.enable(moderngl.DEPTH_TEST)
+
     def release(self) -> None:
+        for vao in self._background_vaos.values():
+            vao.release()
+        self._background_vaos.clear()
         self.meshes.release()
         self.textures.release()
         self.programs.release()
@@ -353,6 +422,34 @@ def _tessellation_uniforms(u: "_Uniforms", level) -> None:
     u.value("tess_level", 0.0 if level == "auto" else float(level))
     u.value("tess_max_level", float(MAX_TESSELLATION))
     u.value("tess_pixels", TESS_PIXELS_PER_SEGMENT)
+
+
+_PBR_SAMPLERS = {slot: slot.replace("_texture", "_map") for slot in PbrMaterial.TEXTURES}
+ENVIRONMENT_UNIT = len(PbrMaterial.TEXTURES)  # after the material's maps
+
+
+def _environment_uniforms(u: "_Uniforms", view: np.ndarray, environment) -> None:
+    """shaders/include/pbr.glsl's environment: the prefiltered chain, the
+    irradiance coefficients, the eye-to-world rotation."""
+    u.set("environment_map", ENVIRONMENT_UNIT)
+    u.write("environment_sh", _bytes(environment.sh))
+    u.write("environment_levels", _bytes(len(environment.texture.levels)))
+    u.write("environment_intensity", _bytes(environment.intensity))
+    u.write("eye_to_world", _bytes(np.linalg.inv(np.asarray(view, np.float64)[:3, :3]).T))  # column-major
+
+
+def _blending(ctx: moderngl.Context, fbo, on: bool) -> None:
+    """Blending of premultiplied colour (the colour and the alpha channel both
+    ONE, ONE_MINUS_SRC_ALPHA, so alpha accumulates coverage) without depth writes,
+    for blended materials; or back to opaque drawing."""
+    if on:
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
+    else:
+        ctx.disable(moderngl.BLEND)
+        ctx.blend_func = moderngl.DEFAULT_BLENDING
+    if fbo is not None:
+        fbo.depth_mask = not on
 
 
 def _bytes(value) -> bytes:

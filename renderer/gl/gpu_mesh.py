@@ -34,6 +34,8 @@ class GpuMesh:
         self.has_texcoords = mesh.texcoords is not None or self.patches  # patches: (u, v) from the TES
         self.has_triangles = mesh.mode in TRIANGLE_MODES
         self.tessellation = mesh.tessellation
+        self.has_tangents = getattr(mesh, "tangents", None) is not None
+        self.has_texcoords1 = getattr(mesh, "texcoords1", None) is not None
         self.is_points = mesh.mode == "points"
         self.is_lines = mesh.mode in ("lines", "line_strip", "line_loop")
         self.buffers = [ctx.buffer(mesh.positions.tobytes()), ctx.buffer(mesh.normals.tobytes())]
@@ -44,6 +46,11 @@ class GpuMesh:
         if mesh.colors is not None:
             self.buffers.append(ctx.buffer(np.ascontiguousarray(mesh.colors, np.float32).tobytes()))
             self.content.append((self.buffers[-1], "4f", "in_color"))
+        for attribute, values, layout in (("in_tangent", getattr(mesh, "tangents", None), "4f"),
+                                          ("in_texcoord1", getattr(mesh, "texcoords1", None), "2f")):
+            if values is not None:
+                self.buffers.append(ctx.buffer(values.tobytes()))
+                self.content.append((self.buffers[-1], layout, attribute))
         self.index_buffer = ctx.buffer(mesh.indices.tobytes()) if mesh.indices is not None else None
         self.vertices = mesh.element_count
         self._vaos: dict = {}  # program (and instance layout) -> vertex array object

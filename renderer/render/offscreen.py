@@ -9,6 +9,7 @@ import numpy as np
 from ..errors import ArgumentError, ArgumentTypeError, RendererError
 from ..gl.context import GLContext, create_context, gl_info
 from ..gl.targets import ColorTarget, DepthTarget, GeometryTarget
+from ..io.images import straight_alpha
 from ..math.checks import choice
 from ..scene.camera import Camera
 from ..scene.graph import Scene
@@ -93,7 +94,9 @@ class OffscreenRenderer:
                normal_lines: str | None = None, normal_length: float | None = None, post=None):
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
-        multisampling.
+        multisampling. With a transparent background (``Scene(background=(r, g, b,
+        a))``, a < 1) the alpha channel is coverage and the colours straight (not
+        premultiplied) alpha; otherwise alpha is 255.
 
         ``object_transform`` (4x4) is applied to geometry between the view and the
         scene (model-view = view @ object_transform @ world) but not to lights, as the
@@ -156,18 +159,22 @@ class OffscreenRenderer:
                 self._hdr = ColorTarget(self._context().ctx, self.width, self.height, self.samples, dtype="f4")
             target = self._hdr
         target.use()
-        target.clear(frame.background)
+        target.clear(frame.background, frame.background_alpha)
         self._frames.draw(frame, ColorPass(options))
         if normal_pass is not None:
             self._frames.draw(frame, normal_pass)
-        if not chain:
-            return target.read()
-        post = self._post_processor()
-        post.resolve(target.draw_fbo)
-        if any(effect.needs_surface for effect in chain):
-            post.use_surface()
-            self._frames.draw(frame, SurfaceDataPass())
-        return encode(post.read(post.run(_steps(chain))), self.srgb)
+        if chain:
+            post = self._post_processor()
+            post.resolve(target.draw_fbo)
+            if any(effect.needs_surface for effect in chain):
+                post.use_surface()
+                self._frames.draw(frame, SurfaceDataPass())
+            color = encode(post.read(post.run(_steps(chain))), self.srgb)
+        else:
+            color = target.read()
+        if frame.background_alpha < 1.0:  # coverage in alpha, straight colours
+            color = straight_alpha(color, frame.background)
+        return color
 
     def post_process(self, image: np.ndarray, post, surface: np.ndarray | None = None) -> np.ndarray:
         """Run a chain of passes over the image (:mod:`renderer.render.post`) on

@@ -37,8 +37,9 @@ from typing import ClassVar
 from ..errors import ArgumentError
 from ..math.checks import choice, number
 from .options import RenderOptions
-from .variants import (LIGHT_BUCKETS, DepthVariant, GeometryVariant, MeshVariant, NormalsVariant, SurfaceDataVariant,
-                       light_bucket)
+from ..scene.pbr_material import PbrMaterial
+from .variants import (LIGHT_BUCKETS, BackgroundVariant, DepthVariant, GeometryVariant, MeshVariant, NormalsVariant,
+                       PbrVariant, SurfaceDataVariant, light_bucket)
 
 NORMAL_LINES = ("vertex", "face")
 
@@ -59,6 +60,7 @@ class ColorPass:
     illumination overrides, sRGB output, wireframe)."""
 
     options: RenderOptions = field(default_factory=RenderOptions)
+    environment: bool = False  # the frame has an Environment: PbrMaterial surfaces are lit by it
 
     uses_lights = True
     uses_normals = True
@@ -71,7 +73,9 @@ class ColorPass:
     def wireframe(self) -> bool:
         return self.options.wireframe
 
-    def variant(self, material, mesh, any_spot: bool, light_count: int) -> MeshVariant:
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> MeshVariant | PbrVariant:
+        if isinstance(material, PbrMaterial):
+            return PbrVariant.of(material, mesh, any_spot, self.options.srgb, self.environment, light_count)
         texture = "none"
         if material.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"
@@ -94,6 +98,11 @@ class ColorPass:
                            patches=_patches(mesh), edges=edges, face_normals=face_normals, user=user,
                            user_defines=user_defines, texcoords=program is not None and mesh.has_texcoords,
                            hdr=o.hdr)
+
+
+    def background_variant(self) -> BackgroundVariant:
+        """The program that draws the frame's environment behind the scene."""
+        return BackgroundVariant(self.options.srgb)
 
 
 class _UnlitPass:

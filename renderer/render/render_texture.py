@@ -17,7 +17,7 @@ def render_textures_of(frame: Frame) -> list[RenderTexture]:
     found: list[RenderTexture] = []
     for d in frame.drawables:
         m = d.material
-        candidates = [m.texture]
+        candidates = [getattr(m, "texture", None)]  # a PbrMaterial has texture slots of its own instead
         program = getattr(m, "shader", None)
         if program is not None:
             candidates += list(program.uniforms.values())

@@ -13,10 +13,12 @@ Symbolic values (``SHADING_PHONG``) are the names the shaders define
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 from ..math.checks import choice
 from ..scene.light import MAX_LIGHTS
 from ..scene.material import ILLUMINATIONS, SHADINGS
+from ..scene.pbr_material import ALPHA_MODES, PbrMaterial
 
 TEXTURE_MODES = ("none", "sampled", "mirrored")  # mirrored: mirrored repeat, folded in the shader
 # Light capacities a program is compiled for: a loop over an array the size of the
@@ -143,6 +145,82 @@ class MeshVariant:
     def instancing(self) -> "MeshVariant":
         """The same program drawing many objects in one instanced call."""
         return replace(self, instanced=True)
+
+
+@dataclass(frozen=True)
+class PbrVariant:
+    """The glTF metallic-roughness program of ``shaders/pbr.{vert,frag}``: which
+    maps, vertex data and alpha mode it compiles in (always per-fragment). Never
+    instanced (``instanceable``): each object sets its own material uniforms."""
+
+    maps: frozenset = frozenset()  # slots of PbrMaterial.TEXTURES that are sampled
+    tangents: bool = False  # the mesh's tangents; else a frame from screen derivatives
+    texcoords1: bool = False
+    vertex_colors: bool = False
+    alpha_mode: str = "opaque"
+    spot: bool = False
+    srgb: bool = False
+    environment: bool = False  # image-based ambient light
+    lights: int = MAX_LIGHTS  # the capacity of the light array (one of LIGHT_BUCKETS)
+
+    stages: ClassVar[dict] = {"vertex": "pbr.vert", "fragment": "pbr.frag"}
+    instanceable: ClassVar[bool] = False
+
+    def __post_init__(self):
+        for slot in self.maps:
+            choice(slot, "maps", PbrMaterial.TEXTURES)
+        choice(self.alpha_mode, "alpha_mode", ALPHA_MODES)
+        choice(self.lights, "lights", LIGHT_BUCKETS)
+
+    @classmethod
+    def of(cls, material, mesh, any_spot: bool, srgb: bool, environment: bool = False,
+           light_count: int = MAX_LIGHTS) -> "PbrVariant":
+        """The variant that draws ``material`` on ``mesh`` (which tells
+        ``has_texcoords``, ``has_texcoords1``, ``has_tangents``, ``has_colors``):
+        a map whose texture-coordinate set the mesh lacks is left out."""
+        sets = (mesh.has_texcoords, getattr(mesh, "has_texcoords1", False))
+        maps = frozenset(slot for slot, t in material.textures() if sets[t.texcoord])
+        return cls(maps, "normal_texture" in maps and getattr(mesh, "has_tangents", False),
+                   any(getattr(material, s).texcoord == 1 for s in maps), mesh.has_colors,
+                   material.alpha_mode, any_spot, srgb, environment, light_bucket(light_count))
+
+    def defines(self) -> dict:
+        flags = {f"HAS_{slot.upper().replace('_TEXTURE', '_MAP')}": int(slot in self.maps)
+                 for slot in PbrMaterial.TEXTURES}
+        return {
+            "MAX_LIGHTS": self.lights,
+            **flags,
+            "HAS_TANGENTS": int(self.tangents),
+            "HAS_TEXCOORD1": int(self.texcoords1),
+            "HAS_VERTEX_COLOR": int(self.vertex_colors),
+            "ALPHA_MODE": _symbol("ALPHA", self.alpha_mode),
+            "HAS_SPOT": int(self.spot),
+            "OUTPUT_SRGB": int(self.srgb),
+            "HAS_ENVIRONMENT": int(self.environment),
+        }
+
+    def companions(self) -> tuple["PbrVariant", ...]:
+        """Every light capacity, with and without spot-light code (as MeshVariant's)."""
+        return tuple(replace(self, lights=b, spot=spot) for b in LIGHT_BUCKETS for spot in (False, True)
+                     if (b, spot) != (self.lights, self.spot))
+
+    def instancing(self) -> "PbrVariant":
+        return self  # never batched: see instanceable
+
+
+@dataclass(frozen=True)
+class BackgroundVariant:
+    """The environment drawn behind the scene (``shaders/background.{vert,frag}``)."""
+
+    srgb: bool = False
+
+    stages: ClassVar[dict] = {"vertex": "background.vert", "fragment": "background.frag"}
+
+    def defines(self) -> dict:
+        return {"OUTPUT_SRGB": int(self.srgb)}
+
+    def companions(self) -> tuple:
+        return ()
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,8 @@ class RenderTexture(Texture):
         for label, value in (("width", width), ("height", height)):
             if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= 16384:
                 raise TextureError(f"{label} must be a whole number of pixels, 1 to 16384, got {value!r}")
-        self.filter, self.wrap = check_sampling(filter, wrap)
+        self.filter, (self.wrap_s, self.wrap_t) = check_sampling(filter, wrap)  # along u and along v
+        self.wrap = self.wrap_s if self.wrap_s == self.wrap_t else (self.wrap_s, self.wrap_t)
         self.camera = camera
         self.scene = scene
         self.size = (width, height)

@@ -11,6 +11,7 @@ here, unless an existing one fits).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from typing import Any, NamedTuple
@@ -21,15 +22,17 @@ from ...errors import ArgumentError, SceneError, TextureError
 from ...math import transforms
 from ...scene import shapes
 from ...scene.camera import Camera
+from ...scene.environment import Environment
 from ...scene.light import DirectionalLight, PointLight, SpotLight
-from ...scene.material import ILLUMINATIONS, SHADINGS
+from ...scene.graph import Node
+from ...scene.material import ILLUMINATIONS, SHADINGS, Material
 from ...scene.mesh import MAX_TESSELLATION
 from ...scene.program import Program
 from ...scene.texture import Texture
-from ..meshes import load_mesh
+from ..meshes import load
 from .state import HW2_FAR, HW2_NEAR, TRIANGLES, State
-from .tokens import (Line, colour, coordinates, count, fmt, index_list, indices, name_and_numbers, no_arguments,
-                     numbers, rest_of_line, unquote, word)
+from .tokens import (Line, colour, colour_alpha, coordinates, count, fmt, index_list, indices, name_and_numbers,
+                     no_arguments, numbers, rest_of_line, unquote, word)
 
 # The scene file's filter words and the Texture filters they stand for.
 TEXTURE_FILTERS = {"nearest": "nearest", "linear": "linear", "mipmap": "nearest-mipmap", "trilinear": "trilinear",
@@ -81,6 +84,33 @@ def camera(state: State, line: Line, v):
 
 def background(state: State, line: Line, rgb):
     state.background = rgb
+
+
+def environment(state: State, line: Line, rest: str):
+    """environment PATH [intensity], or environment none: the image-based ambient
+    light of PbrMaterial surfaces, and the background."""
+    if rest == "none":
+        state.environment = None
+        return
+    intensity = 1.0
+    parts = rest.rsplit(None, 1)
+    if len(parts) == 2:
+        try:
+            intensity = float(parts[1])
+            rest = parts[0].strip()
+        except ValueError:
+            pass
+    if not math.isfinite(intensity) or intensity < 0:
+        raise line.error(f"environment: intensity must be a non-negative number, got {parts[1]}")
+    name = unquote(rest)
+    if not name:
+        raise line.expect_error(0)
+    resolved = state.resolve(name)
+    try:
+        state.environment = state.cached(("environment", str(resolved), intensity),
+                                         lambda: Environment(resolved, intensity=intensity))
+    except TextureError as exc:
+        raise line.error(f"environment: {exc}") from None
 
 
 # transforms ---------------------------------------------------------------------------
@@ -340,8 +370,8 @@ def cube(state: State, line: Line, v):
 
 
 def mesh(state: State, line: Line, name: str):
-    """A mesh file, with its own base-colour image (if it has one and texture
-    coordinates) as the texture of the current material."""
+    """A model file (:func:`renderer.load`) with the current transform: every part
+    keeps its own place and material; parts with none take the current material."""
     name = unquote(name)
     if not name:
         raise line.expect_error(0)
@@ -350,18 +380,35 @@ def mesh(state: State, line: Line, name: str):
         what = ("is a directory, not a mesh file" if resolved.is_dir()
                 else "not a regular file" if resolved.exists() else "file not found")
         raise line.error(f"mesh: {what}: {resolved}")
-    material = None
     try:
-        loaded, image = state.cached(("mesh", str(resolved)), lambda: load_mesh(resolved))
-        if image is not None and loaded.texcoords is not None:
-            base_colour = state.cached(("mesh-texture", str(resolved)),
-                                       lambda: Texture(image, srgb=True, name=resolved.name))
-            material = state.material(texture=base_colour)
+        loaded = state.cached(("mesh", str(resolved)), lambda: load(resolved, _NO_MATERIAL))
     except SceneError as exc:
         raise line.error(f"mesh: {exc.message}: {resolved}") from None
     except Exception as exc:
         raise line.error(f"mesh: cannot read {resolved}: {type(exc).__name__}: {exc}") from None
-    state.add_mesh(loaded, state.stack.top, material)
+    state.add_node(_instance(loaded, state), state.stack.top)
+
+
+_NO_MATERIAL = Material(name="(the scene file's current material)")
+
+
+def _instance(node: Node, state: State) -> Node:
+    """A copy of a loaded subtree (sharing its meshes) whose parts without a
+    material of their own get the current material, and whose own materials take
+    the current lighting state: ``ambient`` (for a PbrMaterial, its ambient light),
+    and for course materials (OBJ's MTL) ``shading``, ``illumination`` and
+    ``roughness``; each adapted material is made once per state."""
+    m = node.material
+    if m is _NO_MATERIAL:
+        m = state.material()
+    elif m is not None:
+        keys = ("ambient", "shading", "illumination", "roughness") if isinstance(m, Material) else ("ambient",)
+        lighting = {k: state.mat[k] for k in keys}
+        m = state.cached(("mesh-material", id(m), *lighting.values()), lambda: dataclasses.replace(m, **lighting))
+    copy = Node(mesh=node.mesh, material=m, matrix=node.matrix, name=node.name)
+    for child in node.children:
+        copy.add(_instance(child, state))
+    return copy
 
 
 # HW3 vertices and triangles -----------------------------------------------------------
@@ -419,7 +466,7 @@ COMMANDS: dict[str, Command] = {
     "diffuse": Command(material_field, colour, _RGB),
     "specular": Command(material_field, colour, _RGB),
     "emission": Command(material_field, colour, _RGB),
-    "background": Command(background, colour, _RGB),
+    "background": Command(background, colour_alpha, "3 or 4 numbers (r g b, optional alpha: 0 is transparent)"),
     "shininess": Command(shininess, numbers(1), "1 number (the specular exponent)"),
     "roughness": Command(roughness, numbers(1), "1 number (the Torrance-Sparrow roughness, in (0, 1])"),
     "shading": Command(material_field, word(SHADINGS), f"1 word ({', '.join(SHADINGS)})"),
@@ -443,7 +490,9 @@ COMMANDS: dict[str, Command] = {
     "trinormal": Command(triangle, indices, "3 numbers (vertexnormal indices, counting from 0)", dialect="hw3"),
     "output": Command(output, word(), "1 name (the image file to write)", dialect="hw3"),
     "maxdepth": Command(maxdepth, count, "1 number (the ray recursion depth)", dialect="hw3"),
-    "mesh": Command(mesh, rest_of_line, "a file path (OBJ, PLY, STL or glTF)"),
+    "environment": Command(environment, rest_of_line, "an equirectangular image path and optionally an intensity, "
+                           "or none"),
+    "mesh": Command(mesh, rest_of_line, "a file path (glTF, OBJ, PLY, STL)"),
     "texture": Command(texture, rest_of_line, "an image path and optionally a filter "
                        "(nearest, linear, mipmap, trilinear, anisotropic), or none"),
     "texscale": Command(texscale, numbers(2), "2 numbers (repeats along u and v)"),

@@ -132,6 +132,7 @@ class State:
         self.maxdepth: int | None = None
         self.camera: Camera | None = None
         self.background = None
+        self.environment = None
 
     # transforms -----------------------------------------------------------------------
     def transform(self, line: Line, matrix: np.ndarray):
@@ -177,6 +178,13 @@ class State:
     def add_mesh(self, mesh: Mesh, matrix: np.ndarray, material: Material | None = None):
         self.flush()
         self.nodes.append(Node(mesh=mesh, material=material or self.material(), matrix=matrix))
+        self.ngeometry += 1
+
+    def add_node(self, node: Node, matrix: np.ndarray):
+        """A loaded subtree, placed by ``matrix`` (the transform in effect)."""
+        self.flush()
+        node.matrix = matrix @ node.matrix
+        self.nodes.append(node)
         self.ngeometry += 1
 
     def add_light(self, line: Line, light):
@@ -273,4 +281,4 @@ class State:
             background = HW2_BACKGROUND if dialect == "hw2" else HW3_BACKGROUND
         return Scene(nodes=self.nodes, background=background, camera=self.camera, size=self.size,
                      output=self.output, name=Path(self.path).stem, dialect=dialect, source=self.path,
-                     maxdepth=self.maxdepth)
+                     maxdepth=self.maxdepth, environment=self.environment)
