@@ -17,10 +17,14 @@ from .math.matrix_stack import MatrixStack
 from .scene import shapes
 from .scene.budgets import Budgets
 from .scene.camera import Camera
+from .scene.environment import Environment
 from .scene.graph import Node, Scene
 from .scene.light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
 from .scene.material import Material
 from .scene.mesh import Mesh
+from .scene.pbr_material import PbrMaterial, TextureInput
+from .scene.program import Program
+from .scene.render_texture import RenderTexture
 from .scene.texture import Texture, checkerboard
 
 __version__ = "0.1.0"
@@ -28,6 +32,7 @@ __version__ = "0.1.0"
 # Loaded on first use, so that ``import renderer`` stays cheap and needs no OpenGL:
 # name -> (module, attribute; None for the module itself).
 _LAZY = {
+    "load": ("renderer.loaders.meshes", "load"),
     "load_scene": ("renderer.loaders.scene_file", "load_scene"),
     "parse_scene": ("renderer.loaders.scene_file", "parse_scene"),
     "OffscreenRenderer": ("renderer.render.offscreen", "OffscreenRenderer"),
@@ -40,13 +45,20 @@ _LAZY = {
     "Picture": ("renderer.io.visualize", "Picture"),
     "stereo": ("renderer.render.stereo", None),
     "png_writer": ("renderer.io.png_writer", None),
+    "post": ("renderer.render.post", None),
+    "ToneMap": ("renderer.render.post", "ToneMap"),
+    "FXAA": ("renderer.render.post", "FXAA"),
+    "Outline": ("renderer.render.post", "Outline"),
+    "Blur": ("renderer.render.post", "Blur"),
+    "UserPass": ("renderer.render.post", "UserPass"),
 }
 
 __all__ = [
-    "ArgumentError", "ArgumentTypeError", "BudgetError", "Budgets", "FileAccessError", "ForkError", "OutputError",
-    "RenderTimeout", "SceneBudgetError", "SizeBudgetError", "Camera", "DirectionalLight", "GLUnavailableError", "MAX_LIGHTS",
-    "Material", "MatrixStack", "MatrixStackError", "Mesh", "MeshError", "Node", "PointLight", "RendererError",
-    "Scene", "SceneError", "ShaderError", "SizeError", "SpotLight", "Texture", "TextureError", "checkerboard",
+    "ArgumentError", "ArgumentTypeError", "BudgetError", "Budgets", "Camera", "DirectionalLight", "Environment",
+    "FileAccessError", "ForkError", "GLUnavailableError", "MAX_LIGHTS", "Material", "MatrixStack", "MatrixStackError",
+    "Mesh", "MeshError", "Node", "OutputError", "PbrMaterial", "PointLight", "Program", "RenderTexture",
+    "RenderTimeout", "RendererError", "Scene", "SceneBudgetError", "SceneError", "ShaderError", "SizeBudgetError",
+    "SizeError", "SpotLight", "Texture", "TextureError", "TextureInput", "checkerboard",
     "shapes", "transforms", *_LAZY,
 ]
 

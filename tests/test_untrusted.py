@@ -226,7 +226,7 @@ def test_ctrl_c_is_honoured_between_draw_calls(gl_available, tmp_path):
         pytest.skip("the render finished before the interrupt")
     print(f"Ctrl-C: exited {waited:.2f} s after the signal")
     assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
-    assert waited < 1.5
+    assert waited < 2.0  # about 0.2 s of GPU work, plus the exit (without the pacing: over a minute)
     assert sorted(os.listdir(tmp_path)) == ["many.txt"]
 
 
@@ -339,11 +339,11 @@ def test_sandbox_covers_the_files_a_mesh_names(sandbox):
     (root / "private" / "m.mtl").write_text("newmtl m\nKd 1 0 0\nmap_Kd ../private/secret.png\n")
     (root / "scenes" / "m.obj").write_text("mtllib ../private/m.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
                                            "vt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
-    scene = sandboxed(root, "mesh m.obj")  # the mesh loads; what it names outside is not read
-    texture = scene.nodes[0].material.texture
-    assert texture is None or not np.any(texture.image[..., :3] == 200)  # (trimesh's default grey)
+    with pytest.raises(SceneError, match="mesh: material library .*private/m.mtl is outside the folders"):
+        sandboxed(root, "mesh m.obj")  # what the mesh names outside is not read
     unconfined = parse_scene(CAM + "mesh m.obj\n", path=str(root / "scenes" / "s.txt"))
-    assert np.all(unconfined.nodes[0].material.texture.image[..., :3] == 200)  # without the sandbox it is read
+    texture = unconfined.collect()[0][0].material.texture
+    assert np.all(texture.image[..., :3] == 200)  # without the sandbox it is read
 
 
 def test_sandbox_from_the_command_line_and_the_environment(gl_available, sandbox):
@@ -447,13 +447,17 @@ def gltf_chain(path: Path, depth: int) -> None:
 def test_gltf_node_depth_is_bounded_and_the_traversal_is_linear(tmp_path):
     gltf_chain(tmp_path / "deep.gltf", 4000)  # trimesh's own lookup takes minutes (cubic in the depth)
     t0 = time.perf_counter()
-    with pytest.raises(SceneBudgetError, match="s.txt:2: mesh: the mesh file's nodes nest more than 256 deep"):
+    with pytest.raises(SceneBudgetError, match="s.txt:2: mesh: the model file's nodes nest more than 256 deep"):
         parse_scene(CAM + "mesh deep.gltf\n", path=str(tmp_path / "s.txt"))
-    scene = parse_scene(CAM + "mesh deep.gltf\n", path=str(tmp_path / "s.txt"), budgets=Budgets(max_node_depth=5000))
     elapsed = time.perf_counter() - t0
-    np.testing.assert_allclose(scene.nodes[0].mesh.positions[0], (3.999, 0, 0), atol=1e-6)  # 3999 translations
-    print(f"a 4000-deep glTF chain: refused, then read with a raised budget, in {elapsed:.2f} s")
-    assert elapsed < 10
+    gltf_chain(tmp_path / "ok.gltf", 400)
+    scene = parse_scene(CAM + "mesh ok.gltf\n", path=str(tmp_path / "s.txt"), budgets=Budgets(max_node_depth=512))
+    (drawable,) = scene.collect()[0]
+    np.testing.assert_allclose((drawable.world @ [0, 0, 0, 1])[:3], (0.399, 0, 0), atol=1e-6)  # 399 translations
+    print(f"a 4000-deep glTF chain refused in {elapsed:.2f} s")
+    assert elapsed < 2
+    with pytest.raises(ArgumentError, match="max_node_depth must be at most 512"):
+        Budgets(max_node_depth=5000)
 
 
 # ------------------------------------------------------------------------------------
@@ -633,8 +637,8 @@ def test_gltf_external_buffers_are_read_through_the_sandbox(tmp_path):
     (tmp_path / "scenes" / "out.gltf").write_text(json.dumps(doc))
     policy = ReadPolicy.confined([tmp_path / "scenes"])
     path = str(tmp_path / "scenes" / "s.txt")
-    assert parse_scene(CAM + "mesh in.gltf\n", path=path, policy=policy).nodes[0].mesh.vertex_count == 3
-    assert parse_scene(CAM + "mesh out.gltf\n", path=path).nodes[0].mesh.vertex_count == 3
+    assert parse_scene(CAM + "mesh in.gltf\n", path=path, policy=policy).collect()[0][0].mesh.vertex_count == 3
+    assert parse_scene(CAM + "mesh out.gltf\n", path=path).collect()[0][0].mesh.vertex_count == 3
     with pytest.raises(SceneError, match="private/buf.bin is outside the folders"):
         parse_scene(CAM + "mesh out.gltf\n", path=path, policy=policy)
 

@@ -53,6 +53,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help="encode colours with the sRGB transfer function (default: linear, as OpenGL and the course)")
     render.add_argument("--lenient", action="store_true",
                         help="warn about and skip unknown commands instead of failing, as the course's parser did")
+    render.add_argument("--edges", action="store_true", help="draw every triangle's edges over the shaded surfaces")
+    render.add_argument("--normal-lines", choices=("vertex", "face"), help="draw normals as short lines")
+    render.add_argument("--post", metavar="EFFECTS",
+                        help="passes over the image, in order, comma-separated: tonemap[:EXPOSURE[:CURVE]], fxaa, "
+                             "outline[:DEPTH[:DEGREES]], blur[:RADIUS[:SIGMA]] or a .frag file")
     render.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend (default: RENDERER_GL, else egl then osmesa)")
     render.add_argument("--outputs", metavar="LIST",
                         help="comma-separated outputs of " + ", ".join(CLI_OUTPUTS) + ": colour as OUT.png, the others "
@@ -123,7 +128,10 @@ def cmd_render(args) -> int:
     from ..render.offscreen import OffscreenRenderer
     from ..loaders.scene_file import load_scene
 
+    from ..render.post import parse_chain
+
     names = _output_names(args)
+    post = parse_chain(args.post) if args.post else None  # before the scene: a bad spec costs no loading
     budgets = budgets_from(args)
     scene = load_scene(args.scene, lenient=args.lenient, sandbox=args.sandbox, asset_roots=args.asset_root,
                        budgets=budgets)
@@ -134,17 +142,21 @@ def cmd_render(args) -> int:
         raise RendererError("--depth cannot be combined with --stereo (which eye's depth?); render the depth without --stereo")
     if stereo and names:
         raise RendererError("--outputs cannot be combined with --stereo; render the outputs without --stereo")
+    if stereo and (post or args.edges or args.normal_lines):
+        raise RendererError("--post, --edges and --normal-lines cannot be combined with --stereo yet; render without --stereo")
     # Every target is checked before anything is rendered.
+    transparent = not stereo and scene.background_alpha < 1.0  # RGBA, straight alpha; else RGB as always
     outputs = OutputSet()  # the colour image in the format of its extension, the 16-bit depth: all or none
     if not names:
-        outputs.add("colour", out, "output image")
+        outputs.add("colour", out, "output image", mode="RGBA" if transparent else "RGB")
     if args.depth:
         outputs.add("depth", args.depth, "--depth image", mode="I;16")
     if names:
         check_output_paths([*output_paths(out, names).values(), *([args.depth] if args.depth else [])])
         if "color" in names:
             check_output(out, "output image")  # an image format of its extension
-    options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe)
+    options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe, edges=args.edges,
+                   normal_lines=args.normal_lines, post=post)
     result = None
     with located(scene, "size", applies=not args.size):  # a size the GL or the budget refuses, at its line
         r = OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb,
@@ -167,7 +179,8 @@ def cmd_render(args) -> int:
         if result is not None:
             for name, path in result.save(out).items():
                 print(f"wrote {path} ({_describe(result, name, args.samples)})")
-        outputs.write({"colour": None if result is not None else image[:, :, :3], "depth": depth_png})
+        colour = None if result is not None else (image if transparent else image[:, :, :3])
+        outputs.write({"colour": colour, "depth": depth_png})
     if result is None and stereo:
         print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
               f"samples={args.samples})")

@@ -5,14 +5,19 @@ module only executes it."""
 
 from __future__ import annotations
 
+from struct import error as struct_error
+
 import moderngl
 import numpy as np
 
+from ..errors import ShaderError
 from ..math import transforms
 from ..scene.light import MAX_LIGHTS, SpotLight
+from ..scene.mesh import MAX_TESSELLATION
+from ..scene.pbr_material import PbrMaterial
 from .context import collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
-from .gpu_texture import GpuTexture
+from .gpu_texture import GpuTexture, gpu_texture
 from .pacing import DrawPacer
 from .programs import ProgramLibrary
 from .resource_cache import ResourceCache
@@ -73,14 +78,18 @@ class SceneDrawer:
             limits = gl_info(ctx)
         self.programs = ProgramLibrary(ctx)
         self.meshes: ResourceCache[GpuMesh] = ResourceCache(lambda mesh: GpuMesh(ctx, mesh))
-        self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: GpuTexture(ctx, tex, limits))
+        self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: gpu_texture(ctx, tex, limits))
         self._uniform_cache: dict[int, _Uniforms] = {}
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
+        self._background_vaos: dict = {}  # program -> the attribute-less vertex array of draw_background
         self.draw_calls = 0  # in the last draw()
         self.pacer = DrawPacer(ctx)  # the GPU kept close behind, so signals are handled between draw calls
         self.instancing = True  # draw objects sharing a mesh and a program in one call (off: one call each)
+        self.count_primitives = False  # count the primitives generated (a GL query) in each draw()
+        self.primitives: int | None = None  # in the last draw(), where counted
+        self._query = None
         self.point_size_range = limits.get("point_size_range", (1.0, 1.0))
         self.line_width_range = limits.get("line_width_range", (1.0, 1.0))
 
@@ -113,9 +122,21 @@ class SceneDrawer:
         ctx.cull_face = "back"
         ctx.front_face = "ccw"
         self.draw_calls = 0
+        self.primitives = 0 if self.count_primitives else None
         drawables = frame.drawables
         if not drawables:
             return
+        if self.count_primitives:
+            if self._query is None:  # one query, reused: moderngl's queries have no release()
+                self._query = ctx.query(primitives=True)
+            with self._query:
+                self._draw(frame, render_pass, drawables)
+            self.primitives = self._query.primitives
+        else:
+            self._draw(frame, render_pass, drawables)
+
+    def _draw(self, frame, render_pass, drawables) -> None:
+        ctx = self.ctx
         lights, normals, materials = render_pass.uses_lights, render_pass.uses_normals, render_pass.uses_materials
         any_spot = False
         if lights:
@@ -132,15 +153,29 @@ class SceneDrawer:
         projection = _bytes(frame.projection.T)
         ids = render_pass.ids
         layout = INSTANCE_LAYOUTS[(normals, materials, ids is not None)]
+        pass_uniforms = dict(getattr(render_pass, "uniforms", {}))
+        pass_uniforms["viewport"] = tuple(float(x) for x in ctx.viewport)
+        pass_uniforms["viewport_size"] = tuple(float(x) for x in ctx.viewport[2:])
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None
         last_program = None
-        culling, clockwise = False, False
+        culling, clockwise, blending = False, False, False
+        blended = getattr(frame, "blended", None) if materials else None
+        environment = getattr(frame, "environment", None) if materials else None
+        if environment is not None:
+            self.textures.get(environment.texture).use(ENVIRONMENT_UNIT)
+        fbo = ctx.fbo
         sizes = _Sizes(ctx, self.point_size_range, self.line_width_range, render_pass.wireframe)
         self.pacer.start()
         try:
             for variant, members in batches:
+                if variant is None:  # the pass leaves these objects out
+                    continue
                 first = members[0]
+                blend = blended is not None and bool(blended[first])
+                if blend != blending:
+                    _blending(ctx, fbo, blend)
+                    blending = blend
                 sizes.apply(drawables[first].material, gpus[first], render_pass.wireframe)
                 cull = bool(frame.cull_back[first]) and not sizes.wireframe
                 cw = bool(frame.mirrored[first])
@@ -160,6 +195,10 @@ class SceneDrawer:
                     if lights:
                         u.set("num_lights", len(frame.lights))
                         u.bind_block("Lights", LIGHTS_BINDING)
+                    for name, value in pass_uniforms.items():
+                        u.value(name, value)
+                    if environment is not None:
+                        _environment_uniforms(u, frame.view, environment)
                 if materials and getattr(variant, "texture", "none") != "none" \
                         and (instanced or m is not last_material or prog is not last_program):
                     self.textures.get(m.texture).use(0)
@@ -182,16 +221,45 @@ class SceneDrawer:
                     if ids is not None:
                         u.set("object_id", ids[first])
                     if materials and (m is not last_material or prog is not last_program):
-                        u.write("material_data", self._material_array(m).tobytes())
+                        if isinstance(m, PbrMaterial):
+                            self._use_pbr(u, m, variant.maps)
+                        else:
+                            u.write("material_data", self._material_array(m).tobytes())
+                            self._material_extras(u, m, variant, render_pass)
                         last_material, last_program = m, prog
+                    if gpu.patches:
+                        _tessellation_uniforms(u, gpu.tessellation)
                     gpu.draw(prog)
                 self.draw_calls += 1
                 self.pacer.tick()
         finally:
+            if blending:
+                _blending(ctx, fbo, False)
             ctx.wireframe = False
             sizes.reset()
             ctx.disable(moderngl.CULL_FACE)
             ctx.front_face = "ccw"
+
+    def _material_extras(self, u: "_Uniforms", m, variant, render_pass) -> None:
+        """What a material sets beyond its colours: its edges' colour and width, and
+        the uniforms of its user program (textures on units 1, 2, ...)."""
+        if getattr(variant, "edges", False):
+            color = m.edges if m.edges is not None else render_pass.edge_color
+            u.value("edge_color", tuple(color))
+            u.value("edge_width", float(m.edge_width))
+        program = getattr(m, "shader", None)
+        if program is None:
+            return
+        unit = 1
+        for name, value in program.uniforms.items():
+            if not isinstance(value, (int, float, tuple)):  # a Texture
+                self.textures.get(value).use(unit)
+                value, unit = unit, unit + 1
+            try:
+                u.value(name, value)
+            except (moderngl.Error, TypeError, ValueError, struct_error) as exc:
+                raise ShaderError(f"uniform {name!r} of program {program.name!r}: cannot set it to {value!r} "
+                                  f"({type(exc).__name__}: {exc}); check its type in the shader") from None
 
     def _uniforms(self, prog: moderngl.Program) -> "_Uniforms":
         u = self._uniform_cache.get(prog.glo)
@@ -212,7 +280,58 @@ class SceneDrawer:
             cached = self._material_cache[id(m)] = (key, m, packed)
         return cached[2]
 
+    def _use_pbr(self, u: "_Uniforms", m: PbrMaterial, maps) -> None:
+        """A PbrMaterial's uniforms (shaders/include/pbr.glsl) and its maps on
+        texture units 0-4, in the order of PbrMaterial.TEXTURES."""
+        key = m.key()
+        cached = self._material_cache.get(id(m))
+        if cached is None or cached[0] != key or cached[1] is not m:
+            data = np.zeros((9, 4), _F4)
+            data[0] = m.base_color
+            data[1] = (*m.emissive, m.metallic)
+            data[2] = (*m.ambient, m.roughness)
+            data[3, :3] = (m.normal_scale, m.occlusion_strength, m.alpha_cutoff)
+            flat_sets, flat_mirror = data[4:6].reshape(-1), data[6:9].reshape(-1)
+            for k, slot in enumerate(m.TEXTURES):
+                t = getattr(m, slot)
+                if t is not None:
+                    flat_sets[k] = t.texcoord
+                    flat_mirror[2 * k:2 * k + 2] = (t.texture.wrap_s == "mirrored-repeat",
+                                                    t.texture.wrap_t == "mirrored-repeat")
+            if len(self._material_cache) > 4096:
+                self._material_cache.clear()
+            cached = self._material_cache[id(m)] = (key, m, data.tobytes())
+        u.write("pbr_data", cached[2])
+        for unit, slot in enumerate(m.TEXTURES):
+            if slot in maps:
+                self.textures.get(getattr(m, slot).texture).use(unit)
+                u.set(_PBR_SAMPLERS[slot], unit)
+
+    def draw_background(self, frame, variant) -> None:
+        """The frame's environment image behind everything, in the direction of
+        each pixel (a triangle over the viewport; no depth test, no depth write)."""
+        environment = frame.environment
+        prog = self.program(variant)
+        u = self._uniforms(prog)
+        rotation = np.array(frame.view, dtype=np.float64)
+        rotation[:3, 3] = 0.0
+        u.write("clip_to_direction", _bytes(np.linalg.inv(frame.projection @ rotation).T))
+        u.write("environment_intensity", _bytes(environment.intensity))
+        self.textures.get(environment.image).use(0)
+        u.set("background_map", 0)
+        vao = self._background_vaos.get(prog.glo)
+        if vao is None:
+            vao = self._background_vaos[prog.glo] = self.ctx.vertex_array(prog, [])
+        self.ctx.disable(moderngl.DEPTH_TEST)
+        try:
+            vao.render(moderngl.TRIANGLES, vertices=3)
+        finally:
+            self.ctx.enable(moderngl.DEPTH_TEST)
+
     def release(self) -> None:
+        for vao in self._background_vaos.values():
+            vao.release()
+        self._background_vaos.clear()
         self.meshes.release()
         self.textures.release()
         self.programs.release()
@@ -289,6 +408,53 @@ class _Uniforms:
         if member is not None and member.binding != binding:
             member.binding = binding
 
+    def value(self, name: str, value) -> None:
+        """Set a uniform of any type (a float, an int, a tuple for vectors and matrices)."""
+        member = self._get(name)
+        if member is not None:
+            if isinstance(value, tuple) and member.dimension == 1 and len(value) == 1:
+                value = value[0]
+            member.value = value
+
+
+#: Patch edges are split so that each segment spans about this many pixels ("auto").
+TESS_PIXELS_PER_SEGMENT = 8.0
+
+
+def _tessellation_uniforms(u: "_Uniforms", level) -> None:
+    """shaders/bezier.tesc: a fixed level, or 0 for a level per edge from its length in pixels."""
+    u.value("tess_level", 0.0 if level == "auto" else float(level))
+    u.value("tess_max_level", float(MAX_TESSELLATION))
+    u.value("tess_pixels", TESS_PIXELS_PER_SEGMENT)
+
+
+_PBR_SAMPLERS = {slot: slot.replace("_texture", "_map") for slot in PbrMaterial.TEXTURES}
+ENVIRONMENT_UNIT = len(PbrMaterial.TEXTURES)  # after the material's maps
+
+
+def _environment_uniforms(u: "_Uniforms", view: np.ndarray, environment) -> None:
+    """shaders/include/pbr.glsl's environment: the prefiltered chain, the
+    irradiance coefficients, the eye-to-world rotation."""
+    u.set("environment_map", ENVIRONMENT_UNIT)
+    u.write("environment_sh", _bytes(environment.sh))
+    u.write("environment_levels", _bytes(len(environment.texture.levels)))
+    u.write("environment_intensity", _bytes(environment.intensity))
+    u.write("eye_to_world", _bytes(np.linalg.inv(np.asarray(view, np.float64)[:3, :3]).T))  # column-major
+
+
+def _blending(ctx: moderngl.Context, fbo, on: bool) -> None:
+    """Blending of premultiplied colour (the colour and the alpha channel both
+    ONE, ONE_MINUS_SRC_ALPHA, so alpha accumulates coverage) without depth writes,
+    for blended materials; or back to opaque drawing."""
+    if on:
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
+    else:
+        ctx.disable(moderngl.BLEND)
+        ctx.blend_func = moderngl.DEFAULT_BLENDING
+    if fbo is not None:
+        fbo.depth_mask = not on
+
 
 def _bytes(value) -> bytes:
     return np.ascontiguousarray(value, dtype=_F4).tobytes()
@@ -325,7 +491,7 @@ def draw_batches(frame, variants: list, instancing: bool) -> list[tuple[object, 
         m = d.material
         key = (variants[i], id(texture), id(d.mesh), bool(frame.cull_back[i]), bool(frame.mirrored[i]),
                m.point_size, m.line_width, m.wireframe)
-        if instancing and key == last:
+        if instancing and key == last and getattr(variants[i], "instanceable", True):
             batches[-1][1].append(i)
         else:
             batches.append((variants[i], [i]))

@@ -7,7 +7,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..scene.mesh import Mesh
+from ..scene.mesh import PATCH_SIZE, TRIANGLE_MODES, Mesh
 
 GL_MODES = {
     "points": moderngl.POINTS,
@@ -17,6 +17,7 @@ GL_MODES = {
     "triangles": moderngl.TRIANGLES,
     "triangle_strip": moderngl.TRIANGLE_STRIP,
     "triangle_fan": moderngl.TRIANGLE_FAN,
+    "patches": moderngl.PATCHES,
 }
 
 
@@ -29,7 +30,12 @@ class GpuMesh:
         self.ctx = ctx
         self.mode = GL_MODES[mesh.mode]
         self.has_colors = mesh.colors is not None
-        self.has_texcoords = mesh.texcoords is not None
+        self.patches = mesh.mode == "patches"  # 16 control points a patch, tessellated by the GPU
+        self.has_texcoords = mesh.texcoords is not None or self.patches  # patches: (u, v) from the TES
+        self.has_triangles = mesh.mode in TRIANGLE_MODES
+        self.tessellation = mesh.tessellation
+        self.has_tangents = getattr(mesh, "tangents", None) is not None
+        self.has_texcoords1 = getattr(mesh, "texcoords1", None) is not None
         self.is_points = mesh.mode == "points"
         self.is_lines = mesh.mode in ("lines", "line_strip", "line_loop")
         self.buffers = [ctx.buffer(mesh.positions.tobytes()), ctx.buffer(mesh.normals.tobytes())]
@@ -40,6 +46,11 @@ class GpuMesh:
         if mesh.colors is not None:
             self.buffers.append(ctx.buffer(np.ascontiguousarray(mesh.colors, np.float32).tobytes()))
             self.content.append((self.buffers[-1], "4f", "in_color"))
+        for attribute, values, layout in (("in_tangent", getattr(mesh, "tangents", None), "4f"),
+                                          ("in_texcoord1", getattr(mesh, "texcoords1", None), "2f")):
+            if values is not None:
+                self.buffers.append(ctx.buffer(values.tobytes()))
+                self.content.append((self.buffers[-1], layout, attribute))
         self.index_buffer = ctx.buffer(mesh.indices.tobytes()) if mesh.indices is not None else None
         self.vertices = mesh.element_count
         self._vaos: dict = {}  # program (and instance layout) -> vertex array object
@@ -54,6 +65,8 @@ class GpuMesh:
         return vao
 
     def draw(self, program: moderngl.Program, instances: int = 1) -> None:
+        if self.patches:
+            self.ctx.patch_vertices = PATCH_SIZE
         self.vao(program).render(self.mode, vertices=self.vertices, instances=instances)
 
     def draw_instanced(self, program: moderngl.Program, data: bytes, count: int, layout: tuple) -> None:

@@ -18,24 +18,25 @@ def _unattachable(exc: Exception, width: int, height: int, samples: int) -> Size
 
 
 class ColorTarget:
-    """Where a frame is drawn: RGBA8 colour and a depth buffer, multisampled when
-    ``samples > 1`` and then resolved into a single-sampled copy for readback."""
+    """Where a frame is drawn: RGBA8 colour (or ``dtype="f4"``, float, for passes
+    over the image) and a depth buffer, multisampled when ``samples > 1`` and then
+    resolved into a single-sampled copy for readback."""
 
-    def __init__(self, ctx: moderngl.Context, width: int, height: int, samples: int):
+    def __init__(self, ctx: moderngl.Context, width: int, height: int, samples: int, dtype: str = "f1"):
         self.ctx = ctx
         self.size = (width, height)
         self.samples = samples
         ms = samples if samples > 1 else 0
         self._objects = []
         try:
-            color = ctx.renderbuffer(self.size, components=4, samples=ms)
+            color = ctx.renderbuffer(self.size, components=4, samples=ms, dtype=dtype)
             self._objects.append(color)
             depth = ctx.depth_renderbuffer(self.size, samples=ms)
             self._objects.append(depth)
             self.draw_fbo = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
             self._objects.append(self.draw_fbo)
             if ms:
-                resolve = ctx.renderbuffer(self.size, components=4)
+                resolve = ctx.renderbuffer(self.size, components=4, dtype=dtype)
                 self._objects.append(resolve)
                 self.read_fbo = ctx.framebuffer(color_attachments=[resolve])
                 self._objects.append(self.read_fbo)
@@ -49,10 +50,11 @@ class ColorTarget:
         self.draw_fbo.use()
         self.ctx.viewport = (0, 0, *self.size)
 
-    def clear(self, rgb) -> None:
-        """Clear colour (opaque ``rgb``) and depth."""
+    def clear(self, rgb, alpha: float = 1.0) -> None:
+        """Clear colour (``rgb`` with ``alpha``, premultiplied, as blended
+        materials draw) and depth."""
         r, g, b = rgb
-        self.draw_fbo.clear(r, g, b, 1.0, depth=1.0)
+        self.draw_fbo.clear(r * alpha, g * alpha, b * alpha, alpha, depth=1.0)
 
     def read(self) -> np.ndarray:
         """The frame as (H, W, 4) uint8, top row first."""

@@ -46,6 +46,21 @@ def to_uint8(image) -> np.ndarray:
     raise RendererError(f"image data must be uint8 or float, got {a.dtype}")
 
 
+def straight_alpha(premultiplied: np.ndarray, background=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """An (H, W, 4) uint8 image with premultiplied colours as straight alpha:
+    colour divided by alpha (rounded); fully transparent pixels take the
+    ``background`` colour (so viewers that ignore alpha show it)."""
+    a = premultiplied[:, :, 3:4].astype(np.float64)
+    rgb = premultiplied[:, :, :3].astype(np.float64)
+    out = np.empty_like(premultiplied)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        straight = np.where(a > 0, np.round(np.minimum(rgb * 255.0 / a, 255.0)), 0.0)
+    bg = np.round(np.clip(np.asarray(background, np.float64), 0.0, 1.0) * 255.0)
+    out[:, :, :3] = np.where(a > 0, straight, bg).astype(np.uint8)
+    out[:, :, 3] = premultiplied[:, :, 3]
+    return out
+
+
 def save_png(path, image, compress_level: int = 6) -> Path:
     """Write an (H, W[, C]) image, top row first, as PNG, atomically."""
     img = Image.fromarray(np.ascontiguousarray(to_uint8(image)))
@@ -138,24 +153,27 @@ def decoded_bytes(width: int, height: int, mode: str, info: dict) -> int:
 _INTEGER_GREY = ("I;16", "I;16B", "I;16L", "I")
 
 
-def read_image(path: Path, what: str = "image", max_file_bytes: int | None = None, policy=None,
-               reserve=None, hint: str = ""):
+def read_image(path: Path, what: str = "image", data: bytes | None = None, max_file_bytes: int | None = None,
+               policy=None, reserve=None, hint: str = ""):
     """Decode an image file into an array, top row first: 8-bit images as uint8
     RGB or RGBA, 16-bit greyscale divided by 65535 and 32-bit integer greyscale by
     2^31 - 1 into float32, float greyscale as float32. Returns ``(array, srgb)``,
     ``srgb`` saying whether the file declares sRGB colours (sRGB or gAMA chunk, sRGB
-    ICC profile). Raises :class:`TextureError` (``what`` names the image).
+    ICC profile). Raises :class:`TextureError` (``what`` names the image). With
+    ``data`` (the file's bytes, e.g. an image embedded in a glTF file) ``path`` only
+    names it.
 
-    The file must be a regular file of at most ``max_file_bytes`` (and inside
-    ``policy``'s folders, see :func:`renderer.io.files.read_bytes`);
+    Otherwise the file must be a regular file of at most ``max_file_bytes`` (and
+    inside ``policy``'s folders, see :func:`renderer.io.files.read_bytes`).
     ``reserve(nbytes)``, if given, is called with the decoded size once the header is
     read and before decoding, and may raise to refuse the image."""
+    if data is None:
+        try:
+            data = read_bytes(path, what, max_file_bytes, policy, hint)
+        except FileAccessError as exc:
+            raise TextureError(str(exc)) from None
     try:
-        data_bytes = read_bytes(path, what, max_file_bytes, policy, hint)
-    except FileAccessError as exc:
-        raise TextureError(str(exc)) from None
-    try:
-        with Image.open(io.BytesIO(data_bytes)) as img:
+        with Image.open(io.BytesIO(data)) as img:
             info = dict(img.info)
             mode = img.mode
             if reserve is not None:

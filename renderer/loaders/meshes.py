@@ -1,14 +1,16 @@
-"""Mesh files (OBJ, PLY, STL, glTF and the other formats trimesh reads) as renderer
-Meshes, and :func:`unit_rows`, the normalization of normals that mesh building shares.
+"""Model files as scene subtrees: :func:`load` (``renderer.load``) reads glTF 2.0
+with :mod:`.gltf` and OBJ (with its MTL materials), PLY (with vertex colours), STL
+and the other formats trimesh reads through trimesh, keeping every part apart with
+its own material; and :func:`unit_rows`, the normalization of normals that mesh
+building shares.
 
-A mesh file and every file it names (an OBJ's material library and images, a glTF's
-buffers and images) are read by this module, not by trimesh: each must be a regular
-file of at most ``max_bytes`` inside the folders of the read policy. The node
-hierarchy is combined in one pass over its nodes (trimesh's own lookup of a node's
-transform takes time cubic in the depth) and may nest at most ``max_depth`` deep.
-trimesh's log messages (a traceback when scipy is missing, though it then falls back
-and works) are silenced while it reads; its failures still reach the caller as
-exceptions.
+A model file and every file it names (an OBJ's material libraries and images, a
+glTF's buffers and images) are read through :func:`renderer.io.files.read_bytes`,
+not by trimesh: each must be a regular file of at most ``max_bytes`` inside the
+folders of the read policy. The node hierarchy may nest at most ``max_depth`` deep
+(checked in one pass over the nodes, before anything walks it recursively).
+trimesh's log messages (a traceback when scipy is missing, though it then falls
+back and works) are silenced while it reads.
 """
 
 from __future__ import annotations
@@ -22,12 +24,73 @@ from urllib.parse import unquote
 
 import numpy as np
 
-from ..errors import BudgetError, SceneError
+from ..errors import BudgetError, FileAccessError, RendererError, SceneError
 from ..io.files import ReadPolicy, read_bytes
 from ..scene.budgets import DEFAULT_BUDGETS, raise_hint
-from ..scene.mesh import Mesh
+from ..scene.graph import Node
+from ..scene.material import Material
+from ..scene.pbr_material import PbrMaterial
+from .gltf import load_gltf
 
-__all__ = ["load_mesh", "unit_rows"]
+__all__ = ["load", "unit_rows"]
+
+GLTF_SUFFIXES = (".gltf", ".glb")
+
+
+def load(path, material: Material | PbrMaterial | None = None, *, policy: ReadPolicy | None = None,
+         max_bytes: int | None = None, max_depth: int | None = None) -> Node:
+    """A model file as a Node (named after the file) whose subtree holds one Node
+    per node of the file (its name and matrix) and one Mesh + material per part
+    (per glTF primitive). Parts that bring no material of their own (STL, OBJ
+    without MTL) get ``material`` (default: a grey course Material). Any problem
+    raises :class:`~renderer.errors.SceneError` naming the file (also when the read
+    ``policy`` or ``max_bytes`` refuses the file itself); a file it names that they
+    refuse raises :class:`~renderer.errors.FileAccessError`, nodes nested deeper
+    than ``max_depth`` a :class:`~renderer.errors.BudgetError`."""
+    path = Path(os.path.abspath(path))
+    policy = policy or ReadPolicy()
+    max_bytes = DEFAULT_BUDGETS.max_asset_bytes if max_bytes is None else max_bytes
+    max_depth = DEFAULT_BUDGETS.max_node_depth if max_depth is None else max_depth
+
+    def read(file: Path, what: str) -> bytes:
+        return read_bytes(os.path.abspath(file), what, max_bytes, policy, raise_hint("max_asset_bytes"))
+
+    try:
+        data = read(path, "file")
+    except FileAccessError as exc:
+        problem = "file not found" if exc.problem == "not found" else exc.problem.replace(
+            "a directory, not a regular file", "a directory, not a model file")
+        raise SceneError(problem, str(path)) from None
+    if path.suffix.lower() in GLTF_SUFFIXES:
+        node = load_gltf(path, data=data, read=read, max_depth=max_depth)
+    else:
+        node = _load_trimesh(path, data, material, read, max_depth)
+    if not any(True for _ in _meshes(node)):
+        raise SceneError("the file has no triangles", str(path))
+    return node
+
+
+def _check_obj_references(path: Path, data: bytes, read) -> None:
+    """An OBJ's material libraries and their ``map_Kd`` images must exist and be
+    readable (trimesh would drop them with only a log line)."""
+    for line in data.decode("utf-8", errors="replace").splitlines():
+        words = line.split(None, 1)
+        if len(words) != 2 or words[0] != "mtllib":
+            continue
+        library = path.parent / words[1].strip()
+        try:
+            text = read(library, "material library").decode("utf-8", errors="replace")
+        except FileAccessError as exc:
+            raise SceneError(str(exc), str(path)) from None
+        for entry in text.splitlines():
+            parts = entry.split()
+            if len(parts) >= 2 and parts[0].lower() == "map_kd":
+                image = library.parent / parts[-1]
+                try:
+                    read(image, "texture image")
+                except FileAccessError as exc:
+                    raise SceneError(f"{exc} (map_Kd in {library.name})", str(path)) from None
+
 
 _quiet_lock = threading.Lock()
 _quiet_depth = 0
@@ -42,7 +105,7 @@ def _quiet_trimesh():
     with _quiet_lock:
         if _quiet_depth == 0:
             _quiet_level = log.level
-            log.setLevel(logging.CRITICAL + 1)
+            log.setLevel(logging.CRITICAL + 1)  # setLevel, unlike assigning .level, clears the loggers' caches
         _quiet_depth += 1
     try:
         yield
@@ -53,9 +116,9 @@ def _quiet_trimesh():
                 log.setLevel(_quiet_level)
 
 
-def _resolver(folder: Path, policy: ReadPolicy, max_bytes: int):
-    """A trimesh resolver that reads the files a mesh file names through
-    :func:`~renderer.io.files.read_bytes` (confined and bounded)."""
+def _resolver(folder: Path, read):
+    """A trimesh resolver that reads the files a model file names with ``read``
+    (confined and bounded)."""
     import trimesh.resolvers
 
     class ConfinedResolver(trimesh.resolvers.Resolver):
@@ -63,9 +126,7 @@ def _resolver(folder: Path, policy: ReadPolicy, max_bytes: int):
             self.root = root
 
         def get(self, name: str) -> bytes:
-            path = self.root / unquote(str(name).strip())
-            return read_bytes(os.path.abspath(path), "file named by the mesh file", max_bytes, policy,
-                              raise_hint("max_asset_bytes"))
+            return read(self.root / unquote(str(name).strip()), "file named by the model file")
 
         def write(self, name, data):
             raise PermissionError("this resolver only reads")
@@ -79,83 +140,54 @@ def _resolver(folder: Path, policy: ReadPolicy, max_bytes: int):
     return ConfinedResolver(folder)
 
 
-def load_mesh(path, policy: ReadPolicy | None = None, max_bytes: int | None = None,
-              max_depth: int | None = None) -> tuple[Mesh, np.ndarray | None]:
-    """A mesh file as one Mesh, and the base-colour image (an (h, w, 3 or 4) uint8
-    array) of its first part, or None.
-
-    A file's several parts are merged, each placed by the file's own node
-    transforms; the normals are the file's (trimesh computes them where it has
-    none); texture coordinates are kept when every part has them. A file with no
-    triangles raises :class:`~renderer.errors.SceneError`, nodes nested deeper than
-    ``max_depth`` a :class:`~renderer.errors.BudgetError`, a file that cannot be
-    read (see the module's docstring) a :class:`~renderer.errors.FileAccessError`;
-    trimesh's own errors pass through."""
+def _load_trimesh(path: Path, data: bytes, material, read, max_depth: int) -> Node:
     import trimesh
 
-    path = Path(os.path.abspath(path))
-    policy = policy or ReadPolicy()
-    max_bytes = DEFAULT_BUDGETS.max_asset_bytes if max_bytes is None else max_bytes
-    max_depth = DEFAULT_BUDGETS.max_node_depth if max_depth is None else max_depth
-    data = read_bytes(path, "file", max_bytes, policy, raise_hint("max_asset_bytes"))
-    with _quiet_trimesh():
-        loaded = trimesh.load(trimesh.util.wrap_as_stream(data), file_type=path.suffix.lower().lstrip("."),
-                              resolver=_resolver(path.parent, policy, max_bytes))
-        parts = []
-        if isinstance(loaded, trimesh.Trimesh):
-            parts.append(loaded)
-        elif isinstance(loaded, trimesh.Scene):
-            for transform, geom_name in _placed_geometry(loaded.graph, max_depth):
-                geom = loaded.geometry.get(geom_name)
-                if isinstance(geom, trimesh.Trimesh):
-                    g = geom.copy()
-                    g.apply_transform(transform)
-                    parts.append(g)
-        parts = [p for p in parts if len(p.faces) and len(p.vertices)]
-    if not parts:
-        raise SceneError("the file has no triangles")
-    positions, normals, uvs, indices = [], [], [], []
-    offset = 0
-    for p in parts:
-        positions.append(np.asarray(p.vertices, dtype=np.float64))
-        with _quiet_trimesh():
-            normals.append(np.asarray(p.vertex_normals, dtype=np.float64))  # the file's, if it has them
-        uv = getattr(p.visual, "uv", None)
-        uvs.append(None if uv is None or np.shape(uv) != (len(p.vertices), 2) else np.asarray(uv, np.float64))
-        indices.append(np.asarray(p.faces, dtype=np.int64) + offset)
-        offset += len(p.vertices)
-    texcoords = np.concatenate(uvs) if all(u is not None for u in uvs) else None
-    mesh = Mesh(np.concatenate(positions), unit_rows(np.concatenate(normals), (0.0, 0.0, 1.0)), texcoords,
-                indices=np.concatenate(indices), name=path.stem)
-    return mesh, _base_color_image(parts[0])
+    if path.suffix.lower() == ".obj":
+        _check_obj_references(path, data, read)
+    try:
+        with _quiet_trimesh():  # trimesh logs tracebacks where it falls back
+            loaded = trimesh.load(trimesh.util.wrap_as_stream(data), file_type=path.suffix.lower().lstrip("."),
+                                  resolver=_resolver(path.parent, read))
+            if isinstance(loaded, trimesh.Scene):
+                check_depth(loaded.graph.transforms.edge_data, loaded.graph.base_frame, max_depth)
+            node = Node.from_trimesh(loaded, material)
+    except (BudgetError, FileAccessError):
+        raise
+    except RendererError as exc:
+        raise SceneError(str(exc), str(path)) from None
+    except Exception as exc:
+        raise SceneError(f"cannot read it: {type(exc).__name__}: {exc}", str(path)) from None
+    if node.name is None:
+        node.name = path.stem
+    return node
 
 
-def _placed_geometry(graph, max_depth: int) -> list[tuple[np.ndarray, str]]:
-    """(world transform, geometry name) of every node of a trimesh scene graph that
-    has geometry, in the graph's order: one pass down from the base frame, each
-    node's transform its parent's times its edge's (linear in the node count)."""
-    forest = graph.transforms
-    children = forest.children
-    worlds: dict = {}
-    stack = [(graph.base_frame, np.eye(4), 0)]
+def check_depth(edges, root, max_depth: int) -> None:
+    """Refuse a node hierarchy (``edges``: (parent, child) pairs) that nests deeper
+    than ``max_depth`` below ``root``: one pass, linear in the number of nodes."""
+    children: dict = {}
+    for parent, child in edges:
+        children.setdefault(parent, []).append(child)
+    stack, seen = [(root, 0)], {root}
     while stack:
-        node, world, depth = stack.pop()
+        node, depth = stack.pop()
         if depth > max_depth:
-            raise BudgetError(f"the mesh file's nodes nest more than {max_depth} deep (the budget); "
+            raise BudgetError(f"the model file's nodes nest more than {max_depth} deep (the budget); "
                               + raise_hint("max_node_depth"))
-        worlds[node] = world
         for child in children.get(node, ()):
-            if child in worlds:
-                continue
-            edge = forest.edge_data.get((node, child), {})
-            matrix = edge.get("matrix")
-            stack.append((child, world if matrix is None else world @ np.asarray(matrix, np.float64), depth + 1))
-    placed = []
-    for node in graph.nodes_geometry:
-        geometry = forest.node_data.get(node, {}).get("geometry")
-        if node in worlds and geometry is not None:
-            placed.append((worlds[node], geometry))
-    return placed
+            if child not in seen:
+                seen.add(child)
+                stack.append((child, depth + 1))
+
+
+def _meshes(node: Node):
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if n.mesh is not None:
+            yield n.mesh
+        stack.extend(n.children)
 
 
 def unit_rows(v: np.ndarray, fallback) -> np.ndarray:
@@ -166,15 +198,3 @@ def unit_rows(v: np.ndarray, fallback) -> np.ndarray:
     out[:] = fallback
     out[ok] = v[ok] / length[ok, None]
     return out
-
-
-def _base_color_image(part) -> np.ndarray | None:
-    """The base-colour image of a trimesh part (OBJ map_Kd, glTF baseColorTexture)."""
-    material = getattr(part.visual, "material", None)
-    image = getattr(material, "image", None) or getattr(material, "baseColorTexture", None)
-    if image is None:
-        return None
-    try:
-        return np.asarray(image.convert("RGBA" if "A" in image.mode else "RGB"))
-    except Exception:
-        return None

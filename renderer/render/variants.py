@@ -18,6 +18,7 @@ from typing import ClassVar
 from ..math.checks import choice
 from ..scene.light import MAX_LIGHTS
 from ..scene.material import ILLUMINATIONS, SHADINGS
+from ..scene.pbr_material import ALPHA_MODES, PbrMaterial
 
 TEXTURE_MODES = ("none", "sampled", "mirrored")  # mirrored: mirrored repeat, folded in the shader
 # Light capacities a program is compiled for: a loop over an array the size of the
@@ -31,13 +32,31 @@ def light_bucket(count: int) -> int:
     return next(b for b in LIGHT_BUCKETS if b >= count)
 
 
+#: The stages that draw a patch mesh (bicubic Bezier patches tessellated on the GPU).
+PATCH_STAGES = {"vertex": "bezier.vert", "tess_control": "bezier.tesc", "tess_evaluation": "bezier.tese"}
+#: Our geometry stage between the vertex (or tessellation) stages and mesh.frag:
+#: edges drawn over the surface, and face normals.
+SURFACE_GEOMETRY = "surface.geom"
+
+
+def _vertex_stages(patches: bool) -> dict:
+    return dict(PATCH_STAGES) if patches else {"vertex": "mesh.vert"}
+
+
 def _symbol(prefix: str, word: str) -> str:
     return f"{prefix}_{word.upper().replace('-', '_')}"
 
 
 @dataclass(frozen=True)
 class MeshVariant:
-    """The lit colour program of ``shaders/mesh.{vert,frag}``."""
+    """The lit colour program of ``shaders/mesh.{vert,frag}``; for patch meshes
+    (``patches``) the vertex stage is ``bezier.{vert,tesc,tese}``; with ``edges`` or
+    ``face_normals`` our geometry stage ``surface.geom`` sits before the fragment
+    stage; ``user`` gives (stage, file) pairs of a user's own program that replace
+    ours, compiled with ``user_defines`` on top and, where ``texcoords``, the
+    mesh's texture coordinates handed on (``HAS_TEXCOORDS``); ``hdr`` leaves the
+    colour unclamped for passes over the image. Those programs draw one object a
+    call (``instanceable`` is False)."""
 
     shading: str = "phong"
     illumination: str = "blinn-phong"
@@ -49,8 +68,13 @@ class MeshVariant:
     lights: int = MAX_LIGHTS  # the capacity of the light array (one of LIGHT_BUCKETS)
     unlit: bool = False  # no lighting: vertex or diffuse colour (compiled with flat or Gouraud shading)
     round_points: bool = False  # points are discs (shaders/include/points.glsl)
-
-    stages: ClassVar[dict] = {"vertex": "mesh.vert", "fragment": "mesh.frag"}
+    patches: bool = False
+    edges: bool = False
+    face_normals: bool = False
+    user: tuple = ()
+    user_defines: tuple = ()
+    texcoords: bool = False
+    hdr: bool = False
 
     def __post_init__(self):
         choice(self.shading, "shading", SHADINGS)
@@ -58,6 +82,27 @@ class MeshVariant:
         choice(self.texture, "texture", TEXTURE_MODES)
         choice(self.lights, "lights", LIGHT_BUCKETS)
         assert not (self.unlit and self.shading == "phong")
+
+    @property
+    def our_geometry(self) -> bool:
+        """Whether our geometry stage runs (a user's geometry shader replaces it)."""
+        return (self.edges or self.face_normals) and "geometry" not in dict(self.user)
+
+    @property
+    def instanceable(self) -> bool:
+        """Whether many objects may be drawn by this program in one instanced call:
+        not with patches, our geometry stage or a user's program (their stages take
+        one object's uniforms)."""
+        return not (self.patches or self.edges or self.face_normals or self.user)
+
+    @property
+    def stages(self) -> dict:
+        stages = _vertex_stages(self.patches)
+        if self.edges or self.face_normals:
+            stages["geometry"] = SURFACE_GEOMETRY
+        stages["fragment"] = "mesh.frag"
+        stages.update(dict(self.user))
+        return stages
 
     def defines(self) -> dict:
         return {
@@ -71,7 +116,21 @@ class MeshVariant:
             "INSTANCED": int(self.instanced),
             "UNLIT": int(self.unlit),
             "ROUND_POINTS": int(self.round_points),
+            **self._feature_defines(),
         }
+
+    def _feature_defines(self) -> dict:
+        defines = {}
+        if self.our_geometry:
+            defines.update(HAS_GEOMETRY=1, HAS_EDGES=int(self.edges), FACE_NORMALS=int(self.face_normals))
+        if self.texcoords:
+            defines["HAS_TEXCOORDS"] = 1
+        if self.hdr:
+            defines["OUTPUT_HDR"] = 1
+        if self.user:
+            defines["USER_PROGRAM"] = 1
+            defines.update(dict(self.user_defines))
+        return defines
 
     def companions(self) -> tuple["MeshVariant", ...]:
         """Variants compiled together with this one, so that a later change of the
@@ -86,6 +145,82 @@ class MeshVariant:
     def instancing(self) -> "MeshVariant":
         """The same program drawing many objects in one instanced call."""
         return replace(self, instanced=True)
+
+
+@dataclass(frozen=True)
+class PbrVariant:
+    """The glTF metallic-roughness program of ``shaders/pbr.{vert,frag}``: which
+    maps, vertex data and alpha mode it compiles in (always per-fragment). Never
+    instanced (``instanceable``): each object sets its own material uniforms."""
+
+    maps: frozenset = frozenset()  # slots of PbrMaterial.TEXTURES that are sampled
+    tangents: bool = False  # the mesh's tangents; else a frame from screen derivatives
+    texcoords1: bool = False
+    vertex_colors: bool = False
+    alpha_mode: str = "opaque"
+    spot: bool = False
+    srgb: bool = False
+    environment: bool = False  # image-based ambient light
+    lights: int = MAX_LIGHTS  # the capacity of the light array (one of LIGHT_BUCKETS)
+
+    stages: ClassVar[dict] = {"vertex": "pbr.vert", "fragment": "pbr.frag"}
+    instanceable: ClassVar[bool] = False
+
+    def __post_init__(self):
+        for slot in self.maps:
+            choice(slot, "maps", PbrMaterial.TEXTURES)
+        choice(self.alpha_mode, "alpha_mode", ALPHA_MODES)
+        choice(self.lights, "lights", LIGHT_BUCKETS)
+
+    @classmethod
+    def of(cls, material, mesh, any_spot: bool, srgb: bool, environment: bool = False,
+           light_count: int = MAX_LIGHTS) -> "PbrVariant":
+        """The variant that draws ``material`` on ``mesh`` (which tells
+        ``has_texcoords``, ``has_texcoords1``, ``has_tangents``, ``has_colors``):
+        a map whose texture-coordinate set the mesh lacks is left out."""
+        sets = (mesh.has_texcoords, getattr(mesh, "has_texcoords1", False))
+        maps = frozenset(slot for slot, t in material.textures() if sets[t.texcoord])
+        return cls(maps, "normal_texture" in maps and getattr(mesh, "has_tangents", False),
+                   any(getattr(material, s).texcoord == 1 for s in maps), mesh.has_colors,
+                   material.alpha_mode, any_spot, srgb, environment, light_bucket(light_count))
+
+    def defines(self) -> dict:
+        flags = {f"HAS_{slot.upper().replace('_TEXTURE', '_MAP')}": int(slot in self.maps)
+                 for slot in PbrMaterial.TEXTURES}
+        return {
+            "MAX_LIGHTS": self.lights,
+            **flags,
+            "HAS_TANGENTS": int(self.tangents),
+            "HAS_TEXCOORD1": int(self.texcoords1),
+            "HAS_VERTEX_COLOR": int(self.vertex_colors),
+            "ALPHA_MODE": _symbol("ALPHA", self.alpha_mode),
+            "HAS_SPOT": int(self.spot),
+            "OUTPUT_SRGB": int(self.srgb),
+            "HAS_ENVIRONMENT": int(self.environment),
+        }
+
+    def companions(self) -> tuple["PbrVariant", ...]:
+        """Every light capacity, with and without spot-light code (as MeshVariant's)."""
+        return tuple(replace(self, lights=b, spot=spot) for b in LIGHT_BUCKETS for spot in (False, True)
+                     if (b, spot) != (self.lights, self.spot))
+
+    def instancing(self) -> "PbrVariant":
+        return self  # never batched: see instanceable
+
+
+@dataclass(frozen=True)
+class BackgroundVariant:
+    """The environment drawn behind the scene (``shaders/background.{vert,frag}``)."""
+
+    srgb: bool = False
+
+    stages: ClassVar[dict] = {"vertex": "background.vert", "fragment": "background.frag"}
+
+    def defines(self) -> dict:
+        return {"OUTPUT_SRGB": int(self.srgb)}
+
+    def companions(self) -> tuple:
+        return ()
 
 
 @dataclass(frozen=True)
@@ -108,9 +243,23 @@ class _ShapeOnlyVariant:
 
 @dataclass(frozen=True)
 class DepthVariant(_ShapeOnlyVariant):
-    """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only."""
+    """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only; patch
+    meshes are tessellated by ``bezier.{vert,tesc,tese}`` first (one a call)."""
 
-    stages: ClassVar[dict] = {"vertex": "depth.vert", "fragment": "depth.frag"}
+    patches: bool = False
+
+    @property
+    def stages(self) -> dict:
+        if self.patches:
+            return {**PATCH_STAGES, "fragment": "depth.frag"}
+        return {"vertex": "depth.vert", "fragment": "depth.frag"}
+
+    @property
+    def instanceable(self) -> bool:
+        return not self.patches
+
+    def defines(self) -> dict:
+        return {**super().defines(), **({"DEPTH_ONLY": 1} if self.patches else {})}
 
 
 @dataclass(frozen=True)
@@ -119,4 +268,59 @@ class GeometryVariant(_ShapeOnlyVariant):
     depth, distance along the ray and instance id, into three targets at once;
     instanced, the id comes per instance with the matrices."""
 
-    stages: ClassVar[dict] = {"vertex": "gbuffer.vert", "fragment": "gbuffer.frag"}
+    patches: bool = False
+
+    @property
+    def stages(self) -> dict:
+        if self.patches:
+            return {**PATCH_STAGES, "fragment": "gbuffer.frag"}
+        return {"vertex": "gbuffer.vert", "fragment": "gbuffer.frag"}
+
+    @property
+    def instanceable(self) -> bool:
+        return not self.patches
+
+    def defines(self) -> dict:
+        if self.patches:  # bezier.tese with Phong shading's outputs and the object's id
+            return {**super().defines(), "MAX_LIGHTS": LIGHT_BUCKETS[0], "SHADING": "SHADING_PHONG", "OBJECT_ID": 1}
+        return super().defines()
+
+
+@dataclass(frozen=True)
+class _OneObjectVariant:
+    """A program after our vertex or tessellation stages with Phong shading's
+    outputs, one object a call."""
+
+    patches: bool = False
+    instanceable = False
+
+    def defines(self) -> dict:
+        return {"MAX_LIGHTS": LIGHT_BUCKETS[0], "SHADING": "SHADING_PHONG"}
+
+    def companions(self) -> tuple:
+        return ()
+
+
+@dataclass(frozen=True)
+class NormalsVariant(_OneObjectVariant):
+    """Normals drawn as short lines (``shaders/normals.{geom,frag}``): one per
+    vertex, or one per face from its centroid (``per_face``)."""
+
+    per_face: bool = False
+
+    @property
+    def stages(self) -> dict:
+        return {**_vertex_stages(self.patches), "geometry": "normals.geom", "fragment": "normals.frag"}
+
+    def defines(self) -> dict:
+        return {**super().defines(), "NORMALS_PER_FACE": int(self.per_face)}
+
+
+@dataclass(frozen=True)
+class SurfaceDataVariant(_OneObjectVariant):
+    """Eye-space unit normal and depth per pixel, for passes over the image
+    (``shaders/post_surface.frag``: RGB the normal, A the depth ``-z_eye``)."""
+
+    @property
+    def stages(self) -> dict:
+        return {**_vertex_stages(self.patches), "fragment": "post_surface.frag"}

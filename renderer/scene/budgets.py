@@ -18,6 +18,7 @@ from dataclasses import dataclass, fields
 from ..errors import ArgumentError
 
 MiB = 1 << 20
+MAX_NODE_DEPTH = 512  # what the recursive walks of the scene graph stay well within
 
 #: The command-line flag that sets each budget.
 FLAGS = {
@@ -55,6 +56,9 @@ class Budgets:
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ArgumentError(f"{f.name} must be a whole number of at least 1, got {v!r}")
+        if self.max_node_depth > MAX_NODE_DEPTH:
+            raise ArgumentError(f"max_node_depth must be at most {MAX_NODE_DEPTH} (the scene graph is walked "
+                                f"recursively, within Python's recursion limit), got {self.max_node_depth}")
 
 
 DEFAULT_BUDGETS = Budgets()

@@ -25,6 +25,25 @@ def rgb(value, name: str = "colour") -> tuple[float, float, float]:
     return (float(a[0]), float(a[1]), float(a[2]))
 
 
+def check_drawing(m, flags) -> None:
+    """The fields every material kind shares, checked (and normalized) in place:
+    ``double_sided``, the boolean ``flags``, ``point_size``, ``line_width`` and
+    ``point_shape``."""
+    if m.double_sided is not None and not isinstance(m.double_sided, bool):
+        raise ArgumentTypeError(f"double_sided must be True, False or None (decided per mesh), "
+                                f"got {m.double_sided!r}")
+    for flag in flags:
+        if not isinstance(getattr(m, flag), (bool, np.bool_)):
+            raise ArgumentTypeError(f"{flag} must be True or False, got {getattr(m, flag)!r}")
+        setattr(m, flag, bool(getattr(m, flag)))
+    for size in ("point_size", "line_width"):
+        v = number(getattr(m, size), size, "a positive number of pixels")
+        if v <= 0:
+            raise ArgumentError(f"{size} must be a positive number of pixels, got {v}")
+        setattr(m, size, v)
+    choice(m.point_shape, "point_shape", POINT_SHAPES)
+
+
 @dataclass(eq=False)
 class Material:
     """What a surface reflects. With lights L_i and attenuation att_i the colour is
@@ -45,6 +64,11 @@ class Material:
     that diameter) apply to point meshes, ``line_width`` (pixels, clamped to the
     GL's range) to line meshes and wireframes; ``wireframe=True`` draws this
     material's triangles as their outlines.
+    ``shader``: a :class:`~renderer.scene.program.Program` of your own GLSL files
+    (the stages it leaves out are ours). ``edges``: a colour to draw the triangles'
+    edges in over the shaded surface (one pass, a geometry shader; ``None``: none),
+    ``edge_width`` pixels wide. ``face_normals``: light every triangle with its own
+    geometric normal (faceted), whatever normals the mesh has.
     """
 
     ambient: tuple = (0.2, 0.2, 0.2)
@@ -63,6 +87,10 @@ class Material:
     point_shape: str = "square"
     line_width: float = 1.0
     wireframe: bool = False
+    shader: object = None  # a renderer.Program: the user's own GLSL
+    edges: tuple | None = None  # wireframe colour over the shaded surface (None: no overlay)
+    edge_width: float = 1.0  # of the edges, in pixels
+    face_normals: bool = False  # light with each triangle's geometric normal
     name: str | None = field(default=None, compare=False)
 
     def __post_init__(self):
@@ -87,22 +115,23 @@ class Material:
         if su == 0 or sv == 0:
             raise ArgumentError(f"uv_scale must be two finite, non-zero numbers, got {self.uv_scale}")
         self.uv_scale = (float(su), float(sv))
-        if self.double_sided is not None and not isinstance(self.double_sided, bool):
-            raise ArgumentTypeError(f"double_sided must be True, False or None (decided per mesh), "
-                                    f"got {self.double_sided!r}")
-        for flag in ("unlit", "wireframe"):
-            if not isinstance(getattr(self, flag), (bool, np.bool_)):
-                raise ArgumentTypeError(f"{flag} must be True or False, got {getattr(self, flag)!r}")
-            setattr(self, flag, bool(getattr(self, flag)))
-        for size in ("point_size", "line_width"):
-            v = number(getattr(self, size), size, "a positive number of pixels")
-            if v <= 0:
-                raise ArgumentError(f"{size} must be a positive number of pixels, got {v}")
-            setattr(self, size, v)
-        choice(self.point_shape, "point_shape", POINT_SHAPES)
+        check_drawing(self, ("unlit", "wireframe"))
+        if self.shader is not None:
+            from .program import Program
+
+            if not isinstance(self.shader, Program):
+                raise ArgumentTypeError(f"shader must be a renderer.Program, got {type(self.shader).__name__}")
+        if self.edges is not None:
+            self.edges = rgb(self.edges, "edges")
+        self.edge_width = number(self.edge_width, "edge_width", "a positive number of pixels")
+        if not 0.0 < self.edge_width <= 64.0:
+            raise ArgumentError(f"edge_width must be a number of pixels in (0, 64], got {self.edge_width}")
+        if not isinstance(self.face_normals, bool):
+            raise ArgumentTypeError(f"face_normals must be True or False, got {self.face_normals!r}")
 
     def key(self) -> tuple:
         """A hashable summary, equal for materials that draw identically."""
         return (self.ambient, self.diffuse, self.specular, self.emission, self.shininess,
                 self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale, self.double_sided,
-                self.unlit, self.point_size, self.point_shape, self.line_width, self.wireframe)
+                self.unlit, self.point_size, self.point_shape, self.line_width, self.wireframe,
+                id(self.shader), self.edges, self.edge_width, self.face_normals)

@@ -31,7 +31,7 @@ class Texture:
     the mipmap levels below the base (each half the size of the one before, down to
     any level); without it mipmaps are generated on upload (``glGenerateMipmap``)
     for the filters that use them. ``filter``: one of :data:`FILTERS`; ``wrap``: one
-    of :data:`WRAPS`. ``srgb``: whether the colours are sRGB-encoded (sampled through
+    of :data:`WRAPS`, or a pair of them (along u, along v). ``srgb``: whether the colours are sRGB-encoded (sampled through
     an sRGB format so lighting sees linear values); ``None`` decides from the file
     (a PNG's sRGB or gAMA chunk, or an sRGB ICC profile) and is False for arrays.
     ``downscale``: shrink an image larger than the GL's maximum texture size
@@ -43,12 +43,8 @@ class Texture:
     def __init__(self, source, *, levels=None, filter: str = "trilinear", wrap: str = "repeat",
                  srgb: bool | None = None, downscale: bool = False, anisotropy: float | None = None,
                  name: str | None = None, origin: str | None = None):
-        if filter not in FILTERS:
-            raise TextureError(f"unknown texture filter {filter!r}; use one of {', '.join(FILTERS)}")
-        if wrap not in WRAPS:
-            raise TextureError(f"unknown texture wrap mode {wrap!r}; use one of {', '.join(WRAPS)}")
-        self.filter = filter
-        self.wrap = wrap
+        self.filter, (self.wrap_s, self.wrap_t) = check_sampling(filter, wrap)  # wraps along u and along v
+        self.wrap = self.wrap_s if self.wrap_s == self.wrap_t else (self.wrap_s, self.wrap_t)
         self.downscale = bool(downscale)
         self.anisotropy = anisotropy
         self.path = None
@@ -56,7 +52,7 @@ class Texture:
         file_srgb = False
         if isinstance(source, (str, Path)):
             self.path = Path(source)
-            image, file_srgb = read_image(self.path, "texture image", DEFAULT_BUDGETS.max_asset_bytes,
+            image, file_srgb = read_image(self.path, "texture image", max_file_bytes=DEFAULT_BUDGETS.max_asset_bytes,
                                           hint=raise_hint("max_asset_bytes"))
             name = name or self.path.name
         else:
@@ -96,6 +92,18 @@ class Texture:
     def __repr__(self) -> str:
         return (f"<Texture {self.name or ''} {self.width}x{self.height}x{self.image.shape[2]} "
                 f"{self.filter} {self.wrap}{' srgb' if self.srgb else ''}>")
+
+
+def check_sampling(filter: str, wrap) -> tuple[str, tuple[str, str]]:
+    """A texture's filter (one of :data:`FILTERS`) and its wrap modes along u and v
+    (each one of :data:`WRAPS`; one mode for both, or a pair)."""
+    if filter not in FILTERS:
+        raise TextureError(f"unknown texture filter {filter!r}; use one of {', '.join(FILTERS)}")
+    pair = tuple(wrap) if isinstance(wrap, (tuple, list)) and len(wrap) == 2 else (wrap, wrap)
+    for w in pair:
+        if w not in WRAPS:
+            raise TextureError(f"unknown texture wrap mode {w!r}; use one of {', '.join(WRAPS)}")
+    return filter, pair
 
 
 def checkerboard(size: int = 256, squares: int = 8, color_a=(1.0, 1.0, 1.0), color_b=(0.1, 0.1, 0.1)) -> np.ndarray:

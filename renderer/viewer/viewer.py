@@ -27,7 +27,8 @@ from ..math import transforms
 from ..render.frame_renderer import FrameRenderer
 from ..render.options import DEFAULT_SIZE
 from ..render.grid import axis_cameras, grid_shape, grid_viewports
-from ..render.passes import ColorPass
+
+from ..render.passes import NORMAL_LINES, ColorPass, NormalsPass, normal_length_for
 from ..render.stereo import MODES as STEREO_MODES
 from ..scene.camera import Camera
 from ..scene.graph import Scene
@@ -194,6 +195,13 @@ class Viewer(WindowEvents):
     def _do_toggle_wireframe(self, _) -> None:
         self.state.wireframe = not self.state.wireframe
 
+    def _do_toggle_edges(self, _) -> None:
+        self.state.edges = not self.state.edges
+
+    def _do_next_normals(self, _) -> None:
+        cycle = (None, *NORMAL_LINES)
+        self.state.normal_lines = cycle[(cycle.index(self.state.normal_lines) + 1) % len(cycle)]
+
     def _do_toggle_lights(self, _) -> None:
         self.state.lights_on = not self.state.lights_on
 
@@ -243,10 +251,14 @@ class Viewer(WindowEvents):
         return StereoCamera(camera, interocular, convergence)
 
     def _draw(self, camera: Camera, viewport: tuple[int, int, int, int]) -> None:
-        self.window.screen.set_viewport(viewport)
         frame = self.renderer.frame(self.scene, camera, viewport[2] / viewport[3], self.object_transform())
         frame.lights = [light for i, light in enumerate(frame.lights) if self.state.light_enabled(i)]
-        self.renderer.draw(frame, ColorPass(self.state.options()))
+        options = self.state.options()
+        self.renderer.update_render_textures(self.scene, frame, options)  # may bind their framebuffers
+        self.window.screen.use(viewport)
+        self.renderer.draw(frame, ColorPass(options))
+        if self.state.normal_lines is not None:
+            self.renderer.draw(frame, NormalsPass(self.state.normal_lines, normal_length_for(self.scene)))
 
     def render_frame(self) -> tuple[int, int, int, int]:
         """Draw the current view into the back buffer (not shown until

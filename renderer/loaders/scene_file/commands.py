@@ -11,6 +11,7 @@ here, unless an existing one fits).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from collections.abc import Callable
@@ -18,21 +19,26 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ...errors import BudgetError, FileAccessError, SceneError, TextureError
-from ...io.files import check_relative_name
+from ...errors import ArgumentError, BudgetError, FileAccessError, SceneError, TextureError
+from ...io.files import check_relative_name, read_bytes
 from ...io.images import read_image
 from ...math import transforms
 from ...scene import shapes
 from ...scene.camera import Camera
+from ...scene.environment import Environment
 from ...scene.light import DirectionalLight, PointLight, SpotLight
-from ...scene.material import ILLUMINATIONS, SHADINGS
 from ...scene.budgets import raise_hint
+from ...scene.graph import Node
+from ...scene.material import ILLUMINATIONS, SHADINGS, Material
+from ...scene.mesh import MAX_TESSELLATION
+from ...scene.program import Program
 from ...scene.texture import Texture
-from ..meshes import load_mesh
+from ..meshes import load
 from .state import HW2_FAR, HW2_NEAR, TRIANGLES, State
-from .tokens import (Line, colour, coordinates, count, fmt, indices, no_arguments, numbers, rest_of_line, unquote,
-                     word)
+from .tokens import (Line, colour, colour_alpha, coordinates, count, fmt, index_list, indices, name_and_numbers,
+                     no_arguments, numbers, parse_number, rest_of_line, split_words, unquote, word)
 
+_LAST_WORD = re.compile(r"(.+?)[ \t]+([^ \t]+)")  # a path (spaces allowed), then a last word
 # The scene file's filter words and the Texture filters they stand for.
 TEXTURE_FILTERS = {"nearest": "nearest", "linear": "linear", "mipmap": "nearest-mipmap", "trilinear": "trilinear",
                    "anisotropic": "anisotropic"}
@@ -89,6 +95,30 @@ def camera(state: State, line: Line, v):
 
 def background(state: State, line: Line, rgb):
     state.background = rgb
+
+
+def environment(state: State, line: Line, rest: str):
+    """environment PATH [intensity], or environment none: the image-based ambient
+    light of PbrMaterial surfaces, and the background."""
+    if rest == "none":
+        state.environment = None
+        return
+    intensity = 1.0
+    m = _LAST_WORD.fullmatch(rest)
+    if m is not None and parse_number(m.group(2)) is not None:
+        intensity, rest = parse_number(m.group(2)), m.group(1)
+        if not math.isfinite(intensity) or intensity < 0:
+            raise line.error(f"environment: intensity must be a non-negative number, got {m.group(2)}")
+    name = unquote(rest)
+    if not name:
+        raise line.expect_error(0)
+    resolved = state.resolve(name)
+    state.check_readable(line, resolved, "environment image")
+    try:
+        state.environment = state.cached(("environment", str(resolved), intensity),
+                                         lambda: Environment(resolved, intensity=intensity))
+    except TextureError as exc:
+        raise line.error(f"environment: {exc}") from None
 
 
 # transforms ---------------------------------------------------------------------------
@@ -160,7 +190,6 @@ def texscale(state: State, line: Line, v):
     state.set_material("uv_scale", (su, sv))
 
 
-_FILTER_WORD = re.compile(r"(.+?)[ \t]+([^ \t]+)")
 
 
 def texture(state: State, line: Line, name: str):
@@ -170,7 +199,7 @@ def texture(state: State, line: Line, name: str):
         state.set_material("texture", None)
         return
     filter_word = "trilinear"
-    m = _FILTER_WORD.fullmatch(name)
+    m = _LAST_WORD.fullmatch(name)
     if m is not None and m.group(2) in TEXTURE_FILTERS:
         name, filter_word = m.group(1), m.group(2)
     name = unquote(name)
@@ -180,7 +209,7 @@ def texture(state: State, line: Line, name: str):
     budgets = state.budgets
 
     def decode():
-        return read_image(resolved, "texture image", budgets.max_asset_bytes, state.policy,
+        return read_image(resolved, "texture image", max_file_bytes=budgets.max_asset_bytes, policy=state.policy,
                           reserve=lambda n: state.reserve_texture_bytes(line, n, name),
                           hint=raise_hint("max_asset_bytes"))
 
@@ -193,6 +222,92 @@ def texture(state: State, line: Line, name: str):
         raise line.error(f"texture: {exc}") from None
     made.path = resolved
     state.set_material("texture", made)
+
+
+def shader(state: State, line: Line, text: str):
+    """shader FILE [FILE ...]: a user program of these GLSL files (their stages from
+    their suffixes; paths relative to the scene file) for the objects that follow;
+    shader none: ours again."""
+    if text == "none":
+        state.set_material("shader", None)
+        return
+    names = [unquote(n) for n in split_words(text)]
+    if not names:
+        raise line.expect_error(0)
+    paths = [state.resolve(n) for n in names]
+    for path in paths:
+        state.check_readable(line, path, "shader file")
+    try:
+        program = state.cached(("shader", *map(str, paths)), lambda: Program.from_files(*paths))
+    except ArgumentError as exc:
+        raise line.error(f"shader: {exc}") from None
+    state.set_material("shader", program)
+
+
+def uniform(state: State, line: Line, value):
+    """uniform NAME v1 [v2 v3 v4]: a uniform of the current shader, for the objects
+    that follow (a copy of the program with it set; earlier objects keep theirs)."""
+    name, numbers_ = value
+    program = state.mat["shader"]
+    if program is None:
+        raise line.error("uniform: no shader is set: a `shader FILE ...` line must come first")
+    if len(numbers_) in (9, 16):
+        size = 3 if len(numbers_) == 9 else 4
+        numbers_ = np.array(numbers_).reshape(size, size)
+    elif len(numbers_) == 1:
+        numbers_ = numbers_[0]
+    try:
+        state.set_material("shader", program.copy(**{name: numbers_}))
+    except ArgumentError as exc:
+        raise line.error(f"uniform: {exc}") from None
+
+
+def edges(state: State, line: Line, v):
+    """edges r g b [width]: draw the triangles' edges over the surfaces that follow;
+    edges off: don't."""
+    if v == ["off"]:
+        state.set_material("edges", None)
+        return
+    if len(v) not in (3, 4):
+        raise line.expect_error()
+    values = line.floats(v)
+    line.check_colour(values[:3])
+    if len(values) == 4:
+        if not 0 < values[3] <= 64:
+            raise line.error(f"edges: the width must be in (0, 64] pixels, got {values[3]:g}")
+        state.set_material("edge_width", values[3])
+    state.set_material("edges", tuple(values[:3]))
+
+
+def face_normals(state: State, line: Line, value: str):
+    state.set_material("face_normals", value == "on")
+
+
+def tessellation(state: State, line: Line, value: str):
+    """tessellation auto|N|off: how the teapots and patches that follow are
+    tessellated: on the GPU by their size on screen, on the GPU at level N, or on
+    the CPU (the default)."""
+    if value in ("auto", "off"):
+        state.tessellation = "cpu" if value == "off" else "auto"
+        return
+    level = parse_number(value)
+    if level is None:
+        level = math.nan
+    if not math.isfinite(level) or level != int(level) or not 1 <= level <= MAX_TESSELLATION:
+        raise line.error(f"tessellation expects auto, off or a level 1..{MAX_TESSELLATION}, got {value!r}")
+    state.tessellation = int(level)
+
+
+def patch(state: State, line: Line, idx):
+    """patch i0 ... i15: a bicubic Bezier patch of 16 vertices of the vertex pile, row
+    by row (i % 4 along u), tessellated as the tessellation line says."""
+    n = len(state.piles["vertex"])
+    bad = next((i for i in idx if not 0 <= i < n), None)
+    if bad is not None:
+        valid = f"valid indices are 0..{n - 1}" if n else "no vertex has been defined yet"
+        raise line.error(f"patch: index {bad} is out of range: the vertex pile has {n} "
+                         f"{'vertex' if n == 1 else 'vertices'} ({valid})")
+    state.patch_batch_for(line).indices.extend(idx)
 
 
 # lights -------------------------------------------------------------------------------
@@ -247,13 +362,13 @@ def attenuation(state: State, line: Line, k):
 
 
 # shapes and meshes --------------------------------------------------------------------
-_SHAPE_TRIANGLES: dict[str, int] = {}  # triangles of each shape, whatever its size
+_SHAPE_TRIANGLES: dict[tuple, int] = {}  # triangles of each shape, whatever its size
 
 
 def _shape(state: State, line: Line, key: tuple, build):
     """A built-in shape (made once per key), counted against the triangle budget
     before it is built."""
-    kind = key[0]
+    kind = (key[0], *key[2:])  # the shape and its tessellation, whatever its size
     count = _SHAPE_TRIANGLES.get(kind)
     if count is None:
         count = _SHAPE_TRIANGLES[kind] = state.cached(key, build).element_count // 3
@@ -279,8 +394,9 @@ def sphere(state: State, line: Line, v):
 
 def teapot(state: State, line: Line, v):
     s = line.positive("size", v[0])
+    level = state.tessellation
     try:
-        mesh = _shape(state, line, ("teapot", s), lambda: shapes.teapot(s))
+        mesh = _shape(state, line, ("teapot", s, level), lambda: shapes.teapot(s, tessellation=level))
     except ImportError as exc:
         raise line.error(f"teapot: the teapot geometry is not available ({exc})") from None
     state.add_mesh(mesh, state.stack.top, line=line)
@@ -292,36 +408,60 @@ def cube(state: State, line: Line, v):
 
 
 def mesh(state: State, line: Line, name: str):
-    """A mesh file, with its own base-colour image (if it has one and texture
-    coordinates) as the texture of the current material."""
+    """A model file (:func:`renderer.load`) with the current transform: every part
+    keeps its own place and material; parts with none take the current material."""
     name = unquote(name)
     if not name:
         raise line.expect_error(0)
     resolved = state.resolve(name)
     budgets = state.budgets
-    material = None
     try:
-        loaded, image = state.cached(("mesh", str(resolved)),
-                                     lambda: load_mesh(resolved, state.policy, budgets.max_asset_bytes,
-                                                       budgets.max_node_depth))
-        if image is not None and loaded.texcoords is not None:
-            def base_colour():
-                state.reserve_texture_bytes(line, image.nbytes, f"the base-colour image of {name}")
-                return Texture(image, srgb=True, name=resolved.name, origin=f"{line.path}:{line.number}")
-
-            material = state.material(texture=state.cached(("mesh-texture", str(resolved)), base_colour))
-    except SceneError as exc:
-        if exc.path is not None:  # already located (a budget of this line)
-            raise
-        raise line.error(f"mesh: {exc.message}: {resolved}") from None
+        loaded = state.cached(("mesh", str(resolved)),
+                              lambda: load(resolved, _NO_MATERIAL, policy=state.policy,
+                                           max_bytes=budgets.max_asset_bytes, max_depth=budgets.max_node_depth))
     except BudgetError as exc:
         raise line.budget_error(f"{exc}: {resolved}") from None
     except FileAccessError as exc:
         raise line.error(f"mesh: {exc}") from None
+    except SceneError as exc:
+        raise line.error(f"mesh: {exc.message}: {resolved}") from None
     except Exception as exc:
         raise line.error(f"mesh: cannot read {resolved}: {type(exc).__name__}: {exc}") from None
-    state.reserve_triangles(line, loaded.element_count // 3)
-    state.add_mesh(loaded, state.stack.top, material, line=line)
+    state.reserve_triangles(line, _triangles(loaded))
+    state.add_node(_instance(loaded, state), state.stack.top)
+
+
+def _triangles(node: Node) -> int:
+    """The triangles of a loaded subtree (every part), for the triangle budget."""
+    count, stack = 0, [node]
+    while stack:
+        n = stack.pop()
+        if n.mesh is not None:
+            count += n.mesh.element_count // 3
+        stack.extend(n.children)
+    return count
+
+
+_NO_MATERIAL = Material(name="(the scene file's current material)")
+
+
+def _instance(node: Node, state: State) -> Node:
+    """A copy of a loaded subtree (sharing its meshes) whose parts without a
+    material of their own get the current material, and whose own materials take
+    the current lighting state: ``ambient`` (for a PbrMaterial, its ambient light),
+    and for course materials (OBJ's MTL) ``shading``, ``illumination`` and
+    ``roughness``; each adapted material is made once per state."""
+    m = node.material
+    if m is _NO_MATERIAL:
+        m = state.material()
+    elif m is not None:
+        keys = ("ambient", "shading", "illumination", "roughness") if isinstance(m, Material) else ("ambient",)
+        lighting = {k: state.mat[k] for k in keys}
+        m = state.cached(("mesh-material", id(m), *lighting.values()), lambda: dataclasses.replace(m, **lighting))
+    copy = Node(mesh=node.mesh, material=m, matrix=node.matrix, name=node.name)
+    for child in node.children:
+        copy.add(_instance(child, state))
+    return copy
 
 
 # HW3 vertices and triangles -----------------------------------------------------------
@@ -379,7 +519,7 @@ COMMANDS: dict[str, Command] = {
     "diffuse": Command(material_field, colour, _RGB),
     "specular": Command(material_field, colour, _RGB),
     "emission": Command(material_field, colour, _RGB),
-    "background": Command(background, colour, _RGB),
+    "background": Command(background, colour_alpha, "3 or 4 numbers (r g b, optional alpha: 0 is transparent)"),
     "shininess": Command(shininess, numbers(1), "1 number (the specular exponent)"),
     "roughness": Command(roughness, numbers(1), "1 number (the Torrance-Sparrow roughness, in (0, 1])"),
     "shading": Command(material_field, word(SHADINGS), f"1 word ({', '.join(SHADINGS)})"),
@@ -403,7 +543,9 @@ COMMANDS: dict[str, Command] = {
     "trinormal": Command(triangle, indices, "3 numbers (vertexnormal indices, counting from 0)", dialect="hw3"),
     "output": Command(output, word(), "1 name (the image file to write)", dialect="hw3"),
     "maxdepth": Command(maxdepth, count, "1 number (the ray recursion depth)", dialect="hw3"),
-    "mesh": Command(mesh, rest_of_line, "a file path (OBJ, PLY, STL or glTF)"),
+    "environment": Command(environment, rest_of_line, "an equirectangular image path and optionally an intensity, "
+                           "or none"),
+    "mesh": Command(mesh, rest_of_line, "a file path (glTF, OBJ, PLY, STL)"),
     "texture": Command(texture, rest_of_line, "an image path and optionally a filter "
                        "(nearest, linear, mipmap, trilinear, anisotropic), or none"),
     "texscale": Command(texscale, numbers(2), "2 numbers (repeats along u and v)"),
@@ -412,4 +554,10 @@ COMMANDS: dict[str, Command] = {
     "vertexnormaltex": Command(vertex, coordinates(8),
                                "8 numbers (position x y z, normal x y z, texture coordinates u v)"),
     "trinormaltex": Command(triangle, indices, "3 numbers (vertexnormaltex indices, counting from 0)"),
+    "shader": Command(shader, rest_of_line, "GLSL file paths (.vert, .tesc, .tese, .geom, .frag), or none"),
+    "uniform": Command(uniform, name_and_numbers, "a uniform name and 1 to 4, 9 or 16 numbers"),
+    "edges": Command(edges, lambda line: line.args, "3 or 4 numbers (colour r g b, optional width in pixels), or off"),
+    "facenormals": Command(face_normals, word(("on", "off")), "1 word (on: light each triangle with its own normal; off)"),
+    "tessellation": Command(tessellation, word(), f"1 word (auto, off or a level 1..{MAX_TESSELLATION})"),
+    "patch": Command(patch, index_list(16), "16 numbers (vertex indices of a bicubic Bezier patch, row by row)"),
 }

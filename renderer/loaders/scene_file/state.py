@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import SceneError
-from ...io.files import ReadPolicy
+from ...errors import FileAccessError, SceneError
+from ...io.files import ReadPolicy, read_bytes
 from ...math.matrix_stack import MatrixStack
 from ...scene.budgets import DEFAULT_BUDGETS, Budgets, raise_hint
 from ...scene.camera import Camera
@@ -87,6 +87,21 @@ class Batch:
         self.triangles: dict[str, list[int]] = {cmd: [] for cmd in TRIANGLES}
 
 
+class PatchBatch:
+    """Consecutive ``patch`` lines that share a transform, a material and a
+    tessellation: 16 vertex-pile indices each."""
+
+    __slots__ = ("key", "line", "matrix", "material", "tessellation", "indices")
+
+    def __init__(self, key, line: int, matrix: np.ndarray, material: Material, tessellation):
+        self.key = key
+        self.line = line
+        self.matrix = matrix
+        self.material = material
+        self.tessellation = tessellation
+        self.indices: list[int] = []
+
+
 class State:
     """Everything the commands of one scene file change (see the module docstring).
     ``path`` names the file in messages; relative asset paths resolve against
@@ -105,13 +120,15 @@ class State:
         self.mat = {"ambient": (0.2, 0.2, 0.2), "diffuse": (0.0, 0.0, 0.0), "specular": (0.0, 0.0, 0.0),
                     "emission": (0.0, 0.0, 0.0), "shininess": 0.0, "shading": "phong",
                     "illumination": "blinn-phong", "roughness": 0.5, "texture": None, "uv_scale": (1.0, 1.0),
-                    "double_sided": None}
+                    "double_sided": None, "shader": None, "edges": None, "edge_width": 1.0, "face_normals": False}
         self.mver = 0  # changes with every material command
         self._material_cache: dict[tuple, Material] = {}
         self._asset_cache: dict[tuple, object] = {}
         self.attenuation = (1.0, 0.0, 0.0)
         self.piles = {"vertex": Pile(3), "vertexnormal": Pile(6), "vertextex": Pile(5), "vertexnormaltex": Pile(8)}
         self.batch: Batch | None = None
+        self.tessellation = "cpu"  # of teapots and patches: "cpu", "auto" or a fixed GPU level
+        self.patches: PatchBatch | None = None
         self.nodes: list[Node] = []
         self.nlights = 0
         self.ngeometry = 0
@@ -123,6 +140,7 @@ class State:
         self.maxdepth: int | None = None
         self.camera: Camera | None = None
         self.background = None
+        self.environment = None
 
     # transforms -----------------------------------------------------------------------
     def transform(self, line: Line, matrix: np.ndarray):
@@ -165,6 +183,18 @@ class State:
             resolved = self.base_dir / resolved
         return Path(os.path.abspath(resolved))
 
+    def check_readable(self, line: Line, path: Path, what: str) -> None:
+        """Refuse, at ``line``, a file that the read policy or the asset budget does
+        not allow, or that is not a regular file (for readers that open files
+        themselves: shaders, environment images). A missing file is left to the
+        reader's own message, unless reads are confined."""
+        if not self.policy.sandboxed and not os.path.lexists(path):
+            return
+        try:
+            read_bytes(path, what, self.budgets.max_asset_bytes, self.policy, raise_hint("max_asset_bytes"))
+        except FileAccessError as exc:
+            raise line.error(f"{line.cmd}: {exc}") from None
+
     # budgets --------------------------------------------------------------------------
     def reserve_texture_bytes(self, line: Line, nbytes: int, name: str):
         """Count a decoded image against ``max_texture_bytes``, before it is decoded."""
@@ -192,6 +222,13 @@ class State:
         self.nodes.append(Node(mesh=mesh, material=material or self.material(), matrix=matrix))
         self.ngeometry += 1
 
+    def add_node(self, node: Node, matrix: np.ndarray):
+        """A loaded subtree, placed by ``matrix`` (the transform in effect)."""
+        self.flush()
+        node.matrix = matrix @ node.matrix
+        self.nodes.append(node)
+        self.ngeometry += 1
+
     def add_light(self, line: Line, light):
         self.flush()
         if self.nlights >= MAX_LIGHTS:
@@ -211,8 +248,19 @@ class State:
         self.reserve_triangles(line, 1)
         return batch
 
+    def patch_batch_for(self, line: Line) -> "PatchBatch":
+        """The batch of patches a ``patch`` line joins: the current one if the
+        transform, the material and the tessellation are unchanged, else a new one."""
+        key = (self.tver, self.mver, self.tessellation)
+        batch = self.patches
+        if batch is None or batch.key != key:
+            self.flush()
+            batch = self.patches = PatchBatch(key, line.number, self.stack.top, self.material(), self.tessellation)
+        return batch
+
     def flush(self):
-        """Turn the current batch, if any, into a node."""
+        """Turn the current batches, if any, into nodes."""
+        self._flush_patches()
         batch, self.batch = self.batch, None
         if batch is None:
             return
@@ -239,6 +287,22 @@ class State:
         self.nodes.append(Node(mesh=mesh, material=batch.material, matrix=batch.matrix))
         self.ngeometry += 1
 
+    def _flush_patches(self):
+        batch, self.patches = self.patches, None
+        if batch is None:
+            return
+        from ...scene.shapes import bezier_patches
+
+        try:
+            points = self.piles["vertex"].array()
+            used = np.unique(np.array(batch.indices, dtype=np.int64))
+            remap = np.searchsorted(used, np.array(batch.indices, dtype=np.int64))
+            mesh = bezier_patches(points[used], remap, tessellation=batch.tessellation, name="patches")
+        except Exception as exc:
+            raise SceneError(f"patch: cannot build the patches that start here: {exc}", self.path, batch.line) from exc
+        self.nodes.append(Node(mesh=mesh, material=batch.material, matrix=batch.matrix))
+        self.ngeometry += 1
+
     # the end --------------------------------------------------------------------------
     def finish(self) -> Scene:
         """The Scene, once the last command is read."""
@@ -260,4 +324,4 @@ class State:
             background = HW2_BACKGROUND if dialect == "hw2" else HW3_BACKGROUND
         return Scene(nodes=self.nodes, background=background, camera=self.camera, size=self.size,
                      output=self.output, name=Path(self.path).stem, dialect=dialect, source=self.path,
-                     maxdepth=self.maxdepth, origins=self.origins)
+                     maxdepth=self.maxdepth, environment=self.environment, origins=self.origins)

@@ -203,6 +203,15 @@ def colour(line: Line) -> tuple[float, float, float]:
     return rgb
 
 
+def colour_alpha(line: Line) -> tuple[float, ...]:
+    """r g b, optionally an alpha in [0, 1], none negative (alpha kept)."""
+    values = tuple(_three_or_four(line))
+    line.check_colour(values[:3])
+    if len(values) == 4 and not 0.0 <= values[3] <= 1.0:
+        raise line.error(f"{line.cmd}: alpha must be in [0, 1], got {fmt(values[3:])}")
+    return values
+
+
 def count(line: Line) -> int:
     """One whole number, not negative."""
     if len(line.args) != 1:
@@ -215,9 +224,25 @@ def count(line: Line) -> int:
 
 def indices(line: Line) -> tuple[int, int, int]:
     """Three whole numbers (vertex indices; their range is the command's to check)."""
-    if len(line.args) != 3:
+    return index_list(3)(line)
+
+
+def index_list(n: int):
+    """``n`` whole numbers (vertex indices; their range is the command's to check)."""
+
+    def check(line: Line) -> tuple[int, ...]:
+        if len(line.args) != n:
+            raise line.expect_error()
+        return tuple(line.integer(t, "a vertex index") for t in line.args)  # "1.0" is an index too
+
+    return check
+
+
+def name_and_numbers(line: Line) -> tuple[str, list[float]]:
+    """A name, then 1 to 4, 9 or 16 finite numbers."""
+    if len(line.args) - 1 not in (1, 2, 3, 4, 9, 16):
         raise line.expect_error()
-    return tuple(line.integer(t, "a vertex index") for t in line.args)  # "1.0" is an index too
+    return line.args[0], line.floats(line.args[1:])
 
 
 def word(choices=None):
