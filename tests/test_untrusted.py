@@ -119,7 +119,7 @@ def test_unusable_targets_are_refused_before_rendering(tmp_path):
     os.symlink("/dev/null", tmp_path / "to_null.png")
     cases = {"dir.png": "is a directory", "fifo.png": "is a FIFO", "to_dir.png": "is a directory (through a symbolic link)",
              "to_null.png": "is a character device", "x.xyz": "extension '.xyz' is not an image format",
-             "noext": "no extension", "missing/x.png": "does not exist", "a" * 252 + ".png": "name is longer"}
+             "noext": "no extension to tell the image format", "missing/x.png": "does not exist", "a" * 252 + ".png": "name is longer"}
     for name, phrase in cases.items():
         with pytest.raises(OutputError, match=phrase.replace("(", r"\(").replace(")", r"\)")):
             check_output(tmp_path / name)

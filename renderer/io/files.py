@@ -216,9 +216,9 @@ def image_format(path, what: str = "output", formats: tuple[str, ...] | None = N
     if fmt is None or fmt not in Image.SAVE or (formats is not None and fmt not in formats):
         allowed = (", ".join(f.lower() for f in formats) if formats is not None
                    else ".png, .jpg, .tif, .bmp, .webp or another format Pillow writes")
-        shown = f"extension {ext!r}" if ext else "no extension"
-        raise OutputError(f"cannot write {what} {path}: {shown} is not an image format this can write "
-                          f"(use {allowed})")
+        shown = f"extension {ext!r} is not an image format this can write" if ext else \
+            "it has no extension to tell the image format"
+        raise OutputError(f"cannot write {what} {path}: {shown} (use {allowed})")
     return fmt
 
 
