@@ -685,3 +685,24 @@ def test_huge_stereo_arguments_are_one_line(gl_available, tmp_path):
                               "--interocular", "1e20"))
     assert "interocular distance 1e+20 is too large" in line
     assert sorted(os.listdir(tmp_path)) == ["s.txt"]
+
+
+def test_a_gltf_image_counts_against_the_texture_budget_before_it_is_decoded(tmp_path):
+    import base64
+
+    png_of_zeros(tmp_path / "bomb.png", 6000, 6000)  # 144 MB decoded
+    blob = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack("<6f", 0, 0, 1, 0, 0, 1)
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+           "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "material": 0}]}],
+           "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+           "textures": [{"source": 0}],
+           "images": [{"uri": "data:image/png;base64," + base64.b64encode((tmp_path / "bomb.png").read_bytes()).decode()}],
+           "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0],
+                          "max": [1, 1, 0]},
+                         {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"}],
+           "bufferViews": [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 24}],
+           "buffers": [{"byteLength": 60, "uri": "data:application/octet-stream;base64,"
+                        + base64.b64encode(blob).decode()}]}
+    (tmp_path / "bomb.gltf").write_text(json.dumps(doc))
+    with pytest.raises(SceneBudgetError, match="s.txt:2: mesh: bomb.gltf decodes to 144000000 bytes"):
+        parse_scene(CAM + "mesh bomb.gltf\n", path=str(tmp_path / "s.txt"), budgets=Budgets(max_texture_bytes=64 << 20))

@@ -61,7 +61,7 @@ class _Error(Exception):
     """A problem with the file, said in words; :func:`load_gltf` adds the path."""
 
 
-def load_gltf(path, data: bytes | None = None, read=None, max_depth: int | None = None) -> Node:
+def load_gltf(path, data: bytes | None = None, read=None, max_depth: int | None = None, reserve=None) -> Node:
     """The default scene of a glTF file (else its first, else every root node)
     as a Node named after the file, whose children are the scene's root nodes.
     Any problem with the file, its buffers or its images raises
@@ -69,11 +69,14 @@ def load_gltf(path, data: bytes | None = None, read=None, max_depth: int | None 
 
     ``data``: the file's bytes, if already read; ``read(path, what) -> bytes`` reads
     the files it names (default: any regular file); nodes may nest at most
-    ``max_depth`` deep (:class:`~renderer.errors.BudgetError`), and the refusals of
-    ``read`` (:class:`~renderer.errors.FileAccessError`) pass through."""
+    ``max_depth`` deep (:class:`~renderer.errors.BudgetError`); ``reserve(nbytes)``
+    is called with each image's decoded size before it is decoded (and may raise a
+    BudgetError); the refusals of ``read`` (:class:`~renderer.errors.FileAccessError`)
+    pass through."""
     path = Path(path)
     try:
-        return _Reader(path, data, read, DEFAULT_BUDGETS.max_node_depth if max_depth is None else max_depth).scene()
+        depth = DEFAULT_BUDGETS.max_node_depth if max_depth is None else max_depth
+        return _Reader(path, data, read, depth, reserve).scene()
     except _Error as exc:
         raise SceneError(str(exc), str(path)) from None
     except (SceneError, BudgetError, FileAccessError):
@@ -85,9 +88,10 @@ def load_gltf(path, data: bytes | None = None, read=None, max_depth: int | None 
 
 
 class _Reader:
-    def __init__(self, path: Path, data: bytes | None, read, max_depth: int):
+    def __init__(self, path: Path, data: bytes | None, read, max_depth: int, reserve=None):
         import pygltflib
 
+        self.reserve = reserve
         self.path = path
         self.folder = path.parent
         self.read = read or (lambda file, what: read_bytes(file, what))
@@ -319,6 +323,8 @@ class _Reader:
                 double_sided=bool(m.doubleSided),  # glTF: single-sided means back faces are culled
                 name=m.name,
             )
+        except BudgetError:  # an image over the texture budget, already located
+            raise
         except RendererError as exc:
             raise _Error(f"{where}: {exc}") from None
         self._materials[index] = material
@@ -370,7 +376,7 @@ class _Reader:
             data, where = self.buffer_view(im.bufferView, what), self.path
         else:
             raise _Error(f"{what} has neither a uri nor a bufferView")
-        array, _ = read_image(Path(where), what, data=data)
+        array, _ = read_image(Path(where), what, data=data, reserve=self.reserve)
         self._images[index] = (array, label)
         return self._images[index]
 

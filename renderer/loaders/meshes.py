@@ -38,7 +38,7 @@ GLTF_SUFFIXES = (".gltf", ".glb")
 
 
 def load(path, material: Material | PbrMaterial | None = None, *, policy: ReadPolicy | None = None,
-         max_bytes: int | None = None, max_depth: int | None = None) -> Node:
+         max_bytes: int | None = None, max_depth: int | None = None, reserve_image=None) -> Node:
     """A model file as a Node (named after the file) whose subtree holds one Node
     per node of the file (its name and matrix) and one Mesh + material per part
     (per glTF primitive). Parts that bring no material of their own (STL, OBJ
@@ -46,7 +46,10 @@ def load(path, material: Material | PbrMaterial | None = None, *, policy: ReadPo
     raises :class:`~renderer.errors.SceneError` naming the file (also when the read
     ``policy`` or ``max_bytes`` refuses the file itself); a file it names that they
     refuse raises :class:`~renderer.errors.FileAccessError`, nodes nested deeper
-    than ``max_depth`` a :class:`~renderer.errors.BudgetError`."""
+    than ``max_depth`` a :class:`~renderer.errors.BudgetError`. ``reserve_image(nbytes)``
+    is told each glTF image's decoded size before it is decoded (it may raise to
+    refuse it); trimesh decodes the images of other formats itself, within Pillow's
+    own limit."""
     path = Path(os.path.abspath(path))
     policy = policy or ReadPolicy()
     max_bytes = DEFAULT_BUDGETS.max_asset_bytes if max_bytes is None else max_bytes
@@ -62,7 +65,7 @@ def load(path, material: Material | PbrMaterial | None = None, *, policy: ReadPo
             "a directory, not a regular file", "a directory, not a model file")
         raise SceneError(problem, str(path)) from None
     if path.suffix.lower() in GLTF_SUFFIXES:
-        node = load_gltf(path, data=data, read=read, max_depth=max_depth)
+        node = load_gltf(path, data=data, read=read, max_depth=max_depth, reserve=reserve_image)
     else:
         node = _load_trimesh(path, data, material, read, max_depth)
     if not any(True for _ in _meshes(node)):

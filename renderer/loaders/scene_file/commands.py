@@ -19,7 +19,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ...errors import ArgumentError, BudgetError, FileAccessError, SceneError, TextureError
+from ...errors import ArgumentError, BudgetError, FileAccessError, SceneBudgetError, SceneError, TextureError
 from ...io.files import check_relative_name, read_bytes
 from ...io.images import read_image
 from ...math import transforms
@@ -418,7 +418,10 @@ def mesh(state: State, line: Line, name: str):
     try:
         loaded = state.cached(("mesh", str(resolved)),
                               lambda: load(resolved, _NO_MATERIAL, policy=state.policy,
-                                           max_bytes=budgets.max_asset_bytes, max_depth=budgets.max_node_depth))
+                                           max_bytes=budgets.max_asset_bytes, max_depth=budgets.max_node_depth,
+                                           reserve_image=lambda n: state.reserve_texture_bytes(line, n, name)))
+    except SceneBudgetError:  # already at this line (its images' bytes)
+        raise
     except BudgetError as exc:
         raise line.budget_error(f"{exc}: {resolved}") from None
     except FileAccessError as exc:
