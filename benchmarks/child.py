@@ -5,7 +5,7 @@
 prints one line ``RESULT {json}``. Modes: ``frames`` (time to first frame, then the
 median of ``frames`` timed frames after ``warmup``), ``turntable`` (ours: render-only
 frame rate against rendering while writing PNG files). Variants: ``ours``, ``floor``,
-``pyrender`` (the last under pyrender's interpreter).
+``pyrender`` and ``pyvista`` (the last two under their own venvs' interpreters).
 """
 
 from __future__ import annotations
@@ -92,11 +92,18 @@ def open_variant(variant: str, spec, width: int, height: int, samples: int):
 
         pscene = build_scene(arrays, width, height)
         return lambda: PyrenderRenderer(pscene, width, height, samples)
+    if variant == "pyvista":
+        from pyvista_runner import PyvistaRenderer, build_meshes
+
+        meshes = build_meshes(arrays)  # the scene's meshes (VTK data), not timed
+        return lambda: PyvistaRenderer(arrays, width, height, samples, meshes)
     raise ValueError(f"unknown variant {variant!r}")
 
 
 def gl_renderer_string(r) -> str:
     try:
+        if hasattr(r, "gl_renderer"):
+            return r.gl_renderer()
         if hasattr(r, "r") and hasattr(r.r, "info"):
             return r.r.info.get("renderer") or ""
         if hasattr(r, "ctx"):

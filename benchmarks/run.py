@@ -1,6 +1,7 @@
 #!/usr/bin/env python
 """Runs the benchmark suite: every workload with our renderer, the bare-moderngl
-floor and pyrender (when installed), side by side, and writes a Markdown report.
+floor, pyrender and PyVista (VTK) (each when installed), side by side, and writes a
+Markdown report.
 
     python benchmarks/run.py                      # everything, ~10 minutes on 2 cores
     python benchmarks/run.py --quick              # a smoke run, ~1-2 minutes
@@ -29,14 +30,21 @@ sys.path.insert(0, str(HERE))
 
 from workloads import DESCRIPTIONS, WORKLOADS  # noqa: E402
 
-VARIANTS = ("floor", "ours", "pyrender")
+VARIANTS = ("floor", "ours", "pyrender", "pyvista")
 # The targets of issue #11: ours/floor <= 1.10 on single meshes, <= 1.25 on 1000 objects;
-# pyrender/ours >= 2 on single meshes, >= 4 on 1000 objects.
+# pyrender/ours >= 2 on single meshes, >= 4 on 1000 objects; faster than PyVista everywhere.
 OURS_OVER_FLOOR = {"W1": 1.10, "W2": 1.25, "W3": 1.10, "W4": 1.25, "W6": 1.25}
 PYRENDER_OVER_OURS = {"W1": 2.0, "W2": 4.0, "W3": 2.0, "W4": 2.0, "W5": 2.0, "W6": 4.0}
+PYVISTA_OVER_OURS = {"W1": 1.0, "W2": 1.0, "W3": 1.0, "W4": 1.0, "W5": 1.0, "W6": 1.0}
 TURNTABLE_TARGET = 0.9
 W3_RSS_TARGET = 1.2
 DEFAULT_PYRENDER_PYTHON = "/tmp/pyrender-venv/bin/python"
+DEFAULT_PYVISTA_PYTHON = "/tmp/pyvista-venv/bin/python"
+# The optional peers: (runner module, default interpreter, option, venv and package to install).
+PEERS = {
+    "pyrender": ("pyrender_runner", DEFAULT_PYRENDER_PYTHON, "--python", "pyrender-venv", "pyrender"),
+    "pyvista": ("pyvista_runner", DEFAULT_PYVISTA_PYTHON, "--pyvista-python", "pyvista-venv", "pyvista"),
+}
 
 
 # ------------------------------------------------------------------------------------
@@ -82,21 +90,22 @@ def timed_process(cmd: list[str], out_png: Path, timeout: float) -> tuple[float,
     return wall, usage.ru_maxrss / 1024.0
 
 
-def pyrender_python(choice: str | None) -> tuple[str | None, str]:
-    """The interpreter that runs pyrender, or None and why not."""
+def peer_python(peer: str, choice: str | None) -> tuple[str | None, str]:
+    """The interpreter that runs an optional peer (pyrender, pyvista), or None and why not."""
+    module, default, option, venv, package = PEERS[peer]
     if choice == "none":
-        return None, "pyrender skipped (--python none)"
-    python = choice or (DEFAULT_PYRENDER_PYTHON if Path(DEFAULT_PYRENDER_PYTHON).exists() else sys.executable)
+        return None, f"{peer} skipped ({option} none)"
+    python = choice or (default if Path(default).exists() else sys.executable)
     try:
-        proc = subprocess.run([python, "-c", "import pyrender_runner as p; print(p.import_check())"],
+        proc = subprocess.run([python, "-c", f"import {module} as p; print(p.import_check())"],
                               capture_output=True, text=True, env=child_env(), timeout=120, cwd=str(ROOT))
     except (OSError, subprocess.TimeoutExpired) as exc:
-        return None, f"pyrender skipped: {python}: {exc}"
+        return None, f"{peer} skipped: {python}: {exc}"
     if proc.returncode != 0:
         last = (proc.stderr.strip().splitlines() or ["?"])[-1]
-        return None, (f"pyrender skipped: not importable with {python} ({last}); install it in a venv: "
-                      "python -m venv --system-site-packages /tmp/pyrender-venv && /tmp/pyrender-venv/bin/pip install pyrender")
-    return python, f"pyrender {proc.stdout.strip()} ({python})"
+        return None, (f"{peer} skipped: not importable with {python} ({last}); install it in a venv: "
+                      f"python -m venv --system-site-packages /tmp/{venv} && /tmp/{venv}/bin/pip install {package}")
+    return python, f"{peer} {proc.stdout.strip()} ({python})"
 
 
 def machine_description(gl_renderer: str, gl_version: str) -> list[str]:
@@ -135,7 +144,8 @@ def parse_args(argv=None):
     p.add_argument("--quick", action="store_true", help="few frames and runs: a smoke test of the suite")
     p.add_argument("--workloads", default=",".join(WORKLOADS), help="comma-separated subset of W1..W6")
     p.add_argument("--sizes", default="512x512,1920x1080", help="comma-separated WxH list")
-    p.add_argument("--samples", type=int, default=4, help="MSAA samples for ours and the floor (pyrender is always 4)")
+    p.add_argument("--samples", type=int, default=4,
+                   help="MSAA samples for ours, the floor and pyvista (pyrender is always 4)")
     p.add_argument("--frames", type=int, help="timed frames per run (default 15, --quick 5)")
     p.add_argument("--warmup", type=int, help="untimed frames after the first (default 2, --quick 1)")
     p.add_argument("--repeats", type=int, help="interleaved runs of each variant; the best median counts (default 2, --quick 1)")
@@ -149,6 +159,8 @@ def parse_args(argv=None):
     p.add_argument("--no-turntable", action="store_true")
     p.add_argument("--python", help="interpreter with pyrender (default: /tmp/pyrender-venv/bin/python if it "
                    "exists, else this one); 'none' skips pyrender")
+    p.add_argument("--pyvista-python", help="interpreter with pyvista (default: /tmp/pyvista-venv/bin/python if it "
+                   "exists, else this one); 'none' skips pyvista")
     p.add_argument("--max-foreign-load", type=float, default=0.10,
                    help="re-run a measurement when other processes used more than this share of the CPUs")
     p.add_argument("--retries", type=int, default=2, help="re-runs allowed for a measurement disturbed by other load")
@@ -236,6 +248,9 @@ def measure_w5(a, python_for, size, tmp: Path, log) -> dict:
     if python_for.get("pyrender"):
         cmds["pyrender"] = [python_for["pyrender"], str(HERE / "pyrender_runner.py"), str(arrays_path),
                             str(tmp / "w5_pyrender.png"), str(w), str(h), str(a.samples)]
+    if python_for.get("pyvista"):
+        cmds["pyvista"] = [python_for["pyvista"], str(HERE / "pyvista_runner.py"), str(arrays_path),
+                           str(tmp / "w5_pyvista.png"), str(w), str(h), str(a.samples)]
     walls: dict[str, list] = {v: [] for v in cmds}
     rss: dict[str, float] = {}
     errors: dict[str, str] = {}
@@ -313,7 +328,7 @@ def report(a, results, turntables, notes, machine, started, elapsed) -> str:
              f"in {elapsed / 60:.1f} min.")
     L.append("")
     L += [f"- {m}" for m in machine]
-    L.append(f"- Samples: {a.samples} (MSAA) for ours and the floor; pyrender always uses 4. "
+    L.append(f"- Samples: {a.samples} (MSAA) for ours, the floor and pyvista; pyrender always uses 4. "
              f"Frame = render + readback to an (H, W, 4) uint8 numpy array. Median of {a.frames} frames after "
              f"{a.warmup} warm-up frames, best of {a.repeats} interleaved runs (each variant in its own process). "
              f"W5: median of {a.w5_runs} whole processes.")
@@ -321,26 +336,30 @@ def report(a, results, turntables, notes, machine, started, elapsed) -> str:
     L.append("")
     L.append("## Frame time")
     L.append("")
-    L.append("| workload | size | floor ms | ours ms | pyrender ms | ours/floor | pyrender/ours | target | pass/fail |")
-    L.append("|---|---|---:|---:|---:|---:|---:|---|---|")
+    L.append("| workload | size | floor ms | ours ms | pyrender ms | pyvista ms | ours/floor | pyrender/ours | "
+             "pyvista/ours | target | pass/fail |")
+    L.append("|---|---|---:|---:|---:|---:|---:|---:|---:|---|---|")
     for (wl, size), res in results.items():
-        f, o, p = res.get("floor"), res.get("ours"), res.get("pyrender")
-        of, po = ratio(o, f), ratio(p, o)
-        t_of, t_po = OURS_OVER_FLOOR.get(wl), PYRENDER_OVER_OURS.get(wl)
-        target = "; ".join(s for s in (t_of and f"ours/floor <= {t_of:.2f}", t_po and p and f"pyrender/ours >= {t_po:g}") if s)
+        f, o, p, pv = res.get("floor"), res.get("ours"), res.get("pyrender"), res.get("pyvista")
+        of, po, pvo = ratio(o, f), ratio(p, o), ratio(pv, o)
+        t_of, t_po, t_pvo = OURS_OVER_FLOOR.get(wl), PYRENDER_OVER_OURS.get(wl), PYVISTA_OVER_OURS.get(wl)
+        target = "; ".join(s for s in (t_of and f"ours/floor <= {t_of:.2f}", t_po and p and f"pyrender/ours >= {t_po:g}",
+                                       t_pvo and pv and f"pyvista/ours >= {t_pvo:g}") if s)
         verdicts = [v for v in (verdict(of, t_of, True) if t_of else None,
-                                verdict(po, t_po, False) if (t_po and p) else None) if v]
+                                verdict(po, t_po, False) if (t_po and p) else None,
+                                verdict(pvo, t_pvo, False) if (t_pvo and pv) else None) if v]
+        r2 = lambda x: '-' if x is None else f'{x:.2f}'
         L.append(f"| {wl} {DESCRIPTIONS[wl]} | {size[0]}x{size[1]} | {fmt_ms(f)} | {fmt_ms(o)} | {fmt_ms(p)} | "
-                 f"{'-' if of is None else f'{of:.2f}'} | {'-' if po is None else f'{po:.2f}'} | {target or '-'} | "
-                 f"{' / '.join(verdicts) or '-'} |")
+                 f"{fmt_ms(pv)} | {r2(of)} | {r2(po)} | {r2(pvo)} | {target or '-'} | {' / '.join(verdicts) or '-'} |")
     L.append("")
     L.append("## Time to first frame and peak memory")
     L.append("")
     L.append("Time to first frame: from before the context is created to the first frame in numpy (context, upload, "
              "shader compile, first draw); the scene is built before. Peak RSS: `ru_maxrss` of each variant's own process.")
     L.append("")
-    L.append("| workload | size | first frame floor s | ours s | pyrender s | peak RSS floor MiB | ours MiB | pyrender MiB | ours/floor RSS |")
-    L.append("|---|---|---:|---:|---:|---:|---:|---:|---:|")
+    L.append("| workload | size | first frame floor s | ours s | pyrender s | pyvista s | peak RSS floor MiB | ours MiB | "
+             "pyrender MiB | pyvista MiB | ours/floor RSS |")
+    L.append("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     w3_rows = []
     for (wl, size), res in results.items():
         def tt(v):
@@ -354,8 +373,9 @@ def report(a, results, turntables, notes, machine, started, elapsed) -> str:
         rr = o["peak_rss_mib"] / f["peak_rss_mib"] if o and f and "error" not in o and "error" not in f else None
         if wl == "W3" and rr is not None:
             w3_rows.append((size, rr))
-        L.append(f"| {wl} | {size[0]}x{size[1]} | {tt('floor')} | {tt('ours')} | {tt('pyrender')} | {mem('floor')} | "
-                 f"{mem('ours')} | {mem('pyrender')} | {'-' if rr is None else f'{rr:.2f}'} |")
+        L.append(f"| {wl} | {size[0]}x{size[1]} | {tt('floor')} | {tt('ours')} | {tt('pyrender')} | {tt('pyvista')} | "
+                 f"{mem('floor')} | {mem('ours')} | {mem('pyrender')} | {mem('pyvista')} | "
+                 f"{'-' if rr is None else f'{rr:.2f}'} |")
     L.append("")
     for size, rr in w3_rows:
         L.append(f"W3 peak RSS at {size[0]}x{size[1]}: ours/floor = {rr:.2f} (target <= {W3_RSS_TARGET}): "
@@ -399,12 +419,15 @@ def main(argv=None) -> int:
         print(msg, flush=True)
 
     notes = []
-    py, note = pyrender_python(a.python)
+    py, note = peer_python("pyrender", a.python)
     if py and a.samples != 4:
         py, note = None, f"pyrender skipped: it always renders with 4x MSAA, these runs use {a.samples}"
     notes.append(note)
     log(note)
-    python_for = {"floor": sys.executable, "ours": sys.executable, "pyrender": py}
+    pvpy, note = peer_python("pyvista", a.pyvista_python)
+    notes.append(note)
+    log(note)
+    python_for = {"floor": sys.executable, "ours": sys.executable, "pyrender": py, "pyvista": pvpy}
 
     results: dict = {}
     turntables: dict = {}
