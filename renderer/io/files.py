@@ -22,7 +22,8 @@ target's name when the target does not exist, or onto a short temporary name
 ``.renderer-tmp-PID-XXXXXXXX`` that is renamed over the target at once. Where
 ``O_TMPFILE`` is missing (another OS, a file system without it) the data goes to
 such a named temporary file from the start. Either way, SIGTERM, SIGHUP and Ctrl-C
-(turned into exceptions by the command line) remove the temporary name, and every
+(turned into exceptions by the command line while it writes) remove the temporary
+name, and every
 write first deletes the temporary names in the target's folder that belong to
 processes no longer running, so after a SIGKILL none survives the next write.
 """
