@@ -9,11 +9,13 @@ lights, cameras, the scene graph and the scene-file reader) need no OpenGL;
 
 from __future__ import annotations
 
-from .errors import (ArgumentError, ArgumentTypeError, GLUnavailableError, MatrixStackError, MeshError,
-                     RendererError, SceneError, ShaderError, SizeError, TextureError)
+from .errors import (ArgumentError, ArgumentTypeError, BudgetError, FileAccessError, ForkError, GLUnavailableError,
+                     MatrixStackError, MeshError, OutputError, RendererError, RenderTimeout, SceneBudgetError,
+                     SceneError, ShaderError, SizeBudgetError, SizeError, TextureError)
 from .math import transforms
 from .math.matrix_stack import MatrixStack
 from .scene import shapes
+from .scene.budgets import Budgets
 from .scene.camera import Camera
 from .scene.environment import Environment
 from .scene.graph import Node, Scene
@@ -52,10 +54,11 @@ _LAZY = {
 }
 
 __all__ = [
-    "ArgumentError", "ArgumentTypeError", "Camera", "DirectionalLight", "Environment", "GLUnavailableError",
-    "MAX_LIGHTS", "Material", "MatrixStack", "MatrixStackError", "Mesh", "MeshError", "Node", "PbrMaterial",
-    "PointLight", "Program", "RenderTexture", "RendererError", "Scene", "SceneError", "ShaderError", "SizeError",
-    "SpotLight", "Texture", "TextureError", "TextureInput", "checkerboard",
+    "ArgumentError", "ArgumentTypeError", "BudgetError", "Budgets", "Camera", "DirectionalLight", "Environment",
+    "FileAccessError", "ForkError", "GLUnavailableError", "MAX_LIGHTS", "Material", "MatrixStack", "MatrixStackError",
+    "Mesh", "MeshError", "Node", "OutputError", "PbrMaterial", "PointLight", "Program", "RenderTexture",
+    "RenderTimeout", "RendererError", "Scene", "SceneBudgetError", "SceneError", "ShaderError", "SizeBudgetError",
+    "SizeError", "SpotLight", "Texture", "TextureError", "TextureInput", "checkerboard",
     "shapes", "transforms", *_LAZY,
 ]
 

@@ -6,13 +6,17 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..errors import GLUnavailableError, RendererError, SceneError
+from ..errors import GLUnavailableError, RendererError, RenderTimeout, SceneError
 from ..render.options import DEFAULT_SIZE
 from ..render.outputs import NORMAL_SPACES, OUTPUTS, output_paths
 from ..scene.material import ILLUMINATIONS, SHADINGS
 from ..viewer.keys import keys_help
 from .arguments import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, add_stereo_arguments, positive_int, size
 from .replay import add_replay_parser, cmd_replay
+from .safety import (Terminated, add_untrusted_arguments, budgets_from, guarded, located, scene_output,
+                     terminations_raise)
+
+EXIT_TIMEOUT = 124  # as timeout(1)
 
 
 CLI_OUTPUTS = tuple(n for n in OUTPUTS if n != "segmentation")  # a scene file gives no classes
@@ -30,7 +34,11 @@ def build_parser() -> argparse.ArgumentParser:
                             description="Render a scene file (HW2 or HW3 dialect) to a PNG image.")
     render.add_argument("scene", metavar="SCENE", help="scene file")
     render.add_argument("-o", "--output", metavar="OUT.png",
-                        help="output image (default: the scene's `output` line, else SCENE's name with .png)")
+                        help="output image, its format from its extension (default: the scene's `output` line, "
+                             "else SCENE's name with .png, in --out-dir)")
+    render.add_argument("--out-dir", default=".", metavar="DIR",
+                        help="the folder of the scene's `output` name and of the default name (default: the "
+                             "current folder)")
     render.add_argument("--size", type=size, metavar="WxH", help="image size (default: the scene's `size`, else 640x480)")
     render.add_argument("--samples", type=positive_int, default=4, metavar="N",
                         help="multisample count (default 4; 1 turns multisampling off, as the course's images)")
@@ -60,6 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
                              "opencv (x right, y down, z forward) or world")
     render.add_argument("--wireframe", action="store_true", help="draw every polygon as its outline")
     add_stereo_arguments(render, "write")
+    add_untrusted_arguments(render)
 
     add_replay_parser(sub)
 
@@ -89,9 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _output_path(args, scene) -> Path:
     if args.output:
         return Path(args.output)
-    if getattr(scene, "output", None):
-        return Path(scene.output)
-    return Path(Path(args.scene).stem + ".png")
+    return scene_output(scene, args.out_dir) or Path(args.out_dir) / (Path(args.scene).stem + ".png")
 
 
 def _output_names(args) -> tuple[str, ...] | None:
@@ -116,7 +123,8 @@ def _describe(result, name: str, samples: int) -> str:
 
 
 def cmd_render(args) -> int:
-    from ..io.images import check_output_paths, depth_to_uint16, save_png, save_uint16_png
+    from ..io.files import check_output
+    from ..io.images import OutputSet, check_output_paths, depth_to_uint16
     from ..render.offscreen import OffscreenRenderer
     from ..loaders.scene_file import load_scene
 
@@ -124,7 +132,9 @@ def cmd_render(args) -> int:
 
     names = _output_names(args)
     post = parse_chain(args.post) if args.post else None  # before the scene: a bad spec costs no loading
-    scene = load_scene(args.scene, lenient=args.lenient)
+    budgets = budgets_from(args)
+    scene = load_scene(args.scene, lenient=args.lenient, sandbox=args.sandbox, asset_roots=args.asset_root,
+                       budgets=budgets)
     width, height = args.size or scene.size or DEFAULT_SIZE
     out = _output_path(args, scene)
     stereo = getattr(args, "stereo", None)
@@ -132,14 +142,26 @@ def cmd_render(args) -> int:
         raise RendererError("--depth cannot be combined with --stereo (which eye's depth?); render the depth without --stereo")
     if stereo and names:
         raise RendererError("--outputs cannot be combined with --stereo; render the outputs without --stereo")
-    files = output_paths(out, names) if names else {"color": out}
-    check_output_paths([*files.values(), *([args.depth] if args.depth else [])])
     if stereo and (post or args.edges or args.normal_lines):
         raise RendererError("--post, --edges and --normal-lines cannot be combined with --stereo yet; render without --stereo")
+    # Every target is checked before anything is rendered.
+    transparent = not stereo and scene.background_alpha < 1.0  # RGBA, straight alpha; else RGB as always
+    outputs = OutputSet()  # the colour image in the format of its extension, the 16-bit depth: all or none
+    if not names:
+        outputs.add("colour", out, "output image", mode="RGBA" if transparent else "RGB")
+    if args.depth:
+        outputs.add("depth", args.depth, "--depth image", mode="I;16")
+    if names:
+        check_output_paths([*output_paths(out, names).values(), *([args.depth] if args.depth else [])])
+        if "color" in names:
+            check_output(out, "output image")  # an image format of its extension
     options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe, edges=args.edges,
                    normal_lines=args.normal_lines, post=post)
     result = None
-    with OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb) as r:
+    with located(scene, "size", applies=not args.size):  # a size the GL or the budget refuses, at its line
+        r = OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb,
+                              budgets=budgets)
+    with r:
         if stereo:
             from ..render.stereo import render_stereo
 
@@ -153,19 +175,18 @@ def cmd_render(args) -> int:
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
-    if result is not None:
-        for name, path in result.save(out).items():
-            print(f"wrote {path} ({_describe(result, name, args.samples)})")
-    else:
-        transparent = not stereo and scene.background_alpha < 1.0  # RGBA, straight alpha; else RGB as always
-        save_png(out, image if transparent else image[:, :, :3])
-        if stereo:
-            print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
-                  f"samples={args.samples})")
-        else:
-            print(f"wrote {out} ({width}x{height}, samples={args.samples})")
+    with terminations_raise():  # temporary files exist from here on: SIGTERM removes them
+        if result is not None:
+            for name, path in result.save(out).items():
+                print(f"wrote {path} ({_describe(result, name, args.samples)})")
+        colour = None if result is not None else (image if transparent else image[:, :, :3])
+        outputs.write({"colour": colour, "depth": depth_png})
+    if result is None and stereo:
+        print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
+              f"samples={args.samples})")
+    elif result is None:
+        print(f"wrote {out} ({width}x{height}, samples={args.samples})")
     if depth_png is not None:
-        save_uint16_png(args.depth, depth_png)
         print(f"wrote {args.depth} (16-bit depth, {args.depth_scale:g} per unit)")
     return EXIT_OK
 
@@ -214,9 +235,8 @@ def cmd_view(args) -> int:
     return EXIT_OK
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
+def _run(args) -> int:
+    with guarded(getattr(args, "timeout", None)):
         if args.command == "render":
             return cmd_render(args)
         if args.command == "view":
@@ -224,6 +244,18 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "replay":
             return cmd_replay(args)
         return cmd_info(args)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return _run(args)
+    except RenderTimeout as exc:
+        print(f"renderer: error: {exc}", file=sys.stderr)
+        return EXIT_TIMEOUT
+    except Terminated as exc:
+        print(f"renderer: terminated ({exc})", file=sys.stderr)
+        return 128 + exc.signum
     except SceneError as exc:
         print(f"renderer: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

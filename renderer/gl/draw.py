@@ -18,6 +18,7 @@ from ..scene.pbr_material import PbrMaterial
 from .context import collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
 from .gpu_texture import GpuTexture, gpu_texture
+from .pacing import DrawPacer
 from .programs import ProgramLibrary
 from .resource_cache import ResourceCache
 
@@ -84,6 +85,7 @@ class SceneDrawer:
         self._variants: dict = {}  # variant key -> program
         self._background_vaos: dict = {}  # program -> the attribute-less vertex array of draw_background
         self.draw_calls = 0  # in the last draw()
+        self.pacer = DrawPacer(ctx)  # the GPU kept close behind, so signals are handled between draw calls
         self.instancing = True  # draw objects sharing a mesh and a program in one call (off: one call each)
         self.count_primitives = False  # count the primitives generated (a GL query) in each draw()
         self.primitives: int | None = None  # in the last draw(), where counted
@@ -164,6 +166,7 @@ class SceneDrawer:
             self.textures.get(environment.texture).use(ENVIRONMENT_UNIT)
         fbo = ctx.fbo
         sizes = _Sizes(ctx, self.point_size_range, self.line_width_range, render_pass.wireframe)
+        self.pacer.start()
         try:
             for variant, members in batches:
                 if variant is None:  # the pass leaves these objects out
@@ -228,6 +231,7 @@ class SceneDrawer:
                         _tessellation_uniforms(u, gpu.tessellation)
                     gpu.draw(prog)
                 self.draw_calls += 1
+                self.pacer.tick()
         finally:
             if blending:
                 _blending(ctx, fbo, False)

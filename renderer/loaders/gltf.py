@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import base64
 import math
+import os
 import struct
 import urllib.parse
 import warnings
@@ -27,9 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import RendererError, SceneError
+from ..errors import BudgetError, FileAccessError, RendererError, SceneError
+from ..io.files import read_bytes
 from ..io.images import read_image
 from ..math import transforms
+from ..scene.budgets import DEFAULT_BUDGETS, raise_hint
 from ..scene.camera import Camera
 from ..scene.graph import Node
 from ..scene.light import DirectionalLight, PointLight, SpotLight
@@ -58,17 +61,25 @@ class _Error(Exception):
     """A problem with the file, said in words; :func:`load_gltf` adds the path."""
 
 
-def load_gltf(path) -> Node:
+def load_gltf(path, data: bytes | None = None, read=None, max_depth: int | None = None, reserve=None) -> Node:
     """The default scene of a glTF file (else its first, else every root node)
     as a Node named after the file, whose children are the scene's root nodes.
     Any problem with the file, its buffers or its images raises
-    :class:`~renderer.errors.SceneError` naming the file."""
+    :class:`~renderer.errors.SceneError` naming the file.
+
+    ``data``: the file's bytes, if already read; ``read(path, what) -> bytes`` reads
+    the files it names (default: any regular file); nodes may nest at most
+    ``max_depth`` deep (:class:`~renderer.errors.BudgetError`); ``reserve(nbytes)``
+    is called with each image's decoded size before it is decoded (and may raise a
+    BudgetError); the refusals of ``read`` (:class:`~renderer.errors.FileAccessError`)
+    pass through."""
     path = Path(path)
     try:
-        return _Reader(path).scene()
+        depth = DEFAULT_BUDGETS.max_node_depth if max_depth is None else max_depth
+        return _Reader(path, data, read, depth, reserve).scene()
     except _Error as exc:
         raise SceneError(str(exc), str(path)) from None
-    except SceneError:
+    except (SceneError, BudgetError, FileAccessError):
         raise
     except RendererError as exc:
         raise SceneError(str(exc), str(path)) from None
@@ -77,14 +88,17 @@ def load_gltf(path) -> Node:
 
 
 class _Reader:
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, data: bytes | None, read, max_depth: int, reserve=None):
         import pygltflib
 
-        if not path.is_file():
-            raise _Error("file not found" if not path.exists() else "not a regular file")
+        self.reserve = reserve
         self.path = path
         self.folder = path.parent
-        data = path.read_bytes()
+        self.read = read or (lambda file, what: read_bytes(file, what))
+        self.max_depth = max_depth
+        self._open: set[int] = set()  # the nodes being read: the current node's ancestors
+        if data is None:
+            data = self.read(path, "file")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # pygltflib warns (and goes on) where we raise below
             if data[:4] == b"glTF":
@@ -130,8 +144,11 @@ class _Reader:
         return root
 
     def node(self, index: int, ancestors: tuple) -> Node:
-        if index in ancestors:
+        if index in self._open:
             raise _Error(f"node {index} is its own ancestor (the node hierarchy has a cycle)")
+        if len(self._open) >= self.max_depth:
+            raise BudgetError(f"the model file's nodes nest more than {self.max_depth} deep (the budget); "
+                              + raise_hint("max_node_depth"))
         n = _item(self.doc.nodes, index, "node")
         node = Node(matrix=_node_matrix(n, index), name=n.name if n.name is not None else f"node {index}")
         if n.camera is not None:
@@ -146,8 +163,10 @@ class _Reader:
             else:
                 for mesh, material in parts:
                     node.add(Node(mesh=mesh, material=material, name=mesh.name))
+        self._open.add(index)
         for child in n.children or []:
-            node.add(self.node(child, ancestors + (index,)))
+            node.add(self.node(child, ()))
+        self._open.discard(index)
         return node
 
     # cameras and lights --------------------------------------------------------------------
@@ -304,6 +323,8 @@ class _Reader:
                 double_sided=bool(m.doubleSided),  # glTF: single-sided means back faces are culled
                 name=m.name,
             )
+        except BudgetError:  # an image over the texture budget, already located
+            raise
         except RendererError as exc:
             raise _Error(f"{where}: {exc}") from None
         self._materials[index] = material
@@ -355,7 +376,7 @@ class _Reader:
             data, where = self.buffer_view(im.bufferView, what), self.path
         else:
             raise _Error(f"{what} has neither a uri nor a bufferView")
-        array, _ = read_image(Path(where), what, data=data)
+        array, _ = read_image(Path(where), what, data=data, reserve=self.reserve)
         self._images[index] = (array, label)
         return self._images[index]
 
@@ -370,9 +391,12 @@ class _Reader:
             except ValueError as exc:
                 raise _Error(f"{what}: bad base64 data ({exc})") from None
         file = self.folder / urllib.parse.unquote(uri)
-        if not file.is_file():
-            raise _Error(f"{what}: file not found: {file}")
-        return file.read_bytes(), file
+        try:
+            return self.read(os.path.abspath(file), what), file
+        except FileAccessError as exc:
+            if exc.problem == "not found":
+                raise _Error(f"{what}: file not found: {file}") from None
+            raise
 
     def buffer(self, index: int) -> bytes:
         data = self._buffers.get(index)

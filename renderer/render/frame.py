@@ -69,6 +69,9 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
     view, projection = camera.view, camera.projection_matrix(aspect, near, far)
     object_view = view if object_transform is None else view @ object_transform
     model_views = object_view @ np.array([d.world for d in drawables]) if drawables else np.zeros((0, 4, 4))
+    if not np.all(np.abs(model_views) <= 3.4e38):  # they are drawn as float32
+        raise ArgumentError("an object's model-view matrix is beyond single precision (about 3.4e38): "
+                            "a scale or translation too large to draw")
     everything = drawables
     outside = outside_frustum(drawables, model_views, projection)
     visible = np.flatnonzero(~outside) if len(drawables) else np.zeros(0, np.int64)

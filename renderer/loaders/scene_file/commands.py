@@ -13,17 +13,21 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from ...errors import ArgumentError, SceneError, TextureError
+from ...errors import ArgumentError, BudgetError, FileAccessError, SceneBudgetError, SceneError, TextureError
+from ...io.files import check_relative_name, read_bytes
+from ...io.images import read_image
 from ...math import transforms
 from ...scene import shapes
 from ...scene.camera import Camera
 from ...scene.environment import Environment
 from ...scene.light import DirectionalLight, PointLight, SpotLight
+from ...scene.budgets import raise_hint
 from ...scene.graph import Node
 from ...scene.material import ILLUMINATIONS, SHADINGS, Material
 from ...scene.mesh import MAX_TESSELLATION
@@ -32,8 +36,9 @@ from ...scene.texture import Texture
 from ..meshes import load
 from .state import HW2_FAR, HW2_NEAR, TRIANGLES, State
 from .tokens import (Line, colour, colour_alpha, coordinates, count, fmt, index_list, indices, name_and_numbers,
-                     no_arguments, numbers, rest_of_line, unquote, word)
+                     no_arguments, numbers, parse_number, rest_of_line, split_words, unquote, word)
 
+_LAST_WORD = re.compile(r"(.+?)[ \t]+([^ \t]+)")  # a path (spaces allowed), then a last word
 # The scene file's filter words and the Texture filters they stand for.
 TEXTURE_FILTERS = {"nearest": "nearest", "linear": "linear", "mipmap": "nearest-mipmap", "trilinear": "trilinear",
                    "anisotropic": "anisotropic"}
@@ -48,10 +53,16 @@ def size(state: State, line: Line, wh):
     if w != int(w) or h != int(h) or w <= 0 or h <= 0:
         raise line.error(f"size: width and height must be positive integers, got {fmt((w, h))}")
     state.size = (int(w), int(h))
+    state.origins["size"] = (line.path, line.number)
 
 
 def output(state: State, line: Line, name: str):
+    """The image's name, relative to the output folder (never absolute, never ``..``)."""
+    problem = check_relative_name(name)
+    if problem is not None:
+        raise line.error(f"output: {problem}")
     state.output = name
+    state.origins["output"] = (line.path, line.number)
 
 
 def maxdepth(state: State, line: Line, depth: int):
@@ -93,19 +104,16 @@ def environment(state: State, line: Line, rest: str):
         state.environment = None
         return
     intensity = 1.0
-    parts = rest.rsplit(None, 1)
-    if len(parts) == 2:
-        try:
-            intensity = float(parts[1])
-            rest = parts[0].strip()
-        except ValueError:
-            pass
-    if not math.isfinite(intensity) or intensity < 0:
-        raise line.error(f"environment: intensity must be a non-negative number, got {parts[1]}")
+    m = _LAST_WORD.fullmatch(rest)
+    if m is not None and parse_number(m.group(2)) is not None:
+        intensity, rest = parse_number(m.group(2)), m.group(1)
+        if not math.isfinite(intensity) or intensity < 0:
+            raise line.error(f"environment: intensity must be a non-negative number, got {m.group(2)}")
     name = unquote(rest)
     if not name:
         raise line.expect_error(0)
     resolved = state.resolve(name)
+    state.check_readable(line, resolved, "environment image")
     try:
         state.environment = state.cached(("environment", str(resolved), intensity),
                                          lambda: Environment(resolved, intensity=intensity))
@@ -182,24 +190,38 @@ def texscale(state: State, line: Line, v):
     state.set_material("uv_scale", (su, sv))
 
 
+
+
 def texture(state: State, line: Line, name: str):
+    """An image file as the texture of the current material; each file is read and
+    decoded once (counted once against the texture budget) whatever filters use it."""
     if name == "none":
         state.set_material("texture", None)
         return
     filter_word = "trilinear"
-    parts = name.rsplit(None, 1)
-    if len(parts) == 2 and parts[1] in TEXTURE_FILTERS:
-        name, filter_word = parts[0].strip(), parts[1]
+    m = _LAST_WORD.fullmatch(name)
+    if m is not None and m.group(2) in TEXTURE_FILTERS:
+        name, filter_word = m.group(1), m.group(2)
     name = unquote(name)
     if not name:
         raise line.expect_error(0)
     resolved = state.resolve(name)
+    budgets = state.budgets
+
+    def decode():
+        return read_image(resolved, "texture image", max_file_bytes=budgets.max_asset_bytes, policy=state.policy,
+                          reserve=lambda n: state.reserve_texture_bytes(line, n, name),
+                          hint=raise_hint("max_asset_bytes"))
+
     try:
-        image = state.cached(("texture", str(resolved), filter_word),
-                             lambda: Texture(resolved, filter=TEXTURE_FILTERS[filter_word]))
+        image, srgb = state.cached(("texture-image", str(resolved)), decode)
+        made = state.cached(("texture", str(resolved), filter_word),
+                            lambda: Texture(image, filter=TEXTURE_FILTERS[filter_word], srgb=srgb, name=resolved.name,
+                                            origin=f"{line.path}:{line.number}"))
     except TextureError as exc:
         raise line.error(f"texture: {exc}") from None
-    state.set_material("texture", image)
+    made.path = resolved
+    state.set_material("texture", made)
 
 
 def shader(state: State, line: Line, text: str):
@@ -209,10 +231,12 @@ def shader(state: State, line: Line, text: str):
     if text == "none":
         state.set_material("shader", None)
         return
-    names = [unquote(n) for n in text.split()]
+    names = [unquote(n) for n in split_words(text)]
     if not names:
         raise line.expect_error(0)
     paths = [state.resolve(n) for n in names]
+    for path in paths:
+        state.check_readable(line, path, "shader file")
     try:
         program = state.cached(("shader", *map(str, paths)), lambda: Program.from_files(*paths))
     except ArgumentError as exc:
@@ -266,9 +290,8 @@ def tessellation(state: State, line: Line, value: str):
     if value in ("auto", "off"):
         state.tessellation = "cpu" if value == "off" else "auto"
         return
-    try:
-        level = float(value)
-    except ValueError:
+    level = parse_number(value)
+    if level is None:
         level = math.nan
     if not math.isfinite(level) or level != int(level) or not 1 <= level <= MAX_TESSELLATION:
         raise line.error(f"tessellation expects auto, off or a level 1..{MAX_TESSELLATION}, got {value!r}")
@@ -339,34 +362,49 @@ def attenuation(state: State, line: Line, k):
 
 
 # shapes and meshes --------------------------------------------------------------------
+_SHAPE_TRIANGLES: dict[tuple, int] = {}  # triangles of each shape, whatever its size
+
+
+def _shape(state: State, line: Line, key: tuple, build):
+    """A built-in shape (made once per key), counted against the triangle budget
+    before it is built."""
+    kind = (key[0], *key[2:])  # the shape and its tessellation, whatever its size
+    count = _SHAPE_TRIANGLES.get(kind)
+    if count is None:
+        count = _SHAPE_TRIANGLES[kind] = state.cached(key, build).element_count // 3
+    state.reserve_triangles(line, count)
+    return state.cached(key, build)
+
+
 def sphere(state: State, line: Line, v):
     """HW2's ``sphere r`` at the origin, or HW3's ``sphere x y z r``."""
     r = line.positive("radius", v[-1])
     if len(v) == 1:
         state.dialects.add("hw2")
-        state.add_mesh(state.cached(("sphere", r), lambda: shapes.sphere(r, 20, 20)), state.stack.top)
+        state.add_mesh(_shape(state, line, ("sphere", r), lambda: shapes.sphere(r, 20, 20)), state.stack.top,
+                       line=line)
         return
     state.dialects.add("hw3")
-    mesh = state.cached(("sphere-hw3", r), lambda: shapes.sphere(r, 64, 32))
     matrix = state.stack.top @ transforms.translate(*v[:3])
     if not np.all(np.isfinite(matrix)):
         raise line.error("sphere: the centre is too far away (the transform overflowed)")
-    state.add_mesh(mesh, matrix)
+    mesh = _shape(state, line, ("sphere-hw3", r), lambda: shapes.sphere(r, 64, 32))
+    state.add_mesh(mesh, matrix, line=line)
 
 
 def teapot(state: State, line: Line, v):
     s = line.positive("size", v[0])
     level = state.tessellation
     try:
-        mesh = state.cached(("teapot", s, level), lambda: shapes.teapot(s, tessellation=level))
+        mesh = _shape(state, line, ("teapot", s, level), lambda: shapes.teapot(s, tessellation=level))
     except ImportError as exc:
         raise line.error(f"teapot: the teapot geometry is not available ({exc})") from None
-    state.add_mesh(mesh, state.stack.top)
+    state.add_mesh(mesh, state.stack.top, line=line)
 
 
 def cube(state: State, line: Line, v):
     s = line.positive("size", v[0])
-    state.add_mesh(state.cached(("cube", s), lambda: shapes.cube(s)), state.stack.top)
+    state.add_mesh(_shape(state, line, ("cube", s), lambda: shapes.cube(s)), state.stack.top, line=line)
 
 
 def mesh(state: State, line: Line, name: str):
@@ -376,17 +414,35 @@ def mesh(state: State, line: Line, name: str):
     if not name:
         raise line.expect_error(0)
     resolved = state.resolve(name)
-    if not resolved.is_file():
-        what = ("is a directory, not a mesh file" if resolved.is_dir()
-                else "not a regular file" if resolved.exists() else "file not found")
-        raise line.error(f"mesh: {what}: {resolved}")
+    budgets = state.budgets
     try:
-        loaded = state.cached(("mesh", str(resolved)), lambda: load(resolved, _NO_MATERIAL))
+        loaded = state.cached(("mesh", str(resolved)),
+                              lambda: load(resolved, _NO_MATERIAL, policy=state.policy,
+                                           max_bytes=budgets.max_asset_bytes, max_depth=budgets.max_node_depth,
+                                           reserve_image=lambda n: state.reserve_texture_bytes(line, n, name)))
+    except SceneBudgetError:  # already at this line (its images' bytes)
+        raise
+    except BudgetError as exc:
+        raise line.budget_error(f"{exc}: {resolved}") from None
+    except FileAccessError as exc:
+        raise line.error(f"mesh: {exc}") from None
     except SceneError as exc:
         raise line.error(f"mesh: {exc.message}: {resolved}") from None
     except Exception as exc:
         raise line.error(f"mesh: cannot read {resolved}: {type(exc).__name__}: {exc}") from None
+    state.reserve_triangles(line, _triangles(loaded))
     state.add_node(_instance(loaded, state), state.stack.top)
+
+
+def _triangles(node: Node) -> int:
+    """The triangles of a loaded subtree (every part), for the triangle budget."""
+    count, stack = 0, [node]
+    while stack:
+        n = stack.pop()
+        if n.mesh is not None:
+            count += n.mesh.element_count // 3
+        stack.extend(n.children)
+    return count
 
 
 _NO_MATERIAL = Material(name="(the scene file's current material)")
