@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import MeshError
+from ..errors import ArgumentTypeError, MeshError
+from .analytic import ANALYTIC_SHAPES, Sphere
 
 PRIMITIVE_MODES = (
     "points",
@@ -34,6 +35,9 @@ class Mesh:
     colors     (N, 3) or (N, 4) float in [0, 1], optional (replace the diffuse colour)
     indices    (M,) or (M, k) integers, optional; flattened in order
     mode       one of :data:`PRIMITIVE_MODES`
+    analytic   an exact shape the triangles tessellate (a :class:`~renderer.scene.analytic.Sphere`
+               in the mesh's coordinates), or None: the rasterizer draws the triangles, the
+               ray tracer intersects the shape instead
     """
 
     def __init__(
@@ -45,11 +49,16 @@ class Mesh:
         indices=None,
         mode: str = "triangles",
         name: str | None = None,
+        analytic: Sphere | None = None,
     ):
         if mode not in PRIMITIVE_MODES:
             raise MeshError(f"unknown primitive mode {mode!r}; expected one of {', '.join(PRIMITIVE_MODES)}")
         self.mode = mode
         self.name = name
+        if analytic is not None and not isinstance(analytic, ANALYTIC_SHAPES):
+            raise ArgumentTypeError(f"analytic must be a renderer.scene.analytic.Sphere or None, "
+                                    f"got {type(analytic).__name__}")
+        self.analytic = analytic
         self._bounds = self._corners = None
         self.positions = _array(positions, "positions", (3,), np.float32)
         n = len(self.positions)

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from .analytic import Sphere
 from .mesh import Mesh, MeshError
 
 __all__ = ["cube", "sphere", "plane", "cylinder", "cone", "torus", "teapot"]
@@ -56,7 +57,9 @@ def cube(size: float = 1.0) -> Mesh:
 
 def sphere(radius: float = 1.0, slices: int = 20, stacks: int = 20) -> Mesh:
     """A UV sphere: ``slices`` around the +y axis, ``stacks`` from pole to pole
-    (poles on +-y). u runs with longitude, v from the south pole (0) to the north (1)."""
+    (poles on +-y). u runs with longitude, v from the south pole (0) to the north (1).
+    The mesh carries the exact sphere (``mesh.analytic``), which the ray tracer
+    intersects instead of the triangles."""
     r = _positive("sphere radius", radius)
     slices = _count("sphere slices", slices, 3)
     stacks = _count("sphere stacks", stacks, 2)
@@ -68,7 +71,8 @@ def sphere(radius: float = 1.0, slices: int = 20, stacks: int = 20) -> Mesh:
     n = np.stack([np.sin(phi) * np.sin(theta), -np.cos(phi), np.sin(phi) * np.cos(theta)], axis=-1)
     pos = (r * n).reshape(-1, 3)
     idx = _grid_indices(stacks, slices)
-    return Mesh(pos, n.reshape(-1, 3), np.stack([uu, vv], -1).reshape(-1, 2), indices=_drop_degenerate(pos, idx), name="sphere")
+    return Mesh(pos, n.reshape(-1, 3), np.stack([uu, vv], -1).reshape(-1, 2), indices=_drop_degenerate(pos, idx), name="sphere",
+                analytic=Sphere((0.0, 0.0, 0.0), r))
 
 
 def plane(width: float = 1.0, height: float = 1.0, segments: int = 1) -> Mesh:

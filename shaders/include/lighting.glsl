@@ -9,6 +9,8 @@
 //                     F = S + (1 - S)(1 - V.H)^5 (Schlick).
 // light_sums returns the diffuse and the specular sums separately, so that a
 // texture can modulate the first and not the second (GL_SEPARATE_SPECULAR_COLOR).
+// light_incidence and specular_term are its pieces, shared with the ray tracer
+// (raytrace.comp), which chooses the illumination model per material at run time.
 #include "lights.glsl"
 
 const float PI = 3.14159265358979;
@@ -33,6 +35,53 @@ float phong_power(float x, float shininess) {
     return shininess == 0.0 ? 1.0 : pow(x, shininess);
 }
 
+// Light i seen from `position`: the unit vector L toward it, its distance (0 for a
+// directional light, which is infinitely far) and its attenuation times the spot
+// factor; false where a spot light's cone leaves the point out.
+bool light_incidence(int i, vec3 position, out vec3 L, out float dist, out float attenuation) {
+    vec4 lp = light_position[i];
+    attenuation = 1.0;
+    dist = 0.0;
+    if (lp.w == 0.0) {
+        L = normalize(lp.xyz);
+        return true;
+    }
+    vec3 to_light = lp.xyz - position;
+    dist = length(to_light);
+    L = to_light / dist;
+    vec3 k = light_attenuation[i].xyz;
+    attenuation = 1.0 / (k.x + k.y * dist + k.z * dist * dist);
+#if HAS_SPOT
+    vec4 spot = light_spot[i];
+    if (spot.w >= -1.0) {
+        float c = dot(-L, spot.xyz);
+        if (c < spot.w) return false;
+        attenuation *= phong_power(max(c, 0.0), light_color[i].w);
+    }
+#endif
+    return true;
+}
+
+// The specular term of one light (before its radiance) for illumination `model`
+// (ILLUMINATION_PHONG, _BLINN_PHONG or _TORRANCE_SPARROW); alpha = roughness^2.
+vec3 specular_term(int model, vec3 N, vec3 L, vec3 V, vec3 specular, float shininess, float alpha,
+                   float n_dot_l) {
+    if (model == ILLUMINATION_PHONG) {
+        vec3 R = reflect(-L, N);
+        return specular * phong_power(max(dot(R, V), 0.0), shininess);
+    }
+    vec3 H = normalize(L + V);
+    if (model == ILLUMINATION_BLINN_PHONG) {
+        return specular * phong_power(max(dot(N, H), 0.0), shininess);
+    }
+    if (n_dot_l <= 0.0) return vec3(0.0);
+    float n_dot_v = max(dot(N, V), 1e-4);
+    float n_dot_h = max(dot(N, H), 0.0);
+    float v_dot_h = max(dot(V, H), 0.0);
+    vec3 F = specular + (vec3(1.0) - specular) * pow(1.0 - v_dot_h, 5.0);
+    return PI * F * ggx_distribution(n_dot_h, alpha) * smith_visibility(n_dot_l, n_dot_v, alpha) * n_dot_l;
+}
+
 void light_sums(vec3 position, vec3 normal, vec3 diffuse, vec3 specular, float shininess, float roughness,
                 out vec3 diffuse_sum, out vec3 specular_sum) {
     vec3 N = normalize(normal);
@@ -41,45 +90,12 @@ void light_sums(vec3 position, vec3 normal, vec3 diffuse, vec3 specular, float s
     specular_sum = vec3(0.0);
     float alpha = roughness * roughness;
     for (int i = 0; i < num_lights; ++i) {
-        vec4 lp = light_position[i];
         vec3 L;
-        float attenuation = 1.0;
-        if (lp.w == 0.0) {
-            L = normalize(lp.xyz);
-        } else {
-            vec3 to_light = lp.xyz - position;
-            float d = length(to_light);
-            L = to_light / d;
-            vec3 k = light_attenuation[i].xyz;
-            attenuation = 1.0 / (k.x + k.y * d + k.z * d * d);
-#if HAS_SPOT
-            vec4 spot = light_spot[i];
-            if (spot.w >= -1.0) {
-                float c = dot(-L, spot.xyz);
-                if (c < spot.w) continue;
-                attenuation *= phong_power(max(c, 0.0), light_color[i].w);
-            }
-#endif
-        }
+        float dist, attenuation;
+        if (!light_incidence(i, position, L, dist, attenuation)) continue;
         float n_dot_l = max(dot(N, L), 0.0);
         vec3 radiance = attenuation * light_color[i].rgb;
         diffuse_sum += radiance * diffuse * n_dot_l;
-        vec3 spec;
-#if ILLUMINATION == ILLUMINATION_PHONG
-        vec3 R = reflect(-L, N);
-        spec = specular * phong_power(max(dot(R, V), 0.0), shininess);
-#elif ILLUMINATION == ILLUMINATION_BLINN_PHONG
-        vec3 H = normalize(L + V);
-        spec = specular * phong_power(max(dot(N, H), 0.0), shininess);
-#else
-        if (n_dot_l <= 0.0) continue;
-        vec3 H = normalize(L + V);
-        float n_dot_v = max(dot(N, V), 1e-4);
-        float n_dot_h = max(dot(N, H), 0.0);
-        float v_dot_h = max(dot(V, H), 0.0);
-        vec3 F = specular + (vec3(1.0) - specular) * pow(1.0 - v_dot_h, 5.0);
-        spec = PI * F * ggx_distribution(n_dot_h, alpha) * smith_visibility(n_dot_l, n_dot_v, alpha) * n_dot_l;
-#endif
-        specular_sum += radiance * spec;
+        specular_sum += radiance * specular_term(ILLUMINATION, N, L, V, specular, shininess, alpha, n_dot_l);
     }
 }

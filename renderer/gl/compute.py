@@ -1,0 +1,113 @@
+"""Running the ray tracer's compute program (``shaders/raytrace.comp``, OpenGL
+4.3) over the scene buffers, tile by tile, and reading the image back.
+
+The GL layer knows the buffers only by their attributes (``primitives``,
+``normals``, ``nodes``, ``materials``: float32 arrays, see
+:mod:`renderer.render.raytrace.buffers`) and the camera by ``eye_to_world``,
+``lens`` and ``orthographic``. The lights are the rasterizer's Lights uniform
+block (:func:`renderer.gl.draw.light_block`) in world space.
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from ..errors import GLUnavailableError
+from .draw import light_block
+from .programs import ProgramLibrary
+
+STAGES = {"compute": "raytrace.comp"}
+LOCAL_SIZE = 8  # raytrace.comp's local_size_x and _y
+LIGHTS_BINDING = 0
+REQUIRED_GL = 430
+
+
+class ComputeRayTracer:
+    """The ray tracer of one context: its program (from ``programs``), the scene
+    buffers of the last scene traced (kept while the same buffers object is traced
+    again) and the pixel buffer."""
+
+    def __init__(self, ctx: moderngl.Context, programs: ProgramLibrary):
+        if ctx.version_code < REQUIRED_GL:
+            raise GLUnavailableError(f"ray tracing needs OpenGL 4.3 compute shaders; this context has "
+                                     f"{ctx.version_code // 100}.{ctx.version_code % 100 // 10}")
+        self.ctx = ctx
+        self.programs = programs
+        self._scene = None  # the buffers object uploaded
+        self._gpu: list[moderngl.Buffer] = []
+        self._pixels: moderngl.Buffer | None = None
+        self._lights: moderngl.Buffer | None = None
+
+    def _upload(self, buffers) -> None:
+        if self._scene is buffers:
+            return
+        for b in self._gpu:
+            b.release()
+        self._gpu = [self.ctx.buffer(np.ascontiguousarray(a, dtype=np.float32).tobytes())
+                     for a in (buffers.primitives, buffers.normals, buffers.nodes, buffers.materials)]
+        self._scene = buffers
+
+    def trace(self, buffers, camera, lights, width: int, height: int, *, max_depth: int, ray_offset: float,
+              background=(0.0, 0.0, 0.0), srgb: bool = False, tile: int = 64, progress=None) -> np.ndarray:
+        """The image, (H, W, 4) uint8, top row first. ``lights`` are placed lights
+        (world space); ``progress(done, total)`` is called after every tile, each
+        of which is finished before the next is dispatched (so a KeyboardInterrupt
+        stops the trace between tiles)."""
+        ctx = self.ctx
+        prog = self.programs.program(STAGES, {"MAX_LIGHTS": 64, "OUTPUT_SRGB": int(bool(srgb))})
+        self._upload(buffers)
+        for binding, b in enumerate(self._gpu):
+            b.bind_to_storage_buffer(binding)
+        size = width * height * 4
+        if self._pixels is None or self._pixels.size != size:
+            if self._pixels is not None:
+                self._pixels.release()
+            self._pixels = ctx.buffer(reserve=size)
+        self._pixels.bind_to_storage_buffer(4)
+        _, block = light_block(np.eye(4), lights)
+        if self._lights is None:
+            self._lights = ctx.buffer(reserve=len(block))
+        self._lights.write(block)
+        self._lights.bind_to_uniform_block(LIGHTS_BINDING)
+        _set(prog, "Lights", binding=LIGHTS_BINDING)
+        _set(prog, "num_lights", len(lights))
+        _set(prog, "image_size", (width, height))
+        _set(prog, "eye_to_world", tuple(np.asarray(camera.eye_to_world, np.float32).T.reshape(-1)))
+        _set(prog, "lens", tuple(float(v) for v in camera.lens))
+        _set(prog, "orthographic", int(camera.orthographic))
+        _set(prog, "max_depth", int(max_depth))
+        _set(prog, "ray_offset", float(ray_offset))
+        _set(prog, "background", tuple(float(v) for v in background))
+        tiles = [(x, y) for y in range(0, height, tile) for x in range(0, width, tile)]
+        groups = -(-tile // LOCAL_SIZE)
+        for k, (x, y) in enumerate(tiles):
+            _set(prog, "tile_origin", (x, y))
+            prog.run(groups, groups, 1)
+            ctx.finish()
+            if progress is not None:
+                progress(k + 1, len(tiles))
+        ctx.memory_barrier()
+        data = self._pixels.read()
+        return np.frombuffer(data, dtype=np.uint8).reshape(height, width, 4).copy()
+
+    def release(self) -> None:
+        for b in self._gpu:
+            b.release()
+        self._gpu = []
+        self._scene = None
+        for b in (self._pixels, self._lights):
+            if b is not None:
+                b.release()
+        self._pixels = self._lights = None
+
+
+def _set(prog, name: str, value=None, *, binding: int | None = None) -> None:
+    try:
+        member = prog[name]
+    except KeyError:
+        return  # optimized out
+    if binding is not None:
+        member.binding = binding
+    else:
+        member.value = value

@@ -1,0 +1,167 @@
+"""The ray tracer's GPU buffers, made from a frame in numpy (no GL here): the
+primitives (triangles and ellipsoids) in world space, in the leaf order of a BVH
+(:mod:`renderer.scene.bvh`), their vertex normals, the BVH's nodes, the
+materials and the lights. The layouts are those of ``shaders/include/intersect.glsl``
+and ``shaders/raytrace.comp``.
+
+What the ray tracer takes from each drawable: a mesh with an analytic shape
+(:attr:`Mesh.analytic`, e.g. HW3's ``sphere``) is that shape under the node's
+world matrix (an ellipsoid); any other mesh of a triangle mode is its triangles,
+transformed by the world matrix, with its vertex normals (transformed by the
+inverse transpose) interpolated across each one; points and lines are not
+traced. A material's ambient, diffuse, specular, emission, shininess, roughness
+and illumination model are used as the rasterizer uses them; textures and
+vertex colours are not (the material's own colours are).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import RendererError
+from ...scene.analytic import Sphere
+from ...scene.bvh import Bvh, build_bvh
+from ...scene.material import ILLUMINATIONS
+from ...scene.mesh import TRIANGLE_MODES
+
+TRIANGLE, ELLIPSOID = 0, 1
+#: The offset of shadow and mirror rays along their direction (the course's 0.001).
+RAY_OFFSET = 1e-3
+#: HW3's default recursion depth, where a scene gives none.
+DEFAULT_MAXDEPTH = 5
+
+
+@dataclass
+class RayTraceBuffers:
+    """The scene part of a ray trace (see the module docstring): float32 arrays
+    whose bytes are the GPU buffers, plus what was built."""
+
+    primitives: np.ndarray  # (N, 4, 4) float32 (row 3 holds int32 bits)
+    normals: np.ndarray     # (N, 3, 4) float32
+    nodes: np.ndarray       # (M, 2, 4) float32 (w holds int32 bits)
+    materials: np.ndarray   # (K, 4, 4) float32
+    triangle_count: int
+    ellipsoid_count: int
+    bvh: Bvh
+    bvh_seconds: float
+
+
+def _int_bits(values) -> np.ndarray:
+    return np.asarray(values, dtype=np.int32).view(np.float32)
+
+
+def scene_buffers(drawables, leaf_size: int = 4) -> RayTraceBuffers:
+    """The buffers of a frame's drawables (:class:`~renderer.scene.graph.Drawable`)."""
+    tri_v, tri_n, tri_m = [], [], []
+    ell_rows, ell_lo, ell_hi, ell_m = [], [], [], []
+    materials, material_index = [], {}
+    for d in drawables:
+        mesh, world = d.mesh, np.asarray(d.world, dtype=np.float64)
+        if isinstance(mesh.analytic, Sphere) or mesh.mode in TRIANGLE_MODES:
+            key = id(d.material)
+            if key not in material_index:
+                material_index[key] = len(materials)
+                materials.append(d.material)
+            m = material_index[key]
+        else:
+            continue
+        if isinstance(mesh.analytic, Sphere):
+            s = mesh.analytic
+            placed = world.copy()
+            placed[:3, 3] = world[:3, :3] @ np.asarray(s.center) + world[:3, 3]
+            placed[:3, :3] = world[:3, :3] * s.radius
+            try:
+                to_unit = np.linalg.inv(placed)
+            except np.linalg.LinAlgError:
+                continue  # flattened to nothing
+            half = np.linalg.norm(placed[:3, :3], axis=1)
+            rows = to_unit[:3].copy()
+            rows[:, 3] = placed[:3, 3]  # the centre: intersect.glsl works centre-relative
+            ell_rows.append(rows)
+            ell_lo.append(placed[:3, 3] - half)
+            ell_hi.append(placed[:3, 3] + half)
+            ell_m.append(m)
+            continue
+        tris = mesh.triangles()
+        if len(tris) == 0:
+            continue
+        p = mesh.positions.astype(np.float64) @ world[:3, :3].T + world[:3, 3]
+        upper = world[:3, :3]
+        try:
+            normal_matrix = np.linalg.inv(upper).T
+        except np.linalg.LinAlgError:
+            normal_matrix = np.linalg.pinv(upper).T
+        n = mesh.normals.astype(np.float64) @ normal_matrix.T
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        n = np.where(length > 0, n / np.where(length > 0, length, 1.0), 0.0)
+        tri_v.append(p[tris])
+        tri_n.append(n[tris])
+        tri_m.append(np.full(len(tris), m))
+    nt = sum(len(t) for t in tri_v)
+    ne = len(ell_rows)
+    if nt + ne == 0:
+        raise RendererError("nothing to ray-trace: the scene has no triangles and no spheres")
+    prim = np.zeros((nt + ne, 4, 4), np.float32)
+    normals = np.zeros((nt + ne, 3, 4), np.float32)
+    lo = np.empty((nt + ne, 3))
+    hi = np.empty((nt + ne, 3))
+    if nt:
+        v = np.concatenate(tri_v)  # (T, 3, 3)
+        prim[:nt, 0, :3] = v[:, 0]
+        prim[:nt, 1, :3] = v[:, 1] - v[:, 0]
+        prim[:nt, 2, :3] = v[:, 2] - v[:, 0]
+        prim[:nt, 3, :2] = _int_bits(np.stack([np.full(nt, TRIANGLE), np.concatenate(tri_m)], axis=1))
+        normals[:nt, :, :3] = np.concatenate(tri_n)
+        lo[:nt] = v.min(axis=1)
+        hi[:nt] = v.max(axis=1)
+    if ne:
+        prim[nt:, :3] = np.array(ell_rows)
+        prim[nt:, 3, :2] = _int_bits(np.stack([np.full(ne, ELLIPSOID), np.array(ell_m)], axis=1))
+        lo[nt:] = ell_lo
+        hi[nt:] = ell_hi
+    start = time.perf_counter()
+    bvh = build_bvh(lo, hi, leaf_size)
+    seconds = time.perf_counter() - start
+    prim = prim[bvh.order]
+    normals = normals[bvh.order]
+    nodes = np.zeros((bvh.node_count, 2, 4), np.float32)
+    nodes[:, 0, :3] = bvh.lo
+    nodes[:, 1, :3] = bvh.hi
+    nodes[:, 0, 3] = _int_bits(np.where(bvh.count > 0, bvh.first, bvh.left))
+    nodes[:, 1, 3] = _int_bits(bvh.count)
+    return RayTraceBuffers(prim, normals, nodes, material_block(materials), nt, ne, bvh, seconds)
+
+
+def material_block(materials) -> np.ndarray:
+    """(K, 4, 4) float32: ambient + shininess, diffuse + roughness, specular +
+    illumination model (its index in ILLUMINATIONS, the shaders' ILLUMINATION_*),
+    emission."""
+    out = np.zeros((max(len(materials), 1), 4, 4), np.float32)
+    for k, m in enumerate(materials):
+        out[k] = [[*m.ambient, m.shininess], [*m.diffuse, m.roughness],
+                  [*m.specular, ILLUMINATIONS.index(m.illumination)], [*m.emission, 0.0]]
+    return out
+
+
+@dataclass(frozen=True)
+class RayCamera:
+    """How the compute shader makes its primary rays (see ``raytrace.comp``)."""
+
+    eye_to_world: np.ndarray  # 4x4
+    lens: tuple
+    orthographic: bool
+
+
+def ray_camera(view: np.ndarray, projection: np.ndarray) -> RayCamera:
+    """Primary rays of a frame's camera: through each pixel centre, from the eye
+    (perspective) or the eye plane (orthographic), exactly the rays the
+    rasterizer's projection samples. For HW3's camera this is the course's
+    ``normalize(alpha u + beta v - w)``."""
+    p = np.asarray(projection, dtype=np.float64)
+    eye_to_world = np.linalg.inv(np.asarray(view, dtype=np.float64))
+    if p[3, 3] == 0.0:  # perspective (any frustum)
+        return RayCamera(eye_to_world, (1.0 / p[0, 0], 1.0 / p[1, 1], p[0, 2], p[1, 2]), False)
+    return RayCamera(eye_to_world, (1.0 / p[0, 0], 1.0 / p[1, 1], p[0, 3], p[1, 3]), True)

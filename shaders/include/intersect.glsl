@@ -1,0 +1,185 @@
+// Rays against the scene's primitives through a bounding volume hierarchy built on
+// the CPU (renderer/scene/bvh.py; buffers from renderer/render/raytrace/buffers.py).
+//
+// A primitive is four vec4s in world space, in leaf order:
+//   triangle: v0, e1 = v1 - v0, e2 = v2 - v0, (kind 0, material, -, -)
+//   ellipsoid: the rows of the linear map A from world space to its unit sphere
+//              with the world-space centre in w (x_unit = A (x - centre)),
+//              (kind 1, material, -, -)
+// Normals: three vec4s per primitive, a triangle's world-space vertex normals.
+// Nodes: two vec4s, (lo.xyz, first child or first primitive), (hi.xyz, count);
+// count 0 marks an inner node, whose children are nodes `first` and `first + 1`.
+// A hit needs t > 0; normals are turned to face the ray's origin.
+
+#define INFINITY 1.0e30
+#define STACK_SIZE 64
+
+struct Primitive {
+    vec4 a;
+    vec4 b;
+    vec4 c;
+    ivec4 meta;
+};
+
+layout(std430, binding = 0) readonly buffer Primitives { Primitive primitives[]; };
+layout(std430, binding = 1) readonly buffer Normals { vec4 vertex_normals[]; };
+layout(std430, binding = 2) readonly buffer Nodes { vec4 nodes[]; };
+
+struct Hit {
+    float t;
+    int primitive;
+    int material;
+    vec3 normal;
+};
+
+// Moller-Trumbore; t, or INFINITY for a miss. uv: barycentrics of v1 and v2.
+float hit_triangle(Primitive p, vec3 o, vec3 d, out vec2 uv) {
+    vec3 pv = cross(d, p.c.xyz);
+    float det = dot(pv, p.b.xyz);
+    uv = vec2(0.0);
+    if (abs(det) < 1e-20) return INFINITY;
+    float inv = 1.0 / det;
+    vec3 tv = o - p.a.xyz;
+    float u = dot(tv, pv) * inv;
+    if (u < 0.0 || u > 1.0) return INFINITY;
+    vec3 qv = cross(tv, p.b.xyz);
+    float v = dot(d, qv) * inv;
+    if (v < 0.0 || u + v > 1.0) return INFINITY;
+    float t = dot(p.c.xyz, qv) * inv;
+    uv = vec2(u, v);
+    return t > 0.0 ? t : INFINITY;
+}
+
+// The ellipsoid |A (x - centre)| = 1: the nearer root if it is ahead, else the
+// farther. Centre-relative and with the discriminant as qa - |e x q|^2 (Lagrange's
+// identity), so that float32 keeps the hit point on the surface to about 1e-6 of
+// the distance (the textbook b^2 - 4ac loses that to cancellation, and a hit point
+// left inside its sphere shadows itself).
+vec3 to_unit_sphere(Primitive p, vec3 v) {
+    return vec3(dot(p.a.xyz, v), dot(p.b.xyz, v), dot(p.c.xyz, v));
+}
+
+float hit_ellipsoid(Primitive p, vec3 o, vec3 d) {
+    vec3 q = to_unit_sphere(p, o - vec3(p.a.w, p.b.w, p.c.w));
+    vec3 e = to_unit_sphere(p, d);
+    float qa = dot(e, e);
+    float half_b = dot(q, e);
+    vec3 cr = cross(e, q);
+    float disc = qa - dot(cr, cr);
+    if (disc < 0.0) return INFINITY;
+    float h = -half_b - (half_b < 0.0 ? -1.0 : 1.0) * sqrt(disc);  // no cancellation
+    float c = dot(q, q) - 1.0;
+    float t0 = h / qa;
+    float t1 = h != 0.0 ? c / h : t0;
+    float near = min(t0, t1);
+    float far = max(t0, t1);
+    float t = near > 0.0 ? near : far;
+    return t > 0.0 ? t : INFINITY;
+}
+
+float hit_primitive(int i, vec3 o, vec3 d, out vec2 uv) {
+    Primitive p = primitives[i];
+    if (p.meta.x == 0) return hit_triangle(p, o, d, uv);
+    uv = vec2(0.0);
+    return hit_ellipsoid(p, o, d);
+}
+
+// Entry distance of the ray into a node's box, or INFINITY if it misses it
+// before t_max.
+float enter_box(int node, vec3 o, vec3 inv_d, float t_max) {
+    vec3 t0 = (nodes[2 * node].xyz - o) * inv_d;
+    vec3 t1 = (nodes[2 * node + 1].xyz - o) * inv_d;
+    vec3 near = min(t0, t1);
+    vec3 far = max(t0, t1);
+    float enter = max(max(near.x, near.y), max(near.z, 0.0));
+    float leave = min(min(far.x, far.y), min(far.z, t_max));
+    return enter <= leave ? enter : INFINITY;
+}
+
+vec3 safe_inverse(vec3 d) {
+    vec3 s = vec3(d.x < 0.0 ? -1e-30 : 1e-30, d.y < 0.0 ? -1e-30 : 1e-30, d.z < 0.0 ? -1e-30 : 1e-30);
+    return 1.0 / mix(d, s, lessThan(abs(d), vec3(1e-30)));
+}
+
+// The nearest primitive hit before t_max (or, with any_hit, the first one found):
+// its index, or -1.
+int traverse(vec3 o, vec3 d, float t_max, bool any_hit, out float t_hit, out vec2 uv_hit) {
+    vec3 inv_d = safe_inverse(d);
+    int stack[STACK_SIZE];
+    int sp = 0;
+    int found = -1;
+    t_hit = t_max;
+    uv_hit = vec2(0.0);
+    if (enter_box(0, o, inv_d, t_max) == INFINITY) return -1;
+    int node = 0;
+    while (true) {
+        vec4 hi = nodes[2 * node + 1];
+        int count = floatBitsToInt(hi.w);
+        int first = floatBitsToInt(nodes[2 * node].w);
+        if (count > 0) {
+            for (int k = first; k < first + count; ++k) {
+                vec2 uv;
+                float t = hit_primitive(k, o, d, uv);
+                if (t < t_hit) {
+                    t_hit = t;
+                    uv_hit = uv;
+                    found = k;
+                    if (any_hit) return found;
+                }
+            }
+        } else {
+            float ta = enter_box(first, o, inv_d, t_hit);
+            float tb = enter_box(first + 1, o, inv_d, t_hit);
+            if (ta != INFINITY || tb != INFINITY) {
+                int near_child = ta <= tb ? first : first + 1;
+                int far_child = ta <= tb ? first + 1 : first;
+                if (max(ta, tb) != INFINITY && sp < STACK_SIZE) stack[sp++] = far_child;
+                node = near_child;
+                continue;
+            }
+        }
+        // pop the next node that can still hold something nearer than t_hit
+        bool next = false;
+        while (sp > 0) {
+            node = stack[--sp];
+            if (enter_box(node, o, inv_d, t_hit) != INFINITY) {
+                next = true;
+                break;
+            }
+        }
+        if (!next) break;
+    }
+    return found;
+}
+
+bool nearest_hit(vec3 o, vec3 d, out Hit h) {
+    float t;
+    vec2 uv;
+    int k = traverse(o, d, INFINITY, false, t, uv);
+    h.t = t;
+    h.primitive = k;
+    h.material = 0;
+    h.normal = vec3(0.0, 0.0, 1.0);
+    if (k < 0) return false;
+    Primitive p = primitives[k];
+    h.material = p.meta.y;
+    vec3 geometric;
+    if (p.meta.x == 0) {
+        geometric = cross(p.b.xyz, p.c.xyz);
+        h.normal = (1.0 - uv.x - uv.y) * vertex_normals[3 * k].xyz + uv.x * vertex_normals[3 * k + 1].xyz
+                 + uv.y * vertex_normals[3 * k + 2].xyz;
+    } else {
+        vec3 q = to_unit_sphere(p, o + t * d - vec3(p.a.w, p.b.w, p.c.w));
+        geometric = q.x * p.a.xyz + q.y * p.b.xyz + q.z * p.c.xyz;  // A^T q: the normal transforms by M^-T
+        h.normal = geometric;
+    }
+    h.normal = normalize(h.normal);
+    if (dot(geometric, d) > 0.0) h.normal = -h.normal;
+    return true;
+}
+
+bool occluded(vec3 o, vec3 d, float t_max) {
+    float t;
+    vec2 uv;
+    return traverse(o, d, t_max, true, t, uv) >= 0;
+}
