@@ -332,7 +332,9 @@ sphere 0 0 0 1
     outs = {}
     for extra in ([], ["--shading", "phong"]):
         out = tmp_path / f"o{len(extra)}.png"
-        res = subprocess.run([sys.executable, "-m", "renderer", "render", str(path), "-o", str(out), *extra],
+        # a HW3 file (its sphere): `--method auto` would ray-trace it, and shading is the rasterizer's
+        res = subprocess.run([sys.executable, "-m", "renderer", "render", str(path), "-o", str(out), "--method",
+                              "raster", *extra],
                              capture_output=True, text=True)
         assert res.returncode == 0, res.stderr
         outs[len(extra)] = np.asarray(Image.open(out)).astype(int)

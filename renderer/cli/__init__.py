@@ -42,6 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--lenient", action="store_true",
                         help="warn about and skip unknown commands instead of failing, as the course's parser did")
     render.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend (default: RENDERER_GL, else egl then osmesa)")
+    render.add_argument("--method", choices=("raster", "raytrace", "auto"), default="auto",
+                        help="raster: OpenGL's pipeline; raytrace: the course's HW3 ray tracer (shadows, mirrors, "
+                             "maxdepth; a compute shader); auto (default): ray-trace HW3 files, rasterize the rest")
     add_stereo_arguments(render, "write")
 
     add_replay_parser(sub)
@@ -80,6 +83,8 @@ def _output_path(args, scene) -> Path:
 def cmd_render(args) -> int:
     from ..io.images import depth_to_uint16, save_png, save_uint16_png
     from ..render.offscreen import OffscreenRenderer
+    from ..render.raytrace.buffers import DEFAULT_MAXDEPTH
+    from ..render.raytrace.tracer import resolve_method
     from ..loaders.scene_file import load_scene
 
     scene = load_scene(args.scene, lenient=args.lenient)
@@ -95,7 +100,8 @@ def cmd_render(args) -> int:
             image = render_stereo(r, scene, mode=stereo, interocular=args.interocular, convergence=args.convergence,
                                   shading=args.shading, illumination=args.illumination)
         else:
-            image = r.render(scene, shading=args.shading, illumination=args.illumination)
+            image = r.render(scene, shading=args.shading, illumination=args.illumination, method=args.method,
+                             progress=_progress_printer())
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
@@ -103,12 +109,27 @@ def cmd_render(args) -> int:
     if stereo:
         print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
               f"samples={args.samples})")
+    elif resolve_method(args.method, scene) == "raytrace":
+        print(f"wrote {out} ({width}x{height}, ray traced, maxdepth {DEFAULT_MAXDEPTH if scene.maxdepth is None else scene.maxdepth})")
     else:
         print(f"wrote {out} ({width}x{height}, samples={args.samples})")
     if depth_png is not None:
         save_uint16_png(args.depth, depth_png)
         print(f"wrote {args.depth} (16-bit depth, {args.depth_scale:g} per unit)")
     return EXIT_OK
+
+
+def _progress_printer():
+    """A ray trace's progress on stderr, when it is a terminal."""
+    if not sys.stderr.isatty():
+        return None
+
+    def show(done: int, total: int) -> None:
+        end = "\n" if done == total else ""
+        print(f"\rrenderer: ray tracing {100 * done // total:3d} % ({done}/{total} tiles)", end=end,
+              file=sys.stderr, flush=True)
+
+    return show
 
 
 def cmd_info(args) -> int:

@@ -14,6 +14,7 @@ from ..scene.graph import Scene
 from .frame_renderer import FrameRenderer
 from .options import RenderOptions
 from .passes import ColorPass, DepthPass
+from .raytrace.tracer import RayTracer, resolve_method
 from .sizes import check_size
 
 _DEPTH_PASS = DepthPass()
@@ -49,6 +50,7 @@ class OffscreenRenderer:
                 self.width, self.height, self.samples = check_size(width, height, samples, self.limits)
                 self._color = ColorTarget(self._gl.ctx, self.width, self.height, self.samples)
                 self._depth: DepthTarget | None = None
+                self._raytracer: RayTracer | None = None
                 self._frames = FrameRenderer(self._gl, self.limits)
         except BaseException:
             self._gl.release()
@@ -80,7 +82,8 @@ class OffscreenRenderer:
 
     # --------------------------------------------------------------------------------
     def render(self, scene: Scene, camera: Camera | None = None, object_transform=None, *,
-               shading: str | None = None, illumination: str | None = None) -> np.ndarray:
+               shading: str | None = None, illumination: str | None = None, method: str = "raster",
+               progress=None) -> np.ndarray:
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
         multisampling.
@@ -88,16 +91,32 @@ class OffscreenRenderer:
         ``object_transform`` (4x4) is applied to geometry between the view and the
         scene (model-view = view @ object_transform @ world) but not to lights, as the
         course's HW2 viewer applies its translate/scale controls. ``shading`` and
-        ``illumination`` override every material's for this frame."""
+        ``illumination`` override every material's for this frame.
+
+        ``method`` is ``"raster"`` (OpenGL's pipeline), ``"raytrace"`` (the course's
+        HW3 Whitted ray tracer, a compute shader: shadows, mirror reflections, one
+        ray per pixel centre, colours truncated to 8 bits as the course's grader
+        does) or ``"auto"`` (ray-trace HW3 files, rasterize the rest).
+        ``progress(done, total)`` is called after each tile of a ray trace."""
         options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb)
+        method = resolve_method(method, scene)
         with self._lock:
             gl = self._context()
             with gl.ctx:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
+                if method == "raytrace":
+                    return self._tracer().render(frame, scene, self.width, self.height,
+                                                 object_transform=object_transform, illumination=illumination,
+                                                 srgb=self.srgb, progress=progress)
                 self._color.use()
                 self._color.clear(frame.background)
                 self._frames.draw(frame, ColorPass(options))
                 return self._color.read()
+
+    def _tracer(self) -> RayTracer:
+        if self._raytracer is None:
+            self._raytracer = RayTracer(self._context().ctx, self._frames.drawer.programs)
+        return self._raytracer
 
     def render_depth(self, scene: Scene, camera: Camera | None = None, object_transform=None) -> np.ndarray:
         """Eye-space depth (distance along the viewing direction, ``-z_eye``) per
@@ -131,6 +150,8 @@ class OffscreenRenderer:
                 self._color.release()
                 if self._depth is not None:
                     self._depth.release()
+                if self._raytracer is not None:
+                    self._raytracer.release()
         finally:
             gl.release()  # collects what is left, then pools or destroys the context
 

@@ -53,8 +53,9 @@ def _int_bits(values) -> np.ndarray:
     return np.asarray(values, dtype=np.int32).view(np.float32)
 
 
-def scene_buffers(drawables, leaf_size: int = 4) -> RayTraceBuffers:
-    """The buffers of a frame's drawables (:class:`~renderer.scene.graph.Drawable`)."""
+def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None) -> RayTraceBuffers:
+    """The buffers of a frame's drawables (:class:`~renderer.scene.graph.Drawable`);
+    ``illumination`` replaces every material's model."""
     tri_v, tri_n, tri_m = [], [], []
     ell_rows, ell_lo, ell_hi, ell_m = [], [], [], []
     materials, material_index = [], {}
@@ -132,17 +133,17 @@ def scene_buffers(drawables, leaf_size: int = 4) -> RayTraceBuffers:
     nodes[:, 1, :3] = bvh.hi
     nodes[:, 0, 3] = _int_bits(np.where(bvh.count > 0, bvh.first, bvh.left))
     nodes[:, 1, 3] = _int_bits(bvh.count)
-    return RayTraceBuffers(prim, normals, nodes, material_block(materials), nt, ne, bvh, seconds)
+    return RayTraceBuffers(prim, normals, nodes, material_block(materials, illumination), nt, ne, bvh, seconds)
 
 
-def material_block(materials) -> np.ndarray:
+def material_block(materials, illumination: str | None = None) -> np.ndarray:
     """(K, 4, 4) float32: ambient + shininess, diffuse + roughness, specular +
-    illumination model (its index in ILLUMINATIONS, the shaders' ILLUMINATION_*),
-    emission."""
+    illumination model (its index in ILLUMINATIONS, the shaders' ILLUMINATION_*;
+    ``illumination`` replaces every material's), emission."""
     out = np.zeros((max(len(materials), 1), 4, 4), np.float32)
     for k, m in enumerate(materials):
-        out[k] = [[*m.ambient, m.shininess], [*m.diffuse, m.roughness],
-                  [*m.specular, ILLUMINATIONS.index(m.illumination)], [*m.emission, 0.0]]
+        model = ILLUMINATIONS.index(illumination or m.illumination)
+        out[k] = [[*m.ambient, m.shininess], [*m.diffuse, m.roughness], [*m.specular, model], [*m.emission, 0.0]]
     return out
 
 
