@@ -1,0 +1,314 @@
+"""The ray tracer (``method="raytrace"``, ``renderer render --method``): the
+course's grader images, and scenes whose shadows and reflections follow from
+the geometry in a few lines of numpy (analytic outlines, mirror images by
+unfolding), plus the BVH and buffers it is built on."""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+
+import numpy as np
+import pytest
+from PIL import Image, JpegImagePlugin
+
+from renderer import Camera, DirectionalLight, Material, Mesh, PointLight, Scene, shapes
+from renderer.errors import ArgumentError
+from renderer.loaders.scene_file import load_scene, parse_scene
+from renderer.scene.analytic import Sphere
+from renderer.scene.bvh import build_bvh
+
+
+def within(a, b, levels):
+    return np.abs(a[:, :, :3].astype(int) - b[:, :, :3].astype(int)).max(axis=2) <= levels
+
+
+def trace_file(path, method="raytrace"):
+    from renderer.render.offscreen import OffscreenRenderer
+
+    scene = load_scene(path)
+    w, h = scene.size or (640, 480)
+    with OffscreenRenderer(w, h, samples=1) as r:
+        return r.render(scene, method=method)
+
+
+# The grader's images, outside the watermark: share of pixels within 2 levels,
+# measured on llvmpipe (the issue asks for >= 99.9 % each; rasterized they are
+# 93.8-99.96 %, scene6 74.7 %).
+GRADED = [
+    ("scene4-ambient", 0.999),   # 99.9993 %
+    ("scene4-diffuse", 0.999),   # 100 %
+    ("scene4-emission", 0.999),  # 99.9993 %
+    ("scene4-specular", 0.999),  # 99.9996 %
+    ("scene5", 0.999),           # 99.9974 % (1000 ellipsoids, two lights)
+    ("scene6", 0.999),           # 99.978 % (mirrors, attenuation, a scaled sphere)
+    ("scene7", 0.999),           # 99.9956 % (the dragon, 100,000 triangles)
+]
+
+
+@pytest.mark.parametrize("name,share", GRADED)
+def test_ray_traced_hw3_scenes_match_the_grader_images(shared_dir, gl_available, name, share):
+    folder = shared_dir / "hw3" / "reference_watermarked"
+    mask = np.asarray(Image.open(folder / "watermark_mask_DERIVED.png").convert("L")) > 0
+    ref = np.asarray(Image.open(folder / f"diff_{name}.png").convert("RGB"))
+    image = trace_file(shared_dir / "hw3" / "hw3-submissionscenes" / f"{name}.test")
+    ok = within(image, ref, 2)[~mask]
+    exact = within(image, ref, 0)[~mask]
+    print(f"{name}: {ok.mean():.4%} within 2 levels, {exact.mean():.4%} exact, outside the watermark")
+    assert ok.mean() >= share
+
+
+# The official JPEGs of scenes 1-3: our image compressed with each file's own
+# quantization tables and chroma subsampling, against the file. Measured on llvmpipe
+# (within 2 / within 4 levels): scene1 98.2 / 99.2 %, scene2 80.3 / 96.7 %, scene3
+# 93.3 / 96.4 %. The JPEGs were made from rounded colours and we truncate, as the
+# grader does: that one level, requantized, is most of scene2's and scene3's
+# difference (they are flat ambient colours). Uncompressed, within 8 levels: 98.7,
+# 94.9, 94.3 %.
+JPEGS = [("scene1", "scene1-camera4.jpg", 0.98), ("scene2", "scene2-camera1.jpg", 0.96),
+         ("scene3", "scene3.jpg", 0.96)]
+
+
+@pytest.mark.parametrize("name,reference,share", JPEGS)
+def test_ray_traced_testscenes_match_the_official_jpegs(shared_dir, gl_available, name, reference, share):
+    jpeg = Image.open(shared_dir / "hw3" / "testscenes" / reference)
+    ref = np.asarray(jpeg.convert("RGB"))
+    image = trace_file(shared_dir / "hw3" / "testscenes" / f"{name}.test")[:, :, :3]
+    buf = io.BytesIO()
+    Image.fromarray(image).save(buf, "JPEG", qtables=jpeg.quantization, subsampling=JpegImagePlugin.get_sampling(jpeg))
+    ours = np.asarray(Image.open(buf).convert("RGB"))
+    ok2, ok4 = within(ours, ref, 2).mean(), within(ours, ref, 4).mean()
+    print(f"{name}: {ok2:.4%} within 2, {ok4:.4%} within 4 levels of {reference} (ours JPEG-compressed alike)")
+    assert ok4 >= share
+
+
+# --------------------------------------------------------------------------------------
+# A sphere's shadow on a plane, from a point light: a plane point is dark exactly where
+# the segment to the light passes through the sphere.
+
+def test_a_spheres_shadow_on_a_plane_has_the_analytic_outline(make_renderer):
+    w, h = 160, 120
+    centre, radius, light = np.array([0.3, 0.2, 1.0]), 0.5, np.array([-1.0, 0.5, 3.0])
+    floor = Material(ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8))
+    scene = Scene()
+    scene.add(Mesh([(-6, -6, 0), (6, -6, 0), (6, 6, 0), (-6, 6, 0)], indices=[0, 1, 2, 0, 2, 3]), material=floor)
+    scene.add(shapes.sphere(radius), matrix=np.array([[1, 0, 0, centre[0]], [0, 1, 0, centre[1]], [0, 0, 1, centre[2]],
+                                                       [0, 0, 0, 1]], float),
+              material=Material(ambient=(0, 0, 0), emission=(0, 0, 1)))
+    scene.add(PointLight(position=tuple(light), color=(1, 1, 1)))
+    eye = np.array([2.5, -3.0, 4.0])
+    camera = Camera.perspective(50).look_at(eye, (0.5, 0.5, 0.0), (0, 0, 1))
+    image = make_renderer(w, h).render(scene, camera, method="raytrace")[:, :, :3].astype(int)
+
+    # the camera rays of the pixel centres, in numpy, and where they meet the plane z = 0
+    view = camera.view
+    u, v, back = view[0, :3], view[1, :3], view[2, :3]
+    t = math.tan(math.radians(50) / 2)
+    jj, ii = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+    d = (t * w / h * (jj - w / 2) / (w / 2))[..., None] * u + (t * (h / 2 - ii) / (h / 2))[..., None] * v - back
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    s = -eye[2] / d[..., 2]
+    x = eye + s[..., None] * d
+    # ... which the sphere hides from the camera
+    oc = eye - centre
+    bq = (d * oc).sum(-1)
+    sees_sphere = bq * bq - ((oc * oc).sum() - radius ** 2) > 0
+    # ... and from the light: distance from the centre to the segment x -> light
+    seg = light - x
+    k = np.clip(((centre - x) * seg).sum(-1) / (seg * seg).sum(-1), 0, 1)
+    gap = np.linalg.norm(x + k[..., None] * seg - centre, axis=-1)
+    in_shadow = gap < radius
+    margin = np.abs(gap - radius) > 0.01  # a hair from the outline, either way is right
+    on_floor = (s > 0) & (np.abs(x[..., :2]) < 5.95).all(axis=-1)
+    region = on_floor & ~sees_sphere & margin
+    dark = image.max(axis=2) <= int(0.1 * 255) + 1  # ambient only
+    agree = (dark == in_shadow)[region]
+    print(f"shadow outline: {agree.mean():.4%} of {region.sum()} pixels, {in_shadow[region].sum()} in shadow")
+    assert in_shadow[region].sum() > 500, "the shadow should be in view"
+    assert agree.mean() >= 0.999
+    # and the lit floor is the diffuse equation: 0.1 + 0.8 max(N.L, 0) / 1
+    lit = region & ~in_shadow
+    to_light = light - x[lit]
+    n_l = to_light[:, 2] / np.linalg.norm(to_light, axis=1)
+    expected = np.floor(255 * np.clip(0.1 + 0.8 * n_l, 0, 1))
+    assert np.abs(image[lit][:, 0] - expected).max() <= 1
+
+
+# --------------------------------------------------------------------------------------
+# Two facing mirrors: unfolded, the images of a sphere between them lie on a line at
+# x = 2m, each seen after |m| reflections. With maxdepth d, exactly images 1..d show.
+
+def _mirror_scene(maxdepth):
+    mirror = Material(ambient=(0, 0, 0), specular=(0.8, 0.8, 0.8))
+    scene = Scene(maxdepth=maxdepth)
+    for x, order in ((1.0, [0, 1, 2, 0, 2, 3]), (-1.0, [0, 2, 1, 0, 3, 2])):
+        quad = [(x, -50, -50), (x, 50, -50), (x, 50, 50), (x, -50, 50)]
+        scene.add(Mesh(quad, indices=order), material=mirror)
+    scene.add(shapes.sphere(0.1), material=Material(ambient=(0, 0, 0), emission=(1, 0, 0)))
+    return scene
+
+
+@pytest.mark.parametrize("maxdepth", [0, 1, 2])
+def test_two_facing_mirrors_show_as_many_reflections_as_maxdepth(make_renderer, maxdepth):
+    w, h = 120, 240
+    eye = np.array([0.0, 0.0, 1.0])
+    camera = Camera.perspective(70).look_at(eye, (1.0, 0.0, 1.0), (0, 0, 1))
+    image = make_renderer(w, h).render(_mirror_scene(maxdepth), camera, method="raytrace")[:, :, :3].astype(int)
+    red = image[:, :, 0] > 0
+    assert not image[:, :, 1:].any()
+    proj = camera.projection_matrix(w / h, 0.1, 100)
+    found = []
+    for m in range(1, 5):
+        centre = np.array([2.0 * m, 0.0, 0.0, 1.0])  # the unfolded image of the sphere
+        clip = proj @ camera.view @ centre
+        col = int((clip[0] / clip[3] + 1) / 2 * w)
+        row = int((1 - clip[1] / clip[3]) / 2 * h)
+        if red[row, col]:
+            found.append(m)
+            assert abs(image[row, col, 0] - math.floor(255 * 0.8 ** m)) <= 1, "each reflection weighted by 0.8"
+        # its apparent size bounds its red pixels: seen at angle theta below the axis,
+        # with angular radius alpha, it reaches tan(theta + alpha) on the image plane
+        theta, alpha = math.atan2(1.0, 2.0 * m), math.asin(0.1 / np.linalg.norm(centre[:3] - eye))
+        apparent = (math.tan(theta + alpha) - math.tan(theta)) * h / (2 * math.tan(math.radians(35))) + 2
+        ys, xs = np.mgrid[0:h, 0:w]
+        red[np.hypot(ys - row, xs - col) < apparent] = False
+    print(f"maxdepth {maxdepth}: reflections seen {found}")
+    assert found == list(range(1, maxdepth + 1))
+    assert not red.any(), "red pixels away from every expected image"
+
+
+# --------------------------------------------------------------------------------------
+# Without shadows or mirrors the ray tracer draws what the rasterizer draws.
+
+def test_without_shadows_or_mirrors_ray_tracing_draws_what_the_rasterizer_draws(make_renderer):
+    scene = Scene()
+    scene.add(shapes.cube(1.0), material=Material(ambient=(0.1, 0.05, 0.0), diffuse=(0.7, 0.5, 0.3)),
+              matrix=np.array([[0.8, -0.6, 0, 0], [0.6, 0.8, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]))
+    scene.add(PointLight(position=(2, 3, 4), color=(1, 1, 1), attenuation=(1, 0.1, 0)))
+    scene.add(DirectionalLight(direction=(-1, 0.5, 1), color=(0.3, 0.3, 0.3)))
+    camera = Camera.perspective(40).look_at((2, 2.5, 3), (0, 0, 0), (0, 1, 0))
+    r = make_renderer(128, 96)
+    raster = r.render(scene, camera).astype(int)
+    traced = r.render(scene, camera, method="raytrace").astype(int)
+    drawn = raster[:, :, :3].max(axis=2) > 0
+    inner = drawn.copy()  # away from the silhouette, where pixel centres may fall either side
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            inner &= np.roll(np.roll(drawn, dy, 0), dx, 1)
+    # the rasterizer rounds and the ray tracer truncates (as the course's grader): 1 level
+    assert np.abs(raster - traced)[inner].max() <= 1
+    assert ((traced[:, :, :3].max(axis=2) > 0) == drawn).mean() > 0.99
+
+
+# --------------------------------------------------------------------------------------
+
+def test_hw3_spheres_carry_the_analytic_sphere_for_the_ray_tracer():
+    scene = parse_scene("size 8 8\ncamera 0 0 5 0 0 0 0 1 0 45\npushTransform\nscale 2 1 1\n"
+                        "sphere 1 0 0 0.5\npopTransform\n")
+    (d,), _, _ = scene.collect()
+    assert d.mesh.analytic == Sphere((0, 0, 0), 0.5)
+    assert len(d.mesh.triangles()) > 100  # the rasterizer still draws the mesh
+    assert np.allclose(d.world @ [0, 0, 0, 1], [2, 0, 0, 1])  # centre under the transform
+    with pytest.raises(ArgumentError, match="radius"):
+        Sphere((0, 0, 0), -1)
+    with pytest.raises(TypeError, match="analytic"):
+        Mesh([(0, 0, 0)] * 3, analytic="sphere")
+
+
+def test_the_buffers_hold_ellipsoids_and_world_space_triangles():
+    from renderer.render.raytrace.buffers import ELLIPSOID, TRIANGLE, scene_buffers
+
+    scene = parse_scene("size 8 8\ncamera 0 0 5 0 0 0 0 1 0 45\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n"
+                        "translate 0 0 -1\ntri 0 1 2\nscale 2 1 1\nsphere 1 0 0 0.5\n")
+    b = scene_buffers(scene.collect()[0])
+    kinds = b.primitives[:, 3, 0].view(np.int32)
+    assert sorted(kinds.tolist()) == [TRIANGLE, ELLIPSOID]
+    tri = b.primitives[kinds == TRIANGLE][0]
+    assert np.allclose(tri[0, :3], [0, 0, -1]) and np.allclose(tri[1, :3], [1, 0, 0]) and np.allclose(tri[2, :3], [0, 1, 0])
+    ell = b.primitives[kinds == ELLIPSOID][0]
+    a, centre = ell[:3, :3].astype(float), ell[:3, 3].astype(float)
+    assert np.allclose(centre, [2, 0, -1])  # translate, then scale x2 of the point (1, 0, 0)
+    for p in ([3, 0, -1], [2, 0.5, -1], [2, 0, -0.5]):  # the ellipsoid's ends: semi-axes 1, 0.5, 0.5
+        assert np.isclose(np.linalg.norm(a @ (np.array(p) - centre)), 1.0)
+
+
+def test_the_bvh_bounds_every_primitive_once():
+    rng = np.random.default_rng(7)
+    c = rng.normal(size=(5000, 3)) * [10, 1, 3]
+    lo, hi = c - rng.random((5000, 3)), c + rng.random((5000, 3))
+    b = build_bvh(lo, hi, leaf_size=4)
+    assert sorted(b.order.tolist()) == list(range(5000))
+    leaf = b.left < 0
+    assert b.count[leaf].min() >= 1 and b.count[leaf].max() <= 4 and (b.count[~leaf] == 0).all()
+    for node in np.nonzero(leaf)[0]:
+        p = b.order[b.first[node]:b.first[node] + b.count[node]]
+        assert (lo[p] >= b.lo[node]).all() and (hi[p] <= b.hi[node]).all()
+    inner = np.nonzero(~leaf)[0]
+    for child in (b.left[inner], b.left[inner] + 1):
+        assert (b.lo[child] >= b.lo[inner]).all() and (b.hi[child] <= b.hi[inner]).all()
+    assert b.count[leaf].sum() == 5000
+    again = build_bvh(lo, hi, leaf_size=4)
+    assert np.array_equal(again.order, b.order)  # the same tree every time
+    with pytest.raises(ArgumentError):
+        build_bvh(np.zeros((0, 3)), np.zeros((0, 3)))
+
+
+def test_illumination_codes_are_the_shaders():
+    from renderer.gl.programs import shader_root
+    from renderer.scene.material import ILLUMINATIONS
+
+    text = (shader_root() / "include" / "material.glsl").read_text()
+    for k, name in enumerate(ILLUMINATIONS):
+        symbol = "ILLUMINATION_" + name.upper().replace("-", "_")
+        assert re.search(rf"#define {symbol} {k}\b", text), symbol
+
+
+def test_method_is_checked_and_auto_follows_the_dialect(make_renderer):
+    from renderer.render.raytrace.tracer import resolve_method
+
+    hw3 = parse_scene("camera 0 0 5 0 0 0 0 1 0 45\nsphere 0 0 0 1\n")
+    hw2 = parse_scene("camera 0 0 5 0 0 0 0 1 0 45\nsphere 1\n")
+    assert (hw3.dialect, hw2.dialect) == ("hw3", "hw2")
+    assert resolve_method("auto", hw3) == "raytrace" and resolve_method("auto", hw2) == "raster"
+    assert resolve_method("auto", Scene()) == "raster"
+    with pytest.raises(ArgumentError, match="method"):
+        make_renderer(8, 8).render(hw3, method="pathtrace")
+
+
+def test_a_trace_goes_tile_by_tile_stops_between_tiles_and_repeats_exactly(make_renderer):
+    scene = _mirror_scene(2)
+    camera = Camera.perspective(70).look_at((0, 0, 1), (1, 0, 1), (0, 0, 1))
+    r = make_renderer(200, 150)
+    seen = []
+    first = r.render(scene, camera, method="raytrace", progress=lambda done, total: seen.append((done, total)))
+    assert seen == [(k, 12) for k in range(1, 13)]  # 64-pixel tiles: 4 x 3
+
+    def interrupt(done, total):
+        if done == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        r.render(scene, camera, method="raytrace", progress=interrupt)
+    assert np.array_equal(r.render(scene, camera, method="raytrace"), first)  # and the renderer goes on
+
+
+def test_render_cli_ray_traces_hw3_files_by_default(gl_available, tmp_path, capsys):
+    from renderer.cli import main
+
+    path = tmp_path / "s.test"
+    path.write_text("size 40 30\ncamera 0 0 5 0 0 0 0 1 0 45\npoint 3 0 3 1 1 1\ndiffuse 1 0 0\n"
+                    "vertex -3 -3 -1\nvertex 3 -3 -1\nvertex 3 3 -1\nvertex -3 3 -1\ntri 0 1 2\ntri 0 2 3\n"
+                    "ambient 0 0 0\ndiffuse 0 0 0\nemission 0 1 0\nsphere 0 0 0 0.5\n")
+    images = {}
+    for method in ("auto", "raytrace", "raster"):
+        out = tmp_path / f"{method}.png"
+        assert main(["render", str(path), "-o", str(out), "--method", method, "--samples", "1"]) == 0
+        images[method] = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    assert "ray traced" in capsys.readouterr().out
+    assert np.array_equal(images["auto"], images["raytrace"])
+    # the sphere's shadow darkens part of the lit plane, in the ray-traced image only
+    darker = images["raytrace"][:, :, 0] < images["raster"][:, :, 0] - 50
+    assert darker.sum() > 20
+    with pytest.raises(SystemExit):
+        main(["render", str(path), "--method", "pathtrace"])
