@@ -12,7 +12,7 @@
 // A hit needs t > 0; normals are turned to face the ray's origin.
 
 #define INFINITY 1.0e30
-#define STACK_SIZE 64
+#define STACK_SIZE 32
 
 struct Primitive {
     vec4 a;
@@ -102,10 +102,13 @@ vec3 safe_inverse(vec3 d) {
 }
 
 // The nearest primitive hit before t_max (or, with any_hit, the first one found):
-// its index, or -1.
+// its index, or -1. The nearer child is visited first; the farther waits on the
+// stack with its entry distance, and is skipped when a hit nearer than that has
+// been found by the time it comes off.
 int traverse(vec3 o, vec3 d, float t_max, bool any_hit, out float t_hit, out vec2 uv_hit) {
     vec3 inv_d = safe_inverse(d);
-    int stack[STACK_SIZE];
+    int stack_node[STACK_SIZE];
+    float stack_t[STACK_SIZE];
     int sp = 0;
     int found = -1;
     t_hit = t_max;
@@ -113,9 +116,9 @@ int traverse(vec3 o, vec3 d, float t_max, bool any_hit, out float t_hit, out vec
     if (enter_box(0, o, inv_d, t_max) == INFINITY) return -1;
     int node = 0;
     while (true) {
-        vec4 hi = nodes[2 * node + 1];
-        int count = floatBitsToInt(hi.w);
+        int count = floatBitsToInt(nodes[2 * node + 1].w);
         int first = floatBitsToInt(nodes[2 * node].w);
+        bool descend = false;
         if (count > 0) {
             for (int k = first; k < first + count; ++k) {
                 vec2 uv;
@@ -131,18 +134,23 @@ int traverse(vec3 o, vec3 d, float t_max, bool any_hit, out float t_hit, out vec
             float ta = enter_box(first, o, inv_d, t_hit);
             float tb = enter_box(first + 1, o, inv_d, t_hit);
             if (ta != INFINITY || tb != INFINITY) {
-                int near_child = ta <= tb ? first : first + 1;
-                int far_child = ta <= tb ? first + 1 : first;
-                if (max(ta, tb) != INFINITY && sp < STACK_SIZE) stack[sp++] = far_child;
-                node = near_child;
-                continue;
+                bool a_first = ta <= tb;
+                if (max(ta, tb) != INFINITY && sp < STACK_SIZE) {
+                    stack_node[sp] = a_first ? first + 1 : first;
+                    stack_t[sp] = max(ta, tb);
+                    ++sp;
+                }
+                node = a_first ? first : first + 1;
+                descend = true;
             }
         }
-        // pop the next node that can still hold something nearer than t_hit
+        if (descend) continue;
+        // the next waiting node that can still hold something nearer than t_hit
         bool next = false;
         while (sp > 0) {
-            node = stack[--sp];
-            if (enter_box(node, o, inv_d, t_hit) != INFINITY) {
+            --sp;
+            if (stack_t[sp] < t_hit) {
+                node = stack_node[sp];
                 next = true;
                 break;
             }
