@@ -28,13 +28,13 @@ def within(a, b, levels):
     return d <= levels
 
 
-def render_file(path, samples=1):
+def render_file(path, samples=1, shadows=None):
     from renderer.render.offscreen import OffscreenRenderer
 
     scene = load_scene(path)
     w, h = scene.size or (640, 480)
     with OffscreenRenderer(w, h, samples=samples) as r:
-        return r.render(scene)
+        return r.render(scene, shadows=shadows)
 
 
 @pytest.mark.parametrize("student", ["TomFahey", "SabreHawk"])
@@ -114,7 +114,11 @@ HW3 = ["testscenes/scene1.test", "testscenes/scene2.test", "testscenes/scene3.te
 
 @pytest.fixture(scope="module")
 def hw3_images(shared_dir, gl_available):
-    return {name: render_file(shared_dir / "hw3" / name) for name in HW3}
+    """The HW3 scenes rasterized without shadow maps (HW3 files get them by
+    default): these tests check the local lighting equation, with the shadows and
+    reflections of the course's ray tracer modelled apart (hw3_raycast). The ray
+    tracer and the shadow maps are tested in test_raytrace.py and test_shadows.py."""
+    return {name: render_file(shared_dir / "hw3" / name, shadows=False) for name in HW3}
 
 
 @pytest.mark.parametrize("name", HW3)

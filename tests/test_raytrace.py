@@ -301,14 +301,16 @@ def test_render_cli_ray_traces_hw3_files_by_default(gl_available, tmp_path, caps
                     "vertex -3 -3 -1\nvertex 3 -3 -1\nvertex 3 3 -1\nvertex -3 3 -1\ntri 0 1 2\ntri 0 2 3\n"
                     "ambient 0 0 0\ndiffuse 0 0 0\nemission 0 1 0\nsphere 0 0 0 0.5\n")
     images = {}
-    for method in ("auto", "raytrace", "raster"):
-        out = tmp_path / f"{method}.png"
-        assert main(["render", str(path), "-o", str(out), "--method", method, "--samples", "1"]) == 0
-        images[method] = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    for method, extra in (("auto", []), ("raytrace", []), ("raster", ["--no-shadows"]), ("raster", [])):
+        out = tmp_path / f"{method}{len(extra)}.png"
+        assert main(["render", str(path), "-o", str(out), "--method", method, "--samples", "1", *extra]) == 0
+        images[method, len(extra)] = np.asarray(Image.open(out).convert("RGB")).astype(int)
     assert "ray traced" in capsys.readouterr().out
-    assert np.array_equal(images["auto"], images["raytrace"])
-    # the sphere's shadow darkens part of the lit plane, in the ray-traced image only
-    darker = images["raytrace"][:, :, 0] < images["raster"][:, :, 0] - 50
-    assert darker.sum() > 20
+    assert np.array_equal(images["auto", 0], images["raytrace", 0])
+    # the sphere's shadow darkens part of the lit plane: ray traced, and rasterized with the
+    # shadow maps an HW3 file gets by default, not rasterized without them
+    unshadowed = images["raster", 1][:, :, 0]
+    for key in (("raytrace", 0), ("raster", 0)):
+        assert (images[key][:, :, 0] < unshadowed - 50).sum() > 20, key
     with pytest.raises(SystemExit):
         main(["render", str(path), "--method", "pathtrace"])

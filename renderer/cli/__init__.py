@@ -45,6 +45,10 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--method", choices=("raster", "raytrace", "auto"), default="auto",
                         help="raster: OpenGL's pipeline; raytrace: the course's HW3 ray tracer (shadows, mirrors, "
                              "maxdepth; a compute shader); auto (default): ray-trace HW3 files, rasterize the rest")
+    render.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=None,
+                        help="shadow maps when rasterizing (default: the scene's `shadows` line; on for HW3 files)")
+    render.add_argument("--shadow-resolution", type=positive_int, default=1024, metavar="N",
+                        help="texels per side of each shadow map (default 1024; a point light has six)")
     add_stereo_arguments(render, "write")
 
     add_replay_parser(sub)
@@ -93,7 +97,8 @@ def cmd_render(args) -> int:
     stereo = getattr(args, "stereo", None)
     if stereo and args.depth:
         raise RendererError("--depth cannot be combined with --stereo (which eye's depth?); render the depth without --stereo")
-    with OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb) as r:
+    with OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb,
+                           shadow_resolution=args.shadow_resolution) as r:
         if stereo:
             from ..render.stereo import render_stereo
 
@@ -101,7 +106,7 @@ def cmd_render(args) -> int:
                                   shading=args.shading, illumination=args.illumination)
         else:
             image = r.render(scene, shading=args.shading, illumination=args.illumination, method=args.method,
-                             progress=_progress_printer())
+                             progress=_progress_printer(), shadows=args.shadows)
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None

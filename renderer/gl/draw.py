@@ -19,6 +19,8 @@ from .resource_cache import ResourceCache
 _F4 = np.float32
 NO_SPOT = -2.0  # cos(cutoff) below -1: no cone
 LIGHTS_BINDING = 0  # the uniform-buffer binding point of the Lights block
+SHADOWS_BINDING = 1  # ... of the Shadows block
+SHADOW_UNIT = 1  # the texture unit of the shadow atlas (0: the material's texture)
 
 
 def light_block(view: np.ndarray, lights) -> tuple[bool, bytes]:
@@ -64,6 +66,7 @@ class SceneDrawer:
         self._uniform_cache: dict[int, _Uniforms] = {}
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
+        self._shadow_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
 
     def program(self, variant):
@@ -99,10 +102,22 @@ class SceneDrawer:
                 self._light_buffer = ctx.buffer(reserve=len(block))
             self._light_buffer.write(block)
             self._light_buffer.bind_to_uniform_block(LIGHTS_BINDING)
+        shadows = getattr(render_pass, "shadows", None)
+        if shadows is not None:
+            if self._shadow_buffer is None or self._shadow_buffer.size != len(shadows.block):
+                if self._shadow_buffer is not None:
+                    self._shadow_buffer.release()
+                self._shadow_buffer = ctx.buffer(reserve=len(shadows.block))
+            self._shadow_buffer.write(shadows.block)
+            self._shadow_buffer.bind_to_uniform_block(SHADOWS_BINDING)
+            shadows.texture.use(SHADOW_UNIT)
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None
         last_program = None
         ctx.wireframe = render_pass.wireframe
+        bias = getattr(render_pass, "depth_bias", None)
+        if bias is not None:
+            ctx.polygon_offset = bias
         try:
             for i, d in enumerate(drawables):
                 gpu = self.meshes.get(d.mesh)
@@ -116,6 +131,9 @@ class SceneDrawer:
                     if lights:
                         u.set("num_lights", len(frame.lights))
                         u.bind_block("Lights", LIGHTS_BINDING)
+                    if shadows is not None:
+                        u.bind_block("Shadows", SHADOWS_BINDING)
+                        u.set("shadow_atlas", SHADOW_UNIT)
                 u.write("model_view", model_views[i])
                 if normal_matrices is not None:
                     u.write("normal_matrix", normal_matrices[i])
@@ -129,6 +147,8 @@ class SceneDrawer:
                 gpu.draw(prog)
         finally:
             ctx.wireframe = False
+            if bias is not None:
+                ctx.polygon_offset = (0.0, 0.0)
 
     def _uniforms(self, prog: moderngl.Program) -> "_Uniforms":
         u = self._uniform_cache.get(prog.glo)
@@ -156,9 +176,10 @@ class SceneDrawer:
         self._uniform_cache.clear()
         self._material_cache.clear()
         self._variants.clear()
-        if self._light_buffer is not None:
-            self._light_buffer.release()
-            self._light_buffer = None
+        for buffer in (self._light_buffer, self._shadow_buffer):
+            if buffer is not None:
+                buffer.release()
+        self._light_buffer = self._shadow_buffer = None
 
 
 class _Uniforms:

@@ -1,5 +1,6 @@
 """Offscreen render targets: a (multisampled) colour + depth framebuffer, its
-single-sampled resolve target, and a float target for exact eye-space depth."""
+single-sampled resolve target, a float target for exact eye-space depth, and the
+shadow-map atlas (a depth texture sampled with comparison)."""
 
 from __future__ import annotations
 
@@ -78,3 +79,28 @@ class DepthTarget:
     def release(self) -> None:
         for obj in (self.fbo, self._color, self._depth):
             obj.release()
+
+
+class ShadowAtlas:
+    """One depth texture holding every shadow map of a frame as square tiles,
+    sampled as a ``sampler2DShadow`` (depth comparison, bilinear: each lookup is a
+    2x2 percentage-closer filter). The atlas is remade when its size changes."""
+
+    def __init__(self, ctx: moderngl.Context, size: tuple[int, int]):
+        self.ctx = ctx
+        self.size = tuple(size)
+        self.texture = ctx.depth_texture(self.size)
+        self.texture.compare_func = "<="
+        self.texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        self.texture.repeat_x = self.texture.repeat_y = False
+        self.fbo = ctx.framebuffer(depth_attachment=self.texture)
+
+    def use_tile(self, viewport: tuple[int, int, int, int]) -> None:
+        """Draw into one tile: bind, set the viewport and clear its depth."""
+        self.fbo.use()
+        self.ctx.viewport = viewport
+        self.fbo.clear(depth=1.0, viewport=viewport)
+
+    def release(self) -> None:
+        self.fbo.release()
+        self.texture.release()

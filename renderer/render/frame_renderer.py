@@ -3,20 +3,53 @@ the piece the offscreen renderer and the viewer's window share."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import numpy as np
+
 from ..gl.context import GLContext, gl_info
 from ..gl.draw import SceneDrawer
+from ..gl.targets import ShadowAtlas
 from .frame import Frame, setup_frame
+from .passes import ShadowPass
+from .shadows import ShadowLayout, layout_shadows, shadow_block
+
+_SHADOW_PASS = ShadowPass()
+
+
+@dataclass(frozen=True)
+class FrameShadows:
+    """What a colour pass needs of the shadow maps (:attr:`ColorPass.shadows`): the
+    Shadows uniform block for its view, and the atlas texture."""
+
+    block: bytes
+    texture: object
+
+
+@dataclass
+class ShadowMaps:
+    """The shadow maps of a frame's lights, drawn into the atlas; ``drawn`` is how
+    many tiles had to be drawn (0 when every light's maps were still valid)."""
+
+    layout: ShadowLayout
+    texture: object
+    drawn: int
+
+    def seen_from(self, view: np.ndarray) -> FrameShadows:
+        return FrameShadows(shadow_block(self.layout, view), self.texture)
 
 
 class FrameRenderer:
-    """Owns the GL caches of one context (programs, mesh buffers, textures) and
-    executes passes (:mod:`renderer.render.passes`) on frames. Call its methods
-    with the context current (``with gl.ctx:``)."""
+    """Owns the GL caches of one context (programs, mesh buffers, textures, the
+    shadow atlas) and executes passes (:mod:`renderer.render.passes`) on frames.
+    Call its methods with the context current (``with gl.ctx:``)."""
 
     def __init__(self, gl: GLContext, limits: dict | None = None):
         self.gl = gl
         self.limits = limits if limits is not None else gl_info(gl.ctx)
         self.drawer = SceneDrawer(gl.ctx, self.limits)
+        self._atlas: ShadowAtlas | None = None
+        self._shadow_keys: dict[int, tuple] = {}  # first tile -> what its light's maps were drawn from
 
     @staticmethod
     def frame(scene, camera, aspect: float, object_transform=None) -> Frame:
@@ -24,6 +57,39 @@ class FrameRenderer:
 
     def draw(self, frame: Frame, render_pass) -> None:
         self.drawer.draw(frame, render_pass)
+
+    def shadow_maps(self, frame: Frame, resolution: int) -> ShadowMaps | None:
+        """Draw the shadow maps of ``frame``'s lights that changed (light,
+        geometry or resolution) since they were drawn, one ShadowPass per map; None
+        when no light casts a shadow. Leaves the atlas bound: bind the target to
+        draw into afterwards."""
+        geometry = np.linalg.inv(frame.view) @ frame.object_view
+        limit = int(self.limits["max_texture_size"])
+        while True:
+            layout = layout_shadows(frame.lights, frame.drawables, geometry, resolution)
+            if max(layout.atlas_size) <= limit or resolution <= 16:
+                break
+            resolution //= 2
+        if not layout.tiles:
+            return None
+        if self._atlas is None or self._atlas.size != layout.atlas_size:
+            if self._atlas is not None:
+                self._atlas.release()
+            self._atlas = ShadowAtlas(self.gl.ctx, layout.atlas_size)
+            self._shadow_keys = {}
+        drawn = 0
+        for first, count, key in zip(layout.first_tile, layout.tile_count, layout.keys):
+            if first < 0 or self._shadow_keys.get(first) == (key, count):
+                continue
+            for k in range(first, first + count):
+                tile = layout.tiles[k]
+                self._atlas.use_tile(layout.tile_viewport(k))
+                light_frame = Frame(tile.view, tile.projection, frame.drawables, [], frame.background,
+                                    tile.view @ geometry)
+                self.drawer.draw(light_frame, _SHADOW_PASS)
+                drawn += 1
+            self._shadow_keys[first] = (key, count)
+        return ShadowMaps(layout, self._atlas.texture, drawn)
 
     @property
     def failed(self) -> bool:
@@ -33,3 +99,7 @@ class FrameRenderer:
 
     def release(self) -> None:
         self.drawer.release()
+        if self._atlas is not None:
+            self._atlas.release()
+            self._atlas = None
+        self._shadow_keys = {}

@@ -15,6 +15,7 @@ from .frame_renderer import FrameRenderer
 from .options import RenderOptions
 from .passes import ColorPass, DepthPass
 from .raytrace.tracer import RayTracer, resolve_method
+from .shadows import DEFAULT_RESOLUTION as DEFAULT_SHADOW_RESOLUTION, check_resolution
 from .sizes import check_size
 
 _DEPTH_PASS = DepthPass()
@@ -34,12 +35,15 @@ class OffscreenRenderer:
 
     Output is linear, as OpenGL and the course produce it; ``srgb=True`` encodes
     each frame's colours with the exact sRGB transfer function instead.
+    ``shadow_resolution`` is the size in texels of each shadow map (a cube has six).
     """
 
-    def __init__(self, width: int, height: int, samples: int = 4, backend: str | None = None, srgb: bool = False):
+    def __init__(self, width: int, height: int, samples: int = 4, backend: str | None = None, srgb: bool = False,
+                 shadow_resolution: int = DEFAULT_SHADOW_RESOLUTION):
         # Check what can be checked without a context first: no context for a bad size.
         check_size(width, height, samples, None)
         self.srgb = bool(srgb)
+        self.shadow_resolution = check_resolution(shadow_resolution)
         # One thread at a time: each call makes the context current in the calling
         # thread and releases it after, so a renderer may move between threads.
         self._lock = threading.RLock()
@@ -83,7 +87,7 @@ class OffscreenRenderer:
     # --------------------------------------------------------------------------------
     def render(self, scene: Scene, camera: Camera | None = None, object_transform=None, *,
                shading: str | None = None, illumination: str | None = None, method: str = "raster",
-               progress=None) -> np.ndarray:
+               progress=None, shadows: bool | None = None) -> np.ndarray:
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
         multisampling.
@@ -97,8 +101,13 @@ class OffscreenRenderer:
         HW3 Whitted ray tracer, a compute shader: shadows, mirror reflections, one
         ray per pixel centre, colours truncated to 8 bits as the course's grader
         does) or ``"auto"`` (ray-trace HW3 files, rasterize the rest).
-        ``progress(done, total)`` is called after each tile of a ray trace."""
+        ``progress(done, total)`` is called after each tile of a ray trace.
+
+        ``shadows`` (rasterizing): shadow maps for every light (``None``: the
+        scene's ``shadows``, on for HW3 files); a light's maps are drawn again only
+        when it or the geometry moved."""
         options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb)
+        shadows = getattr(scene, "shadows", False) if shadows is None else bool(shadows)
         method = resolve_method(method, scene)
         with self._lock:
             gl = self._context()
@@ -108,9 +117,10 @@ class OffscreenRenderer:
                     return self._tracer().render(frame, scene, self.width, self.height,
                                                  object_transform=object_transform, illumination=illumination,
                                                  srgb=self.srgb, progress=progress)
+                maps = self._frames.shadow_maps(frame, self.shadow_resolution) if shadows else None
                 self._color.use()
                 self._color.clear(frame.background)
-                self._frames.draw(frame, ColorPass(options))
+                self._frames.draw(frame, ColorPass(options, maps.seen_from(frame.view) if maps else None))
                 return self._color.read()
 
     def _tracer(self) -> RayTracer:

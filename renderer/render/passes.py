@@ -11,7 +11,13 @@ A pass says:
 * ``uses_materials``: material uniforms and textures are set per object;
 * ``wireframe``: polygons are drawn as lines;
 * :meth:`variant` ``(material, mesh, any_spot)``: the key of the program that
-  draws one object (``mesh`` tells ``has_texcoords`` and ``has_colors``).
+  draws one object (``mesh`` tells ``has_texcoords`` and ``has_colors``);
+
+and, where it needs them:
+
+* ``depth_bias``: (factor, units) of a slope-scaled depth offset (glPolygonOffset);
+* ``shadows``: the frame's shadow maps (an object with ``block``, the Shadows
+  uniform block's bytes, and ``texture``, the atlas), bound for every program.
 """
 
 from __future__ import annotations
@@ -19,9 +25,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .options import RenderOptions
-from .variants import DepthVariant, MeshVariant
+from .variants import DepthVariant, MeshVariant, ShadowVariant
 
 _DEPTH = DepthVariant()
+_SHADOW = ShadowVariant()
 
 
 @dataclass(frozen=True)
@@ -30,6 +37,7 @@ class ColorPass:
     illumination overrides, sRGB output, wireframe)."""
 
     options: RenderOptions = field(default_factory=RenderOptions)
+    shadows: object = field(default=None, compare=False)  # ShadowMaps of the frame, or None
 
     uses_lights = True
     uses_normals = True
@@ -45,7 +53,7 @@ class ColorPass:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"
         o = self.options
         return MeshVariant(o.shading or material.shading, o.illumination or material.illumination, texture,
-                           mesh.has_colors, any_spot, o.srgb)
+                           mesh.has_colors, any_spot, o.srgb, self.shadows is not None)
 
 
 @dataclass(frozen=True)
@@ -59,3 +67,19 @@ class DepthPass:
 
     def variant(self, material, mesh, any_spot: bool) -> DepthVariant:
         return _DEPTH
+
+
+@dataclass(frozen=True)
+class ShadowPass:
+    """A light's shadow map: depth seen from the light (the frame's view and
+    projection are the light's), drawn with a slope-scaled depth offset so that a
+    lit surface is not found behind itself."""
+
+    uses_lights = False
+    uses_normals = False
+    uses_materials = False
+    wireframe = False
+    depth_bias = (2.0, 4.0)
+
+    def variant(self, material, mesh, any_spot: bool) -> ShadowVariant:
+        return _SHADOW

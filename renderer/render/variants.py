@@ -33,6 +33,7 @@ class MeshVariant:
     vertex_colors: bool = False
     spot: bool = False
     srgb: bool = False
+    shadows: bool = False
 
     stages: ClassVar[dict] = {"vertex": "mesh.vert", "fragment": "mesh.frag"}
 
@@ -48,6 +49,7 @@ class MeshVariant:
             "HAS_VERTEX_COLOR": int(self.vertex_colors),
             "HAS_SPOT": int(self.spot),
             "OUTPUT_SRGB": int(self.srgb),
+            "HAS_SHADOWS": int(self.shadows),
         }
 
     def companions(self) -> tuple["MeshVariant", ...]:
@@ -63,6 +65,19 @@ class DepthVariant:
     """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only."""
 
     stages: ClassVar[dict] = {"vertex": "depth.vert", "fragment": "depth.frag"}
+
+    def defines(self) -> dict:
+        return {}
+
+    def companions(self) -> tuple:
+        return ()
+
+
+@dataclass(frozen=True)
+class ShadowVariant:
+    """A shadow map's depth (``shaders/shadow.{vert,frag}``): position only."""
+
+    stages: ClassVar[dict] = {"vertex": "shadow.vert", "fragment": "shadow.frag"}
 
     def defines(self) -> dict:
         return {}

@@ -79,11 +79,13 @@ class Scene:
 
     What a scene file said about itself is kept too: ``size`` (width, height),
     ``output`` (the image name), ``dialect`` (``"hw2"`` or ``"hw3"``), ``source`` (the
-    file's path) and ``maxdepth`` (the ray tracer's recursion depth)."""
+    file's path) and ``maxdepth`` (the ray tracer's recursion depth). ``shadows``
+    asks the rasterizer for shadow maps (the ray tracer always traces shadows)."""
 
     def __init__(self, nodes=(), background=(0.0, 0.0, 0.0), camera: Camera | None = None,
                  size: tuple[int, int] | None = None, output: str | None = None, name: str | None = None,
-                 dialect: str | None = None, source: str | None = None, maxdepth: int | None = None):
+                 dialect: str | None = None, source: str | None = None, maxdepth: int | None = None,
+                 shadows: bool = False):
         self.nodes: list[Node] = list(nodes)
         self.background = rgb(background, "background")
         if camera is not None and not isinstance(camera, Camera):
@@ -97,6 +99,9 @@ class Scene:
         self.dialect = dialect
         self.source = source
         self.maxdepth = maxdepth
+        if not isinstance(shadows, (bool, np.bool_)):
+            raise ArgumentTypeError(f"shadows must be True or False, got {type(shadows).__name__}")
+        self.shadows = bool(shadows)
 
     def add(self, item, matrix=None, **kwargs) -> Node:
         """Add a node; a bare Mesh, light or Camera is wrapped in a new node."""

@@ -11,7 +11,8 @@ from ..render.options import RenderOptions
 class ViewState:
     """What the keys change besides the camera. ``shading`` and ``illumination``
     (``None``: each material's own), ``srgb`` and ``wireframe`` are the
-    :class:`~renderer.render.options.RenderOptions` of each frame (:meth:`options`)."""
+    :class:`~renderer.render.options.RenderOptions` of each frame (:meth:`options`);
+    ``shadows`` turns the shadow maps on."""
 
     shading: str | None = None
     illumination: str | None = None
@@ -19,6 +20,7 @@ class ViewState:
     wireframe: bool = False
     lights_on: bool = True
     lights_off: set = field(default_factory=set)  # indices of lights switched off
+    shadows: bool = False  # shadow maps (the scene's `shadows` to start)
 
     def options(self) -> RenderOptions:
         return RenderOptions(self.shading, self.illumination, self.srgb, self.wireframe)
@@ -30,6 +32,8 @@ class ViewState:
         parts = [f"shading {self.shading or 'own'}", f"illumination {self.illumination or 'own'}"]
         if self.wireframe:
             parts.append("wireframe")
+        if self.shadows:
+            parts.append("shadows")
         if not self.lights_on:
             parts.append("lights off")
         elif self.lights_off:

@@ -27,6 +27,7 @@ from ..math import transforms
 from ..render.frame_renderer import FrameRenderer
 from ..render.options import DEFAULT_SIZE
 from ..render.passes import ColorPass
+from ..render.shadows import DEFAULT_RESOLUTION as DEFAULT_SHADOW_RESOLUTION, check_resolution
 from ..render.stereo import MODES as STEREO_MODES
 from ..scene.camera import Camera
 from ..scene.graph import Scene
@@ -55,7 +56,8 @@ class Viewer(WindowEvents):
                  controls: str = "orbit", samples: int = 1, stereo: str | None = None,
                  interocular: float | None = None, convergence: float | None = None,
                  quad_buffer: bool = True, srgb: bool = False, title: str | None = None,
-                 visible: bool = True, vsync: bool = True, screenshot_dir=".", name: str | None = None):
+                 visible: bool = True, vsync: bool = True, screenshot_dir=".", name: str | None = None,
+                 shadow_resolution: int = DEFAULT_SHADOW_RESOLUTION):
         if controls not in CONTROLS:
             raise ArgumentError(f"controls must be one of {', '.join(CONTROLS)}, got {controls!r}")
         if stereo is not None and stereo not in STEREO_MODES:
@@ -68,7 +70,9 @@ class Viewer(WindowEvents):
         self.stereo = stereo
         self.interocular = interocular
         self.convergence = convergence
-        self.state = ViewState(srgb=srgb)
+        self.state = ViewState(srgb=srgb, shadows=bool(getattr(scene, "shadows", False)))
+        self.shadow_resolution = check_resolution(shadow_resolution)
+        self._shadow_maps = None
         self.screenshot_dir = Path(screenshot_dir)
         self.orbit = OrbitCamera.from_scene(scene)
         self.course = None
@@ -182,6 +186,9 @@ class Viewer(WindowEvents):
     def _do_toggle_wireframe(self, _) -> None:
         self.state.wireframe = not self.state.wireframe
 
+    def _do_toggle_shadows(self, _) -> None:
+        self.state.shadows = not self.state.shadows
+
     def _do_toggle_lights(self, _) -> None:
         self.state.lights_on = not self.state.lights_on
 
@@ -219,11 +226,16 @@ class Viewer(WindowEvents):
         interocular = self.interocular if self.interocular is not None else convergence / DEFAULT_IOD_RATIO
         return StereoCamera(camera, interocular, convergence)
 
+    def _frame(self, camera: Camera, aspect: float):
+        frame = self.renderer.frame(self.scene, camera, aspect, self.object_transform())
+        frame.lights = [light for i, light in enumerate(frame.lights) if self.state.light_enabled(i)]
+        return frame
+
     def _draw(self, camera: Camera, viewport: tuple[int, int, int, int]) -> None:
         self.window.screen.set_viewport(viewport)
-        frame = self.renderer.frame(self.scene, camera, viewport[2] / viewport[3], self.object_transform())
-        frame.lights = [light for i, light in enumerate(frame.lights) if self.state.light_enabled(i)]
-        self.renderer.draw(frame, ColorPass(self.state.options()))
+        frame = self._frame(camera, viewport[2] / viewport[3])
+        shadows = self._shadow_maps.seen_from(frame.view) if self._shadow_maps is not None else None
+        self.renderer.draw(frame, ColorPass(self.state.options(), shadows))
 
     def render_frame(self) -> tuple[int, int, int, int]:
         """Draw the current view into the back buffer (not shown until
@@ -235,6 +247,11 @@ class Viewer(WindowEvents):
             self.viewport = (0, 0, fw, fh)
             if fw <= 0 or fh <= 0:  # minimized
                 return self.viewport
+            # the shadow maps first (drawn again only where a light or the geometry moved):
+            # they draw into their own target
+            self._shadow_maps = None
+            if self.state.shadows:
+                self._shadow_maps = self.renderer.shadow_maps(self._frame(self.camera(), fw / fh), self.shadow_resolution)
             screen.use(self.viewport)
             try:
                 if self.stereo is None:

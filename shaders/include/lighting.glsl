@@ -12,6 +12,7 @@
 // light_incidence and specular_term are its pieces, shared with the ray tracer
 // (raytrace.comp), which chooses the illumination model per material at run time.
 #include "lights.glsl"
+#include "shadows.glsl"
 
 const float PI = 3.14159265358979;
 
@@ -93,6 +94,10 @@ void light_sums(vec3 position, vec3 normal, vec3 diffuse, vec3 specular, float s
         vec3 L;
         float dist, attenuation;
         if (!light_incidence(i, position, L, dist, attenuation)) continue;
+#if HAS_SHADOWS
+        attenuation *= shadow_visibility(i, position, N, light_position[i].w == 0.0 ? vec3(0.0)
+                                                                               : light_position[i].xyz - position);
+#endif
         float n_dot_l = max(dot(N, L), 0.0);
         vec3 radiance = attenuation * light_color[i].rgb;
         diffuse_sum += radiance * diffuse * n_dot_l;

@@ -81,6 +81,10 @@ def background(state: State, line: Line, rgb):
     state.background = rgb
 
 
+def shadows(state: State, line: Line, on_off: str):
+    state.shadows = on_off == "on"
+
+
 # transforms ---------------------------------------------------------------------------
 def translate(state: State, line: Line, xyz):
     state.transform(line, transforms.translate(*xyz))
@@ -323,6 +327,7 @@ COMMANDS: dict[str, Command] = {
     "specular": Command(material_field, colour, _RGB),
     "emission": Command(material_field, colour, _RGB),
     "background": Command(background, colour, _RGB),
+    "shadows": Command(shadows, word(("on", "off")), "1 word (on or off: shadow maps when rasterized)"),
     "shininess": Command(shininess, numbers(1), "1 number (the specular exponent)"),
     "roughness": Command(roughness, numbers(1), "1 number (the Torrance-Sparrow roughness, in (0, 1])"),
     "shading": Command(material_field, word(SHADINGS), f"1 word ({', '.join(SHADINGS)})"),

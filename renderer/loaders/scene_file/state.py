@@ -7,7 +7,7 @@ per distinct set of them), the attenuation of the lights to come, the HW3 vertex
 piles (bounded by maxverts/maxvertnorms), the batch of triangles being collected,
 the nodes made so far, the number of lights, which dialect's commands were seen,
 and what the file says about its image (size, output, maxdepth, camera,
-background). :meth:`State.finish` checks that something can be rendered and
+background, shadows). :meth:`State.finish` checks that something can be rendered and
 builds the :class:`~renderer.scene.graph.Scene`, with the defaults of the dialect.
 """
 
@@ -114,6 +114,7 @@ class State:
         self.maxdepth: int | None = None
         self.camera: Camera | None = None
         self.background = None
+        self.shadows: bool | None = None  # the file's `shadows on|off`; None: the dialect's default
 
     # transforms -----------------------------------------------------------------------
     def transform(self, line: Line, matrix: np.ndarray):
@@ -226,6 +227,8 @@ class State:
         background = self.background
         if background is None:
             background = HW2_BACKGROUND if dialect == "hw2" else HW3_BACKGROUND
+        # HW3 files are ray-tracer scenes: rasterized, they get shadow maps unless they say otherwise
+        shadows = self.shadows if self.shadows is not None else dialect == "hw3"
         return Scene(nodes=self.nodes, background=background, camera=self.camera, size=self.size,
                      output=self.output, name=Path(self.path).stem, dialect=dialect, source=self.path,
-                     maxdepth=self.maxdepth)
+                     maxdepth=self.maxdepth, shadows=shadows)
