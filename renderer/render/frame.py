@@ -17,7 +17,9 @@ from ..scene.light import MAX_LIGHTS
 @dataclass
 class Frame:
     """``object_view`` is the model-view of geometry's world space (view @
-    object_transform); lights are placed by ``view`` alone."""
+    object_transform); lights are placed by ``view`` alone. ``object_transform``
+    is kept (None: the identity) for what depends on the geometry but not on the
+    camera (shadow maps)."""
 
     view: np.ndarray
     projection: np.ndarray
@@ -25,6 +27,7 @@ class Frame:
     lights: list[PlacedLight]
     background: tuple
     object_view: np.ndarray
+    object_transform: np.ndarray | None = None
 
 
 def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_transform=None) -> Frame:
@@ -48,4 +51,4 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
         raise ArgumentError(f"the scene has {len(lights)} lights; at most {MAX_LIGHTS} are supported")
     view, projection = resolve_camera(scene, camera, aspect, drawables, cameras)
     object_view = view if object_transform is None else view @ object_transform
-    return Frame(view, projection, drawables, lights, scene.background, object_view)
+    return Frame(view, projection, drawables, lights, scene.background, object_view, object_transform)

@@ -63,7 +63,7 @@ class FrameRenderer:
         geometry or resolution) since they were drawn, one ShadowPass per map; None
         when no light casts a shadow. Leaves the atlas bound: bind the target to
         draw into afterwards."""
-        geometry = np.linalg.inv(frame.view) @ frame.object_view
+        geometry = np.eye(4) if frame.object_transform is None else frame.object_transform
         limit = int(self.limits["max_texture_size"])
         while True:
             layout = layout_shadows(frame.lights, frame.drawables, geometry, resolution)
