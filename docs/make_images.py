@@ -15,6 +15,7 @@ from renderer import (Camera, DirectionalLight, Material, OffscreenRenderer, Poi
 from renderer.scene.material import ILLUMINATIONS, SHADINGS
 
 OUT = Path(__file__).resolve().parent / "images"
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "cse167x"
 
 
 def shading_grid(cell=(300, 170)) -> Image.Image:
@@ -63,10 +64,39 @@ def receding_checkerboard(size=(400, 250)) -> Image.Image:
     return out
 
 
+def mirror_room(size=(400, 300)) -> Image.Image | None:
+    """The course's HW3 scene6 (a box room with mirror-like objects) rasterized,
+    rasterized with shadow maps, and ray traced (the course's own picture); None
+    without the course's data beside the checkout."""
+    from renderer import load_scene
+
+    path = SHARED / "hw3" / "hw3-submissionscenes" / "scene6.test"
+    if not path.is_file():
+        return None
+    scene = load_scene(path)
+    w, h = size
+    out = Image.new("RGB", (3 * w + 20, h + 24), (255, 255, 255))
+    draw = ImageDraw.Draw(out)
+    panels = (("rasterized", dict(method="raster", shadows=False)),
+              ("rasterized, shadow maps", dict(method="raster", shadows=True)),
+              ("ray traced (--method raytrace)", dict(method="raytrace")))
+    with OffscreenRenderer(w, h, samples=4) as r:
+        for i, (label, options) in enumerate(panels):
+            image = r.render(scene, **options)
+            out.paste(Image.fromarray(np.ascontiguousarray(image[:, :, :3])), (i * (w + 10), 24))
+            draw.text((i * (w + 10) + 6, 6), label, fill=(0, 0, 0))
+    return out
+
+
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
-    for name, make in (("shading_grid.png", shading_grid), ("mipmaps.png", receding_checkerboard)):
-        make().save(OUT / name)
+    for name, make in (("shading_grid.png", shading_grid), ("mipmaps.png", receding_checkerboard),
+                       ("mirror_room.png", mirror_room)):
+        image = make()
+        if image is None:
+            print(f"skipped {OUT / name}: the course's scene files are not at {SHARED}")
+            continue
+        image.save(OUT / name)
         print(f"wrote {OUT / name}")
 
 

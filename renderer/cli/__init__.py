@@ -103,7 +103,8 @@ def cmd_render(args) -> int:
             from ..render.stereo import render_stereo
 
             image = render_stereo(r, scene, mode=stereo, interocular=args.interocular, convergence=args.convergence,
-                                  shading=args.shading, illumination=args.illumination)
+                                  shading=args.shading, illumination=args.illumination, method=args.method,
+                                  shadows=args.shadows)
         else:
             image = r.render(scene, shading=args.shading, illumination=args.illumination, method=args.method,
                              progress=_progress_printer(), shadows=args.shadows)
