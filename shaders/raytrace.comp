@@ -61,7 +61,7 @@ vec3 shade(Hit h, vec3 P, vec3 V, out vec3 mirror_weight) {
         float dist, attenuation;
         if (!light_incidence(i, P, L, dist, attenuation)) continue;
         float n_dot_l = max(dot(h.normal, L), 0.0);
-        vec3 term = attenuation * light_color[i].rgb
+        vec3 term = attenuation * lights[i].color.rgb
                   * (diffuse * n_dot_l + specular_term(model, h.normal, L, V, specular, shininess, alpha, n_dot_l));
         if (max(term.r, max(term.g, term.b)) <= 0.0) continue;  // nothing to shadow
         float reach = dist > 0.0 ? dist - ray_offset : INFINITY;

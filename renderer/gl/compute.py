@@ -14,6 +14,7 @@ import moderngl
 import numpy as np
 
 from ..errors import GLUnavailableError
+from ..scene.light import MAX_LIGHTS
 from .draw import light_block
 from .programs import ProgramLibrary
 
@@ -55,7 +56,7 @@ class ComputeRayTracer:
         of which is finished before the next is dispatched (so a KeyboardInterrupt
         stops the trace between tiles)."""
         ctx = self.ctx
-        prog = self.programs.program(STAGES, {"MAX_LIGHTS": 64, "OUTPUT_SRGB": int(bool(srgb))})
+        prog = self.programs.program(STAGES, {"MAX_LIGHTS": MAX_LIGHTS, "OUTPUT_SRGB": int(bool(srgb))})
         self._upload(buffers)
         for binding, b in enumerate(self._gpu):
             b.bind_to_storage_buffer(binding)

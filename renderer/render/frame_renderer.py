@@ -10,7 +10,7 @@ import numpy as np
 from ..gl.context import GLContext, gl_info
 from ..gl.draw import SceneDrawer
 from ..gl.targets import ShadowAtlas
-from .frame import Frame, setup_frame
+from .frame import Frame, setup_frame, view_frame
 from .passes import ShadowPass
 from .shadows import ShadowLayout, layout_shadows, shadow_block
 
@@ -64,9 +64,10 @@ class FrameRenderer:
         when no light casts a shadow. Leaves the atlas bound: bind the target to
         draw into afterwards."""
         geometry = np.eye(4) if frame.object_transform is None else frame.object_transform
+        drawables = frame.scene_drawables if frame.scene_drawables is not None else frame.drawables  # in view or not
         limit = int(self.limits["max_texture_size"])
         while True:
-            layout = layout_shadows(frame.lights, frame.drawables, geometry, resolution)
+            layout = layout_shadows(frame.lights, drawables, geometry, resolution)
             if max(layout.atlas_size) <= limit or resolution <= 16:
                 break
             resolution //= 2
@@ -84,8 +85,8 @@ class FrameRenderer:
             for k in range(first, first + count):
                 tile = layout.tiles[k]
                 self._atlas.use_tile(layout.tile_viewport(k))
-                light_frame = Frame(tile.view, tile.projection, frame.drawables, [], frame.background,
-                                    tile.view @ geometry)
+                light_frame = view_frame(tile.view, tile.projection, drawables, [], frame.background,
+                                         frame.object_transform)
                 self.drawer.draw(light_frame, _SHADOW_PASS)
                 drawn += 1
             self._shadow_keys[first] = (key, count)

@@ -10,8 +10,12 @@ A pass says:
 * ``uses_normals``: normal matrices are computed and set;
 * ``uses_materials``: material uniforms and textures are set per object;
 * ``wireframe``: polygons are drawn as lines;
-* :meth:`variant` ``(material, mesh, any_spot)``: the key of the program that
-  draws one object (``mesh`` tells ``has_texcoords`` and ``has_colors``);
+* ``instancing``: objects that share a mesh and a program may be drawn in one
+  instanced call (their variant's ``instancing()``), with matrices, and materials
+  where ``uses_materials``, per instance;
+* :meth:`variant` ``(material, mesh, any_spot, light_count)``: the key of the
+  program that draws one object (``mesh`` tells ``has_texcoords`` and
+  ``has_colors``);
 
 and, where it needs them:
 
@@ -25,7 +29,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .options import RenderOptions
-from .variants import DepthVariant, MeshVariant, ShadowVariant
+from .variants import DepthVariant, MeshVariant, ShadowVariant, light_bucket
 
 _DEPTH = DepthVariant()
 _SHADOW = ShadowVariant()
@@ -37,23 +41,25 @@ class ColorPass:
     illumination overrides, sRGB output, wireframe)."""
 
     options: RenderOptions = field(default_factory=RenderOptions)
-    shadows: object = field(default=None, compare=False)  # ShadowMaps of the frame, or None
+    shadows: object = field(default=None, compare=False)  # FrameShadows of the frame, or None
 
     uses_lights = True
     uses_normals = True
     uses_materials = True
+    instancing = True
 
     @property
     def wireframe(self) -> bool:
         return self.options.wireframe
 
-    def variant(self, material, mesh, any_spot: bool) -> MeshVariant:
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> MeshVariant:
         texture = "none"
         if material.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"
         o = self.options
         return MeshVariant(o.shading or material.shading, o.illumination or material.illumination, texture,
-                           mesh.has_colors, any_spot, o.srgb, self.shadows is not None)
+                           mesh.has_colors, any_spot, o.srgb, lights=light_bucket(light_count),
+                           shadows=self.shadows is not None)
 
 
 @dataclass(frozen=True)
@@ -64,8 +70,9 @@ class DepthPass:
     uses_normals = False
     uses_materials = False
     wireframe = False
+    instancing = True
 
-    def variant(self, material, mesh, any_spot: bool) -> DepthVariant:
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> DepthVariant:
         return _DEPTH
 
 
@@ -79,7 +86,8 @@ class ShadowPass:
     uses_normals = False
     uses_materials = False
     wireframe = False
+    instancing = True
     depth_bias = (2.0, 4.0)
 
-    def variant(self, material, mesh, any_spot: bool) -> ShadowVariant:
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> ShadowVariant:
         return _SHADOW

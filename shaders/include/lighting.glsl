@@ -40,7 +40,7 @@ float phong_power(float x, float shininess) {
 // directional light, which is infinitely far) and its attenuation times the spot
 // factor; false where a spot light's cone leaves the point out.
 bool light_incidence(int i, vec3 position, out vec3 L, out float dist, out float attenuation) {
-    vec4 lp = light_position[i];
+    vec4 lp = lights[i].position;
     attenuation = 1.0;
     dist = 0.0;
     if (lp.w == 0.0) {
@@ -50,14 +50,14 @@ bool light_incidence(int i, vec3 position, out vec3 L, out float dist, out float
     vec3 to_light = lp.xyz - position;
     dist = length(to_light);
     L = to_light / dist;
-    vec3 k = light_attenuation[i].xyz;
+    vec3 k = lights[i].attenuation.xyz;
     attenuation = 1.0 / (k.x + k.y * dist + k.z * dist * dist);
 #if HAS_SPOT
-    vec4 spot = light_spot[i];
+    vec4 spot = lights[i].spot;
     if (spot.w >= -1.0) {
         float c = dot(-L, spot.xyz);
         if (c < spot.w) return false;
-        attenuation *= phong_power(max(c, 0.0), light_color[i].w);
+        attenuation *= phong_power(max(c, 0.0), lights[i].color.w);
     }
 #endif
     return true;
@@ -95,11 +95,11 @@ void light_sums(vec3 position, vec3 normal, vec3 diffuse, vec3 specular, float s
         float dist, attenuation;
         if (!light_incidence(i, position, L, dist, attenuation)) continue;
 #if HAS_SHADOWS
-        attenuation *= shadow_visibility(i, position, N, light_position[i].w == 0.0 ? vec3(0.0)
-                                                                               : light_position[i].xyz - position);
+        attenuation *= shadow_visibility(i, position, N, lights[i].position.w == 0.0 ? vec3(0.0)
+                                                                               : lights[i].position.xyz - position);
 #endif
         float n_dot_l = max(dot(N, L), 0.0);
-        vec3 radiance = attenuation * light_color[i].rgb;
+        vec3 radiance = attenuation * lights[i].color.rgb;
         diffuse_sum += radiance * diffuse * n_dot_l;
         specular_sum += radiance * specular_term(ILLUMINATION, N, L, V, specular, shininess, alpha, n_dot_l);
     }

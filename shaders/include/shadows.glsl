@@ -12,11 +12,12 @@
 #endif
 #if HAS_SHADOWS
 #define MAX_SHADOW_TILES 32
+#define SHADOW_LIGHT_SLOTS 64  // the most lights of any program (MAX_LIGHTS is a program's own capacity)
 layout(std140) uniform Shadows {
     mat4 shadow_matrix[MAX_SHADOW_TILES];  // eye space -> atlas texture coordinates and depth
     vec4 shadow_rect[MAX_SHADOW_TILES];    // the tile in the atlas: x0, y0, x1, y1
     vec4 shadow_texel[MAX_SHADOW_TILES];   // x: a texel in world units (at distance 1 if y = 1: perspective)
-    ivec4 shadow_light[MAX_LIGHTS];        // x: the light's first tile (-1: no shadow), y: its tile count
+    ivec4 shadow_light[SHADOW_LIGHT_SLOTS]; // x: the light's first tile (-1: no shadow), y: its tile count
     mat4 shadow_eye_to_world;              // the inverse of the view (cube faces are world axes)
     vec4 shadow_atlas_texel;               // xy: one texel of the atlas in texture coordinates
 };

@@ -49,7 +49,9 @@ class RayTracer:
                srgb: bool = False, progress=None) -> np.ndarray:
         """The frame ray-traced, (H, W, 4) uint8, top row first. The scene's
         ``maxdepth`` (else HW3's 5) bounds the reflections."""
-        drawables = frame.drawables
+        # every object, not only those in the camera's frustum: the others are seen in
+        # mirrors and cast shadows
+        drawables = frame.scene_drawables if frame.scene_drawables is not None else frame.drawables
         if object_transform is not None:
             drawables = [Drawable(d.node, d.mesh, d.material, np.asarray(object_transform) @ d.world)
                          for d in drawables]
