@@ -104,7 +104,10 @@ vec3 safe_inverse(vec3 d) {
 // The nearest primitive hit before t_max (or, with any_hit, the first one found):
 // its index, or -1. The nearer child is visited first; the farther waits on the
 // stack with its entry distance, and is skipped when a hit nearer than that has
-// been found by the time it comes off.
+// been found by the time it comes off. Inner nodes and leaves are handled in
+// loops of their own ("while-while"), so that on a SIMD machine (a CPU GL runs 8
+// invocations in lock step) the lanes descending and the lanes testing primitives
+// do not take turns every step.
 int traverse(vec3 o, vec3 d, float t_max, bool any_hit, out float t_hit, out vec2 uv_hit) {
     vec3 inv_d = safe_inverse(d);
     int stack_node[STACK_SIZE];
@@ -115,22 +118,10 @@ int traverse(vec3 o, vec3 d, float t_max, bool any_hit, out float t_hit, out vec
     uv_hit = vec2(0.0);
     if (enter_box(0, o, inv_d, t_max) == INFINITY) return -1;
     int node = 0;
-    while (true) {
+    while (node >= 0) {
         int count = floatBitsToInt(nodes[2 * node + 1].w);
-        int first = floatBitsToInt(nodes[2 * node].w);
-        bool descend = false;
-        if (count > 0) {
-            for (int k = first; k < first + count; ++k) {
-                vec2 uv;
-                float t = hit_primitive(k, o, d, uv);
-                if (t < t_hit) {
-                    t_hit = t;
-                    uv_hit = uv;
-                    found = k;
-                    if (any_hit) return found;
-                }
-            }
-        } else {
+        while (count == 0) {  // an inner node: on to the nearer child that the ray enters
+            int first = floatBitsToInt(nodes[2 * node].w);
             float ta = enter_box(first, o, inv_d, t_hit);
             float tb = enter_box(first + 1, o, inv_d, t_hit);
             if (ta != INFINITY || tb != INFINITY) {
@@ -141,21 +132,39 @@ int traverse(vec3 o, vec3 d, float t_max, bool any_hit, out float t_hit, out vec
                     ++sp;
                 }
                 node = a_first ? first : first + 1;
-                descend = true;
+            } else {
+                node = -1;
+                while (sp > 0) {
+                    --sp;
+                    if (stack_t[sp] < t_hit) {
+                        node = stack_node[sp];
+                        break;
+                    }
+                }
+                if (node < 0) break;
+            }
+            count = floatBitsToInt(nodes[2 * node + 1].w);
+        }
+        if (node < 0) break;
+        int first = floatBitsToInt(nodes[2 * node].w);  // a leaf: its primitives
+        for (int k = first; k < first + count; ++k) {
+            vec2 uv;
+            float t = hit_primitive(k, o, d, uv);
+            if (t < t_hit) {
+                t_hit = t;
+                uv_hit = uv;
+                found = k;
+                if (any_hit) return found;
             }
         }
-        if (descend) continue;
-        // the next waiting node that can still hold something nearer than t_hit
-        bool next = false;
+        node = -1;  // the next waiting node that can still hold something nearer than t_hit
         while (sp > 0) {
             --sp;
             if (stack_t[sp] < t_hit) {
                 node = stack_node[sp];
-                next = true;
                 break;
             }
         }
-        if (!next) break;
     }
     return found;
 }
