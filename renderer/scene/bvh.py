@@ -5,7 +5,7 @@ The build is top-down and level by level: every node of a level with more than
 ``leaf_size`` primitives is split at once, by one ``lexsort`` of all their
 primitives along each node's longest axis of centroid bounds, at the position
 that minimises the surface area heuristic over a few candidate positions (the
-median and evenly spaced quantiles between). One level costs a sort of the
+median and evenly spaced quantiles between; small nodes at the median). One level costs a sort of the
 primitives, so 100,000 triangles take a fraction of a second, with no Python
 loop over nodes.
 
@@ -24,6 +24,7 @@ from ..errors import ArgumentError
 
 #: Candidate split positions within a node's sorted primitives, as fractions.
 SPLIT_FRACTIONS = (0.5, 0.125, 0.25, 0.375, 0.625, 0.75, 0.875)
+MEDIAN_ONLY = 12  # nodes of this many primitives or fewer are split at the median
 
 
 @dataclass(frozen=True)
@@ -65,14 +66,19 @@ def build_bvh(lo, hi, leaf_size: int = 4) -> Bvh:
         raise ArgumentError(f"leaf_size must be a whole number >= 1, got {leaf_size}")
     n = len(lo)
     centroid = 0.5 * (lo + hi)
+    boxes = np.hstack([lo, -hi]).astype(np.float32)  # one minimum.reduceat gives both corners of a box
     order = np.arange(n)
-    # per node (grown as nodes are made): its range of `order`, its first child
-    starts, ends, left, levels = [0], [n], [-1], [0]
+    # per node: its range of `order`, its first child (-1: a leaf), its level
+    cap = 2 * n
+    starts, ends = np.zeros(cap, np.int64), np.zeros(cap, np.int64)
+    left, levels = np.full(cap, -1, np.int64), np.zeros(cap, np.int64)
+    ends[0] = n
+    made = 1
     level = np.array([0])  # nodes to consider splitting
     depth = 0
     while True:
-        s = np.array(starts)[level]
-        e = np.array(ends)[level]
+        s = starts[level]
+        e = ends[level]
         split = (e - s) > leaf_size
         level, s, e = level[split], s[split], e[split]
         if len(level) == 0:
@@ -95,17 +101,17 @@ def build_bvh(lo, hi, leaf_size: int = 4) -> Bvh:
         sort = np.argsort(key, kind="stable")
         prims = prims[sort]
         order[idx] = prims
-        mid = _best_split(lo[prims], hi[prims], s, counts)
-        first_child = len(starts) + 2 * np.arange(len(level))
-        for node, child in zip(level.tolist(), first_child.tolist()):
-            left[node] = child
-        starts += np.stack([s, mid], axis=1).reshape(-1).tolist()
-        ends += np.stack([mid, e], axis=1).reshape(-1).tolist()
-        left += [-1] * (2 * len(level))
-        levels += [depth] * (2 * len(level))
-        level = np.arange(len(starts) - 2 * len(level), len(starts))
-    starts, ends, left = np.array(starts), np.array(ends), np.array(left)
-    m = len(starts)
+        mid = _best_split(boxes[prims], s, counts)
+        k = len(level)
+        children = made + 2 * np.arange(k)
+        left[level] = children
+        starts[children], ends[children] = s, mid
+        starts[children + 1], ends[children + 1] = mid, e
+        levels[made:made + 2 * k] = depth
+        level = np.arange(made, made + 2 * k)
+        made += 2 * k
+    starts, ends, left, levels = starts[:made], ends[:made], left[:made], levels[:made]
+    m = made
     node_lo = np.empty((m, 3))
     node_hi = np.empty((m, 3))
     leaf = left < 0
@@ -113,7 +119,6 @@ def build_bvh(lo, hi, leaf_size: int = 4) -> Bvh:
     by_start = leaves[np.argsort(starts[leaves])]  # the leaves partition `order`
     node_lo[by_start] = np.minimum.reduceat(lo[order], starts[by_start], axis=0)
     node_hi[by_start] = np.maximum.reduceat(hi[order], starts[by_start], axis=0)
-    levels = np.array(levels)
     for lev in range(depth - 1, -1, -1):  # children are one level below their parents
         inner = np.nonzero(~leaf & (levels == lev))[0]
         a = left[inner]
@@ -131,24 +136,31 @@ def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
     return np.arange(total) + offsets
 
 
-def _best_split(lo: np.ndarray, hi: np.ndarray, starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """Per node (its primitives sorted along its axis, consecutive in ``lo``/``hi``),
-    the split position among :data:`SPLIT_FRACTIONS` of lowest surface-area cost
-    (area of each side's bounds times its primitive count)."""
+def _best_split(boxes: np.ndarray, starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Per node (its primitives sorted along its axis, consecutive in ``boxes``, rows
+    of (lo, -hi)), the split position among :data:`SPLIT_FRACTIONS` of lowest
+    surface-area cost (area of each side's bounds times its primitive count);
+    nodes of up to :data:`MEDIAN_ONLY` primitives are split at the median."""
     base = np.r_[0, np.cumsum(counts)[:-1]]
-    best_cost = np.full(len(counts), np.inf)
     best = starts + counts // 2
+    big = np.nonzero(counts > MEDIAN_ONLY)[0]
+    if len(big) == 0:
+        return best
+    base, n, start = base[big], counts[big], starts[big]
+    best_cost = np.full(len(big), np.inf)
+    chosen = best[big]
     for f in SPLIT_FRACTIONS:
-        k = np.clip(np.round(counts * f).astype(np.int64), 1, counts - 1)  # left side size
-        # bounds of [base, base + k) and [base + k, base + count): reduceat over interleaved cuts
-        cuts = np.stack([base, base + k], axis=1).reshape(-1)
-        lmin = np.minimum.reduceat(lo, cuts, axis=0)
-        lmax = np.maximum.reduceat(hi, cuts, axis=0)
-        left_area = _half_area(lmin[0::2], lmax[0::2])
-        # the right side runs to the next node's base (reduceat's segments end at the next cut)
-        right_area = _half_area(lmin[1::2], lmax[1::2])
-        cost = left_area * k + right_area * (counts - k)
+        k = np.clip(np.round(n * f).astype(np.int64), 1, n - 1)  # left side size
+        # [base, base + k), [base + k, base + n) and the gap to the next big node
+        cuts = np.stack([base, base + k, base + n], axis=1).reshape(-1)
+        if cuts[-1] >= len(boxes):
+            cuts = cuts[:-1]
+        b = np.minimum.reduceat(boxes, cuts, axis=0)
+        left_area = _half_area(b[0::3, :3], -b[0::3, 3:])
+        right_area = _half_area(b[1::3, :3], -b[1::3, 3:])
+        cost = left_area * k + right_area * (n - k)
         better = cost < best_cost
         best_cost[better] = cost[better]
-        best[better] = (starts + k)[better]
+        chosen[better] = (start + k)[better]
+    best[big] = chosen
     return best
