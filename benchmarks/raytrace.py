@@ -178,14 +178,28 @@ def main(argv=None) -> int:
         trace, trace_cpu = statistics.median(times), statistics.median(cpu)
         if args.shadows:
             shadow_times = {}
-            for shadows in (False, True):
-                r.render(scene, method="raster", shadows=shadows)
+            saved = [(p.light, getattr(p.light, "position", None), getattr(p.light, "direction", None))
+                     for p in frame.lights]
+            for shadows in (False, True, "moving"):
+                r.render(scene, method="raster", shadows=bool(shadows))
                 samples = []
-                for _ in range(args.repeats):
+                for k in range(args.repeats):
+                    if shadows == "moving":  # every light moves a little: every map is drawn again
+                        for placed in frame.lights:
+                            light = placed.light
+                            if hasattr(light, "position"):
+                                light.position = tuple(np.add(light.position, (1e-3, 0, 0)))
+                            else:
+                                light.direction = tuple(np.add(light.direction, (1e-3, 0, 0)))
                     start = time.perf_counter()
-                    r.render(scene, method="raster", shadows=shadows)
+                    r.render(scene, method="raster", shadows=bool(shadows))
                     samples.append(time.perf_counter() - start)
                 shadow_times[shadows] = statistics.median(samples)
+            for light, position, direction in saved:  # as the file says, for the reference below
+                if position is not None:
+                    light.position = position
+                if direction is not None:
+                    light.direction = direction
 
     try:
         ref, rays, embree_build, embree_trace_s, embree_cpu = embree_trace(buffers, frame, width, height, maxdepth)
@@ -205,9 +219,10 @@ def main(argv=None) -> int:
         agree = (np.abs(ours[:, :, :3].astype(int) - ref.astype(int)).max(axis=2) <= 2).mean()
         print(f"images agree on {agree:.4%} of pixels within 2 levels")
     if args.shadows:
-        off, on = shadow_times[False], shadow_times[True]
+        off, on, moving = shadow_times[False], shadow_times[True], shadow_times["moving"]
         print(f"rasterized: {off * 1000:.1f} ms without shadows, {on * 1000:.1f} ms with shadow maps "
-              f"(cached passes), {on / off:.2f}x")
+              f"(cached: lights and geometry still, {on / off:.2f}x), {moving * 1000:.1f} ms with every "
+              f"map drawn again (lights moving, {moving / off:.2f}x)")
     return 0
 
 

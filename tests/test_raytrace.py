@@ -272,6 +272,9 @@ def test_method_is_checked_and_auto_follows_the_dialect(make_renderer):
     assert (hw3.dialect, hw2.dialect) == ("hw3", "hw2")
     assert resolve_method("auto", hw3) == "raytrace" and resolve_method("auto", hw2) == "raster"
     assert resolve_method("auto", Scene()) == "raster"
+    # a GL without compute shaders (before 4.3) rasterizes what auto would ray-trace
+    assert resolve_method("auto", hw3, gl_version=410) == "raster"
+    assert resolve_method("raytrace", hw3, gl_version=410) == "raytrace"  # and says so when asked
     with pytest.raises(ArgumentError, match="method"):
         make_renderer(8, 8).render(hw3, method="pathtrace")
 

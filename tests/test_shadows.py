@@ -188,3 +188,22 @@ def test_render_cli_shadow_flags(gl_available, tmp_path, capsys):
     assert main(["render", str(path), "-o", str(tmp_path / "x.png"), "--shadow-resolution", "4"]) == 2
     assert "shadow_resolution" in capsys.readouterr().err
     assert not (tmp_path / "x.png").exists()
+
+
+def test_objects_outside_the_view_still_cast_shadows_into_it(make_renderer):
+    """The camera's frustum culls what it cannot see, but not from the shadow maps:
+    a box out of view (above and behind the camera) shades the floor in view, as
+    the ray tracer (which traces every object) shows it."""
+    scene = Scene()
+    scene.add(Mesh([(-4, 0, -4), (4, 0, -4), (4, 0, 4), (-4, 0, 4)], indices=[0, 2, 1, 0, 3, 2]), material=FLOOR)
+    scene.add(shapes.cube(1.0), matrix=T.translate(0, 3.0, 3.0), material=BOX)
+    scene.add(DirectionalLight(direction=(0, 1, 0.9), color=(1, 1, 1)))
+    camera = Camera.perspective(40, near=0.1, far=20).look_at((0, 2.5, 2.0), (0, 0, -0.5), (0, 1, 0))
+    r = make_renderer(120, 90)
+    assert r._frames.frame(scene, camera, 120 / 90).skipped == 1, "the box should be out of view"
+    traced = r.render(scene, camera, method="raytrace").astype(int)
+    mapped = r.render(scene, camera, shadows=True).astype(int)
+    plain = r.render(scene, camera, shadows=False).astype(int)
+    shadow = traced[:, :, 0] < plain[:, :, 0] - 60
+    assert shadow.sum() > 200, "the box's shadow should be in view"
+    assert (np.abs(mapped - traced)[:, :, :3].max(axis=2) <= 3).mean() >= 0.97

@@ -99,6 +99,7 @@ def cmd_render(args) -> int:
         raise RendererError("--depth cannot be combined with --stereo (which eye's depth?); render the depth without --stereo")
     with OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb,
                            shadow_resolution=args.shadow_resolution) as r:
+        traced = not stereo and resolve_method(args.method, scene, r.ctx.version_code) == "raytrace"
         if stereo:
             from ..render.stereo import render_stereo
 
@@ -115,7 +116,7 @@ def cmd_render(args) -> int:
     if stereo:
         print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
               f"samples={args.samples})")
-    elif resolve_method(args.method, scene) == "raytrace":
+    elif traced:
         print(f"wrote {out} ({width}x{height}, ray traced, maxdepth {DEFAULT_MAXDEPTH if scene.maxdepth is None else scene.maxdepth})")
     else:
         print(f"wrote {out} ({width}x{height}, samples={args.samples})")

@@ -108,9 +108,9 @@ class OffscreenRenderer:
         when it or the geometry moved."""
         options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb)
         shadows = getattr(scene, "shadows", False) if shadows is None else bool(shadows)
-        method = resolve_method(method, scene)
         with self._lock:
             gl = self._context()
+            method = resolve_method(method, scene, gl.ctx.version_code)
             with gl.ctx:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
                 if method == "raytrace":

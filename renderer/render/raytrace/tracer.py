@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import ArgumentError
-from ...gl.compute import ComputeRayTracer
+from ...gl.compute import REQUIRED_GL, ComputeRayTracer
 from ...scene.graph import Drawable
 from .buffers import DEFAULT_MAXDEPTH, RAY_OFFSET, RayTraceBuffers, ray_camera, scene_buffers
 
@@ -16,13 +16,16 @@ METHODS = ("raster", "raytrace", "auto")
 TILE = 64
 
 
-def resolve_method(method: str, scene) -> str:
+def resolve_method(method: str, scene, gl_version: int | None = None) -> str:
     """``raster`` or ``raytrace``: ``auto`` ray-traces HW3-dialect scenes (the
-    course's ray-tracer files) and rasterizes everything else."""
+    course's ray-tracer files) and rasterizes everything else, and rasterizes
+    (with shadow maps) where the GL (``gl_version``, moderngl's code: 430 = 4.3)
+    has no compute shaders."""
     if method not in METHODS:
         raise ArgumentError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     if method == "auto":
-        return "raytrace" if getattr(scene, "dialect", None) == "hw3" else "raster"
+        compute = gl_version is None or gl_version >= REQUIRED_GL
+        return "raytrace" if getattr(scene, "dialect", None) == "hw3" and compute else "raster"
     return method
 
 
