@@ -57,6 +57,9 @@ def test_ray_traced_hw3_scenes_match_the_grader_images(shared_dir, gl_available,
     exact = within(image, ref, 0)[~mask]
     print(f"{name}: {ok.mean():.4%} within 2 levels, {exact.mean():.4%} exact, outside the watermark")
     assert ok.mean() >= share
+    # exact on 99.96-99.999 %: the grader truncates to 8 bits; rounding instead
+    # leaves scene4-ambient 78 % exact (COURSE-NOTES 2.3)
+    assert exact.mean() >= 0.999
 
 
 # The official JPEGs of scenes 1-3: our image compressed with each file's own

@@ -55,17 +55,22 @@ def test_shadow_maps_agree_with_the_ray_traced_shadows(make_renderer, light):
     assert agree(plain) < 0.95, "the shadows should be in view: this comparison must be able to fail"
 
 
-def test_a_spheres_shadow_from_a_point_light_has_the_analytic_outline(make_renderer):
-    """The cube map: a point light above a sphere, the floor around it. A floor
-    point is dark exactly where the segment to the light passes through the sphere
-    (numpy, from the geometry); the maps' filtered edge is a few texels wide."""
-    centre, radius, light = np.array([0.2, 0.8, -0.1]), 0.5, np.array([-0.3, 2.2, 0.4])
+def test_spheres_shadows_from_a_point_light_have_the_analytic_outlines(make_renderer):
+    """The cube map: a point light low over the floor with spheres around it, so
+    that their shadows fall through four of the cube's faces (+x, -x, +z, -z) and
+    the floor below it is seen through a fifth (-y). A floor point is dark exactly
+    where the segment to the light passes through a sphere (numpy, from the
+    geometry); the maps' filtered edge is a few texels wide."""
+    light = np.array([0.1, 1.0, -0.1])
+    spheres = [np.array(c) for c in ((1.3, 0.6, 0.2), (-1.2, 0.5, -0.3), (0.3, 0.55, 1.3), (-0.2, 0.6, -1.25))]
+    radius = 0.35
     scene = Scene()
     scene.add(Mesh([(-4, 0, -4), (4, 0, -4), (4, 0, 4), (-4, 0, 4)], indices=[0, 2, 1, 0, 3, 2]), material=FLOOR)
-    scene.add(shapes.sphere(radius, 96, 48), matrix=T.translate(*centre),
-              material=Material(ambient=(0, 0, 0), emission=(0, 0, 1)))
+    for c in spheres:
+        scene.add(shapes.sphere(radius, 96, 48), matrix=T.translate(*c),
+                  material=Material(ambient=(0, 0, 0), emission=(0, 0, 1)))
     scene.add(PointLight(position=tuple(light), color=(1, 1, 1)))
-    eye = np.array([0.0, 5.0, 3.0])
+    eye = np.array([0.0, 7.0, 0.5])
     camera = Camera.perspective(60).look_at(eye, (0, 0, 0), (0, 1, 0))
     w, h = 200, 150
     image = make_renderer(w, h).render(scene, camera, shadows=True)[:, :, :3].astype(int)
@@ -76,20 +81,28 @@ def test_a_spheres_shadow_from_a_point_light_has_the_analytic_outline(make_rende
          - view[2, :3])
     s = -eye[1] / d[..., 1]
     x = eye + s[..., None] * d  # the floor point of each pixel centre
-    oc = eye - centre
     dn = d / np.linalg.norm(d, axis=-1, keepdims=True)
-    bq = (dn * oc).sum(-1)
-    sees_sphere = bq * bq - ((oc * oc).sum() - radius ** 2) > -0.01
+    region = (s > 0) & (np.abs(x[..., [0, 2]]) < 3.9).all(-1)
+    in_shadow = np.zeros(region.shape, bool)
     seg = light - x
-    k = np.clip(((centre - x) * seg).sum(-1) / (seg * seg).sum(-1), 0, 1)
-    gap = np.linalg.norm(x + k[..., None] * seg - centre, axis=-1)
-    in_shadow = gap < radius
-    region = (s > 0) & (np.abs(x[..., [0, 2]]) < 3.9).all(-1) & ~sees_sphere & (np.abs(gap - radius) > 0.03)
+    for centre in spheres:
+        oc = eye - centre
+        bq = (dn * oc).sum(-1)
+        region &= ~(bq * bq - ((oc * oc).sum() - radius ** 2) > -0.01)  # not where the camera sees the sphere
+        k = np.clip(((centre - x) * seg).sum(-1) / (seg * seg).sum(-1), 0, 1)
+        gap = np.linalg.norm(x + k[..., None] * seg - centre, axis=-1)
+        in_shadow |= gap < radius
+        region &= np.abs(gap - radius) > 0.03  # off the outline, where filtering may go either way
     dark = image[:, :, 0] <= int(0.1 * 255) + 2
     agree = (dark == in_shadow)[region]
-    print(f"point-light shadow outline: {agree.mean():.4%} of {region.sum()} pixels, {in_shadow[region].sum()} shadowed")
-    assert in_shadow[region].sum() > 300
+    print(f"point-light shadow outlines: {agree.mean():.4%} of {region.sum()} pixels, "
+          f"{in_shadow[region].sum()} shadowed")
+    assert in_shadow[region].sum() > 1000
     assert agree.mean() >= 0.995
+    # each sphere's own shadow, through its own face
+    for centre in spheres:
+        beyond = light + (centre - light) * light[1] / (light[1] - centre[1])  # the centre's shadow on y = 0
+        assert dark[region & (np.linalg.norm(x - beyond, axis=-1) < 0.1)].all()
 
 
 def test_nothing_changes_where_nothing_casts_a_shadow(make_renderer):
