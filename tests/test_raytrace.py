@@ -320,3 +320,12 @@ def test_render_cli_ray_traces_hw3_files_by_default(gl_available, tmp_path, caps
         assert (images[key][:, :, 0] < unshadowed - 50).sum() > 20, key
     with pytest.raises(SystemExit):
         main(["render", str(path), "--method", "pathtrace"])
+
+
+def test_a_scene_with_nothing_to_hit_is_its_background(make_renderer):
+    scene = Scene(background=(0.2, 0.4, 0.6))
+    scene.add(Mesh([(0, 0, 0), (1, 0, 0)], mode="lines"))  # not traced
+    scene.add(PointLight(position=(0, 0, 3)))
+    image = make_renderer(16, 12).render(scene, Camera.perspective(45).look_at((0, 0, 5), (0, 0, 0), (0, 1, 0)),
+                                         method="raytrace")
+    assert (image[:, :, :3] == [51, 102, 153]).all()  # int(255 c), as the grader truncates

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import RendererError
 from ...scene.analytic import Sphere
 from ...scene.bvh import Bvh, build_bvh
 from ...scene.material import ILLUMINATIONS
@@ -101,10 +100,10 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
         tri_v.append(p[tris])
         tri_n.append(n[tris])
         tri_m.append(np.full(len(tris), m))
+    if not tri_v and not ell_rows:  # nothing to hit: one degenerate triangle, which no ray hits
+        tri_v, tri_n, tri_m = [np.zeros((1, 3, 3))], [np.zeros((1, 3, 3))], [np.zeros(1, np.int64)]
     nt = sum(len(t) for t in tri_v)
     ne = len(ell_rows)
-    if nt + ne == 0:
-        raise RendererError("nothing to ray-trace: the scene has no triangles and no spheres")
     prim = np.zeros((nt + ne, 4, 4), np.float32)
     normals = np.zeros((nt + ne, 3, 4), np.float32)
     lo = np.empty((nt + ne, 3))
