@@ -51,6 +51,11 @@ vec3 shade(Hit h, vec3 P, vec3 V, out vec3 mirror_weight) {
     vec3 ambient = materials[m].rgb;
     float shininess = materials[m].a;
     vec3 diffuse = materials[m + 1].rgb;
+    if (primitives[h.primitive].meta.z == 1) {  // vertex colours
+        int k = 3 * h.primitive;
+        diffuse = ((1.0 - h.uv.x - h.uv.y) * vertex_colors[k] + h.uv.x * vertex_colors[k + 1]
+                   + h.uv.y * vertex_colors[k + 2]).rgb;
+    }
     float alpha = materials[m + 1].a * materials[m + 1].a;
     vec3 specular = materials[m + 2].rgb;
     int model = int(materials[m + 2].a);

@@ -37,9 +37,9 @@ def trace_file(path, method="raytrace"):
 # measured on llvmpipe (the issue asks for >= 99.9 % each; rasterized they are
 # 93.8-99.96 %, scene6 74.7 %).
 GRADED = [
-    ("scene4-ambient", 0.999),   # 99.9993 %
+    ("scene4-ambient", 0.999),   # 100 % (exactly equal: 100 %)
     ("scene4-diffuse", 0.999),   # 100 %
-    ("scene4-emission", 0.999),  # 99.9993 %
+    ("scene4-emission", 0.999),  # 100 %
     ("scene4-specular", 0.999),  # 99.9996 %
     ("scene5", 0.999),           # 99.9974 % (1000 ellipsoids, two lights)
     ("scene6", 0.999),           # 99.978 % (mirrors, attenuation, a scaled sphere)
@@ -329,3 +329,24 @@ def test_a_scene_with_nothing_to_hit_is_its_background(make_renderer):
     image = make_renderer(16, 12).render(scene, Camera.perspective(45).look_at((0, 0, 5), (0, 0, 0), (0, 1, 0)),
                                          method="raytrace")
     assert (image[:, :, :3] == [51, 102, 153]).all()  # int(255 c), as the grader truncates
+
+
+def test_vertex_colours_replace_the_diffuse_colour_as_rasterized(make_renderer):
+    """A quad with a colour per corner under a directional light: the ray tracer
+    interpolates them across each triangle as the rasterizer does."""
+    quad = Mesh([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], indices=[0, 1, 2, 0, 2, 3],
+                colors=[(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0)])
+    scene = Scene()
+    scene.add(quad, material=Material(ambient=(0, 0, 0), diffuse=(0.5, 0.5, 0.5)))
+    scene.add(DirectionalLight(direction=(0.2, 0.3, 1.0)))
+    camera = Camera.perspective(45).look_at((0, 0, 3), (0, 0, 0), (0, 1, 0))
+    r = make_renderer(64, 64)
+    raster = r.render(scene, camera).astype(int)
+    traced = r.render(scene, camera, method="raytrace").astype(int)
+    inner = np.zeros(raster.shape[:2], bool)
+    inner[20:44, 20:44] = True  # well inside the quad
+    assert np.abs(raster - traced)[inner].max() <= 1
+    # not the material's grey: yellow toward the top-left corner, green toward the bottom-right
+    upper_left, lower_right = traced[24, 24, :3], traced[40, 40, :3]
+    assert upper_left[0] > upper_left[2] + 30 and upper_left[1] > upper_left[2] + 30
+    assert lower_right[1] > lower_right[0] + 30 and lower_right[1] > lower_right[2] + 30

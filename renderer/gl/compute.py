@@ -2,7 +2,7 @@
 4.3) over the scene buffers, tile by tile, and reading the image back.
 
 The GL layer knows the buffers only by their attributes (``primitives``,
-``normals``, ``nodes``, ``materials``: float32 arrays, see
+``normals``, ``nodes``, ``materials``, ``colors``: float32 arrays, see
 :mod:`renderer.render.raytrace.buffers`) and the camera by ``eye_to_world``,
 ``lens`` and ``orthographic``. The lights are the rasterizer's Lights uniform
 block (:func:`renderer.gl.draw.light_block`) in world space.
@@ -45,8 +45,9 @@ class ComputeRayTracer:
             return
         for b in self._gpu:
             b.release()
+        # storage-buffer bindings 0-3 and 5 (raytrace.comp, intersect.glsl); 4 holds the pixels
         self._gpu = [self.ctx.buffer(np.ascontiguousarray(a, dtype=np.float32).tobytes())
-                     for a in (buffers.primitives, buffers.normals, buffers.nodes, buffers.materials)]
+                     for a in (buffers.primitives, buffers.normals, buffers.nodes, buffers.materials, buffers.colors)]
         self._scene = buffers
 
     def trace(self, buffers, camera, lights, width: int, height: int, *, max_depth: int, ray_offset: float,
@@ -58,7 +59,7 @@ class ComputeRayTracer:
         ctx = self.ctx
         prog = self.programs.program(STAGES, {"MAX_LIGHTS": MAX_LIGHTS, "OUTPUT_SRGB": int(bool(srgb))})
         self._upload(buffers)
-        for binding, b in enumerate(self._gpu):
+        for binding, b in zip((0, 1, 2, 3, 5), self._gpu):
             b.bind_to_storage_buffer(binding)
         size = width * height * 4
         if self._pixels is None or self._pixels.size != size:

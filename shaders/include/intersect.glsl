@@ -7,6 +7,8 @@
 //              with the world-space centre in w (x_unit = A (x - centre)),
 //              (kind 1, material, -, -)
 // Normals: three vec4s per primitive, a triangle's world-space vertex normals.
+// Colours: three vec4s per primitive, a triangle's vertex colours where meta.z = 1
+// (they replace the material's diffuse colour, as in the rasterizer).
 // Nodes: two vec4s, (lo.xyz, first child or first primitive), (hi.xyz, count);
 // count 0 marks an inner node, whose children are nodes `first` and `first + 1`.
 // A hit needs t > 0; normals are turned to face the ray's origin.
@@ -24,12 +26,14 @@ struct Primitive {
 layout(std430, binding = 0) readonly buffer Primitives { Primitive primitives[]; };
 layout(std430, binding = 1) readonly buffer Normals { vec4 vertex_normals[]; };
 layout(std430, binding = 2) readonly buffer Nodes { vec4 nodes[]; };
+layout(std430, binding = 5) readonly buffer Colors { vec4 vertex_colors[]; };
 
 struct Hit {
     float t;
     int primitive;
     int material;
     vec3 normal;
+    vec2 uv;  // a triangle's barycentrics of v1 and v2
 };
 
 // Moller-Trumbore; t, or INFINITY for a miss. uv: barycentrics of v1 and v2.
@@ -175,6 +179,7 @@ bool nearest_hit(vec3 o, vec3 d, out Hit h) {
     int k = traverse(o, d, INFINITY, false, t, uv);
     h.t = t;
     h.primitive = k;
+    h.uv = uv;
     h.material = 0;
     h.normal = vec3(0.0, 0.0, 1.0);
     if (k < 0) return false;

@@ -10,8 +10,9 @@ world matrix (an ellipsoid); any other mesh of a triangle mode is its triangles,
 transformed by the world matrix, with its vertex normals (transformed by the
 inverse transpose) interpolated across each one; points and lines are not
 traced. A material's ambient, diffuse, specular, emission, shininess, roughness
-and illumination model are used as the rasterizer uses them; textures and
-vertex colours are not (the material's own colours are).
+and illumination model are used as the rasterizer uses them; vertex colours
+replace the diffuse colour, as in the rasterizer; textures are not sampled (the
+material's own colours are used).
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ class RayTraceBuffers:
 
     primitives: np.ndarray  # (N, 4, 4) float32 (row 3 holds int32 bits)
     normals: np.ndarray     # (N, 3, 4) float32
+    colors: np.ndarray      # (N, 3, 4) float32 vertex colours (flagged in row 3's z), or (1, 3, 4) if none
     nodes: np.ndarray       # (M, 2, 4) float32 (w holds int32 bits)
     materials: np.ndarray   # (K, 4, 4) float32
     triangle_count: int
@@ -55,7 +57,7 @@ def _int_bits(values) -> np.ndarray:
 def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None) -> RayTraceBuffers:
     """The buffers of a frame's drawables (:class:`~renderer.scene.graph.Drawable`);
     ``illumination`` replaces every material's model."""
-    tri_v, tri_n, tri_m = [], [], []
+    tri_v, tri_n, tri_m, tri_c = [], [], [], []
     ell_rows, ell_lo, ell_hi, ell_m = [], [], [], []
     materials, material_index = [], {}
     for d in drawables:
@@ -100,14 +102,16 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
         tri_v.append(p[tris])
         tri_n.append(n[tris])
         tri_m.append(np.full(len(tris), m))
+        tri_c.append(None if mesh.colors is None else mesh.colors[tris])
     if not tri_v and not ell_rows:  # nothing to hit: one degenerate triangle, which no ray hits
-        tri_v, tri_n, tri_m = [np.zeros((1, 3, 3))], [np.zeros((1, 3, 3))], [np.zeros(1, np.int64)]
+        tri_v, tri_n, tri_m, tri_c = [np.zeros((1, 3, 3))], [np.zeros((1, 3, 3))], [np.zeros(1, np.int64)], [None]
     nt = sum(len(t) for t in tri_v)
     ne = len(ell_rows)
     prim = np.zeros((nt + ne, 4, 4), np.float32)
     normals = np.zeros((nt + ne, 3, 4), np.float32)
     lo = np.empty((nt + ne, 3))
     hi = np.empty((nt + ne, 3))
+    colors = None
     if nt:
         v = np.concatenate(tri_v)  # (T, 3, 3)
         prim[:nt, 0, :3] = v[:, 0]
@@ -115,6 +119,16 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
         prim[:nt, 2, :3] = v[:, 2] - v[:, 0]
         prim[:nt, 3, :2] = _int_bits(np.stack([np.full(nt, TRIANGLE), np.concatenate(tri_m)], axis=1))
         normals[:nt, :, :3] = np.concatenate(tri_n)
+        if any(c is not None for c in tri_c):
+            colors = np.zeros((nt + ne, 3, 4), np.float32)
+            flags = np.zeros(nt + ne, np.int32)
+            at = 0
+            for v_k, c_k in zip(tri_v, tri_c):
+                if c_k is not None:
+                    colors[at:at + len(v_k)] = c_k
+                    flags[at:at + len(v_k)] = 1
+                at += len(v_k)
+            prim[:, 3, 2] = _int_bits(flags)
         lo[:nt] = v.min(axis=1)
         hi[:nt] = v.max(axis=1)
     if ne:
@@ -127,12 +141,14 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
     seconds = time.perf_counter() - start
     prim = prim[bvh.order]
     normals = normals[bvh.order]
+    colors = colors[bvh.order] if colors is not None else np.zeros((1, 3, 4), np.float32)
     nodes = np.zeros((bvh.node_count, 2, 4), np.float32)
     nodes[:, 0, :3] = bvh.lo
     nodes[:, 1, :3] = bvh.hi
     nodes[:, 0, 3] = _int_bits(np.where(bvh.count > 0, bvh.first, bvh.left))
     nodes[:, 1, 3] = _int_bits(bvh.count)
-    return RayTraceBuffers(prim, normals, nodes, material_block(materials, illumination), nt, ne, bvh, seconds)
+    return RayTraceBuffers(prim, normals, colors, nodes, material_block(materials, illumination), nt, ne, bvh,
+                           seconds)
 
 
 def material_block(materials, illumination: str | None = None) -> np.ndarray:
