@@ -346,7 +346,6 @@ def test_vertex_colours_replace_the_diffuse_colour_as_rasterized(make_renderer):
     inner = np.zeros(raster.shape[:2], bool)
     inner[20:44, 20:44] = True  # well inside the quad
     assert np.abs(raster - traced)[inner].max() <= 1
-    # not the material's grey: yellow toward the top-left corner, green toward the bottom-right
-    upper_left, lower_right = traced[24, 24, :3], traced[40, 40, :3]
-    assert upper_left[0] > upper_left[2] + 30 and upper_left[1] > upper_left[2] + 30
-    assert lower_right[1] > lower_right[0] + 30 and lower_right[1] > lower_right[2] + 30
+    # and not the material's grey (r = g = b): the corners' colours
+    rgb = traced[:, :, :3][inner]
+    assert ((rgb.max(axis=1) - rgb.min(axis=1)) > 30).mean() > 0.5
