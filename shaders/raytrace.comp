@@ -30,6 +30,7 @@ uniform int orthographic;
 uniform int max_depth;           // reflections after the primary ray
 uniform float ray_offset;        // along the shadow or mirror ray (the course's 0.001)
 uniform vec3 background;         // what a primary ray that hits nothing sees
+uniform float background_alpha;  // and its alpha (a transparent background: alpha is coverage)
 
 void camera_ray(vec2 pixel, out vec3 origin, out vec3 dir) {
     // pixel centre -> normalized device coordinates (y up), as the rasterizer samples it
@@ -62,14 +63,14 @@ vec3 shade(Hit h, vec3 P, vec3 V, out vec3 mirror_weight) {
     vec3 emission = materials[m + 3].rgb;
     vec3 color = ambient + emission;
     for (int i = 0; i < num_lights; ++i) {
-        vec3 L;
-        float dist, attenuation;
-        if (!light_incidence(i, P, L, dist, attenuation)) continue;
+        vec3 L, radiance;
+        if (!light_incidence(i, P, L, radiance)) continue;
         float n_dot_l = max(dot(h.normal, L), 0.0);
-        vec3 term = attenuation * lights[i].color.rgb
+        vec3 term = radiance
                   * (diffuse * n_dot_l + specular_term(model, h.normal, L, V, specular, shininess, alpha, n_dot_l));
         if (max(term.r, max(term.g, term.b)) <= 0.0) continue;  // nothing to shadow
-        float reach = dist > 0.0 ? dist - ray_offset : INFINITY;
+        vec4 lp = lights[i].position;
+        float reach = lp.w == 0.0 ? INFINITY : length(lp.xyz - P) - ray_offset;
         if (!occluded(P + ray_offset * L, L, reach)) color += term;
     }
     mirror_weight = specular;
@@ -83,10 +84,14 @@ void main() {
     camera_ray(vec2(pixel) + 0.5, origin, dir);
     vec3 color = vec3(0.0);
     vec3 weight = vec3(1.0);
+    float alpha = 1.0;
     for (int depth = 0; depth <= max_depth; ++depth) {
         Hit h;
         if (!nearest_hit(origin, dir, h)) {
-            if (depth == 0) color = background;
+            if (depth == 0) {
+                color = background;
+                alpha = background_alpha;
+            }
             break;
         }
         vec3 P = origin + h.t * dir;
@@ -98,5 +103,6 @@ void main() {
         origin = P + ray_offset * dir;
     }
     uvec3 c = uvec3(encode_output(color) * 255.0);  // truncated, as the course's grader
-    pixels[pixel.y * image_size.x + pixel.x] = c.r | (c.g << 8) | (c.b << 16) | (255u << 24);
+    uint a = uint(round(clamp(alpha, 0.0, 1.0) * 255.0));
+    pixels[pixel.y * image_size.x + pixel.x] = c.r | (c.g << 8) | (c.b << 16) | (a << 24);
 }

@@ -380,9 +380,9 @@ def test_function_keys_switch_exactly_their_light(make_viewer):
     assert shown() == full
 
 
-def test_m_toggles_the_shadow_maps(make_viewer):
+def test_o_toggles_the_shadow_maps(make_viewer):
     """An HW3 file starts with shadow maps (as `renderer render --method raster`
-    draws it); `m` turns them off and on, each frame the offscreen render's."""
+    draws it); `o` turns them off and on, each frame the offscreen render's."""
     from renderer.loaders.scene_file import load_scene
 
     scene = load_scene(SPHERES)
@@ -392,12 +392,12 @@ def test_m_toggles_the_shadow_maps(make_viewer):
     v.render_frame()
     shadowed = v.read_back_buffer()
     assert_same_image(shadowed, offscreen(scene, cam, (160, 120), shadows=True))
-    assert v.press("m") and not v.state.shadows
+    assert v.press("o") and not v.state.shadows
     v.render_frame()
     plain = v.read_back_buffer()
     assert_same_image(plain, offscreen(scene, cam, (160, 120), shadows=False))
     assert (np.abs(plain.astype(int) - shadowed.astype(int)).max(axis=2) > 20).sum() > 100
-    v.press("m")
+    v.press("o")
     v.render_frame()
     assert_same_image(v.read_back_buffer(), shadowed)
 
@@ -587,6 +587,27 @@ def test_stereo_window_shows_what_render_stereo_writes(make_viewer, mode):
         assert_same_image(v.read_back_buffer(), expected)
 
 
+def test_multi_view_key_shows_each_camera_in_its_cell_as_render_grid(make_viewer):
+    from renderer.render.offscreen import OffscreenRenderer
+
+    scene = marker_scene()
+    v = make_viewer(scene, 160, 120)
+    callback(v, "char")(v.window.handle, ord("m"))
+    assert v.grid and "multi-view" in v.title()
+    v.render_frame()
+    shown = v.read_back_buffer()
+    cameras = v.cameras()
+    assert len(cameras) == 4
+    with OffscreenRenderer(80, 60, samples=1, backend=_IMPLEMENTATION.get("backend")) as r:
+        expected = r.render_grid(scene, cameras)  # the same cells, each 80x60
+    assert_same_image(shown, expected)
+    # the front view (top right) shows the markers where its orthographic camera puts them
+    front = shown[:60, 80:]
+    np.testing.assert_allclose(centroid(front, 0), predicted(cameras[1], (1, 0, 0), (80, 60)), atol=0.75)
+    callback(v, "char")(v.window.handle, ord("m"))
+    assert not v.grid
+
+
 # --------------------------------------------------------------------------------------
 def test_view_without_a_display_says_so_in_one_line():
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
@@ -664,3 +685,41 @@ def test_renderer_view_command_runs_the_loop_until_q(xvfb_display, gl_available,
     assert ran["size"] == (200, 80)
     assert "ms/frame" in ran["title"] and "side-by-side" in ran["title"]
     assert "press h" in capsys.readouterr().out
+
+
+def test_keys_draw_edges_and_normals_as_offscreen_does(make_viewer):
+    from renderer.loaders.scene_file import load_scene
+
+    scene = load_scene(SPHERES)
+    v = make_viewer(scene)
+    char = callback(v, "char")
+    cam = v.camera()
+    char(v.window.handle, ord("e"))
+    assert v.state.edges
+    v.render_frame()
+    assert_same_image(v.read_back_buffer(), offscreen(scene, cam, (160, 120), edges=True))
+    char(v.window.handle, ord("e"))
+    for expected in ("vertex", "face", None):
+        char(v.window.handle, ord("n"))
+        assert v.state.normal_lines == expected
+    char(v.window.handle, ord("n"))
+    v.render_frame()
+    assert_same_image(v.read_back_buffer(), offscreen(scene, cam, (160, 120), normal_lines="vertex"))
+
+
+def test_the_viewer_draws_render_textures_as_offscreen_does(make_viewer):
+    from renderer import Camera, RenderTexture
+
+    content = Scene(background=(0.2, 0.1, 0.0))
+    content.add(shapes.sphere(0.8), material=emissive((0.1, 0.8, 0.3)))
+    second = Camera.perspective(40).look_at((0, 0, 4), (0, 0, 0), (0, 1, 0))
+    room = Scene(background=(0, 0, 0.3))
+    room.add(shapes.plane(2.0, 1.5), material=Material(ambient=(0, 0, 0), emission=(1, 1, 1),
+                                                       texture=RenderTexture(second, 64, 48, scene=content)))
+    room.camera = Camera.perspective(45).look_at((0.5, 0.3, 3), (0, 0, 0), (0, 1, 0))
+    v = make_viewer(room)
+    cam = v.camera()
+    v.render_frame()
+    shown = v.read_back_buffer()
+    assert_same_image(shown, offscreen(room, cam, (160, 120)))
+    assert (np.abs(shown[..., :3].astype(int) - (26, 204, 77)) <= 3).all(axis=2).sum() > 100  # the sphere, shown

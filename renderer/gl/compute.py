@@ -51,7 +51,8 @@ class ComputeRayTracer:
         self._scene = buffers
 
     def trace(self, buffers, camera, lights, width: int, height: int, *, max_depth: int, ray_offset: float,
-              background=(0.0, 0.0, 0.0), srgb: bool = False, tile: int = 64, progress=None) -> np.ndarray:
+              background=(0.0, 0.0, 0.0), background_alpha: float = 1.0, srgb: bool = False, tile: int = 64,
+              progress=None) -> np.ndarray:
         """The image, (H, W, 4) uint8, top row first. ``lights`` are placed lights
         (world space); ``progress(done, total)`` is called after every tile, each
         of which is finished before the next is dispatched (so a KeyboardInterrupt
@@ -81,6 +82,7 @@ class ComputeRayTracer:
         _set(prog, "max_depth", int(max_depth))
         _set(prog, "ray_offset", float(ray_offset))
         _set(prog, "background", tuple(float(v) for v in background))
+        _set(prog, "background_alpha", float(background_alpha))
         tiles = [(x, y) for y in range(0, height, tile) for x in range(0, width, tile)]
         groups = -(-tile // LOCAL_SIZE)
         for k, (x, y) in enumerate(tiles):

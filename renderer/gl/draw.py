@@ -5,14 +5,19 @@ module only executes it."""
 
 from __future__ import annotations
 
+from struct import error as struct_error
+
 import moderngl
 import numpy as np
 
+from ..errors import ShaderError
 from ..math import transforms
 from ..scene.light import MAX_LIGHTS, SpotLight
+from ..scene.mesh import MAX_TESSELLATION
+from ..scene.pbr_material import PbrMaterial
 from .context import collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
-from .gpu_texture import GpuTexture
+from .gpu_texture import GpuTexture, gpu_texture
 from .programs import ProgramLibrary
 from .resource_cache import ResourceCache
 
@@ -20,15 +25,17 @@ _F4 = np.float32
 NO_SPOT = -2.0  # cos(cutoff) below -1: no cone
 LIGHTS_BINDING = 0  # the uniform-buffer binding point of the Lights block
 SHADOWS_BINDING = 1  # ... of the Shadows block
-SHADOW_UNIT = 1  # the texture unit of the shadow atlas (0: the material's texture)
-# Per-instance attributes of instanced draws (shaders/mesh.vert, depth.vert, include/material.glsl):
-# (uses normals, uses materials) -> (moderngl format, attribute names)
-INSTANCE_LAYOUTS = {
-    (True, True): ("16f 9f 16f/i", ("instance_model_view", "instance_normal_matrix", "instance_material")),
-    (True, False): ("16f 9f/i", ("instance_model_view", "instance_normal_matrix")),
-    (False, True): ("16f 16f/i", ("instance_model_view", "instance_material")),
-    (False, False): ("16f/i", ("instance_model_view",)),
-}
+def _instance_layout(normals: bool, materials: bool, ids: bool) -> tuple[str, tuple[str, ...]]:
+    """The per-instance attributes of an instanced draw (shaders/mesh.vert,
+    depth.vert, gbuffer.vert, include/material.glsl): (moderngl format, names)."""
+    parts = [("16f", "instance_model_view")] + [("9f", "instance_normal_matrix")] * normals \
+        + [("16f", "instance_material")] * materials + [("1i", "instance_object_id")] * ids
+    return " ".join(f for f, _ in parts) + "/i", tuple(n for _, n in parts)
+
+
+# (uses normals, uses materials, ids) -> (moderngl format, attribute names)
+INSTANCE_LAYOUTS = {(n, m, i): _instance_layout(n, m, i) for n in (True, False) for m in (True, False)
+                    for i in (True, False)}
 
 
 def light_block(view: np.ndarray, lights) -> tuple[bool, bytes]:
@@ -71,14 +78,20 @@ class SceneDrawer:
             limits = gl_info(ctx)
         self.programs = ProgramLibrary(ctx)
         self.meshes: ResourceCache[GpuMesh] = ResourceCache(lambda mesh: GpuMesh(ctx, mesh))
-        self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: GpuTexture(ctx, tex, limits))
+        self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: gpu_texture(ctx, tex, limits))
         self._uniform_cache: dict[int, _Uniforms] = {}
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
         self._shadow_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
+        self._background_vaos: dict = {}  # program -> the attribute-less vertex array of draw_background
         self.draw_calls = 0  # in the last draw()
         self.instancing = True  # draw objects sharing a mesh and a program in one call (off: one call each)
+        self.count_primitives = False  # count the primitives generated (a GL query) in each draw()
+        self.primitives: int | None = None  # in the last draw(), where counted
+        self._query = None
+        self.point_size_range = limits.get("point_size_range", (1.0, 1.0))
+        self.line_width_range = limits.get("line_width_range", (1.0, 1.0))
 
     def program(self, variant):
         """The program of a variant key (see :mod:`renderer.render.variants`),
@@ -96,7 +109,10 @@ class SceneDrawer:
         framebuffer (already cleared by the caller).
 
         Consecutive objects that share a mesh and a program are drawn in one
-        instanced call where the pass allows it (see :func:`draw_batches`)."""
+        instanced call where the pass allows it (see :func:`draw_batches`). Each
+        object's material sets the point size, line width and wireframe of its call
+        (see :class:`_Sizes`); a wireframe is never back-face culled (the back
+        faces show through it); the pass's ``ids`` go to ``object_id``."""
         ctx = self.ctx
         self.meshes.collect()
         self.textures.collect()
@@ -106,9 +122,21 @@ class SceneDrawer:
         ctx.cull_face = "back"
         ctx.front_face = "ccw"
         self.draw_calls = 0
+        self.primitives = 0 if self.count_primitives else None
         drawables = frame.drawables
         if not drawables:
             return
+        if self.count_primitives:
+            if self._query is None:  # one query, reused: moderngl's queries have no release()
+                self._query = ctx.query(primitives=True)
+            with self._query:
+                self._draw(frame, render_pass, drawables)
+            self.primitives = self._query.primitives
+        else:
+            self._draw(frame, render_pass, drawables)
+
+    def _draw(self, frame, render_pass, drawables) -> None:
+        ctx = self.ctx
         lights, normals, materials = render_pass.uses_lights, render_pass.uses_normals, render_pass.uses_materials
         any_spot = False
         if lights:
@@ -132,19 +160,36 @@ class SceneDrawer:
         model_views = _column_major(frame.model_views)  # (N, 16) float32
         normal_matrices = _column_major(_normal_matrices(frame.model_views)) if normals else None  # (N, 9)
         projection = _bytes(frame.projection.T)
-        layout = INSTANCE_LAYOUTS[(normals, materials)]
+        ids = render_pass.ids
+        layout = INSTANCE_LAYOUTS[(normals, materials, ids is not None)]
+        pass_uniforms = dict(getattr(render_pass, "uniforms", {}))
+        pass_uniforms["viewport"] = tuple(float(x) for x in ctx.viewport)
+        pass_uniforms["viewport_size"] = tuple(float(x) for x in ctx.viewport[2:])
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
         last_material = None
         last_program = None
-        culling, clockwise = False, False
-        ctx.wireframe = render_pass.wireframe
+        culling, clockwise, blending = False, False, False
+        blended = getattr(frame, "blended", None) if materials else None
+        environment = getattr(frame, "environment", None) if materials else None
+        if environment is not None:
+            self.textures.get(environment.texture).use(ENVIRONMENT_UNIT)
+        fbo = ctx.fbo
+        sizes = _Sizes(ctx, self.point_size_range, self.line_width_range, render_pass.wireframe)
         bias = getattr(render_pass, "depth_bias", None)
         if bias is not None:
             ctx.polygon_offset = bias
         try:
             for variant, members in batches:
+                if variant is None:  # the pass leaves these objects out
+                    continue
                 first = members[0]
-                cull, cw = bool(frame.cull_back[first]), bool(frame.mirrored[first])
+                blend = blended is not None and bool(blended[first])
+                if blend != blending:
+                    _blending(ctx, fbo, blend)
+                    blending = blend
+                sizes.apply(drawables[first].material, gpus[first], render_pass.wireframe)
+                cull = bool(frame.cull_back[first]) and not sizes.wireframe
+                cw = bool(frame.mirrored[first])
                 if cull != culling:
                     (ctx.enable if cull else ctx.disable)(moderngl.CULL_FACE)
                     culling = cull
@@ -161,6 +206,10 @@ class SceneDrawer:
                     if lights:
                         u.set("num_lights", len(frame.lights))
                         u.bind_block("Lights", LIGHTS_BINDING)
+                    for name, value in pass_uniforms.items():
+                        u.value(name, value)
+                    if environment is not None:
+                        _environment_uniforms(u, frame.view, environment)
                     if shadows is not None:
                         u.bind_block("Shadows", SHADOWS_BINDING)
                         u.set("shadow_atlas", SHADOW_UNIT)
@@ -174,6 +223,8 @@ class SceneDrawer:
                         columns.append(normal_matrices[members])
                     if materials:
                         columns.append(np.stack([self._material_array(drawables[i].material) for i in members]))
+                    if ids is not None:  # int32 bits in the float32 rows
+                        columns.append(np.array([ids[i] for i in members], np.int32).view(_F4)[:, None])
                     data = np.ascontiguousarray(np.hstack(columns), dtype=_F4)
                     gpu.draw_instanced(prog, data.tobytes(), len(members), layout)
                     last_material = None
@@ -181,17 +232,49 @@ class SceneDrawer:
                     u.write("model_view", model_views[first].tobytes())
                     if normals:
                         u.write("normal_matrix", normal_matrices[first].tobytes())
+                    if ids is not None:
+                        u.set("object_id", ids[first])
                     if materials and (m is not last_material or prog is not last_program):
-                        u.write("material_data", self._material_array(m).tobytes())
+                        if isinstance(m, PbrMaterial):
+                            self._use_pbr(u, m, variant.maps)
+                        else:
+                            u.write("material_data", self._material_array(m).tobytes())
+                            self._material_extras(u, m, variant, render_pass)
                         last_material, last_program = m, prog
+                    if gpu.patches:
+                        _tessellation_uniforms(u, gpu.tessellation)
                     gpu.draw(prog)
                 self.draw_calls += 1
         finally:
+            if blending:
+                _blending(ctx, fbo, False)
             ctx.wireframe = False
+            sizes.reset()
             if bias is not None:
                 ctx.polygon_offset = (0.0, 0.0)
             ctx.disable(moderngl.CULL_FACE)
             ctx.front_face = "ccw"
+
+    def _material_extras(self, u: "_Uniforms", m, variant, render_pass) -> None:
+        """What a material sets beyond its colours: its edges' colour and width, and
+        the uniforms of its user program (textures on units 1, 2, ...)."""
+        if getattr(variant, "edges", False):
+            color = m.edges if m.edges is not None else render_pass.edge_color
+            u.value("edge_color", tuple(color))
+            u.value("edge_width", float(m.edge_width))
+        program = getattr(m, "shader", None)
+        if program is None:
+            return
+        unit = 1
+        for name, value in program.uniforms.items():
+            if not isinstance(value, (int, float, tuple)):  # a Texture
+                self.textures.get(value).use(unit)
+                value, unit = unit, unit + 1
+            try:
+                u.value(name, value)
+            except (moderngl.Error, TypeError, ValueError, struct_error) as exc:
+                raise ShaderError(f"uniform {name!r} of program {program.name!r}: cannot set it to {value!r} "
+                                  f"({type(exc).__name__}: {exc}); check its type in the shader") from None
 
     def _uniforms(self, prog: moderngl.Program) -> "_Uniforms":
         u = self._uniform_cache.get(prog.glo)
@@ -212,7 +295,58 @@ class SceneDrawer:
             cached = self._material_cache[id(m)] = (key, m, packed)
         return cached[2]
 
+    def _use_pbr(self, u: "_Uniforms", m: PbrMaterial, maps) -> None:
+        """A PbrMaterial's uniforms (shaders/include/pbr.glsl) and its maps on
+        texture units 0-4, in the order of PbrMaterial.TEXTURES."""
+        key = m.key()
+        cached = self._material_cache.get(id(m))
+        if cached is None or cached[0] != key or cached[1] is not m:
+            data = np.zeros((9, 4), _F4)
+            data[0] = m.base_color
+            data[1] = (*m.emissive, m.metallic)
+            data[2] = (*m.ambient, m.roughness)
+            data[3, :3] = (m.normal_scale, m.occlusion_strength, m.alpha_cutoff)
+            flat_sets, flat_mirror = data[4:6].reshape(-1), data[6:9].reshape(-1)
+            for k, slot in enumerate(m.TEXTURES):
+                t = getattr(m, slot)
+                if t is not None:
+                    flat_sets[k] = t.texcoord
+                    flat_mirror[2 * k:2 * k + 2] = (t.texture.wrap_s == "mirrored-repeat",
+                                                    t.texture.wrap_t == "mirrored-repeat")
+            if len(self._material_cache) > 4096:
+                self._material_cache.clear()
+            cached = self._material_cache[id(m)] = (key, m, data.tobytes())
+        u.write("pbr_data", cached[2])
+        for unit, slot in enumerate(m.TEXTURES):
+            if slot in maps:
+                self.textures.get(getattr(m, slot).texture).use(unit)
+                u.set(_PBR_SAMPLERS[slot], unit)
+
+    def draw_background(self, frame, variant) -> None:
+        """The frame's environment image behind everything, in the direction of
+        each pixel (a triangle over the viewport; no depth test, no depth write)."""
+        environment = frame.environment
+        prog = self.program(variant)
+        u = self._uniforms(prog)
+        rotation = np.array(frame.view, dtype=np.float64)
+        rotation[:3, 3] = 0.0
+        u.write("clip_to_direction", _bytes(np.linalg.inv(frame.projection @ rotation).T))
+        u.write("environment_intensity", _bytes(environment.intensity))
+        self.textures.get(environment.image).use(0)
+        u.set("background_map", 0)
+        vao = self._background_vaos.get(prog.glo)
+        if vao is None:
+            vao = self._background_vaos[prog.glo] = self.ctx.vertex_array(prog, [])
+        self.ctx.disable(moderngl.DEPTH_TEST)
+        try:
+            vao.render(moderngl.TRIANGLES, vertices=3)
+        finally:
+            self.ctx.enable(moderngl.DEPTH_TEST)
+
     def release(self) -> None:
+        for vao in self._background_vaos.values():
+            vao.release()
+        self._background_vaos.clear()
         self.meshes.release()
         self.textures.release()
         self.programs.release()
@@ -223,6 +357,38 @@ class SceneDrawer:
             if buffer is not None:
                 buffer.release()
         self._light_buffer = self._shadow_buffer = None
+
+
+class _Sizes:
+    """Point size, line width and polygon mode per call, set only when they
+    change: a point mesh takes its material's ``point_size``, a line mesh or a
+    wireframe its ``line_width`` (each clamped to the range the GL supports), and a
+    material's ``wireframe`` adds to the pass's."""
+
+    def __init__(self, ctx: moderngl.Context, points: tuple, lines: tuple, wireframe: bool):
+        self.ctx, self.points, self.lines = ctx, points, lines
+        ctx.point_size = ctx.line_width = self.point_size = self.line_width = 1.0
+        ctx.wireframe = self.wireframe = wireframe
+
+    def apply(self, m, gpu, wireframe: bool) -> None:
+        ctx = self.ctx
+        wire = wireframe or m.wireframe
+        if wire != self.wireframe:
+            ctx.wireframe = self.wireframe = wire
+        if gpu.is_points:
+            size = min(max(m.point_size, self.points[0]), self.points[1])
+            if size != self.point_size:
+                ctx.point_size = self.point_size = size
+        elif gpu.is_lines or wire:
+            width = min(max(m.line_width, self.lines[0]), self.lines[1])
+            if width != self.line_width:
+                ctx.line_width = self.line_width = width
+
+    def reset(self) -> None:
+        if self.point_size != 1.0:
+            self.ctx.point_size = 1.0
+        if self.line_width != 1.0:
+            self.ctx.line_width = 1.0
 
 
 class _Uniforms:
@@ -243,7 +409,10 @@ class _Uniforms:
     def write(self, name: str, data: bytes) -> None:
         member = self._get(name)
         if member is not None:
-            member.write(data)
+            # A uniform array whose tail no code reads is shortened by the compiler
+            # (an unlit program reads only the first vec4s of material_data).
+            size = member.array_length * member.dimension * 4
+            member.write(data if len(data) <= size else data[:size])
 
     def set(self, name: str, value: int) -> None:
         member = self._get(name)
@@ -254,6 +423,54 @@ class _Uniforms:
         member = self._get(name)
         if member is not None and member.binding != binding:
             member.binding = binding
+
+    def value(self, name: str, value) -> None:
+        """Set a uniform of any type (a float, an int, a tuple for vectors and matrices)."""
+        member = self._get(name)
+        if member is not None:
+            if isinstance(value, tuple) and member.dimension == 1 and len(value) == 1:
+                value = value[0]
+            member.value = value
+
+
+#: Patch edges are split so that each segment spans about this many pixels ("auto").
+TESS_PIXELS_PER_SEGMENT = 8.0
+
+
+def _tessellation_uniforms(u: "_Uniforms", level) -> None:
+    """shaders/bezier.tesc: a fixed level, or 0 for a level per edge from its length in pixels."""
+    u.value("tess_level", 0.0 if level == "auto" else float(level))
+    u.value("tess_max_level", float(MAX_TESSELLATION))
+    u.value("tess_pixels", TESS_PIXELS_PER_SEGMENT)
+
+
+_PBR_SAMPLERS = {slot: slot.replace("_texture", "_map") for slot in PbrMaterial.TEXTURES}
+ENVIRONMENT_UNIT = len(PbrMaterial.TEXTURES)  # after the material's maps
+SHADOW_UNIT = ENVIRONMENT_UNIT + 1  # the shadow atlas
+
+
+def _environment_uniforms(u: "_Uniforms", view: np.ndarray, environment) -> None:
+    """shaders/include/pbr.glsl's environment: the prefiltered chain, the
+    irradiance coefficients, the eye-to-world rotation."""
+    u.set("environment_map", ENVIRONMENT_UNIT)
+    u.write("environment_sh", _bytes(environment.sh))
+    u.write("environment_levels", _bytes(len(environment.texture.levels)))
+    u.write("environment_intensity", _bytes(environment.intensity))
+    u.write("eye_to_world", _bytes(np.linalg.inv(np.asarray(view, np.float64)[:3, :3]).T))  # column-major
+
+
+def _blending(ctx: moderngl.Context, fbo, on: bool) -> None:
+    """Blending of premultiplied colour (the colour and the alpha channel both
+    ONE, ONE_MINUS_SRC_ALPHA, so alpha accumulates coverage) without depth writes,
+    for blended materials; or back to opaque drawing."""
+    if on:
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA
+    else:
+        ctx.disable(moderngl.BLEND)
+        ctx.blend_func = moderngl.DEFAULT_BLENDING
+    if fbo is not None:
+        fbo.depth_mask = not on
 
 
 def _bytes(value) -> bytes:
@@ -279,7 +496,8 @@ def draw_batches(frame, variants: list, instancing: bool) -> list[tuple[object, 
     """The draw calls: ``(variant, drawable indices)`` per call, in the scene's order.
 
     With ``instancing``, a run of consecutive objects drawn alike (the same variant,
-    texture, mesh, culling and winding) is one instanced call. Only consecutive
+    texture, mesh, culling and winding, point size, line width and wireframe) is one
+    instanced call. Only consecutive
     ones: drawing in another order (sorted by program, or nearest first) changes
     which of two coplanar surfaces wins the depth test, and the course's scenes have
     such surfaces (it changed 430 pixels of demo.txt), so the scene's order is kept."""
@@ -287,8 +505,10 @@ def draw_batches(frame, variants: list, instancing: bool) -> list[tuple[object, 
     last = None
     for i, d in enumerate(frame.drawables):
         texture = d.material.texture if getattr(variants[i], "texture", "none") != "none" else None
-        key = (variants[i], id(texture), id(d.mesh), bool(frame.cull_back[i]), bool(frame.mirrored[i]))
-        if instancing and key == last:
+        m = d.material
+        key = (variants[i], id(texture), id(d.mesh), bool(frame.cull_back[i]), bool(frame.mirrored[i]),
+               m.point_size, m.line_width, m.wireframe)
+        if instancing and key == last and getattr(variants[i], "instanceable", True):
             batches[-1][1].append(i)
         else:
             batches.append((variants[i], [i]))

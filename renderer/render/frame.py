@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import ArgumentError, ArgumentTypeError
 from ..scene.camera import Camera
-from ..scene.framing import resolve_camera
+from ..scene.framing import frame_camera
 from ..scene.graph import Drawable, PlacedLight, Scene
 from ..scene.light import MAX_LIGHTS
 from .culling import cull_back_faces, mirrored, outside_frustum
@@ -22,8 +22,9 @@ class Frame:
     objects to draw (those inside the view frustum), with, per object, its
     ``model_views`` (N, 4, 4), whether its back faces are culled (``cull_back``)
     and whether its model-view mirrors it (``mirrored``); ``skipped`` counts the
-    objects outside the frustum. ``object_transform`` (None: the identity) and
-    ``scene_drawables`` (every object, in the frustum or not) are kept for what
+    objects outside the frustum. Blended objects (``blended``) come after the
+    opaque ones, sorted back to front by the eye-space depth of their bounding
+    boxes' centres. ``object_transform`` (None: the identity) is kept for what
     depends on the geometry but not on the camera: shadow maps, the ray tracer."""
 
     view: np.ndarray
@@ -36,8 +37,15 @@ class Frame:
     cull_back: np.ndarray
     mirrored: np.ndarray
     skipped: int = 0
+    camera: Camera | None = None  # the camera seen through, and its near/far planes
+    near: float | None = None
+    far: float | None = None
+    scene_drawables: list | None = None  # every drawable of the scene, in traversal order, seen or not
+    visible: np.ndarray | None = None  # for each of ``drawables``, its index in ``scene_drawables``
+    blended: np.ndarray | None = None  # per object: blended over what is behind (None: nothing is)
+    background_alpha: float = 1.0
+    environment: object = None  # the scene's Environment, or None
     object_transform: np.ndarray | None = None
-    scene_drawables: list[Drawable] | None = None
 
 
 def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_transform=None) -> Frame:
@@ -59,22 +67,52 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
     drawables, lights, cameras = scene.collect()
     if len(lights) > MAX_LIGHTS:
         raise ArgumentError(f"the scene has {len(lights)} lights; at most {MAX_LIGHTS} are supported")
-    view, projection = resolve_camera(scene, camera, aspect, drawables, cameras)
-    return view_frame(view, projection, drawables, lights, scene.background, object_transform)
-
-
-def view_frame(view: np.ndarray, projection: np.ndarray, drawables: list[Drawable], lights: list[PlacedLight],
-               background, object_transform=None) -> Frame:
-    """The frame of ``drawables`` seen through ``view`` and ``projection`` (a
-    camera's, or a light's for its shadow map): those in the frustum, their
-    model-views and culling."""
+    camera, near, far = frame_camera(scene, camera, drawables, cameras)
+    view, projection = camera.view, camera.projection_matrix(aspect, near, far)
     object_view = view if object_transform is None else view @ object_transform
-    every = drawables
+    model_views = object_view @ np.array([d.world for d in drawables]) if drawables else np.zeros((0, 4, 4))
+    everything = drawables
+    outside = outside_frustum(drawables, model_views, projection)
+    visible = np.flatnonzero(~outside) if len(drawables) else np.zeros(0, np.int64)
+    if outside.any():
+        drawables = [d for d, out in zip(drawables, outside) if not out]
+        model_views = model_views[~outside]
+    drawables, model_views, visible, blended = blended_last(drawables, model_views, visible)
+    return Frame(view, projection, drawables, lights, scene.background, object_view, model_views,
+                 cull_back_faces(drawables, model_views, projection), mirrored(model_views), int(outside.sum()),
+                 camera, near, far, everything, visible, blended, getattr(scene, "background_alpha", 1.0),
+                 getattr(scene, "environment", None), object_transform)
+
+
+def light_frame(frame: Frame, view: np.ndarray, projection: np.ndarray) -> Frame:
+    """Every object of ``frame``'s scene (seen by its camera or not) seen from a
+    light's ``view`` and ``projection``, for its shadow map: those in the light's
+    frustum, their model-views and culling; no lights, nothing blended."""
+    drawables = frame.scene_drawables if frame.scene_drawables is not None else frame.drawables
+    object_view = view if frame.object_transform is None else view @ frame.object_transform
     model_views = object_view @ np.array([d.world for d in drawables]) if drawables else np.zeros((0, 4, 4))
     outside = outside_frustum(drawables, model_views, projection)
     if outside.any():
         drawables = [d for d, out in zip(drawables, outside) if not out]
         model_views = model_views[~outside]
-    return Frame(view, projection, drawables, lights, background, object_view, model_views,
+    return Frame(view, projection, drawables, [], frame.background, object_view, model_views,
                  cull_back_faces(drawables, model_views, projection), mirrored(model_views), int(outside.sum()),
-                 object_transform, every)
+                 object_transform=frame.object_transform)
+
+
+def blended_last(drawables: list[Drawable], model_views: np.ndarray, visible: np.ndarray):
+    """The drawables (their model-views, and their indices among the scene's) with
+    the blended ones moved after the opaque ones, those sorted farthest first
+    (eye-space depth of the bounding box centre, ties in scene order); and the (N,)
+    bool blended mask, or None when no object is blended (the order is then
+    untouched)."""
+    flags = np.array([bool(getattr(d.material, "blended", False)) for d in drawables], bool)
+    if not flags.any():
+        return drawables, model_views, visible, None
+    centres = np.array([d.mesh.bounds().mean(axis=0) for d in drawables])
+    depth = np.einsum("nj,nj->n", model_views[:, 2, :3], centres) + model_views[:, 2, 3]  # z_eye, < 0 in front
+    opaque = np.flatnonzero(~flags)
+    late = np.flatnonzero(flags)
+    late = late[np.argsort(depth[late], kind="stable")]  # most negative z (farthest) first
+    order = np.concatenate([opaque, late])
+    return [drawables[i] for i in order], model_views[order], visible[order], flags[order]

@@ -3,15 +3,15 @@ the piece the offscreen renderer and the viewer's window share."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..gl.context import GLContext, gl_info
 from ..gl.draw import SceneDrawer
 from ..gl.targets import ShadowAtlas
-from .frame import Frame, setup_frame, view_frame
-from .passes import ShadowPass
+from .frame import Frame, light_frame, setup_frame
+from .passes import ColorPass, ShadowPass
 from .shadows import ShadowLayout, layout_shadows, shadow_block
 
 _SHADOW_PASS = ShadowPass()
@@ -56,7 +56,24 @@ class FrameRenderer:
         return setup_frame(scene, camera, aspect, object_transform)
 
     def draw(self, frame: Frame, render_pass) -> None:
+        """Draw ``frame`` with ``render_pass``; a colour pass of a frame with an
+        Environment first draws it as the background (if it says so) and lights
+        PbrMaterial surfaces with it."""
+        environment = getattr(frame, "environment", None)
+        if isinstance(render_pass, ColorPass) and environment is not None:
+            if not render_pass.environment:
+                render_pass = replace(render_pass, environment=True)
+            if environment.background:
+                self.drawer.draw_background(frame, render_pass.background_variant())
         self.drawer.draw(frame, render_pass)
+
+    def update_render_textures(self, scene, frame: Frame, options) -> None:
+        """Draw the image of every render texture the frame's materials use (each
+        from its own camera, of its own scene or this one) into its texture, before
+        the frame that shows it (see :mod:`renderer.render.render_texture`)."""
+        from .render_texture import update_render_textures
+
+        update_render_textures(self, scene, frame, options)
 
     def shadow_maps(self, frame: Frame, resolution: int) -> ShadowMaps | None:
         """Draw the shadow maps of ``frame``'s lights that changed (light,
@@ -85,9 +102,7 @@ class FrameRenderer:
             for k in range(first, first + count):
                 tile = layout.tiles[k]
                 self._atlas.use_tile(layout.tile_viewport(k))
-                light_frame = view_frame(tile.view, tile.projection, drawables, [], frame.background,
-                                         frame.object_transform)
-                self.drawer.draw(light_frame, _SHADOW_PASS)
+                self.drawer.draw(light_frame(frame, tile.view, tile.projection), _SHADOW_PASS)
                 drawn += 1
             self._shadow_keys[first] = (key, count)
         return ShadowMaps(layout, self._atlas.texture, drawn)

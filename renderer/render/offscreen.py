@@ -6,14 +6,20 @@ import threading
 
 import numpy as np
 
-from ..errors import RendererError
+from ..errors import ArgumentError, ArgumentTypeError, RendererError
 from ..gl.context import GLContext, create_context, gl_info
-from ..gl.targets import ColorTarget, DepthTarget
+from ..gl.targets import ColorTarget, DepthTarget, GeometryTarget
+from ..io.images import straight_alpha
+from ..math.checks import choice
 from ..scene.camera import Camera
 from ..scene.graph import Scene
 from .frame_renderer import FrameRenderer
+from .grid import tile
 from .options import RenderOptions
-from .passes import ColorPass, DepthPass
+from .outputs import (GEOMETRY_OUTPUTS, NORMAL_SPACES, RenderResult, check_outputs, drawable_classes, instance_ids,
+                      normals_in, segmentation_image)
+from .passes import ColorPass, DepthPass, GeometryPass, NormalsPass, SurfaceDataPass, normal_length_for
+from .post import check_chain, encode
 from .raytrace.tracer import RayTracer, resolve_method
 from .shadows import DEFAULT_RESOLUTION as DEFAULT_SHADOW_RESOLUTION, check_resolution
 from .sizes import check_size
@@ -55,6 +61,9 @@ class OffscreenRenderer:
                 self._color = ColorTarget(self._gl.ctx, self.width, self.height, self.samples)
                 self._depth: DepthTarget | None = None
                 self._raytracer: RayTracer | None = None
+                self._geometry: GeometryTarget | None = None
+                self._hdr: ColorTarget | None = None  # float colour, for passes over the image
+                self._post = None  # gl.post.PostProcessor, made on first use
                 self._frames = FrameRenderer(self._gl, self.limits)
         except BaseException:
             self._gl.release()
@@ -86,16 +95,40 @@ class OffscreenRenderer:
 
     # --------------------------------------------------------------------------------
     def render(self, scene: Scene, camera: Camera | None = None, object_transform=None, *,
-               shading: str | None = None, illumination: str | None = None, method: str = "raster",
-               progress=None, shadows: bool | None = None) -> np.ndarray:
+               shading: str | None = None, illumination: str | None = None, wireframe: bool = False,
+               outputs=None, normal_space: str = "camera", classes: dict | None = None, edges: bool = False,
+               normal_lines: str | None = None, normal_length: float | None = None, post=None,
+               method: str = "raster", progress=None, shadows: bool | None = None):
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
-        multisampling.
+        multisampling. With a transparent background (``Scene(background=(r, g, b,
+        a))``, a < 1) the alpha channel is coverage and the colours straight (not
+        premultiplied) alpha; otherwise alpha is 255.
 
         ``object_transform`` (4x4) is applied to geometry between the view and the
         scene (model-view = view @ object_transform @ world) but not to lights, as the
         course's HW2 viewer applies its translate/scale controls. ``shading`` and
-        ``illumination`` override every material's for this frame.
+        ``illumination`` override every material's for this frame; ``wireframe``
+        draws every polygon as its outline.
+
+        With ``outputs`` (names from ``"color"``, ``"depth"``, ``"distance"``,
+        ``"normals"``, ``"instance"``, ``"segmentation"``, or one comma-separated
+        string) the result is a :class:`~renderer.render.outputs.RenderResult`
+        holding each. Colour is drawn as above; all the others are drawn together in
+        one single-sampled pass into float and integer targets, so ids and classes
+        are exact integers at every pixel whatever ``samples`` is. ``normal_space``
+        is ``"camera"`` (OpenGL eye axes), ``"opencv"`` (x right, y down, z
+        forward) or ``"world"``. ``"segmentation"`` needs ``classes``, a dict of node
+        (or node name) -> class number; a class given to a node applies to its
+        subtree. Instance ids are :func:`~renderer.render.outputs.instance_ids`:
+        ``Node(id=...)``, else traversal order; ``result.instances`` says which.
+
+        ``edges=True`` draws every triangle's edges over the shaded surfaces (as a
+        material's ``edges`` does for its own). ``normal_lines="vertex"`` or ``"face"``
+        draws the normals as lines ``normal_length`` long (default: a 20th of the
+        scene's size). ``post`` is a chain of passes over the image
+        (:mod:`renderer.render.post`: ``ToneMap``, ``FXAA``, ``Outline``, ``Blur``,
+        ``UserPass``), run on the colour in order after the scene is drawn.
 
         ``method`` is ``"raster"`` (OpenGL's pipeline), ``"raytrace"`` (the course's
         HW3 Whitted ray tracer, a compute shader: shadows, mirror reflections, one
@@ -105,9 +138,29 @@ class OffscreenRenderer:
 
         ``shadows`` (rasterizing): shadow maps for every light (``None``: the
         scene's ``shadows``, on for HW3 files); a light's maps are drawn again only
-        when it or the geometry moved."""
-        options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb)
+        when it or the geometry moved. ``outputs``, ``post``, ``edges``, ``normal_lines`` and ``wireframe`` are the
+        rasterizer's: with them ``"auto"`` rasterizes and ``"raytrace"`` is an error."""
+        chain = check_chain(post)
+        options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb, wireframe=wireframe,
+                                edges=edges, hdr=bool(chain))
+        normal_pass = None
+        if normal_lines is not None:
+            normal_pass = NormalsPass(normal_lines, normal_length if normal_length is not None
+                                      else normal_length_for(scene))
+        names = None if outputs is None else check_outputs(outputs)
+        if names is not None:
+            choice(normal_space, "normal_space", NORMAL_SPACES)
+            if "segmentation" in names and classes is None:
+                raise ArgumentError("the segmentation output needs classes: a dict of node (or node name) -> class")
         shadows = getattr(scene, "shadows", False) if shadows is None else bool(shadows)
+        raster_only = [name for name, given in (("outputs", names is not None), ("post", bool(chain)),
+                                                ("edges", edges), ("normal_lines", normal_pass is not None),
+                                                ("wireframe", wireframe)) if given]
+        if raster_only and method == "auto":
+            method = "raster"
+        if raster_only and method == "raytrace":
+            raise ArgumentError(f"{', '.join(raster_only)}: the rasterizer's, not the ray tracer's; "
+                                "render with method='raster'")
         with self._lock:
             gl = self._context()
             method = resolve_method(method, scene, gl.ctx.version_code)
@@ -117,11 +170,115 @@ class OffscreenRenderer:
                     return self._tracer().render(frame, scene, self.width, self.height,
                                                  object_transform=object_transform, illumination=illumination,
                                                  srgb=self.srgb, progress=progress)
-                maps = self._frames.shadow_maps(frame, self.shadow_resolution) if shadows else None
-                self._color.use()
-                self._color.clear(frame.background)
-                self._frames.draw(frame, ColorPass(options, maps.seen_from(frame.view) if maps else None))
-                return self._color.read()
+                shadow_maps = self._frames.shadow_maps(frame, self.shadow_resolution) if shadows else None
+                color = None
+                if names is None or "color" in names:
+                    color = self._render_color(scene, frame, options, chain, normal_pass, shadow_maps)
+                if names is None:
+                    return color
+                result = RenderResult(self.width, self.height, frame.camera, frame.near, frame.far, names,
+                                      normal_space, color=color)
+                if any(n in GEOMETRY_OUTPUTS for n in names):
+                    self._render_geometry(frame, names, options, classes, result)
+                return result
+
+    def _render_color(self, scene, frame, options, chain, normal_pass, shadow_maps=None) -> np.ndarray:
+        """The colour of a frame (render textures first, normal lines over it, shadow
+        maps where drawn), and the passes over the image of ``chain`` after it, as
+        uint8."""
+        self._frames.update_render_textures(scene, frame, options)
+        target = self._color
+        if chain:
+            if self._hdr is None:
+                self._hdr = ColorTarget(self._context().ctx, self.width, self.height, self.samples, dtype="f4")
+            target = self._hdr
+        target.use()
+        target.clear(frame.background, frame.background_alpha)
+        shadows = shadow_maps.seen_from(frame.view) if shadow_maps is not None else None
+        self._frames.draw(frame, ColorPass(options, shadows=shadows))
+        if normal_pass is not None:
+            self._frames.draw(frame, normal_pass)
+        if chain:
+            post = self._post_processor()
+            post.resolve(target.draw_fbo)
+            if any(effect.needs_surface for effect in chain):
+                post.use_surface()
+                self._frames.draw(frame, SurfaceDataPass())
+            color = encode(post.read(post.run(_steps(chain))), self.srgb)
+        else:
+            color = target.read()
+        if frame.background_alpha < 1.0:  # coverage in alpha, straight colours
+            color = straight_alpha(color, frame.background)
+        return color
+
+    def post_process(self, image: np.ndarray, post, surface: np.ndarray | None = None) -> np.ndarray:
+        """Run a chain of passes over the image (:mod:`renderer.render.post`) on
+        ``image``: (H, W, 3|4) float (linear) or uint8 (as 0..1) of this renderer's
+        size, top row first; ``surface`` (H, W, 4) float: eye-space normals and
+        depth, for passes that need them. Returns float32 (H, W, 4), unclamped."""
+        chain = check_chain(post)
+        image = _float_image(image, (self.height, self.width), "image")
+        if surface is not None:
+            surface = _float_image(surface, (self.height, self.width), "surface")
+        with self._lock:
+            gl = self._context()
+            with gl.ctx:
+                post_gl = self._post_processor()
+                post_gl.upload(image, surface)
+                return post_gl.read(post_gl.run(_steps(chain)))
+
+    def _post_processor(self):
+        if self._post is None:
+            from ..gl.post import PostProcessor
+
+            self._post = PostProcessor(self._context().ctx, self._frames.drawer.programs, self.width, self.height)
+        return self._post
+
+    def _render_geometry(self, frame, names, options, classes, result: RenderResult) -> None:
+        # Ids and classes are those of the whole scene (so an object keeps its id when
+        # others leave the view), taken for the drawables the frame draws.
+        every = frame.scene_drawables if frame.scene_drawables is not None else frame.drawables
+        seen = frame.visible if frame.visible is not None else range(len(every))
+        all_ids, result.instances = instance_ids(every)
+        ids = tuple(all_ids[i] for i in seen)
+        labels = None
+        if "segmentation" in names:
+            all_labels = drawable_classes(every, classes)
+            labels = tuple(all_labels[i] for i in seen)
+        if self._geometry is None:
+            self._geometry = GeometryTarget(self._context().ctx, self.width, self.height)
+        self._geometry.use()
+        self._frames.draw(frame, GeometryPass(ids, options.wireframe))
+        data = self._geometry.read(normals="normals" in names, depths="depth" in names or "distance" in names,
+                                   ids="instance" in names or "segmentation" in names)
+        if "depth" in names:
+            result.depth = data["depth"]
+        if "distance" in names:
+            result.distance = data["distance"]
+        if "normals" in names:
+            result.normals = normals_in(data["normals"], data["covered"], result.normal_space, frame.object_view)
+        if "instance" in names:
+            result.instance = data["ids"]
+        if labels is not None:
+            result.segmentation = segmentation_image(data["ids"], ids, labels)
+
+    def render_grid(self, scene: Scene, cameras, columns: int | None = None, **kwargs) -> np.ndarray:
+        """Render ``scene`` through each of ``cameras`` and return one image of them
+        as a grid (row-major from the top left, each cell the renderer's size;
+        ``columns`` default: as square as possible), (rows H, columns W, 4) uint8.
+        Keyword arguments go to :meth:`render` (``shading``, ``wireframe``, ...)."""
+        try:
+            cameras = list(cameras)
+        except TypeError:
+            raise ArgumentTypeError(f"cameras must be a sequence of Cameras, got {type(cameras).__name__}") from None
+        if not cameras:
+            raise ArgumentError("render_grid needs at least one camera")
+        if kwargs.get("outputs") is not None:
+            raise ArgumentError("render_grid renders colour only; call render(..., outputs=...) per camera")
+        from .grid import grid_shape
+
+        grid_shape(len(cameras), columns)  # a bad column count fails before rendering
+        return tile([self.render(scene, c, **kwargs) for c in cameras], columns)
 
     def _tracer(self) -> RayTracer:
         if self._raytracer is None:
@@ -158,10 +315,9 @@ class OffscreenRenderer:
             with gl.ctx:
                 self._frames.release()
                 self._color.release()
-                if self._depth is not None:
-                    self._depth.release()
-                if self._raytracer is not None:
-                    self._raytracer.release()
+                for extra in (self._depth, self._geometry, self._hdr, self._post, self._raytracer):
+                    if extra is not None:
+                        extra.release()
         finally:
             gl.release()  # collects what is left, then pools or destroys the context
 
@@ -180,5 +336,22 @@ class OffscreenRenderer:
     def __repr__(self) -> str:
         state = "closed" if self._gl is None else self._gl.backend
         return f"<OffscreenRenderer {self.width}x{self.height} samples={self.samples} {state}>"
+
+
+def _steps(chain) -> list:
+    return [step for effect in chain for step in effect.steps()]
+
+
+def _float_image(image, shape: tuple, name: str) -> np.ndarray:
+    """An (H, W, 3|4) image as float32 RGBA (uint8 scaled to 0..1; alpha 1 added)."""
+    a = np.asarray(image)
+    if a.ndim != 3 or a.shape[:2] != shape or a.shape[2] not in (3, 4):
+        raise ArgumentError(f"{name} must be ({shape[0]}, {shape[1]}, 3 or 4), the renderer's size, got {a.shape}")
+    a = a.astype(np.float32) / 255.0 if a.dtype == np.uint8 else a.astype(np.float32)
+    if a.shape[2] == 3:
+        a = np.concatenate([a, np.ones(shape + (1,), np.float32)], axis=2)
+    if not np.all(np.isfinite(a)):
+        raise ArgumentError(f"{name} must be finite")
+    return a
 
 

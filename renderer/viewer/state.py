@@ -18,12 +18,14 @@ class ViewState:
     illumination: str | None = None
     srgb: bool = False
     wireframe: bool = False
+    edges: bool = False
+    normal_lines: str | None = None  # "vertex", "face" or None
     lights_on: bool = True
     lights_off: set = field(default_factory=set)  # indices of lights switched off
     shadows: bool = False  # shadow maps (the scene's `shadows` to start)
 
     def options(self) -> RenderOptions:
-        return RenderOptions(self.shading, self.illumination, self.srgb, self.wireframe)
+        return RenderOptions(self.shading, self.illumination, self.srgb, self.wireframe, edges=self.edges)
 
     def light_enabled(self, index: int) -> bool:
         return self.lights_on and index not in self.lights_off
@@ -34,6 +36,10 @@ class ViewState:
             parts.append("wireframe")
         if self.shadows:
             parts.append("shadows")
+        if self.edges:
+            parts.append("edges")
+        if self.normal_lines:
+            parts.append(f"{self.normal_lines} normal lines")
         if not self.lights_on:
             parts.append("lights off")
         elif self.lights_off:

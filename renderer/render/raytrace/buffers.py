@@ -10,7 +10,9 @@ world matrix (an ellipsoid); any other mesh of a triangle mode is its triangles,
 transformed by the world matrix, with its vertex normals (transformed by the
 inverse transpose) interpolated across each one; points and lines are not
 traced. A material's ambient, diffuse, specular, emission, shininess, roughness
-and illumination model are used as the rasterizer uses them; vertex colours
+and illumination model are used as the rasterizer uses them (a glTF
+``PbrMaterial`` as the torrance-sparrow material of its colours, see
+:func:`_pbr_row`); vertex colours
 replace the diffuse colour, as in the rasterizer; textures are not sampled (the
 material's own colours are used).
 """
@@ -25,6 +27,7 @@ import numpy as np
 from ...scene.analytic import Sphere
 from ...scene.bvh import Bvh, build_bvh
 from ...scene.material import ILLUMINATIONS
+from ...scene.pbr_material import PbrMaterial
 from ...scene.mesh import TRIANGLE_MODES
 
 TRIANGLE, ELLIPSOID = 0, 1
@@ -157,9 +160,26 @@ def material_block(materials, illumination: str | None = None) -> np.ndarray:
     ``illumination`` replaces every material's), emission."""
     out = np.zeros((max(len(materials), 1), 4, 4), np.float32)
     for k, m in enumerate(materials):
+        if isinstance(m, PbrMaterial):
+            out[k] = _pbr_row(m)
+            continue
         model = ILLUMINATIONS.index(illumination or m.illumination)
         out[k] = [[*m.ambient, m.shininess], [*m.diffuse, m.roughness], [*m.specular, model], [*m.emission, 0.0]]
     return out
+
+
+def _pbr_row(m: PbrMaterial) -> list:
+    """A glTF metallic-roughness material as the course's: its ambient, the base
+    colour's non-metal share as the diffuse colour, the Fresnel reflectance at
+    normal incidence (0.04 for dielectrics, the base colour for metals) as the
+    specular colour (which also weighs the mirror ray), torrance-sparrow with its
+    roughness (the same GGX / Smith / Schlick lobe as glTF's), its emissive colour.
+    Textures are not sampled."""
+    base = np.asarray(m.base_color[:3])
+    diffuse = base * (1.0 - m.metallic)
+    f0 = 0.04 * (1.0 - m.metallic) + base * m.metallic
+    model = ILLUMINATIONS.index("torrance-sparrow")
+    return [[*m.ambient, 0.0], [*diffuse, max(m.roughness, 1e-3)], [*f0, model], [*m.emissive, 0.0]]
 
 
 @dataclass(frozen=True)

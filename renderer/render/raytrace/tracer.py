@@ -61,7 +61,8 @@ class RayTracer:
         buffers = self.buffers(drawables, illumination)
         depth = scene.maxdepth if getattr(scene, "maxdepth", None) is not None else DEFAULT_MAXDEPTH
         return self.gpu.trace(buffers, ray_camera(frame.view, frame.projection), frame.lights, width, height,
-                              max_depth=depth, ray_offset=RAY_OFFSET, background=frame.background, srgb=srgb,
+                              max_depth=depth, ray_offset=RAY_OFFSET, background=frame.background,
+                              background_alpha=getattr(frame, "background_alpha", 1.0), srgb=srgb,
                               tile=TILE, progress=progress)
 
     def release(self) -> None:
