@@ -3,6 +3,7 @@
 // roughness, normal map, occlusion, emissive and alpha as renderer/scene/
 // pbr_material.py states them; lit by every light (brdf.glsl's light_incidence).
 #include "pbr.glsl"
+#include "shadows.glsl"
 #include "output.glsl"
 
 in vec3 v_position;
@@ -90,6 +91,10 @@ void main() {
     for (int i = 0; i < num_lights; ++i) {
         vec3 L, radiance;
         if (!light_incidence(i, v_position, L, radiance)) continue;
+#if HAS_SHADOWS
+        radiance *= shadow_visibility(i, v_position, N, lights[i].position.w == 0.0 ? vec3(0.0)
+                                                                             : lights[i].position.xyz - v_position);
+#endif
         float n_dot_l = dot(N, L);
         if (n_dot_l <= 0.0) continue;
         color += radiance * pbr_brdf(N, V, L, base.rgb, metallic, alpha) * n_dot_l;

@@ -220,3 +220,23 @@ def test_objects_outside_the_view_still_cast_shadows_into_it(make_renderer):
     shadow = traced[:, :, 0] < plain[:, :, 0] - 60
     assert shadow.sum() > 200, "the box's shadow should be in view"
     assert (np.abs(mapped - traced)[:, :, :3].max(axis=2) <= 3).mean() >= 0.97
+
+
+def test_gltf_materials_are_shadowed_and_ray_traced_like_the_course_s(make_renderer):
+    """A PbrMaterial floor under a sphere: the shadow maps darken it where the ray
+    tracer's shadow rays do (the ray tracer takes it as torrance-sparrow with its
+    base colour and F0; the rasterizer uses the glTF BRDF, so only the shadow's
+    place is compared)."""
+    from renderer import PbrMaterial
+
+    scene = stage(DirectionalLight(direction=(-1.0, 0.6, 0.6), color=(1, 1, 1)))
+    scene.nodes[0].material = PbrMaterial(base_color=(0.8, 0.8, 0.8), metallic=0.0, roughness=1.0)
+    r = make_renderer(200, 150)
+    traced = r.render(scene, CAMERA, method="raytrace").astype(int)
+    mapped = r.render(scene, CAMERA, shadows=True).astype(int)
+    plain = r.render(scene, CAMERA, shadows=False).astype(int)
+    floor_lit = plain[:, :, 0] > 60
+    shadow_traced = floor_lit & (traced[:, :, 0] < 0.3 * plain[:, :, 0])
+    shadow_mapped = floor_lit & (mapped[:, :, 0] < 0.3 * plain[:, :, 0])
+    assert shadow_traced.sum() > 500
+    assert (shadow_traced == shadow_mapped)[floor_lit].mean() >= 0.97

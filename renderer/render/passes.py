@@ -35,7 +35,7 @@ the outputs of one frame cover the same pixels.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 from ..errors import ArgumentError
@@ -80,7 +80,8 @@ class ColorPass:
 
     def variant(self, material, mesh, any_spot: bool, light_count: int) -> MeshVariant | PbrVariant:
         if isinstance(material, PbrMaterial):
-            return PbrVariant.of(material, mesh, any_spot, self.options.srgb, self.environment, light_count)
+            pbr = PbrVariant.of(material, mesh, any_spot, self.options.srgb, self.environment, light_count)
+            return replace(pbr, shadows=True) if self.shadows is not None else pbr
         texture = "none"
         if material.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"

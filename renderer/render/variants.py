@@ -165,6 +165,7 @@ class PbrVariant:
     srgb: bool = False
     environment: bool = False  # image-based ambient light
     lights: int = MAX_LIGHTS  # the capacity of the light array (one of LIGHT_BUCKETS)
+    shadows: bool = False  # shadow maps (shaders/include/shadows.glsl)
 
     stages: ClassVar[dict] = {"vertex": "pbr.vert", "fragment": "pbr.frag"}
     instanceable: ClassVar[bool] = False
@@ -200,6 +201,7 @@ class PbrVariant:
             "HAS_SPOT": int(self.spot),
             "OUTPUT_SRGB": int(self.srgb),
             "HAS_ENVIRONMENT": int(self.environment),
+            **({"HAS_SHADOWS": 1} if self.shadows else {}),
         }
 
     def companions(self) -> tuple["PbrVariant", ...]:
