@@ -88,6 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--no-quad-buffer", dest="quad_buffer", action="store_false",
                       help="with --stereo, do not ask for a quad-buffered stereo window")
     view.add_argument("--srgb", action="store_true", help="encode colours with the sRGB transfer function")
+    view.add_argument("--shadow-resolution", type=positive_int, default=1024, metavar="N",
+                      help="texels per side of each shadow map (key o; default 1024)")
     view.add_argument("--lenient", action="store_true",
                       help="warn about and skip unknown commands instead of failing, as the course's parser did")
     return parser
@@ -234,7 +236,7 @@ def cmd_view(args) -> int:
     width, height = args.size or scene.size or DEFAULT_SIZE
     viewer = Viewer(scene, width, height, controls=args.controls, samples=args.samples, stereo=args.stereo,
                     interocular=args.interocular, convergence=args.convergence, quad_buffer=args.quad_buffer,
-                    srgb=args.srgb, name=Path(args.scene).name)
+                    srgb=args.srgb, name=Path(args.scene).name, shadow_resolution=args.shadow_resolution)
     try:
         print("renderer view: press h for the keys, Escape or q to quit")
         viewer.run()
