@@ -29,7 +29,6 @@ from ..render.options import DEFAULT_SIZE
 from ..render.grid import axis_cameras, grid_shape, grid_viewports
 
 from ..render.passes import NORMAL_LINES, ColorPass, NormalsPass, normal_length_for
-from ..render.passes import ColorPass
 from ..render.shadows import DEFAULT_RESOLUTION as DEFAULT_SHADOW_RESOLUTION, check_resolution
 from ..render.stereo import MODES as STEREO_MODES
 from ..scene.camera import Camera
@@ -200,6 +199,7 @@ class Viewer(WindowEvents):
 
     def _do_toggle_shadows(self, _) -> None:
         self.state.shadows = not self.state.shadows
+
     def _do_toggle_edges(self, _) -> None:
         self.state.edges = not self.state.edges
 
@@ -255,13 +255,9 @@ class Viewer(WindowEvents):
         interocular = self.interocular if self.interocular is not None else convergence / DEFAULT_IOD_RATIO
         return StereoCamera(camera, interocular, convergence)
 
-    def _frame(self, camera: Camera, aspect: float):
-        frame = self.renderer.frame(self.scene, camera, aspect, self.object_transform())
-        frame.lights = [light for i, light in enumerate(frame.lights) if self.state.light_enabled(i)]
-        return frame
-
     def _draw(self, camera: Camera, viewport: tuple[int, int, int, int]) -> None:
-        frame = self._frame(camera, viewport[2] / viewport[3])
+        frame = self.renderer.frame(self.scene, camera, viewport[2] / viewport[3], self.object_transform())
+        frame.lights = [light for i, light in enumerate(frame.lights) if self.state.light_enabled(i)]
         options = self.state.options()
         self.renderer.update_render_textures(self.scene, frame, options)  # may bind their framebuffers
         shadows = None
