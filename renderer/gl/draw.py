@@ -25,6 +25,8 @@ _F4 = np.float32
 NO_SPOT = -2.0  # cos(cutoff) below -1: no cone
 LIGHTS_BINDING = 0  # the uniform-buffer binding point of the Lights block
 SHADOWS_BINDING = 1  # ... of the Shadows block
+
+
 def _instance_layout(normals: bool, materials: bool, ids: bool) -> tuple[str, tuple[str, ...]]:
     """The per-instance attributes of an instanced draw (shaders/mesh.vert,
     depth.vert, gbuffer.vert, include/material.glsl): (moderngl format, names)."""

@@ -138,8 +138,9 @@ class OffscreenRenderer:
 
         ``shadows`` (rasterizing): shadow maps for every light (``None``: the
         scene's ``shadows``, on for HW3 files); a light's maps are drawn again only
-        when it or the geometry moved. ``outputs``, ``post``, ``edges``, ``normal_lines`` and ``wireframe`` are the
-        rasterizer's: with them ``"auto"`` rasterizes and ``"raytrace"`` is an error."""
+        when it or the geometry moved. ``outputs``, ``post``, ``edges``,
+        ``normal_lines`` and ``wireframe`` are the rasterizer's: with them
+        ``"auto"`` rasterizes and ``"raytrace"`` is an error."""
         chain = check_chain(post)
         options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb, wireframe=wireframe,
                                 edges=edges, hdr=bool(chain))

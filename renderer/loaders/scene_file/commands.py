@@ -88,6 +88,8 @@ def background(state: State, line: Line, rgb):
 
 def shadows(state: State, line: Line, on_off: str):
     state.shadows = on_off == "on"
+
+
 def environment(state: State, line: Line, rest: str):
     """environment PATH [intensity], or environment none: the image-based ambient
     light of PbrMaterial surfaces, and the background."""
