@@ -349,3 +349,14 @@ def test_vertex_colours_replace_the_diffuse_colour_as_rasterized(make_renderer):
     # and not the material's grey (r = g = b): the corners' colours
     rgb = traced[:, :, :3][inner]
     assert ((rgb.max(axis=1) - rgb.min(axis=1)) > 30).mean() > 0.5
+
+
+def test_the_rasterizer_s_options_rasterize_under_auto_and_refuse_raytrace(make_renderer):
+    hw3 = parse_scene("size 16 12\ncamera 0 0 5 0 0 0 0 1 0 45\npoint 0 0 5 1 1 1\ndiffuse 1 0 0\nsphere 0 0 0 1\n")
+    r = make_renderer(16, 12)
+    with pytest.raises(ArgumentError, match="wireframe"):
+        r.render(hw3, method="raytrace", wireframe=True)
+    with pytest.raises(ArgumentError, match="outputs"):
+        r.render(hw3, method="raytrace", outputs="depth")
+    result = r.render(hw3, method="auto", outputs="color,depth")  # rasterized, with its outputs
+    assert np.isfinite(result.depth[6, 8]) and result.color[6, 8, 0] > 0
