@@ -284,7 +284,8 @@ def test_the_same_scene_gives_identical_bytes_in_one_process_and_in_two(gl_avail
     for k in range(2):
         out = tmp_path / f"o{k}.png"
         res = subprocess.run([sys.executable, "-m", "renderer", "render", str(REPO / "scenes" / "spheres.txt"),
-                              "-o", str(out), "--size", "120x90"], capture_output=True, text=True)
+                              "-o", str(out), "--size", "120x90", "--method", "raster", "--no-shadows"],
+                             capture_output=True, text=True)  # an HW3 file: rasterized without shadows, as below
         assert res.returncode == 0, res.stderr
         outs.append(out.read_bytes())
     assert outs[0] == outs[1]

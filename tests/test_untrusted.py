@@ -674,7 +674,8 @@ def test_a_texture_beyond_the_gl_limit_is_reported_at_its_line(gl_available, tmp
     gl.release()
     Image.fromarray(np.zeros((1, limit + 1, 3), np.uint8)).save(tmp_path / "wide.png")
     (tmp_path / "s.txt").write_text(SCENE + "texture wide.png\ncube 1\n")
-    line = one_error_line(cli("render", tmp_path / "s.txt", "-o", tmp_path / "o.png"))
+    # rasterized: the ray tracer samples no textures (and this file is HW3, which it would trace)
+    line = one_error_line(cli("render", tmp_path / "s.txt", "-o", tmp_path / "o.png", "--method", "raster"))
     assert f"s.txt:6: texture wide.png is {limit + 1}x1, larger than this OpenGL's GL_MAX_TEXTURE_SIZE" in line
     assert sorted(os.listdir(tmp_path)) == ["s.txt", "wide.png"]
 

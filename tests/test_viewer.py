@@ -311,7 +311,8 @@ def test_keys_change_shading_wireframe_and_lights(make_viewer):
 
     char(v.window.handle, ord("l"))  # all lights off: as the scene without its lights
     v.render_frame()
-    dark = Scene([n for n in scene.nodes if n.light is None], background=scene.background, camera=scene.camera)
+    dark = Scene([n for n in scene.nodes if n.light is None], background=scene.background, camera=scene.camera,
+                 shadows=scene.shadows)
     unlit = v.read_back_buffer()
     assert_same_image(unlit, offscreen(dark, cam, (160, 120)))
     assert unlit[..., :3].astype(int).sum() < lit[..., :3].astype(int).sum() * 0.7
@@ -323,7 +324,8 @@ def test_keys_change_shading_wireframe_and_lights(make_viewer):
     v.render_frame()
     assert not np.array_equal(v.read_back_buffer(), lit)
     first = next(n for n in scene.nodes if n.light is not None)  # the file's first light: the directional one
-    without_first = Scene([n for n in scene.nodes if n is not first], background=scene.background, camera=scene.camera)
+    without_first = Scene([n for n in scene.nodes if n is not first], background=scene.background, camera=scene.camera,
+                          shadows=scene.shadows)  # an HW3 file: the viewer starts with shadow maps on
     assert_same_image(v.read_back_buffer(), offscreen(without_first, cam, (160, 120)))
     key(v.window.handle, glfw.KEY_F1, 0, glfw.PRESS, 0)
     v.render_frame()
@@ -376,6 +378,28 @@ def test_function_keys_switch_exactly_their_light(make_viewer):
     assert shown() == (204, 0, 102)
     key(v.window.handle, glfw.KEY_F2, 0, glfw.PRESS, 0)
     assert shown() == full
+
+
+def test_o_toggles_the_shadow_maps(make_viewer):
+    """An HW3 file starts with shadow maps (as `renderer render --method raster`
+    draws it); `o` turns them off and on, each frame the offscreen render's."""
+    from renderer.loaders.scene_file import load_scene
+
+    scene = load_scene(SPHERES)
+    v = make_viewer(scene)
+    cam = v.camera()
+    assert v.state.shadows
+    v.render_frame()
+    shadowed = v.read_back_buffer()
+    assert_same_image(shadowed, offscreen(scene, cam, (160, 120), shadows=True))
+    assert v.press("o") and not v.state.shadows
+    v.render_frame()
+    plain = v.read_back_buffer()
+    assert_same_image(plain, offscreen(scene, cam, (160, 120), shadows=False))
+    assert (np.abs(plain.astype(int) - shadowed.astype(int)).max(axis=2) > 20).sum() > 100
+    v.press("o")
+    v.render_frame()
+    assert_same_image(v.read_back_buffer(), shadowed)
 
 
 def test_arrows_reset_and_quit(make_viewer):

@@ -59,6 +59,13 @@ def build_parser() -> argparse.ArgumentParser:
                         help="passes over the image, in order, comma-separated: tonemap[:EXPOSURE[:CURVE]], fxaa, "
                              "outline[:DEPTH[:DEGREES]], blur[:RADIUS[:SIGMA]] or a .frag file")
     render.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend (default: RENDERER_GL, else egl then osmesa)")
+    render.add_argument("--method", choices=("raster", "raytrace", "auto"), default="auto",
+                        help="raster: OpenGL's pipeline; raytrace: the course's HW3 ray tracer (shadows, mirrors, "
+                             "maxdepth; a compute shader); auto (default): ray-trace HW3 files, rasterize the rest")
+    render.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=None,
+                        help="shadow maps when rasterizing (default: the scene's `shadows` line; on for HW3 files)")
+    render.add_argument("--shadow-resolution", type=positive_int, default=1024, metavar="N",
+                        help="texels per side of each shadow map (default 1024; a point light has six)")
     render.add_argument("--outputs", metavar="LIST",
                         help="comma-separated outputs of " + ", ".join(CLI_OUTPUTS) + ": colour as OUT.png, the others "
                              "as OUT.NAME.npy (float32 depth, distance and normals, int32 instance ids, -1 = "
@@ -90,6 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--no-quad-buffer", dest="quad_buffer", action="store_false",
                       help="with --stereo, do not ask for a quad-buffered stereo window")
     view.add_argument("--srgb", action="store_true", help="encode colours with the sRGB transfer function")
+    view.add_argument("--shadow-resolution", type=positive_int, default=1024, metavar="N",
+                      help="texels per side of each shadow map (key o; default 1024)")
     view.add_argument("--lenient", action="store_true",
                       help="warn about and skip unknown commands instead of failing, as the course's parser did")
     return parser
@@ -126,6 +135,8 @@ def cmd_render(args) -> int:
     from ..io.files import check_output
     from ..io.images import OutputSet, check_output_paths, depth_to_uint16
     from ..render.offscreen import OffscreenRenderer
+    from ..render.raytrace.buffers import DEFAULT_MAXDEPTH
+    from ..render.raytrace.tracer import resolve_method
     from ..loaders.scene_file import load_scene
 
     from ..render.post import parse_chain
@@ -156,22 +167,25 @@ def cmd_render(args) -> int:
         if "color" in names:
             check_output(out, "output image")  # an image format of its extension
     options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe, edges=args.edges,
-                   normal_lines=args.normal_lines, post=post)
+                   normal_lines=args.normal_lines, post=post, shadows=args.shadows)
+    raster_only = bool(names or post or args.edges or args.normal_lines or args.wireframe)  # auto rasterizes these
     result = None
     with located(scene, "size", applies=not args.size):  # a size the GL or the budget refuses, at its line
         r = OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb,
-                              budgets=budgets)
+                              budgets=budgets, shadow_resolution=args.shadow_resolution)
     with r:
+        traced = not stereo and not raster_only and resolve_method(args.method, scene, r.ctx.version_code) == "raytrace"
         if stereo:
             from ..render.stereo import render_stereo
 
             image = render_stereo(r, scene, mode=stereo, interocular=args.interocular, convergence=args.convergence,
-                                  shading=args.shading, illumination=args.illumination)
+                                  shading=args.shading, illumination=args.illumination, method=args.method,
+                                  shadows=args.shadows)
         elif names:
-            result = r.render(scene, outputs=names, normal_space=args.normal_space, **options)
+            result = r.render(scene, outputs=names, normal_space=args.normal_space, method=args.method, **options)
             image = result.color
         else:
-            image = r.render(scene, **options)
+            image = r.render(scene, method=args.method, progress=_progress_printer(), **options)
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
@@ -184,11 +198,27 @@ def cmd_render(args) -> int:
     if result is None and stereo:
         print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
               f"samples={args.samples})")
+    elif result is None and traced:
+        depth_word = DEFAULT_MAXDEPTH if scene.maxdepth is None else scene.maxdepth
+        print(f"wrote {out} ({width}x{height}, ray traced, maxdepth {depth_word})")
     elif result is None:
         print(f"wrote {out} ({width}x{height}, samples={args.samples})")
     if depth_png is not None:
         print(f"wrote {args.depth} (16-bit depth, {args.depth_scale:g} per unit)")
     return EXIT_OK
+
+
+def _progress_printer():
+    """A ray trace's progress on stderr, when it is a terminal."""
+    if not sys.stderr.isatty():
+        return None
+
+    def show(done: int, total: int) -> None:
+        end = "\n" if done == total else ""
+        print(f"\rrenderer: ray tracing {100 * done // total:3d} % ({done}/{total} tiles)", end=end,
+              file=sys.stderr, flush=True)
+
+    return show
 
 
 def cmd_info(args) -> int:
@@ -226,7 +256,7 @@ def cmd_view(args) -> int:
     width, height = args.size or scene.size or DEFAULT_SIZE
     viewer = Viewer(scene, width, height, controls=args.controls, samples=args.samples, stereo=args.stereo,
                     interocular=args.interocular, convergence=args.convergence, quad_buffer=args.quad_buffer,
-                    srgb=args.srgb, name=Path(args.scene).name)
+                    srgb=args.srgb, name=Path(args.scene).name, shadow_resolution=args.shadow_resolution)
     try:
         print("renderer view: press h for the keys, Escape or q to quit")
         viewer.run()

@@ -25,6 +25,9 @@ from .resource_cache import ResourceCache
 _F4 = np.float32
 NO_SPOT = -2.0  # cos(cutoff) below -1: no cone
 LIGHTS_BINDING = 0  # the uniform-buffer binding point of the Lights block
+SHADOWS_BINDING = 1  # ... of the Shadows block
+
+
 def _instance_layout(normals: bool, materials: bool, ids: bool) -> tuple[str, tuple[str, ...]]:
     """The per-instance attributes of an instanced draw (shaders/mesh.vert,
     depth.vert, gbuffer.vert, include/material.glsl): (moderngl format, names)."""
@@ -82,6 +85,7 @@ class SceneDrawer:
         self._uniform_cache: dict[int, _Uniforms] = {}
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
+        self._shadow_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
         self._background_vaos: dict = {}  # program -> the attribute-less vertex array of draw_background
         self.draw_calls = 0  # in the last draw()
@@ -145,6 +149,15 @@ class SceneDrawer:
                 self._light_buffer = ctx.buffer(reserve=len(block))
             self._light_buffer.write(block)
             self._light_buffer.bind_to_uniform_block(LIGHTS_BINDING)
+        shadows = getattr(render_pass, "shadows", None)
+        if shadows is not None:
+            if self._shadow_buffer is None or self._shadow_buffer.size != len(shadows.block):
+                if self._shadow_buffer is not None:
+                    self._shadow_buffer.release()
+                self._shadow_buffer = ctx.buffer(reserve=len(shadows.block))
+            self._shadow_buffer.write(shadows.block)
+            self._shadow_buffer.bind_to_uniform_block(SHADOWS_BINDING)
+            shadows.texture.use(SHADOW_UNIT)
         gpus = [self.meshes.get(d.mesh) for d in drawables]
         variants = [render_pass.variant(d.material, g, any_spot, len(frame.lights)) for d, g in zip(drawables, gpus)]
         batches = draw_batches(frame, variants, self.instancing and render_pass.instancing)
@@ -167,6 +180,9 @@ class SceneDrawer:
         fbo = ctx.fbo
         sizes = _Sizes(ctx, self.point_size_range, self.line_width_range, render_pass.wireframe)
         self.pacer.start()
+        bias = getattr(render_pass, "depth_bias", None)
+        if bias is not None:
+            ctx.polygon_offset = bias
         try:
             for variant, members in batches:
                 if variant is None:  # the pass leaves these objects out
@@ -199,6 +215,9 @@ class SceneDrawer:
                         u.value(name, value)
                     if environment is not None:
                         _environment_uniforms(u, frame.view, environment)
+                    if shadows is not None:
+                        u.bind_block("Shadows", SHADOWS_BINDING)
+                        u.set("shadow_atlas", SHADOW_UNIT)
                 if materials and getattr(variant, "texture", "none") != "none" \
                         and (instanced or m is not last_material or prog is not last_program):
                     self.textures.get(m.texture).use(0)
@@ -237,6 +256,8 @@ class SceneDrawer:
                 _blending(ctx, fbo, False)
             ctx.wireframe = False
             sizes.reset()
+            if bias is not None:
+                ctx.polygon_offset = (0.0, 0.0)
             ctx.disable(moderngl.CULL_FACE)
             ctx.front_face = "ccw"
 
@@ -338,9 +359,10 @@ class SceneDrawer:
         self._uniform_cache.clear()
         self._material_cache.clear()
         self._variants.clear()
-        if self._light_buffer is not None:
-            self._light_buffer.release()
-            self._light_buffer = None
+        for buffer in (self._light_buffer, self._shadow_buffer):
+            if buffer is not None:
+                buffer.release()
+        self._light_buffer = self._shadow_buffer = None
 
 
 class _Sizes:
@@ -430,6 +452,7 @@ def _tessellation_uniforms(u: "_Uniforms", level) -> None:
 
 _PBR_SAMPLERS = {slot: slot.replace("_texture", "_map") for slot in PbrMaterial.TEXTURES}
 ENVIRONMENT_UNIT = len(PbrMaterial.TEXTURES)  # after the material's maps
+SHADOW_UNIT = ENVIRONMENT_UNIT + 1  # the shadow atlas
 
 
 def _environment_uniforms(u: "_Uniforms", view: np.ndarray, environment) -> None:

@@ -24,7 +24,8 @@ class Frame:
     and whether its model-view mirrors it (``mirrored``); ``skipped`` counts the
     objects outside the frustum. Blended objects (``blended``) come after the
     opaque ones, sorted back to front by the eye-space depth of their bounding
-    boxes' centres."""
+    boxes' centres. ``object_transform`` (None: the identity) is kept for what
+    depends on the geometry but not on the camera: shadow maps, the ray tracer."""
 
     view: np.ndarray
     projection: np.ndarray
@@ -44,6 +45,7 @@ class Frame:
     blended: np.ndarray | None = None  # per object: blended over what is behind (None: nothing is)
     background_alpha: float = 1.0
     environment: object = None  # the scene's Environment, or None
+    object_transform: np.ndarray | None = None
 
 
 def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_transform=None) -> Frame:
@@ -82,7 +84,23 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
     return Frame(view, projection, drawables, lights, scene.background, object_view, model_views,
                  cull_back_faces(drawables, model_views, projection), mirrored(model_views), int(outside.sum()),
                  camera, near, far, everything, visible, blended, getattr(scene, "background_alpha", 1.0),
-                 getattr(scene, "environment", None))
+                 getattr(scene, "environment", None), object_transform)
+
+
+def light_frame(frame: Frame, view: np.ndarray, projection: np.ndarray) -> Frame:
+    """Every object of ``frame``'s scene (seen by its camera or not) seen from a
+    light's ``view`` and ``projection``, for its shadow map: those in the light's
+    frustum, their model-views and culling; no lights, nothing blended."""
+    drawables = frame.scene_drawables if frame.scene_drawables is not None else frame.drawables
+    object_view = view if frame.object_transform is None else view @ frame.object_transform
+    model_views = object_view @ np.array([d.world for d in drawables]) if drawables else np.zeros((0, 4, 4))
+    outside = outside_frustum(drawables, model_views, projection)
+    if outside.any():
+        drawables = [d for d, out in zip(drawables, outside) if not out]
+        model_views = model_views[~outside]
+    return Frame(view, projection, drawables, [], frame.background, object_view, model_views,
+                 cull_back_faces(drawables, model_views, projection), mirrored(model_views), int(outside.sum()),
+                 object_transform=frame.object_transform)
 
 
 def blended_last(drawables: list[Drawable], model_views: np.ndarray, visible: np.ndarray):

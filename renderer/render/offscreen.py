@@ -21,6 +21,8 @@ from .outputs import (GEOMETRY_OUTPUTS, NORMAL_SPACES, RenderResult, check_outpu
                       normals_in, segmentation_image)
 from .passes import ColorPass, DepthPass, GeometryPass, NormalsPass, SurfaceDataPass, normal_length_for
 from .post import check_chain, encode
+from .raytrace.tracer import RayTracer, resolve_method
+from .shadows import DEFAULT_RESOLUTION as DEFAULT_SHADOW_RESOLUTION, check_resolution
 from .sizes import check_size
 
 _DEPTH_PASS = DepthPass()
@@ -45,10 +47,11 @@ class OffscreenRenderer:
     must be within ``max_pixel_samples`` (checked before any context is made). A
     renderer cannot be copied or pickled (it owns an OpenGL context), and cannot be
     used in a process forked after it was made (``ForkError``: use ``spawn``).
+    ``shadow_resolution`` is the size in texels of each shadow map (a cube has six).
     """
 
     def __init__(self, width: int, height: int, samples: int = 4, backend: str | None = None, srgb: bool = False,
-                 budgets: Budgets | None = None):
+                 budgets: Budgets | None = None, shadow_resolution: int = DEFAULT_SHADOW_RESOLUTION):
         if budgets is not None and not isinstance(budgets, Budgets):
             raise ArgumentTypeError(f"budgets must be a renderer.Budgets or None, got {type(budgets).__name__}")
         self.budgets = budgets or DEFAULT_BUDGETS
@@ -56,6 +59,7 @@ class OffscreenRenderer:
         # Check what can be checked without a context first: no context for a bad size.
         check_size(width, height, samples, None, self.budgets.max_pixel_samples)
         self.srgb = bool(srgb)
+        self.shadow_resolution = check_resolution(shadow_resolution)
         # One thread at a time: each call makes the context current in the calling
         # thread and releases it after, so a renderer may move between threads.
         self._lock = threading.RLock()
@@ -66,6 +70,7 @@ class OffscreenRenderer:
                 self.width, self.height, self.samples = check_size(width, height, samples, self.limits)
                 self._color = ColorTarget(self._gl.ctx, self.width, self.height, self.samples)
                 self._depth: DepthTarget | None = None
+                self._raytracer: RayTracer | None = None
                 self._geometry: GeometryTarget | None = None
                 self._hdr: ColorTarget | None = None  # float colour, for passes over the image
                 self._post = None  # gl.post.PostProcessor, made on first use
@@ -114,7 +119,8 @@ class OffscreenRenderer:
     def render(self, scene: Scene, camera: Camera | None = None, object_transform=None, *,
                shading: str | None = None, illumination: str | None = None, wireframe: bool = False,
                outputs=None, normal_space: str = "camera", classes: dict | None = None, edges: bool = False,
-               normal_lines: str | None = None, normal_length: float | None = None, post=None):
+               normal_lines: str | None = None, normal_length: float | None = None, post=None,
+               method: str = "raster", progress=None, shadows: bool | None = None):
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
         multisampling. With a transparent background (``Scene(background=(r, g, b,
@@ -144,7 +150,19 @@ class OffscreenRenderer:
         draws the normals as lines ``normal_length`` long (default: a 20th of the
         scene's size). ``post`` is a chain of passes over the image
         (:mod:`renderer.render.post`: ``ToneMap``, ``FXAA``, ``Outline``, ``Blur``,
-        ``UserPass``), run on the colour in order after the scene is drawn."""
+        ``UserPass``), run on the colour in order after the scene is drawn.
+
+        ``method`` is ``"raster"`` (OpenGL's pipeline), ``"raytrace"`` (the course's
+        HW3 Whitted ray tracer, a compute shader: shadows, mirror reflections, one
+        ray per pixel centre, colours truncated to 8 bits as the course's grader
+        does) or ``"auto"`` (ray-trace HW3 files, rasterize the rest).
+        ``progress(done, total)`` is called after each tile of a ray trace.
+
+        ``shadows`` (rasterizing): shadow maps for every light (``None``: the
+        scene's ``shadows``, on for HW3 files); a light's maps are drawn again only
+        when it or the geometry moved. ``outputs``, ``post``, ``edges``,
+        ``normal_lines`` and ``wireframe`` are the rasterizer's: with them
+        ``"auto"`` rasterizes and ``"raytrace"`` is an error."""
         chain = check_chain(post)
         options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb, wireframe=wireframe,
                                 edges=edges, hdr=bool(chain))
@@ -157,13 +175,28 @@ class OffscreenRenderer:
             choice(normal_space, "normal_space", NORMAL_SPACES)
             if "segmentation" in names and classes is None:
                 raise ArgumentError("the segmentation output needs classes: a dict of node (or node name) -> class")
+        shadows = getattr(scene, "shadows", False) if shadows is None else bool(shadows)
+        raster_only = [name for name, given in (("outputs", names is not None), ("post", bool(chain)),
+                                                ("edges", edges), ("normal_lines", normal_pass is not None),
+                                                ("wireframe", wireframe)) if given]
+        if raster_only and method == "auto":
+            method = "raster"
+        if raster_only and method == "raytrace":
+            raise ArgumentError(f"{', '.join(raster_only)}: the rasterizer's, not the ray tracer's; "
+                                "render with method='raster'")
         with self._lock:
             gl = self._context()
+            method = resolve_method(method, scene, gl.ctx.version_code)
             with gl.ctx:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
+                if method == "raytrace":
+                    return self._tracer().render(frame, scene, self.width, self.height,
+                                                 object_transform=object_transform, illumination=illumination,
+                                                 srgb=self.srgb, progress=progress)
+                shadow_maps = self._frames.shadow_maps(frame, self.shadow_resolution) if shadows else None
                 color = None
                 if names is None or "color" in names:
-                    color = self._render_color(scene, frame, options, chain, normal_pass)
+                    color = self._render_color(scene, frame, options, chain, normal_pass, shadow_maps)
                 if names is None:
                     return color
                 result = RenderResult(self.width, self.height, frame.camera, frame.near, frame.far, names,
@@ -172,9 +205,10 @@ class OffscreenRenderer:
                     self._render_geometry(frame, names, options, classes, result)
                 return result
 
-    def _render_color(self, scene, frame, options, chain, normal_pass) -> np.ndarray:
-        """The colour of a frame (render textures first, normal lines over it), and
-        the passes over the image of ``chain`` after it, as uint8."""
+    def _render_color(self, scene, frame, options, chain, normal_pass, shadow_maps=None) -> np.ndarray:
+        """The colour of a frame (render textures first, normal lines over it, shadow
+        maps where drawn), and the passes over the image of ``chain`` after it, as
+        uint8."""
         self._frames.update_render_textures(scene, frame, options)
         target = self._color
         if chain:
@@ -183,7 +217,8 @@ class OffscreenRenderer:
             target = self._hdr
         target.use()
         target.clear(frame.background, frame.background_alpha)
-        self._frames.draw(frame, ColorPass(options))
+        shadows = shadow_maps.seen_from(frame.view) if shadow_maps is not None else None
+        self._frames.draw(frame, ColorPass(options, shadows=shadows))
         if normal_pass is not None:
             self._frames.draw(frame, normal_pass)
         if chain:
@@ -268,6 +303,11 @@ class OffscreenRenderer:
         grid_shape(len(cameras), columns)  # a bad column count fails before rendering
         return tile([self.render(scene, c, **kwargs) for c in cameras], columns)
 
+    def _tracer(self) -> RayTracer:
+        if self._raytracer is None:
+            self._raytracer = RayTracer(self._context().ctx, self._frames.drawer.programs)
+        return self._raytracer
+
     def render_depth(self, scene: Scene, camera: Camera | None = None, object_transform=None) -> np.ndarray:
         """Eye-space depth (distance along the viewing direction, ``-z_eye``) per
         pixel as float32 (H, W), top row first; ``inf`` where nothing was drawn.
@@ -305,7 +345,7 @@ class OffscreenRenderer:
             with gl.ctx:
                 self._frames.release()
                 self._color.release()
-                for extra in (self._depth, self._geometry, self._hdr, self._post):
+                for extra in (self._depth, self._geometry, self._hdr, self._post, self._raytracer):
                     if extra is not None:
                         extra.release()
         finally:

@@ -22,7 +22,11 @@ A pass says:
   to leave the object out; a variant whose ``instanceable`` is False draws one
   object a call;
 * ``uniforms`` (optional): values set once per program and frame;
-* ``edge_color`` (optional): the edges' colour of materials that give none.
+* ``edge_color`` (optional): the edges' colour of materials that give none;
+* ``depth_bias`` (optional): (factor, units) of a slope-scaled depth offset
+  (glPolygonOffset), as the shadow pass draws;
+* ``shadows`` (optional): the frame's shadow maps (an object with ``block``, the
+  Shadows uniform block's bytes, and ``texture``, the atlas), bound for every program.
 
 Every pass draws points with their material's size and shape and lines with its
 width (the drawer sets the sizes; the variant compiles the shape in), so that all
@@ -31,7 +35,7 @@ the outputs of one frame cover the same pixels.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 from ..errors import ArgumentError
@@ -61,6 +65,7 @@ class ColorPass:
 
     options: RenderOptions = field(default_factory=RenderOptions)
     environment: bool = False  # the frame has an Environment: PbrMaterial surfaces are lit by it
+    shadows: object = field(default=None, compare=False)  # the frame's FrameShadows, or None
 
     uses_lights = True
     uses_normals = True
@@ -75,7 +80,8 @@ class ColorPass:
 
     def variant(self, material, mesh, any_spot: bool, light_count: int) -> MeshVariant | PbrVariant:
         if isinstance(material, PbrMaterial):
-            return PbrVariant.of(material, mesh, any_spot, self.options.srgb, self.environment, light_count)
+            pbr = PbrVariant.of(material, mesh, any_spot, self.options.srgb, self.environment, light_count)
+            return replace(pbr, shadows=True) if self.shadows is not None else pbr
         texture = "none"
         if material.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"
@@ -97,7 +103,7 @@ class ColorPass:
                            mesh.has_colors, any_spot, o.srgb, lights=light_bucket(light_count), round_points=round_,
                            patches=_patches(mesh), edges=edges, face_normals=face_normals, user=user,
                            user_defines=user_defines, texcoords=program is not None and mesh.has_texcoords,
-                           hdr=o.hdr)
+                           hdr=o.hdr, shadows=self.shadows is not None)
 
 
     def background_variant(self) -> BackgroundVariant:
@@ -129,6 +135,16 @@ class DepthPass(_UnlitPass):
     uses_normals = False
     ids = None
     _VARIANTS = _DEPTH
+
+
+@dataclass(frozen=True)
+class ShadowPass(DepthPass):
+    """A light's shadow map: the depth buffer seen from the light (the frame's
+    view and projection are the light's; the depth program's colour output has no
+    target), drawn with a slope-scaled depth offset so that a lit surface is not
+    found behind itself."""
+
+    depth_bias = (2.0, 4.0)
 
 
 @dataclass(frozen=True)

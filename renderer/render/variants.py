@@ -75,6 +75,7 @@ class MeshVariant:
     user_defines: tuple = ()
     texcoords: bool = False
     hdr: bool = False
+    shadows: bool = False  # shadow maps (shaders/include/shadows.glsl)
 
     def __post_init__(self):
         choice(self.shading, "shading", SHADINGS)
@@ -127,6 +128,8 @@ class MeshVariant:
             defines["HAS_TEXCOORDS"] = 1
         if self.hdr:
             defines["OUTPUT_HDR"] = 1
+        if self.shadows:
+            defines["HAS_SHADOWS"] = 1
         if self.user:
             defines["USER_PROGRAM"] = 1
             defines.update(dict(self.user_defines))
@@ -162,6 +165,7 @@ class PbrVariant:
     srgb: bool = False
     environment: bool = False  # image-based ambient light
     lights: int = MAX_LIGHTS  # the capacity of the light array (one of LIGHT_BUCKETS)
+    shadows: bool = False  # shadow maps (shaders/include/shadows.glsl)
 
     stages: ClassVar[dict] = {"vertex": "pbr.vert", "fragment": "pbr.frag"}
     instanceable: ClassVar[bool] = False
@@ -197,6 +201,7 @@ class PbrVariant:
             "HAS_SPOT": int(self.spot),
             "OUTPUT_SRGB": int(self.srgb),
             "HAS_ENVIRONMENT": int(self.environment),
+            **({"HAS_SHADOWS": 1} if self.shadows else {}),
         }
 
     def companions(self) -> tuple["PbrVariant", ...]:

@@ -111,12 +111,13 @@ class Scene:
     ``output`` (the image name), ``dialect`` (``"hw2"`` or ``"hw3"``), ``source`` (the
     file's path), ``maxdepth`` (the ray tracer's recursion depth) and ``origins``
     (where the file set ``size`` and ``output``: ``{"size": ("scene.txt", 3)}``, for
-    messages about them)."""
+    messages about them). ``shadows`` asks the rasterizer for shadow maps (the ray
+    tracer always traces shadows)."""
 
     def __init__(self, nodes=(), background=(0.0, 0.0, 0.0), camera: Camera | None = None,
                  size: tuple[int, int] | None = None, output: str | None = None, name: str | None = None,
                  dialect: str | None = None, source: str | None = None, maxdepth: int | None = None,
-                 environment: Environment | None = None, origins: dict | None = None):
+                 environment: Environment | None = None, origins: dict | None = None, shadows: bool = False):
         self.nodes: list[Node] = list(nodes)
         _check_type("environment", environment, Environment, "a renderer.Environment")
         self.environment = environment
@@ -133,6 +134,9 @@ class Scene:
         self.source = source
         self.maxdepth = maxdepth
         self.origins = dict(origins or {})
+        if not isinstance(shadows, (bool, np.bool_)):
+            raise ArgumentTypeError(f"shadows must be True or False, got {type(shadows).__name__}")
+        self.shadows = bool(shadows)
 
     @classmethod
     def from_trimesh(cls, obj, **kwargs) -> "Scene":

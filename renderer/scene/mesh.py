@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import MeshError
+from ..errors import ArgumentTypeError, MeshError
+from .analytic import ANALYTIC_SHAPES, Sphere
 
 PRIMITIVE_MODES = (
     "points",
@@ -51,6 +52,9 @@ class Mesh:
     tessellation  for patches: ``"auto"`` (the default: each patch edge split by
                its projected length in pixels, up to :data:`MAX_TESSELLATION`) or
                a fixed level 1 .. 64 (each patch an N x N grid of quads)
+    analytic   an exact shape the triangles tessellate (a :class:`~renderer.scene.analytic.Sphere`
+               in the mesh's coordinates), or None: the rasterizer draws the triangles, the
+               ray tracer intersects the shape instead
     """
 
     def __init__(
@@ -66,11 +70,16 @@ class Mesh:
         closed: bool | None = None,
         tangents=None,
         texcoords1=None,
+        analytic: Sphere | None = None,
     ):
         if mode not in PRIMITIVE_MODES:
             raise MeshError(f"unknown primitive mode {mode!r}; expected one of {', '.join(PRIMITIVE_MODES)}")
         self.mode = mode
         self.name = name
+        if analytic is not None and not isinstance(analytic, ANALYTIC_SHAPES):
+            raise ArgumentTypeError(f"analytic must be a renderer.scene.analytic.Sphere or None, "
+                                    f"got {type(analytic).__name__}")
+        self.analytic = analytic
         if closed is not None and not isinstance(closed, bool):
             raise MeshError(f"closed must be True, False or None (decided from the triangles), got {closed!r}")
         self._bounds = self._corners = None

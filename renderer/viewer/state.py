@@ -11,7 +11,8 @@ from ..render.options import RenderOptions
 class ViewState:
     """What the keys change besides the camera. ``shading`` and ``illumination``
     (``None``: each material's own), ``srgb`` and ``wireframe`` are the
-    :class:`~renderer.render.options.RenderOptions` of each frame (:meth:`options`)."""
+    :class:`~renderer.render.options.RenderOptions` of each frame (:meth:`options`);
+    ``shadows`` turns the shadow maps on."""
 
     shading: str | None = None
     illumination: str | None = None
@@ -21,6 +22,7 @@ class ViewState:
     normal_lines: str | None = None  # "vertex", "face" or None
     lights_on: bool = True
     lights_off: set = field(default_factory=set)  # indices of lights switched off
+    shadows: bool = False  # shadow maps (the scene's `shadows` to start)
 
     def options(self) -> RenderOptions:
         return RenderOptions(self.shading, self.illumination, self.srgb, self.wireframe, edges=self.edges)
@@ -32,6 +34,8 @@ class ViewState:
         parts = [f"shading {self.shading or 'own'}", f"illumination {self.illumination or 'own'}"]
         if self.wireframe:
             parts.append("wireframe")
+        if self.shadows:
+            parts.append("shadows")
         if self.edges:
             parts.append("edges")
         if self.normal_lines:

@@ -29,6 +29,7 @@ from ..render.options import DEFAULT_SIZE
 from ..render.grid import axis_cameras, grid_shape, grid_viewports
 
 from ..render.passes import NORMAL_LINES, ColorPass, NormalsPass, normal_length_for
+from ..render.shadows import DEFAULT_RESOLUTION as DEFAULT_SHADOW_RESOLUTION, check_resolution
 from ..render.stereo import MODES as STEREO_MODES
 from ..scene.camera import Camera
 from ..scene.graph import Scene
@@ -58,7 +59,7 @@ class Viewer(WindowEvents):
                  interocular: float | None = None, convergence: float | None = None,
                  quad_buffer: bool = True, srgb: bool = False, title: str | None = None,
                  visible: bool = True, vsync: bool = True, screenshot_dir=".", name: str | None = None,
-                 grid_cameras=None):
+                 grid_cameras=None, shadow_resolution: int = DEFAULT_SHADOW_RESOLUTION):
         if controls not in CONTROLS:
             raise ArgumentError(f"controls must be one of {', '.join(CONTROLS)}, got {controls!r}")
         if stereo is not None and stereo not in STEREO_MODES:
@@ -71,7 +72,8 @@ class Viewer(WindowEvents):
         self.stereo = stereo
         self.interocular = interocular
         self.convergence = convergence
-        self.state = ViewState(srgb=srgb)
+        self.state = ViewState(srgb=srgb, shadows=bool(getattr(scene, "shadows", False)))
+        self.shadow_resolution = check_resolution(shadow_resolution)
         # Multi-view: the interactive camera in the first cell, these in the others
         # (default: front, top and side views); shown from the start when given.
         self.grid_cameras = None if grid_cameras is None else list(grid_cameras)
@@ -195,6 +197,9 @@ class Viewer(WindowEvents):
     def _do_toggle_wireframe(self, _) -> None:
         self.state.wireframe = not self.state.wireframe
 
+    def _do_toggle_shadows(self, _) -> None:
+        self.state.shadows = not self.state.shadows
+
     def _do_toggle_edges(self, _) -> None:
         self.state.edges = not self.state.edges
 
@@ -255,8 +260,12 @@ class Viewer(WindowEvents):
         frame.lights = [light for i, light in enumerate(frame.lights) if self.state.light_enabled(i)]
         options = self.state.options()
         self.renderer.update_render_textures(self.scene, frame, options)  # may bind their framebuffers
+        shadows = None
+        if self.state.shadows:  # drawn again only where a light or the geometry moved; binds the atlas
+            maps = self.renderer.shadow_maps(frame, self.shadow_resolution)
+            shadows = maps.seen_from(frame.view) if maps is not None else None
         self.window.screen.use(viewport)
-        self.renderer.draw(frame, ColorPass(options))
+        self.renderer.draw(frame, ColorPass(options, shadows=shadows))
         if self.state.normal_lines is not None:
             self.renderer.draw(frame, NormalsPass(self.state.normal_lines, normal_length_for(self.scene)))
 
