@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 
 INTERVAL = 0.2  # seconds of GPU work between waits
-MAX_EVERY = 256  # draw calls between waits, at most
+MAX_EVERY = 1 << 16  # draw calls between waits, at most: light frames need not wait at all
 
 
 class DrawPacer:
@@ -41,7 +41,6 @@ class DrawPacer:
         self.ctx.finish()
         now = time.perf_counter()
         took, self._last = now - self._last, now
-        if took < self.interval / 4:
-            self.every = min(self.every * 2, MAX_EVERY)
-        elif took > self.interval:
-            self.every = max(1, self.every // 2)
+        # as many draw calls as took about one interval: a frame of light draws then
+        # never waits before its readback (a wait mid-frame stops the CPU feeding the GPU)
+        self.every = max(1, min(MAX_EVERY, int(self.every * self.interval / max(took, 1e-6))))
