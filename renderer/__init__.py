@@ -9,16 +9,22 @@ lights, cameras, the scene graph and the scene-file reader) need no OpenGL;
 
 from __future__ import annotations
 
-from .errors import (ArgumentError, ArgumentTypeError, GLUnavailableError, MatrixStackError, MeshError,
-                     RendererError, SceneError, ShaderError, SizeError, TextureError)
+from .errors import (ArgumentError, ArgumentTypeError, BudgetError, FileAccessError, ForkError, GLUnavailableError,
+                     MatrixStackError, MeshError, OutputError, RendererError, RenderTimeout, SceneBudgetError,
+                     SceneError, ShaderError, SizeBudgetError, SizeError, TextureError)
 from .math import transforms
 from .math.matrix_stack import MatrixStack
 from .scene import shapes
+from .scene.budgets import Budgets
 from .scene.camera import Camera
+from .scene.environment import Environment
 from .scene.graph import Node, Scene
 from .scene.light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
 from .scene.material import Material
 from .scene.mesh import Mesh
+from .scene.pbr_material import PbrMaterial, TextureInput
+from .scene.program import Program
+from .scene.render_texture import RenderTexture
 from .scene.texture import Texture, checkerboard
 
 __version__ = "0.1.0"
@@ -26,6 +32,7 @@ __version__ = "0.1.0"
 # Loaded on first use, so that ``import renderer`` stays cheap and needs no OpenGL:
 # name -> (module, attribute; None for the module itself).
 _LAZY = {
+    "load": ("renderer.loaders.meshes", "load"),
     "load_scene": ("renderer.loaders.scene_file", "load_scene"),
     "parse_scene": ("renderer.loaders.scene_file", "parse_scene"),
     "OffscreenRenderer": ("renderer.render.offscreen", "OffscreenRenderer"),
@@ -33,8 +40,17 @@ _LAZY = {
     "save_png": ("renderer.io.images", "save_png"),
     "save_depth_png": ("renderer.io.images", "save_depth_png"),
     "PngWriter": ("renderer.io.png_writer", "PngWriter"),
+    "RenderResult": ("renderer.render.outputs", "RenderResult"),
+    "show": ("renderer.io.visualize", "show"),
+    "Picture": ("renderer.io.visualize", "Picture"),
     "stereo": ("renderer.render.stereo", None),
     "png_writer": ("renderer.io.png_writer", None),
+    "post": ("renderer.render.post", None),
+    "ToneMap": ("renderer.render.post", "ToneMap"),
+    "FXAA": ("renderer.render.post", "FXAA"),
+    "Outline": ("renderer.render.post", "Outline"),
+    "Blur": ("renderer.render.post", "Blur"),
+    "UserPass": ("renderer.render.post", "UserPass"),
     "render_many": ("renderer.render.batch", "render_many"),
     "camera_paths": ("renderer.scene.camera_paths", None),
     "Orbit": ("renderer.scene.camera_paths", "Orbit"),
@@ -44,9 +60,11 @@ _LAZY = {
 }
 
 __all__ = [
-    "ArgumentError", "ArgumentTypeError", "Camera", "DirectionalLight", "GLUnavailableError", "MAX_LIGHTS",
-    "Material", "MatrixStack", "MatrixStackError", "Mesh", "MeshError", "Node", "PointLight", "RendererError",
-    "Scene", "SceneError", "ShaderError", "SizeError", "SpotLight", "Texture", "TextureError", "checkerboard",
+    "ArgumentError", "ArgumentTypeError", "BudgetError", "Budgets", "Camera", "DirectionalLight", "Environment",
+    "FileAccessError", "ForkError", "GLUnavailableError", "MAX_LIGHTS", "Material", "MatrixStack", "MatrixStackError",
+    "Mesh", "MeshError", "Node", "OutputError", "PbrMaterial", "PointLight", "Program", "RenderTexture",
+    "RenderTimeout", "RendererError", "Scene", "SceneBudgetError", "SceneError", "ShaderError", "SizeBudgetError",
+    "SizeError", "SpotLight", "Texture", "TextureError", "TextureInput", "checkerboard",
     "shapes", "transforms", *_LAZY,
 ]
 

@@ -13,7 +13,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 from PIL import Image
 
 from conftest import REPO
@@ -107,7 +106,7 @@ def test_a_missing_or_empty_jobs_file_is_one_line_and_exit_2(tmp_path):
 def test_batch_images_are_byte_identical_to_renderer_render(gl_available, tmp_path):
     cases = [("spheres.txt", "96x72", 4, True), ("teapot_room.txt", "90x60", 1, False),
              ("teapot_room.txt", "64x64", 4, False)]
-    jobs, singles = [], []
+    jobs = []
     for k, (scene, size, samples, depth) in enumerate(cases):
         w, h = map(int, size.split("x"))
         job = {"scene": str(SCENES / scene), "size": [w, h], "samples": samples, "output": f"batch/{k}.png"}
@@ -149,7 +148,7 @@ def test_render_many_returns_images_in_job_order_on_any_executor(gl_available, m
     from renderer.scene.camera_paths import camera_from_dict
 
     r2 = make_renderer(40, 30, samples=1)
-    want_spheres = r2.render(spheres, camera_from_dict(jobs[1]["camera"]))
+    want_spheres = r2.render(spheres, camera_from_dict(jobs[1]["camera"]), method="auto")  # HW3: ray-traced
     for executor in (None, cf.ThreadPoolExecutor(2)):
         res = render_many(jobs, executor, workers=1)
         assert [(x.job, x.frame, x.status) for x in res] == [(0, 0, "done"), (0, 1, "done"), (0, 2, "done"),
@@ -202,8 +201,11 @@ def test_an_interrupted_batch_leaves_no_partial_files(gl_available, tmp_path):
         else:
             proc.send_signal(signal.SIGTERM)  # to the batch process alone, as a job scheduler would
         _, err = proc.communicate(timeout=60)
-        assert proc.returncode == 130, err
-        assert "interrupted" in err and "Traceback" not in err
+        if how == "ctrl-c":
+            assert proc.returncode == 130 and "interrupted" in err, err
+        else:
+            assert proc.returncode == 128 + signal.SIGTERM and "terminated (SIGTERM)" in err, err
+        assert "Traceback" not in err
         files = sorted(out.glob("*.png"))
         assert 3 <= len(files) < 80
         assert all(png_complete(f, (400, 300)) for f in files)
@@ -235,7 +237,7 @@ def test_more_outputs_plug_in(gl_available, tmp_path):
 
     register_output(OutputKind("inverse", render_inverse, lambda a, task: a, write, png_complete))
     try:
-        res = render_many([{"scene": str(SCENES / "spheres.txt"), "size": [32, 24], "outputs": ["color", "inverse"],
+        res = render_many([{"scene": str(SCENES / "teapot_room.txt"), "size": [32, 24], "outputs": ["color", "inverse"],
                             "output": str(tmp_path / "{output}.png")}], workers=1)
         assert res.ok, res[0].error
         color = np.asarray(Image.open(tmp_path / "color.png"))

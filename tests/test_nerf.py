@@ -111,7 +111,7 @@ def test_dataset_writes_images_depth_and_transforms_that_render_back(gl_availabl
         assert np.allclose(frame.camera.view, cam.view)
         assert cam.eye[2] >= spheres.bounds().mean(axis=0)[2]  # the upper hemisphere (z up)
         # rendered through the decoded camera: the image written, up to rounding at edges
-        again = r.render(spheres, frame.camera)[:, :, :3].astype(int)
+        again = r.render(spheres, frame.camera, method="auto")[:, :, :3].astype(int)  # as the dataset's default
         written = np.asarray(Image.open(out / frame.file_path)).astype(int)
         assert np.mean(np.abs(again - written) > 2) < 0.01
     res = run("dataset", SCENES / "spheres.txt", "--views", "6", "--out", out, "--size", "64x48", "--samples", "1",

@@ -6,13 +6,21 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..errors import GLUnavailableError, RendererError, SceneError
+from ..errors import GLUnavailableError, RendererError, RenderTimeout, SceneError
 from ..render.options import DEFAULT_SIZE
+from ..render.outputs import NORMAL_SPACES, OUTPUTS, output_paths
 from ..scene.material import ILLUMINATIONS, SHADINGS
 from ..viewer.keys import keys_help
 from .arguments import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, add_stereo_arguments, positive_int, size
 from .batch import add_many_parsers, many_commands
 from .replay import add_replay_parser, cmd_replay
+from .safety import (Terminated, add_untrusted_arguments, budgets_from, guarded, located, scene_output,
+                     terminations_raise)
+
+EXIT_TIMEOUT = 124  # as timeout(1)
+
+
+CLI_OUTPUTS = tuple(n for n in OUTPUTS if n != "segmentation")  # a scene file gives no classes
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -27,7 +35,11 @@ def build_parser() -> argparse.ArgumentParser:
                             description="Render a scene file (HW2 or HW3 dialect) to a PNG image.")
     render.add_argument("scene", metavar="SCENE", help="scene file")
     render.add_argument("-o", "--output", metavar="OUT.png",
-                        help="output image (default: the scene's `output` line, else SCENE's name with .png)")
+                        help="output image, its format from its extension (default: the scene's `output` line, "
+                             "else SCENE's name with .png, in --out-dir)")
+    render.add_argument("--out-dir", default=".", metavar="DIR",
+                        help="the folder of the scene's `output` name and of the default name (default: the "
+                             "current folder)")
     render.add_argument("--size", type=size, metavar="WxH", help="image size (default: the scene's `size`, else 640x480)")
     render.add_argument("--samples", type=positive_int, default=4, metavar="N",
                         help="multisample count (default 4; 1 turns multisampling off, as the course's images)")
@@ -42,8 +54,29 @@ def build_parser() -> argparse.ArgumentParser:
                         help="encode colours with the sRGB transfer function (default: linear, as OpenGL and the course)")
     render.add_argument("--lenient", action="store_true",
                         help="warn about and skip unknown commands instead of failing, as the course's parser did")
+    render.add_argument("--edges", action="store_true", help="draw every triangle's edges over the shaded surfaces")
+    render.add_argument("--normal-lines", choices=("vertex", "face"), help="draw normals as short lines")
+    render.add_argument("--post", metavar="EFFECTS",
+                        help="passes over the image, in order, comma-separated: tonemap[:EXPOSURE[:CURVE]], fxaa, "
+                             "outline[:DEPTH[:DEGREES]], blur[:RADIUS[:SIGMA]] or a .frag file")
     render.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend (default: RENDERER_GL, else egl then osmesa)")
+    render.add_argument("--method", choices=("raster", "raytrace", "auto"), default="auto",
+                        help="raster: OpenGL's pipeline; raytrace: the course's HW3 ray tracer (shadows, mirrors, "
+                             "maxdepth; a compute shader); auto (default): ray-trace HW3 files, rasterize the rest")
+    render.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=None,
+                        help="shadow maps when rasterizing (default: the scene's `shadows` line; on for HW3 files)")
+    render.add_argument("--shadow-resolution", type=positive_int, default=1024, metavar="N",
+                        help="texels per side of each shadow map (default 1024; a point light has six)")
+    render.add_argument("--outputs", metavar="LIST",
+                        help="comma-separated outputs of " + ", ".join(CLI_OUTPUTS) + ": colour as OUT.png, the others "
+                             "as OUT.NAME.npy (float32 depth, distance and normals, int32 instance ids, -1 = "
+                             "background), plus the camera as OUT.camera.json")
+    render.add_argument("--normal-space", choices=NORMAL_SPACES, default="camera",
+                        help="axes of the normals output: camera (OpenGL eye: x right, y up, z back; default), "
+                             "opencv (x right, y down, z forward) or world")
+    render.add_argument("--wireframe", action="store_true", help="draw every polygon as its outline")
     add_stereo_arguments(render, "write")
+    add_untrusted_arguments(render)
 
     add_replay_parser(sub)
     add_many_parsers(sub)  # batch, turntable, dataset
@@ -66,6 +99,8 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--no-quad-buffer", dest="quad_buffer", action="store_false",
                       help="with --stereo, do not ask for a quad-buffered stereo window")
     view.add_argument("--srgb", action="store_true", help="encode colours with the sRGB transfer function")
+    view.add_argument("--shadow-resolution", type=positive_int, default=1024, metavar="N",
+                      help="texels per side of each shadow map (key o; default 1024)")
     view.add_argument("--lenient", action="store_true",
                       help="warn about and skip unknown commands instead of failing, as the course's parser did")
     return parser
@@ -74,43 +109,118 @@ def build_parser() -> argparse.ArgumentParser:
 def _output_path(args, scene) -> Path:
     if args.output:
         return Path(args.output)
-    if getattr(scene, "output", None):
-        return Path(scene.output)
-    return Path(Path(args.scene).stem + ".png")
+    return scene_output(scene, args.out_dir) or Path(args.out_dir) / (Path(args.scene).stem + ".png")
+
+
+def _output_names(args) -> tuple[str, ...] | None:
+    if args.outputs is None:
+        return None
+    from ..render.outputs import check_outputs
+
+    names = check_outputs(args.outputs)
+    if "segmentation" in names:
+        raise RendererError("--outputs segmentation needs classes for the scene's objects, which a scene file "
+                            "cannot give; use instance ids, or the Python API's render(..., classes=...)")
+    return names
+
+
+def _describe(result, name: str, samples: int) -> str:
+    if name == "camera":
+        return "camera: K, poses, near/far, size; instance ids"
+    if name == "color":
+        return f"{result.width}x{result.height}, samples={samples}"
+    value = result[name]
+    return f"{name}, {value.dtype} {'x'.join(map(str, value.shape))}"
 
 
 def cmd_render(args) -> int:
-    from ..io.images import depth_to_uint16, save_png, save_uint16_png
+    from ..io.files import check_output
+    from ..io.images import OutputSet, check_output_paths, depth_to_uint16
     from ..render.offscreen import OffscreenRenderer
+    from ..render.raytrace.buffers import DEFAULT_MAXDEPTH
+    from ..render.raytrace.tracer import resolve_method
     from ..loaders.scene_file import load_scene
 
-    scene = load_scene(args.scene, lenient=args.lenient)
+    from ..render.post import parse_chain
+
+    names = _output_names(args)
+    post = parse_chain(args.post) if args.post else None  # before the scene: a bad spec costs no loading
+    budgets = budgets_from(args)
+    scene = load_scene(args.scene, lenient=args.lenient, sandbox=args.sandbox, asset_roots=args.asset_root,
+                       budgets=budgets)
     width, height = args.size or scene.size or DEFAULT_SIZE
     out = _output_path(args, scene)
     stereo = getattr(args, "stereo", None)
     if stereo and args.depth:
         raise RendererError("--depth cannot be combined with --stereo (which eye's depth?); render the depth without --stereo")
-    with OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb) as r:
+    if stereo and names:
+        raise RendererError("--outputs cannot be combined with --stereo; render the outputs without --stereo")
+    if stereo and (post or args.edges or args.normal_lines):
+        raise RendererError("--post, --edges and --normal-lines cannot be combined with --stereo yet; render without --stereo")
+    # Every target is checked before anything is rendered.
+    transparent = not stereo and scene.background_alpha < 1.0  # RGBA, straight alpha; else RGB as always
+    outputs = OutputSet()  # the colour image in the format of its extension, the 16-bit depth: all or none
+    if not names:
+        outputs.add("colour", out, "output image", mode="RGBA" if transparent else "RGB")
+    if args.depth:
+        outputs.add("depth", args.depth, "--depth image", mode="I;16")
+    if names:
+        check_output_paths([*output_paths(out, names).values(), *([args.depth] if args.depth else [])])
+        if "color" in names:
+            check_output(out, "output image")  # an image format of its extension
+    options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe, edges=args.edges,
+                   normal_lines=args.normal_lines, post=post, shadows=args.shadows)
+    raster_only = bool(names or post or args.edges or args.normal_lines or args.wireframe)  # auto rasterizes these
+    result = None
+    with located(scene, "size", applies=not args.size):  # a size the GL or the budget refuses, at its line
+        r = OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb,
+                              budgets=budgets, shadow_resolution=args.shadow_resolution)
+    with r:
+        traced = not stereo and not raster_only and resolve_method(args.method, scene, r.ctx.version_code) == "raytrace"
         if stereo:
             from ..render.stereo import render_stereo
 
             image = render_stereo(r, scene, mode=stereo, interocular=args.interocular, convergence=args.convergence,
-                                  shading=args.shading, illumination=args.illumination)
+                                  shading=args.shading, illumination=args.illumination, method=args.method,
+                                  shadows=args.shadows)
+        elif names:
+            result = r.render(scene, outputs=names, normal_space=args.normal_space, method=args.method, **options)
+            image = result.color
         else:
-            image = r.render(scene, shading=args.shading, illumination=args.illumination)
+            image = r.render(scene, method=args.method, progress=_progress_printer(), **options)
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
-    save_png(out, image[:, :, :3])
-    if stereo:
+    with terminations_raise():  # temporary files exist from here on: SIGTERM removes them
+        if result is not None:
+            for name, path in result.save(out).items():
+                print(f"wrote {path} ({_describe(result, name, args.samples)})")
+        colour = None if result is not None else (image if transparent else image[:, :, :3])
+        outputs.write({"colour": colour, "depth": depth_png})
+    if result is None and stereo:
         print(f"wrote {out} ({image.shape[1]}x{image.shape[0]}, {stereo} stereo of {width}x{height} eyes, "
               f"samples={args.samples})")
-    else:
+    elif result is None and traced:
+        depth_word = DEFAULT_MAXDEPTH if scene.maxdepth is None else scene.maxdepth
+        print(f"wrote {out} ({width}x{height}, ray traced, maxdepth {depth_word})")
+    elif result is None:
         print(f"wrote {out} ({width}x{height}, samples={args.samples})")
     if depth_png is not None:
-        save_uint16_png(args.depth, depth_png)
         print(f"wrote {args.depth} (16-bit depth, {args.depth_scale:g} per unit)")
     return EXIT_OK
+
+
+def _progress_printer():
+    """A ray trace's progress on stderr, when it is a terminal."""
+    if not sys.stderr.isatty():
+        return None
+
+    def show(done: int, total: int) -> None:
+        end = "\n" if done == total else ""
+        print(f"\rrenderer: ray tracing {100 * done // total:3d} % ({done}/{total} tiles)", end=end,
+              file=sys.stderr, flush=True)
+
+    return show
 
 
 def cmd_info(args) -> int:
@@ -148,7 +258,7 @@ def cmd_view(args) -> int:
     width, height = args.size or scene.size or DEFAULT_SIZE
     viewer = Viewer(scene, width, height, controls=args.controls, samples=args.samples, stereo=args.stereo,
                     interocular=args.interocular, convergence=args.convergence, quad_buffer=args.quad_buffer,
-                    srgb=args.srgb, name=Path(args.scene).name)
+                    srgb=args.srgb, name=Path(args.scene).name, shadow_resolution=args.shadow_resolution)
     try:
         print("renderer view: press h for the keys, Escape or q to quit")
         viewer.run()
@@ -157,9 +267,8 @@ def cmd_view(args) -> int:
     return EXIT_OK
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
+def _run(args) -> int:
+    with guarded(getattr(args, "timeout", None)):
         if args.command in many_commands():
             return many_commands()[args.command](args)
         if args.command == "render":
@@ -169,6 +278,18 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "replay":
             return cmd_replay(args)
         return cmd_info(args)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return _run(args)
+    except RenderTimeout as exc:
+        print(f"renderer: error: {exc}", file=sys.stderr)
+        return EXIT_TIMEOUT
+    except Terminated as exc:
+        print(f"renderer: terminated ({exc})", file=sys.stderr)
+        return 128 + exc.signum
     except SceneError as exc:
         print(f"renderer: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

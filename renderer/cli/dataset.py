@@ -31,7 +31,7 @@ def add_dataset_parser(subparsers):
                    help="depth PNG value per scene unit (default 1000)")
     p.add_argument("--outputs", metavar="NAMES",
                    help="comma-separated per-pixel outputs (default: color, and depth with --depth)")
-    from .batch import add_render_arguments, add_worker_arguments
+    from .many import add_render_arguments, add_worker_arguments
 
     add_render_arguments(p)
     add_worker_arguments(p)
@@ -44,7 +44,7 @@ FOLDERS = {"color": "images"}  # other outputs get a folder of their own name
 def cmd_dataset(args) -> int:
     from ..loaders.nerf import write_transforms
     from ..scene.camera_paths import RandomViews
-    from .batch import load_cli_scene, render_options, run_jobs
+    from .many import load_cli_scene, render_options, run_jobs
 
     scene, (width, height) = load_cli_scene(args)
     views = RandomViews(args.views, seed=args.seed, hemisphere=args.hemisphere, min_elevation=args.min_elevation,

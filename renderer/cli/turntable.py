@@ -3,7 +3,6 @@ scene's centre, and optionally a video of them (MP4 or GIF)."""
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 from .arguments import EXIT_FAILURE, EXIT_OK, positive_float, positive_int
@@ -30,7 +29,7 @@ def add_turntable_parser(subparsers):
     p.add_argument("--azimuth", type=float, metavar="DEG", help="azimuth of frame 0 (default: the scene camera's)")
     p.add_argument("--turns", type=float, default=1.0, help="turns over the frames (default 1; negative: clockwise)")
     p.add_argument("--fovy", type=positive_float, metavar="DEG", help="vertical field of view (default: the scene's)")
-    from .batch import add_render_arguments, add_worker_arguments
+    from .many import add_render_arguments, add_worker_arguments
 
     add_render_arguments(p)
     add_worker_arguments(p)
@@ -41,7 +40,7 @@ def cmd_turntable(args) -> int:
     from ..errors import RendererError
     from ..io.video import VideoWriter
     from ..scene.camera_paths import Orbit
-    from .batch import load_cli_scene, render_options, run_jobs
+    from .many import load_cli_scene, render_options, run_jobs
 
     scene, (width, height) = load_cli_scene(args)
     orbit = Orbit(args.frames, elevation=args.elevation, radius=args.radius, azimuth=args.azimuth, turns=args.turns,

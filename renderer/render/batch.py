@@ -14,7 +14,8 @@ A **job** is plain data (one line of a JSON Lines file, or a dict)::
   list of the path's frames to render; neither: the scene's own camera.
 - ``size`` (``[w, h]`` or ``"WxH"``; default the scene's, else 640x480),
   ``samples`` (default 4), ``shading``, ``illumination``, ``srgb``, ``lenient``,
-  ``backend``: as ``renderer render``'s options; ``depth_scale`` (default 1000).
+  ``backend``, ``method`` (default ``"auto"``: HW3 files ray-traced), ``shadows``:
+  as ``renderer render``'s options; ``depth_scale`` (default 1000).
 - ``outputs``: the per-pixel outputs to write, a list of names from
   :data:`OUTPUTS` (``"color"``, ``"depth"``; default ``["color"]``).
 - ``output``: the file name pattern, with ``{frame}`` (the path's frame number),
@@ -57,7 +58,8 @@ from ..scene.material import ILLUMINATIONS, SHADINGS
 from .options import DEFAULT_SIZE
 
 JOB_FIELDS = ("scene", "scene_args", "camera", "path", "frames", "size", "samples", "outputs", "output",
-              "depth_scale", "shading", "illumination", "srgb", "lenient", "backend", "name")
+              "depth_scale", "shading", "illumination", "srgb", "lenient", "backend", "method", "shadows", "name")
+METHODS = ("raster", "raytrace", "auto")
 _FACTORY = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
 _PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
 
@@ -110,11 +112,13 @@ def png_complete(path, size=None) -> bool:
 
 
 def _render_color(r, scene, camera, task):
-    return r.render(scene, camera, shading=task.get("shading"), illumination=task.get("illumination"))
+    return r.render(scene, camera, shading=task.get("shading"), illumination=task.get("illumination"),
+                    method=task.get("method", "auto"), shadows=task.get("shadows"))
 
 
 def _encode_color(image, task):
-    return np.ascontiguousarray(image[:, :, :3])
+    # RGBA (straight alpha) over a transparent background, else RGB: as `renderer render` writes it
+    return np.ascontiguousarray(image if task.get("transparent") else image[:, :, :3])
 
 
 def _write_png(path, data):
@@ -252,6 +256,10 @@ def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = 
     for name in ("srgb", "lenient"):
         if not isinstance(job.get(name, False), bool):
             raise JobError(f"{name} must be true or false, got {job[name]!r}")
+    if job.get("method", "auto") not in METHODS:
+        raise JobError(f"method must be one of {', '.join(METHODS)}, got {job['method']!r}")
+    if job.get("shadows") is not None and not isinstance(job["shadows"], bool):
+        raise JobError(f"shadows must be true, false or null, got {job['shadows']!r}")
     size = _size(job.get("size"))
     if "camera" in job and "path" in job:
         raise JobError("give a camera or a path, not both")
@@ -287,7 +295,8 @@ def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = 
         "scene_args": args or {}, "size": size, "samples": samples, "camera": camera, "path": path, "frames": frames,
         "outputs": outputs, "depth_scale": float(depth_scale), "shading": job.get("shading"),
         "illumination": job.get("illumination"), "srgb": job.get("srgb", False), "lenient": job.get("lenient", False),
-        "backend": job.get("backend"), "name": scene_name,
+        "backend": job.get("backend"), "method": job.get("method", "auto"), "shadows": job.get("shadows"),
+        "name": scene_name,
     }
     out["patterns"] = _patterns(job.get("output"), outputs, base)
     if out["patterns"] is not None:
@@ -581,6 +590,7 @@ def run_task(task: dict) -> FrameResult:
             camera = camera_from_dict(task["camera"], width, height)
         else:
             camera = None
+        task = {**task, "transparent": getattr(scene, "background_alpha", 1.0) < 1.0}
         arrays = {o: OUTPUTS[o].render(r, scene, camera, task) for o in task["todo"]}
         files = task["files"]
         if files is None:

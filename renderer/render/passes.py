@@ -9,19 +9,53 @@ A pass says:
 * ``uses_lights``: the lights' uniform block is written and bound;
 * ``uses_normals``: normal matrices are computed and set;
 * ``uses_materials``: material uniforms and textures are set per object;
-* ``wireframe``: polygons are drawn as lines;
-* :meth:`variant` ``(material, mesh, any_spot)``: the key of the program that
-  draws one object (``mesh`` tells ``has_texcoords`` and ``has_colors``).
+* ``wireframe``: polygons are drawn as lines (for every object; a material's own
+  ``wireframe`` adds to it);
+* ``ids``: ``None``, or one integer per drawable of the frame, the ``object_id``
+  uniform of each (per instance, in instanced calls);
+* ``instancing``: objects that share a mesh and a program may be drawn in one
+  instanced call (their variant's ``instancing()``), with matrices, and materials
+  where ``uses_materials``, per instance;
+* :meth:`variant` ``(material, mesh, any_spot, light_count)``: the key of the
+  program that draws one object (``mesh`` tells ``has_texcoords``,
+  ``has_colors``, ``is_points``, ``has_triangles`` and ``patches``), or ``None``
+  to leave the object out; a variant whose ``instanceable`` is False draws one
+  object a call;
+* ``uniforms`` (optional): values set once per program and frame;
+* ``edge_color`` (optional): the edges' colour of materials that give none;
+* ``depth_bias`` (optional): (factor, units) of a slope-scaled depth offset
+  (glPolygonOffset), as the shadow pass draws;
+* ``shadows`` (optional): the frame's shadow maps (an object with ``block``, the
+  Shadows uniform block's bytes, and ``texture``, the atlas), bound for every program.
+
+Every pass draws points with their material's size and shape and lines with its
+width (the drawer sets the sizes; the variant compiles the shape in), so that all
+the outputs of one frame cover the same pixels.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
+from ..errors import ArgumentError
+from ..math.checks import choice, number
 from .options import RenderOptions
-from .variants import DepthVariant, MeshVariant
+from ..scene.pbr_material import PbrMaterial
+from .variants import (LIGHT_BUCKETS, BackgroundVariant, DepthVariant, GeometryVariant, MeshVariant, NormalsVariant,
+                       PbrVariant, SurfaceDataVariant, light_bucket)
 
-_DEPTH = DepthVariant()
+NORMAL_LINES = ("vertex", "face")
+
+_DEPTH = {False: DepthVariant(), True: DepthVariant(round_points=True)}
+_GEOMETRY = {False: GeometryVariant(), True: GeometryVariant(round_points=True)}
+_DEPTH_PATCHES = DepthVariant(patches=True)
+_GEOMETRY_PATCHES = GeometryVariant(patches=True)
+
+
+def round_points(material, mesh) -> bool:
+    """Whether this object is points drawn as discs."""
+    return mesh.is_points and material.point_shape == "round"
 
 
 @dataclass(frozen=True)
@@ -30,32 +64,160 @@ class ColorPass:
     illumination overrides, sRGB output, wireframe)."""
 
     options: RenderOptions = field(default_factory=RenderOptions)
+    environment: bool = False  # the frame has an Environment: PbrMaterial surfaces are lit by it
+    shadows: object = field(default=None, compare=False)  # the frame's FrameShadows, or None
 
     uses_lights = True
     uses_normals = True
     uses_materials = True
+    ids = None
+    instancing = True
+    edge_color = (0.0, 0.0, 0.0)  # of the edges the edges option draws on materials without their own
 
     @property
     def wireframe(self) -> bool:
         return self.options.wireframe
 
-    def variant(self, material, mesh, any_spot: bool) -> MeshVariant:
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> MeshVariant | PbrVariant:
+        if isinstance(material, PbrMaterial):
+            pbr = PbrVariant.of(material, mesh, any_spot, self.options.srgb, self.environment, light_count)
+            return replace(pbr, shadows=True) if self.shadows is not None else pbr
         texture = "none"
         if material.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"
         o = self.options
-        return MeshVariant(o.shading or material.shading, o.illumination or material.illumination, texture,
-                           mesh.has_colors, any_spot, o.srgb)
+        round_ = round_points(material, mesh)
+        if material.unlit:  # the colour as given, interpolated (or held, with flat shading forced)
+            shading = "flat" if o.shading == "flat" else "gouraud"
+            return MeshVariant(shading, "blinn-phong", texture, mesh.has_colors, False, o.srgb,
+                               lights=LIGHT_BUCKETS[0], unlit=True, round_points=round_)
+        surface = getattr(mesh, "has_triangles", True) or _patches(mesh)
+        edges = surface and (material.edges is not None or o.edges)
+        face_normals = surface and material.face_normals
+        program = material.shader
+        shading = o.shading or material.shading
+        if program is not None or face_normals:
+            shading = "phong"  # a user's program, and face normals, get the Phong interface
+        user, user_defines = program.key() if program is not None else ((), ())
+        return MeshVariant(shading, o.illumination or material.illumination, texture,
+                           mesh.has_colors, any_spot, o.srgb, lights=light_bucket(light_count), round_points=round_,
+                           patches=_patches(mesh), edges=edges, face_normals=face_normals, user=user,
+                           user_defines=user_defines, texcoords=program is not None and mesh.has_texcoords,
+                           hdr=o.hdr, shadows=self.shadows is not None)
+
+
+    def background_variant(self) -> BackgroundVariant:
+        """The program that draws the frame's environment behind the scene."""
+        return BackgroundVariant(self.options.srgb)
+
+
+class _UnlitPass:
+    """A pass that draws no lights and no materials, only geometry, with the
+    program of the object's point shape (``_VARIANTS``)."""
+
+    uses_lights = False
+    uses_materials = False
+    instancing = True
+    _VARIANTS: ClassVar[dict]
+
+    def variant(self, material, mesh, any_spot: bool, light_count: int):
+        if _patches(mesh):
+            return _DEPTH_PATCHES if self._VARIANTS is _DEPTH else _GEOMETRY_PATCHES
+        return self._VARIANTS[round_points(material, mesh)]
 
 
 @dataclass(frozen=True)
-class DepthPass:
+class DepthPass(_UnlitPass):
     """Exact eye-space depth (``-z_eye``) into a float target."""
 
-    uses_lights = False
+    wireframe: bool = False
+
     uses_normals = False
+    ids = None
+    _VARIANTS = _DEPTH
+
+
+@dataclass(frozen=True)
+class ShadowPass(DepthPass):
+    """A light's shadow map: the depth buffer seen from the light (the frame's
+    view and projection are the light's; the depth program's colour output has no
+    target), drawn with a slope-scaled depth offset so that a lit surface is not
+    found behind itself."""
+
+    depth_bias = (2.0, 4.0)
+
+
+@dataclass(frozen=True)
+class GeometryPass(_UnlitPass):
+    """The exact per-pixel outputs of a frame in one drawing, single-sampled into
+    the targets of :class:`~renderer.gl.targets.GeometryTarget`: unit eye-space
+    normals, eye-space depth, distance along the ray and, from ``ids`` (one per
+    drawable), instance ids."""
+
+    ids: tuple = ()
+    wireframe: bool = False
+
+    uses_normals = True
+    _VARIANTS = _GEOMETRY
+
+
+def normal_length_for(scene) -> float:
+    """The default length of normal lines: a 20th of the scene's bounding-box
+    diagonal (1 for a scene without geometry)."""
+    bounds = scene.bounds() if hasattr(scene, "bounds") else None
+    if bounds is None:
+        return 1.0
+    return float(((bounds[1] - bounds[0]) ** 2).sum() ** 0.5) / 20.0 or 1.0
+
+
+def _patches(mesh) -> bool:
+    return getattr(mesh, "patches", False)
+
+
+class _SurfacePass:
+    """A pass after our vertex (or tessellation) stages with Phong shading's
+    outputs: normals, no lights, no materials, one object a call."""
+
+    uses_lights = False
+    uses_normals = True
     uses_materials = False
     wireframe = False
+    ids = None
+    instancing = False
 
-    def variant(self, material, mesh, any_spot: bool) -> DepthVariant:
-        return _DEPTH
+
+@dataclass(frozen=True)
+class NormalsPass(_SurfacePass):
+    """Normals as short lines over what the colour pass drew (depth tested): one
+    per vertex (``per="vertex"``) or one per face from its centroid (``"face"``),
+    ``length`` long in eye-space units, in ``color``. Objects without triangles are
+    left out."""
+
+    per: str = "vertex"
+    length: float = 0.1
+    color: tuple = (1.0, 1.0, 0.0)
+
+    def __post_init__(self):
+        choice(self.per, "normal_lines", NORMAL_LINES)
+        length = number(self.length, "normal_length", "a positive number")
+        if length <= 0:
+            raise ArgumentError(f"normal_length must be a positive number, got {length}")
+        object.__setattr__(self, "length", length)
+
+    @property
+    def uniforms(self) -> dict:
+        return {"normal_length": self.length, "normal_color": tuple(self.color)}
+
+    def variant(self, material, mesh, any_spot: bool, light_count: int):
+        if not (getattr(mesh, "has_triangles", True) or _patches(mesh)):
+            return None
+        return NormalsVariant(_patches(mesh), self.per == "face")
+
+
+@dataclass(frozen=True)
+class SurfaceDataPass(_SurfacePass):
+    """Eye-space unit normals (RGB) and depth ``-z_eye`` (A) into a float target,
+    for the passes over the image that look at the surfaces (outlines)."""
+
+    def variant(self, material, mesh, any_spot: bool, light_count: int) -> SurfaceDataVariant:
+        return SurfaceDataVariant(_patches(mesh))

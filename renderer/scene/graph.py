@@ -14,21 +14,24 @@ from typing import Iterator
 import numpy as np
 
 from ..errors import ArgumentError, ArgumentTypeError
+from ..math.checks import numbers
 from ..math.matrix_stack import MatrixStack
 from .camera import Camera
+from .environment import Environment
 from .light import DirectionalLight, PointLight, SpotLight
 from .material import Material, rgb
 from .mesh import Mesh
+from .pbr_material import PbrMaterial
 
 
 class Node:
     """One node of the graph."""
 
-    def __init__(self, mesh: Mesh | None = None, material: Material | None = None, matrix=None,
+    def __init__(self, mesh: Mesh | None = None, material: Material | PbrMaterial | None = None, matrix=None,
                  children=(), light: PointLight | DirectionalLight | SpotLight | None = None,
-                 camera: Camera | None = None, name: str | None = None):
+                 camera: Camera | None = None, name: str | None = None, id: int | None = None):
         _check_type("mesh", mesh, Mesh, "a renderer.Mesh")
-        _check_type("material", material, Material, "a renderer.Material")
+        _check_type("material", material, (Material, PbrMaterial), "a renderer.Material or PbrMaterial")
         _check_type("light", light, (PointLight, DirectionalLight, SpotLight),
                     "a PointLight, DirectionalLight or SpotLight")
         _check_type("camera", camera, Camera, "a renderer.Camera")
@@ -41,6 +44,26 @@ class Node:
         self.light = light
         self.camera = camera
         self.name = name
+        self.id = _node_id(id)
+
+    @classmethod
+    def from_trimesh(cls, obj, material: Material | PbrMaterial | None = None) -> "Node":
+        """A ``trimesh.Trimesh`` or ``trimesh.Scene`` as a subtree: one Node per
+        node of the trimesh scene graph (its name and matrix), a Mesh and the
+        part's own material where it has one (OBJ's MTL, glTF's PBR material, see
+        :mod:`renderer.scene.trimesh_convert`); ``material`` (default a grey
+        course Material) for parts without one."""
+        from .trimesh_convert import convert
+
+        def build(item) -> Node:
+            mat = item.material if item.material is not None else material
+            node = Node(mesh=item.mesh, material=mat if item.mesh is not None else None, matrix=item.matrix,
+                        name=item.name)
+            for child in item.children:
+                node.add(build(child))
+            return node
+
+        return build(convert(obj))
 
     def add(self, child: "Node") -> "Node":
         """Append a child and return it."""
@@ -56,10 +79,14 @@ class Node:
 
 @dataclass
 class Drawable:
+    """A mesh to draw, with its world matrix; ``path`` is the chain of nodes from
+    its root down to ``node`` (so an id or a class given to an ancestor applies)."""
+
     node: Node
     mesh: Mesh
-    material: Material
+    material: Material | PbrMaterial
     world: np.ndarray
+    path: tuple = ()
 
 
 @dataclass
@@ -73,19 +100,28 @@ class PlacedLight:
 
 
 class Scene:
-    """The root of a graph, plus what is not geometry: background colour, and the
+    """The root of a graph, plus what is not geometry: background colour (``(r, g,
+    b)``, or ``(r, g, b, a)`` with a < 1 for a transparent background: rendered
+    images then carry coverage in their alpha channel, as straight alpha), and the
     camera a scene file declared (used when :meth:`OffscreenRenderer.render` is given
-    none).
+    none), and an optional :class:`~renderer.Environment` (image-based ambient
+    light for PbrMaterial surfaces, and the background).
 
     What a scene file said about itself is kept too: ``size`` (width, height),
     ``output`` (the image name), ``dialect`` (``"hw2"`` or ``"hw3"``), ``source`` (the
-    file's path) and ``maxdepth`` (the ray tracer's recursion depth)."""
+    file's path), ``maxdepth`` (the ray tracer's recursion depth) and ``origins``
+    (where the file set ``size`` and ``output``: ``{"size": ("scene.txt", 3)}``, for
+    messages about them). ``shadows`` asks the rasterizer for shadow maps (the ray
+    tracer always traces shadows)."""
 
     def __init__(self, nodes=(), background=(0.0, 0.0, 0.0), camera: Camera | None = None,
                  size: tuple[int, int] | None = None, output: str | None = None, name: str | None = None,
-                 dialect: str | None = None, source: str | None = None, maxdepth: int | None = None):
+                 dialect: str | None = None, source: str | None = None, maxdepth: int | None = None,
+                 environment: Environment | None = None, origins: dict | None = None, shadows: bool = False):
         self.nodes: list[Node] = list(nodes)
-        self.background = rgb(background, "background")
+        _check_type("environment", environment, Environment, "a renderer.Environment")
+        self.environment = environment
+        self.background, self.background_alpha = _background(background)
         if camera is not None and not isinstance(camera, Camera):
             raise ArgumentTypeError(f"camera must be a renderer.Camera or None, got {type(camera).__name__}")
         self.camera = camera
@@ -97,6 +133,16 @@ class Scene:
         self.dialect = dialect
         self.source = source
         self.maxdepth = maxdepth
+        self.origins = dict(origins or {})
+        if not isinstance(shadows, (bool, np.bool_)):
+            raise ArgumentTypeError(f"shadows must be True or False, got {type(shadows).__name__}")
+        self.shadows = bool(shadows)
+
+    @classmethod
+    def from_trimesh(cls, obj, **kwargs) -> "Scene":
+        """A Scene holding :meth:`Node.from_trimesh` of ``obj`` (``kwargs`` go to
+        :class:`Scene`)."""
+        return cls(nodes=[Node.from_trimesh(obj)], **kwargs)
 
     def add(self, item, matrix=None, **kwargs) -> Node:
         """Add a node; a bare Mesh, light or Camera is wrapped in a new node."""
@@ -115,15 +161,53 @@ class Scene:
         self.nodes.append(node)
         return node
 
+    def add_points(self, xyz, colors=None, size: float = 1.0, *, shape: str = "square", matrix=None,
+                   id: int | None = None, name: str | None = None) -> Node:
+        """Add a point cloud and return its node: ``xyz`` (N, 3); ``colors`` one
+        colour (r, g, b) or one per point (N, 3) or (N, 4), floats in [0, 1] or
+        uint8 (0..255), default white; ``size`` in pixels; ``shape`` ``square`` or
+        ``round``. Points are drawn unlit, in their own colours."""
+        per_point, diffuse = _point_colors(colors, xyz, "colors")
+        mesh = Mesh(xyz, colors=per_point, mode="points", name=name)
+        material = Material(ambient=(0, 0, 0), diffuse=diffuse, unlit=True, point_size=size, point_shape=shape)
+        return self.add(Node(mesh=mesh, material=material, matrix=matrix, id=id, name=name))
+
+    def add_lines(self, xyz, colors=None, width: float = 1.0, *, mode: str = "lines", indices=None, matrix=None,
+                  id: int | None = None, name: str | None = None) -> Node:
+        """Add line segments and return their node: ``xyz`` (N, 3) vertices, taken
+        in pairs for ``mode="lines"`` (or (S, 2, 3) segments), as one polyline for
+        ``line_strip``, a closed one for ``line_loop``; ``indices`` optional;
+        ``colors`` as :meth:`add_points`; ``width`` in pixels (clamped to the GL's
+        line width range). Drawn unlit."""
+        if mode not in ("lines", "line_strip", "line_loop"):
+            raise ArgumentError(f"mode must be one of lines, line_strip, line_loop, got {mode!r}")
+        points = np.asarray(xyz, dtype=np.float64) if not isinstance(xyz, Mesh) else xyz.positions
+        if points.ndim == 3 and points.shape[1:] == (2, 3):
+            points = points.reshape(-1, 3)
+        per_point, diffuse = _point_colors(colors, points, "colors")
+        if per_point is not None and per_point.ndim == 3:
+            per_point = per_point.reshape(-1, per_point.shape[-1])
+        mesh = Mesh(points, colors=per_point, indices=indices, mode=mode, name=name)
+        material = Material(ambient=(0, 0, 0), diffuse=diffuse, unlit=True, line_width=width)
+        return self.add(Node(mesh=mesh, material=material, matrix=matrix, id=id, name=name))
+
     def traverse(self) -> Iterator[tuple[Node, np.ndarray]]:
         """Every node with its world matrix, parents before children."""
+        for node, world, _ in self._walk():
+            yield node, world
+
+    def _walk(self) -> Iterator[tuple[Node, np.ndarray, tuple]]:
+        """:meth:`traverse`, with each node's path from its root (itself last)."""
         stack = MatrixStack()
+        path: list[Node] = []
 
         def visit(node: Node):
             stack.push_mult(node.matrix)
-            yield node, stack.peek()  # each entry is a fresh array, never changed after
+            path.append(node)
+            yield node, stack.peek(), tuple(path)  # each matrix is a fresh array, never changed after
             for child in node.children:
                 yield from visit(child)
+            path.pop()
             stack.pop()
 
         for root in self.nodes:
@@ -132,9 +216,9 @@ class Scene:
     def collect(self) -> tuple[list[Drawable], list[PlacedLight], list[tuple[Camera, np.ndarray]]]:
         """One traversal: drawables, lights and cameras with their world matrices."""
         drawables, lights, cameras = [], [], []
-        for node, world in self.traverse():
+        for node, world, path in self._walk():
             if node.mesh is not None:
-                drawables.append(Drawable(node, node.mesh, node.material, world))
+                drawables.append(Drawable(node, node.mesh, node.material, world, path))
             if node.light is not None:
                 lights.append(PlacedLight(node.light, world))
             if node.camera is not None:
@@ -160,9 +244,49 @@ class Scene:
         return f"<Scene {self.name or ''} drawables={len(d)} lights={len(l)}>"
 
 
+def _background(value) -> tuple[tuple, float]:
+    """(r, g, b) and alpha (1 unless given): alpha below 1 makes the background
+    transparent in the output image (its alpha channel is then coverage)."""
+    a = numbers(value, "background", "3 or 4 numbers (r g b [a])")
+    alpha = 1.0
+    if a.size == 4:
+        alpha = float(a[3])
+        if not 0.0 <= alpha <= 1.0:
+            raise ArgumentError(f"background alpha must be in [0, 1], got {alpha}")
+    return rgb(a[:3] if a.size == 4 else a, "background"), alpha
+
+
 def _check_type(name: str, value, types, expected: str) -> None:
     if value is not None and not isinstance(value, types):
         raise ArgumentTypeError(f"{name} must be {expected}, got {type(value).__name__}")
+
+
+def _point_colors(colors, xyz, name: str):
+    """(per-vertex colours or None, the material's diffuse colour) for
+    :meth:`Scene.add_points` and :meth:`Scene.add_lines`."""
+    if colors is None:
+        return None, (1.0, 1.0, 1.0)
+    c = np.asarray(colors)
+    integer = np.issubdtype(c.dtype, np.integer)
+    if c.ndim == 1:
+        value = c.astype(np.float64) / (255.0 if integer else 1.0)
+        return None, rgb(value, name)
+    if not (integer or np.issubdtype(c.dtype, np.floating)):
+        raise ArgumentError(f"{name} must be numbers, got {c.dtype}")
+    c = c.astype(np.float32) / (255.0 if integer else 1.0)
+    if c.ndim == 3 and c.shape[1] == 2:  # per segment end, as (S, 2, 3|4) segments
+        c = c.reshape(-1, c.shape[-1])
+    return c, (1.0, 1.0, 1.0)
+
+
+def _node_id(value) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ArgumentTypeError(f"id must be a whole number (an instance id) or None, got {type(value).__name__}")
+    if not 0 <= int(value) <= 2**31 - 2:
+        raise ArgumentError(f"id must be in 0..{2**31 - 2} (-1 is the background), got {value}")
+    return int(value)
 
 
 def _matrix(m) -> np.ndarray:

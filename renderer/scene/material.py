@@ -11,6 +11,7 @@ from ..math.checks import choice, number, numbers, vector
 
 SHADINGS = ("flat", "gouraud", "phong")
 ILLUMINATIONS = ("phong", "blinn-phong", "torrance-sparrow")
+POINT_SHAPES = ("square", "round")
 
 
 def rgb(value, name: str = "colour") -> tuple[float, float, float]:
@@ -24,6 +25,25 @@ def rgb(value, name: str = "colour") -> tuple[float, float, float]:
     return (float(a[0]), float(a[1]), float(a[2]))
 
 
+def check_drawing(m, flags) -> None:
+    """The fields every material kind shares, checked (and normalized) in place:
+    ``double_sided``, the boolean ``flags``, ``point_size``, ``line_width`` and
+    ``point_shape``."""
+    if m.double_sided is not None and not isinstance(m.double_sided, bool):
+        raise ArgumentTypeError(f"double_sided must be True, False or None (decided per mesh), "
+                                f"got {m.double_sided!r}")
+    for flag in flags:
+        if not isinstance(getattr(m, flag), (bool, np.bool_)):
+            raise ArgumentTypeError(f"{flag} must be True or False, got {getattr(m, flag)!r}")
+        setattr(m, flag, bool(getattr(m, flag)))
+    for size in ("point_size", "line_width"):
+        v = number(getattr(m, size), size, "a positive number of pixels")
+        if v <= 0:
+            raise ArgumentError(f"{size} must be a positive number of pixels, got {v}")
+        setattr(m, size, v)
+    choice(m.point_shape, "point_shape", POINT_SHAPES)
+
+
 @dataclass(eq=False)
 class Material:
     """What a surface reflects. With lights L_i and attenuation att_i the colour is
@@ -33,6 +53,22 @@ class Material:
     ``illumination`` which specular formula (``blinn-phong``, ``phong``,
     ``torrance-sparrow`` with ``roughness``). Defaults follow the course: ambient 0.2,
     everything else black, per-pixel Blinn-Phong.
+
+    ``double_sided``: ``None`` (the default) culls the back faces of closed meshes
+    (:attr:`Mesh.closed`), which are never visible, and draws open ones from both
+    sides; ``True`` never culls, ``False`` always culls back faces.
+
+    ``unlit=True`` ignores lights: the colour is the vertex colour, else
+    ``diffuse`` (times the texture), as point clouds, lines and labels want.
+    ``point_size`` (pixels) and ``point_shape`` (``square`` or ``round``, a disc of
+    that diameter) apply to point meshes, ``line_width`` (pixels, clamped to the
+    GL's range) to line meshes and wireframes; ``wireframe=True`` draws this
+    material's triangles as their outlines.
+    ``shader``: a :class:`~renderer.scene.program.Program` of your own GLSL files
+    (the stages it leaves out are ours). ``edges``: a colour to draw the triangles'
+    edges in over the shaded surface (one pass, a geometry shader; ``None``: none),
+    ``edge_width`` pixels wide. ``face_normals``: light every triangle with its own
+    geometric normal (faceted), whatever normals the mesh has.
     """
 
     ambient: tuple = (0.2, 0.2, 0.2)
@@ -45,6 +81,16 @@ class Material:
     roughness: float = 0.5
     texture: object = None  # a renderer.Texture: multiplies ambient, emission and diffuse
     uv_scale: tuple = (1.0, 1.0)  # texture coordinates are multiplied by this (repeats)
+    double_sided: bool | None = None  # None: cull back faces of closed meshes; True: never; False: always
+    unlit: bool = False
+    point_size: float = 1.0
+    point_shape: str = "square"
+    line_width: float = 1.0
+    wireframe: bool = False
+    shader: object = None  # a renderer.Program: the user's own GLSL
+    edges: tuple | None = None  # wireframe colour over the shaded surface (None: no overlay)
+    edge_width: float = 1.0  # of the edges, in pixels
+    face_normals: bool = False  # light with each triangle's geometric normal
     name: str | None = field(default=None, compare=False)
 
     def __post_init__(self):
@@ -69,8 +115,23 @@ class Material:
         if su == 0 or sv == 0:
             raise ArgumentError(f"uv_scale must be two finite, non-zero numbers, got {self.uv_scale}")
         self.uv_scale = (float(su), float(sv))
+        check_drawing(self, ("unlit", "wireframe"))
+        if self.shader is not None:
+            from .program import Program
+
+            if not isinstance(self.shader, Program):
+                raise ArgumentTypeError(f"shader must be a renderer.Program, got {type(self.shader).__name__}")
+        if self.edges is not None:
+            self.edges = rgb(self.edges, "edges")
+        self.edge_width = number(self.edge_width, "edge_width", "a positive number of pixels")
+        if not 0.0 < self.edge_width <= 64.0:
+            raise ArgumentError(f"edge_width must be a number of pixels in (0, 64], got {self.edge_width}")
+        if not isinstance(self.face_normals, bool):
+            raise ArgumentTypeError(f"face_normals must be True or False, got {self.face_normals!r}")
 
     def key(self) -> tuple:
         """A hashable summary, equal for materials that draw identically."""
         return (self.ambient, self.diffuse, self.specular, self.emission, self.shininess,
-                self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale)
+                self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale, self.double_sided,
+                self.unlit, self.point_size, self.point_shape, self.line_width, self.wireframe,
+                id(self.shader), self.edges, self.edge_width, self.face_normals)

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import MeshError
+from ..errors import ArgumentTypeError, MeshError
+from .analytic import ANALYTIC_SHAPES, Sphere
 
 PRIMITIVE_MODES = (
     "points",
@@ -19,8 +20,11 @@ PRIMITIVE_MODES = (
     "triangles",
     "triangle_strip",
     "triangle_fan",
+    "patches",
 )
 TRIANGLE_MODES = ("triangles", "triangle_strip", "triangle_fan")
+PATCH_SIZE = 16  # control points of a bicubic Bezier patch
+MAX_TESSELLATION = 64  # the least GL_MAX_TESS_GEN_LEVEL that GL 4.0 guarantees
 
 
 class Mesh:
@@ -31,9 +35,26 @@ class Mesh:
                normals for triangle modes when missing, (0, 0, 1) for points and lines
                (OpenGL's default current normal)
     texcoords  (N, 2) float, optional
-    colors     (N, 3) or (N, 4) float in [0, 1], optional (replace the diffuse colour)
+    colors     (N, 3) or (N, 4) float in [0, 1], optional (replace the diffuse colour
+               of a course Material, multiply a PbrMaterial's base colour)
+    tangents   (N, 4) float, optional: xyz the direction of increasing u, w = +-1
+               the handedness (bitangent = w cross(normal, tangent)), as glTF's
+               TANGENT; used by normal maps
+    texcoords1 (N, 2) float, optional: a second set of texture coordinates
     indices    (M,) or (M, k) integers, optional; flattened in order
-    mode       one of :data:`PRIMITIVE_MODES`
+    mode       one of :data:`PRIMITIVE_MODES`; ``"patches"``: bicubic Bezier patches,
+               16 control points each (row by row: ``k % 4`` runs along the patch
+               parameter u, ``k // 4`` along v), tessellated on the GPU, their
+               normals from the patch derivatives and texture coordinates (u, v)
+    closed     whether the mesh bounds a solid, facing out (:attr:`closed`): ``None``
+               (the default) decides it from the triangles on first use; a maker
+               that knows (the shapes) says so, which costs nothing
+    tessellation  for patches: ``"auto"`` (the default: each patch edge split by
+               its projected length in pixels, up to :data:`MAX_TESSELLATION`) or
+               a fixed level 1 .. 64 (each patch an N x N grid of quads)
+    analytic   an exact shape the triangles tessellate (a :class:`~renderer.scene.analytic.Sphere`
+               in the mesh's coordinates), or None: the rasterizer draws the triangles, the
+               ray tracer intersects the shape instead
     """
 
     def __init__(
@@ -45,12 +66,24 @@ class Mesh:
         indices=None,
         mode: str = "triangles",
         name: str | None = None,
+        tessellation=None,
+        closed: bool | None = None,
+        tangents=None,
+        texcoords1=None,
+        analytic: Sphere | None = None,
     ):
         if mode not in PRIMITIVE_MODES:
             raise MeshError(f"unknown primitive mode {mode!r}; expected one of {', '.join(PRIMITIVE_MODES)}")
         self.mode = mode
         self.name = name
+        if analytic is not None and not isinstance(analytic, ANALYTIC_SHAPES):
+            raise ArgumentTypeError(f"analytic must be a renderer.scene.analytic.Sphere or None, "
+                                    f"got {type(analytic).__name__}")
+        self.analytic = analytic
+        if closed is not None and not isinstance(closed, bool):
+            raise MeshError(f"closed must be True, False or None (decided from the triangles), got {closed!r}")
         self._bounds = self._corners = None
+        self._closed = closed if mode in TRIANGLE_MODES else (False if closed is not None else None)
         self.positions = _array(positions, "positions", (3,), np.float32)
         n = len(self.positions)
         if n == 0:
@@ -82,6 +115,43 @@ class Mesh:
             else:
                 normals = np.tile(np.float32([0, 0, 1]), (n, 1))
         self.normals = _array(normals, "normals", (3,), np.float32, n)
+        self.tessellation = None
+        if mode == "patches":
+            if self.element_count % PATCH_SIZE:
+                raise MeshError(f"a patch mesh needs {PATCH_SIZE} control points a patch, "
+                                f"got {self.element_count} (not a multiple of {PATCH_SIZE})")
+            self.tessellation = tessellation_level("auto" if tessellation is None else tessellation)
+        elif tessellation is not None:
+            raise MeshError(f"tessellation is for patch meshes (mode 'patches'), not {mode!r}")
+        self.tangents = None if tangents is None else _array(tangents, "tangents", (4,), np.float32, n)
+        self.texcoords1 = None if texcoords1 is None else _array(texcoords1, "texcoords1", (2,), np.float32, n)
+
+    @classmethod
+    def from_trimesh(cls, mesh, name: str | None = None) -> "Mesh":
+        """A ``trimesh.Trimesh`` as a Mesh: its vertices, faces, vertex normals
+        (the file's, or trimesh's area-weighted ones), texture coordinates (when it
+        has one pair per vertex) and vertex colours (when it has them, as PLY
+        files do). Its material is not part of a Mesh: see
+        :meth:`renderer.Scene.from_trimesh`."""
+        import trimesh
+
+        if not isinstance(mesh, trimesh.Trimesh):
+            raise MeshError(f"Mesh.from_trimesh expects a trimesh.Trimesh, got {type(mesh).__name__}")
+        if len(mesh.vertices) == 0 or len(mesh.faces) == 0:
+            raise MeshError("the trimesh has no triangles")
+        positions = np.asarray(mesh.vertices, dtype=np.float64)
+        normals = np.asarray(mesh.vertex_normals, dtype=np.float64)
+        length = np.linalg.norm(normals, axis=1)
+        ok = np.isfinite(length) & (length > 0)
+        normals = np.where(ok[:, None], normals / np.where(ok, length, 1.0)[:, None], [0.0, 0.0, 1.0])
+        visual = mesh.visual
+        uv = getattr(visual, "uv", None)
+        texcoords = np.asarray(uv, np.float64) if uv is not None and np.shape(uv) == (len(positions), 2) else None
+        colors = None
+        if getattr(visual, "kind", None) == "vertex":
+            colors = np.asarray(visual.vertex_colors, np.float64) / 255.0
+        return cls(positions, normals, texcoords, colors, indices=np.asarray(mesh.faces, np.int64),
+                   name=name or mesh.metadata.get("name") or None)
 
     @property
     def vertex_count(self) -> int:
@@ -109,6 +179,18 @@ class Mesh:
             self._bounds.setflags(write=False)
         return self._bounds
 
+    @property
+    def closed(self) -> bool:
+        """Whether the mesh bounds a solid and faces out of it, so that its back
+        faces can never be seen from outside: a triangle mode, every edge shared by
+        exactly two triangles that run along it in opposite directions once
+        vertices at the same position are merged (watertight and consistently
+        wound), and a positive signed volume (counter-clockwise seen from outside).
+        Decided once; the renderer culls the back faces of closed meshes."""
+        if self._closed is None:
+            self._closed = self.mode in TRIANGLE_MODES and _is_closed(self.positions, self.triangles())
+        return self._closed
+
     def corners(self) -> np.ndarray:
         """The eight corners of :meth:`bounds` as homogeneous points, (8, 4)."""
         if self._corners is None:
@@ -121,6 +203,57 @@ class Mesh:
     def __repr__(self) -> str:
         label = f" {self.name!r}" if self.name else ""
         return f"<Mesh{label} {self.mode} vertices={self.vertex_count} elements={self.element_count}>"
+
+
+def tessellation_level(value):
+    """``"auto"`` or a fixed tessellation level, an integer 1 .. MAX_TESSELLATION."""
+    if value == "auto":
+        return "auto"
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer, float)) or value != int(value) \
+            or not 1 <= value <= MAX_TESSELLATION:
+        raise MeshError(f"tessellation must be 'auto' or an integer level 1..{MAX_TESSELLATION}, got {value!r}")
+    return int(value)
+
+
+def _is_closed(positions: np.ndarray, triangles: np.ndarray) -> bool:
+    """The test of :attr:`Mesh.closed`, on vertex positions and (T, 3) triangles.
+    (trimesh's ``is_watertight`` and ``is_winding_consistent`` answer the same, but
+    on a processed copy of the mesh with its caches: several times the memory of
+    the arrays for a mesh of millions of triangles, at upload time.) One sort of the
+    edges: each edge, as (smaller vertex, larger vertex, direction bit), must occur
+    exactly once in each direction."""
+    if len(triangles) == 0:
+        return False
+    # Vertices closer than a millionth of the mesh's size are one (a sphere's seam
+    # and poles repeat positions up to rounding).
+    lo = positions.min(axis=0).astype(np.float64)
+    extent = float((positions.max(axis=0) - lo).max()) or 1.0
+    cells = np.rint((positions - lo) * (1e6 / extent)).astype(np.int64)  # each in 0 .. 1e6 < 2**20
+    _, merged = np.unique((cells[:, 0] << 40) | (cells[:, 1] << 20) | cells[:, 2], return_inverse=True)
+    del cells
+    tri = merged.reshape(-1).astype(np.int64)[triangles]
+    tri = tri[(tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 2] != tri[:, 0])]  # drop degenerate
+    if len(tri) < 4:
+        return False
+    n = int(merged.max()) + 1
+    a, b = tri.reshape(-1), np.roll(tri, -1, axis=1).reshape(-1)
+    keys = (np.minimum(a, b) * n + np.maximum(a, b)) * 2 + (a > b)
+    del a, b, tri
+    keys.sort()
+    # sorted, a closed and consistently wound mesh gives pairs (2e, 2e + 1): edge e once each way
+    if not (np.all(keys[0::2] % 2 == 0) and np.all(keys[1::2] - keys[0::2] == 1)):
+        return False
+    return _signed_volume(positions, triangles) > 0
+
+
+def _signed_volume(positions: np.ndarray, triangles: np.ndarray, chunk: int = 1 << 18) -> float:
+    """The volume the triangles enclose, positive when they face out (the sum of the
+    tetrahedra they make with the origin), in chunks to bound the memory."""
+    total = 0.0
+    for start in range(0, len(triangles), chunk):
+        p = positions[triangles[start:start + chunk]].astype(np.float64)  # (C, 3, 3)
+        total += float(np.einsum("ij,ij->", p[:, 0], np.cross(p[:, 1], p[:, 2])))
+    return total / 6.0
 
 
 def triangles_from(order: np.ndarray, mode: str) -> np.ndarray:
