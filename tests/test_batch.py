@@ -53,7 +53,7 @@ def test_good_and_bad_jobs_then_a_rerun_skips_what_is_done_and_redoes_a_truncate
         {"scene": str(SCENES / "teapot_room.txt"), "size": [80, 60], "path": {"kind": "orbit", "frames": 4},
          "output": "out/teapot_{frame:02d}.png"},
         {"scene": "nowhere.txt", "output": "out/nowhere.png"},
-        {"scene": str(SCENES / "spheres.txt"), "outputs": ["normals"], "output": "out/n.png"},
+        {"scene": str(SCENES / "spheres.txt"), "outputs": ["albedo"], "output": "out/n.png"},
         "{this is not json",
         {"scene": str(SCENES / "spheres.txt"), "sampels": 4, "output": "out/typo.png"},
         {"scene": "batch_scenes:raises", "output": "out/raises.png"},
@@ -67,7 +67,8 @@ def test_good_and_bad_jobs_then_a_rerun_skips_what_is_done_and_redoes_a_truncate
     err = res.stderr
     assert "Traceback" not in err
     assert "jobs.jsonl:3: " in err and "nowhere.txt" in err and "not found" in err
-    assert "jobs.jsonl:4: unknown output 'normals': this renderer writes color, depth" in err
+    assert "jobs.jsonl:4: unknown output 'albedo': this renderer writes color, depth, distance, normals, instance" \
+        in err
     assert "jobs.jsonl:5: not valid JSON" in err
     assert "jobs.jsonl:6: unknown field 'sampels'" in err
     assert "jobs.jsonl:7: ValueError: this factory always fails" in err
@@ -327,3 +328,30 @@ def test_scheduler_without_dask_says_what_to_install(tmp_path):
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=cli_env())
     assert res.returncode == 2
     assert "pip install 'cse167-renderer[dask]'" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_geometry_outputs_are_npy_files_as_renderer_render_writes_them(gl_available, tmp_path, make_renderer):
+    from renderer.loaders.scene_file import load_scene
+    from renderer.render.batch import npy_complete
+
+    job = {"scene": str(SCENES / "teapot_room.txt"), "size": [48, 36], "samples": 1,
+           "outputs": ["color", "depth", "normals", "instance", "distance"], "normal_space": "world",
+           "output": str(tmp_path / "f.png")}
+    res = render_many([job], workers=1)
+    assert res.ok, res[0].error
+    names = {o: tmp_path / n for o, n in (("color", "f.png"), ("depth", "f.depth.png"), ("normals", "f.normals.npy"),
+                                          ("instance", "f.instance.npy"), ("distance", "f.distance.npy"))}
+    assert res[0].files == {o: str(p) for o, p in names.items()}
+    scene = load_scene(SCENES / "teapot_room.txt")
+    want = make_renderer(48, 36, samples=1).render(scene, outputs=["normals", "instance", "distance"],
+                                                   normal_space="world")
+    for o in ("normals", "instance", "distance"):
+        got = np.load(names[o])
+        assert got.dtype == want[o].dtype and np.array_equal(got, want[o], equal_nan=True)
+        assert npy_complete(names[o], (48, 36)) and not npy_complete(names[o], (36, 48))
+    data = names["normals"].read_bytes()
+    names["normals"].write_bytes(data[: len(data) // 2])  # truncated: redone on the next run
+    assert not npy_complete(names["normals"])
+    again = render_many([job], workers=1)
+    assert again.done == 1 and np.array_equal(np.load(names["normals"]), want["normals"], equal_nan=True)
+    assert render_many([job], workers=1).skipped == 1

@@ -117,3 +117,17 @@ def test_dataset_writes_images_depth_and_transforms_that_render_back(gl_availabl
     res = run("dataset", SCENES / "spheres.txt", "--views", "6", "--out", out, "--size", "64x48", "--samples", "1",
               "--hemisphere", "--seed", "3", "--depth", "--quiet")
     assert res.returncode == 0 and "0 done, 6 skipped" in res.stdout  # resumable too
+
+
+def test_dataset_writes_the_geometry_outputs_asked_for(gl_available, tmp_path):
+    out = tmp_path / "ds"
+    res = run("dataset", SCENES / "teapot_room.txt", "--views", "2", "--out", out, "--size", "32x24", "--samples",
+              "1", "--outputs", "color,normals,instance", "--workers", "1", "--quiet")
+    assert res.returncode == 0, res.stderr
+    for i in range(2):
+        assert (out / "images" / f"{i:04d}.png").is_file()
+        assert np.load(out / "normals" / f"{i:04d}.npy").shape == (24, 32, 3)
+        assert np.load(out / "instance" / f"{i:04d}.npy").dtype == np.int32
+    assert len(json.loads((out / "transforms.json").read_text())["frames"]) == 2
+    res = run("dataset", SCENES / "teapot_room.txt", "--views", "2", "--out", out, "--outputs", "color,albedo")
+    assert res.returncode == 2 and "unknown output 'albedo'" in res.stderr

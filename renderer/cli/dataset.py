@@ -56,7 +56,14 @@ def cmd_dataset(args) -> int:
         outputs.insert(0, "color")  # transforms.json lists images
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    names = {o: f"{FOLDERS.get(o, o)}/{{frame:04d}}.png" for o in outputs}
+    from ..render.batch import OUTPUTS
+
+    unknown = [o for o in outputs if o not in OUTPUTS]
+    if unknown:
+        from ..errors import RendererError
+
+        raise RendererError(f"unknown output {unknown[0]!r}: this renderer writes {', '.join(OUTPUTS)}")
+    names = {o: f"{FOLDERS.get(o, o)}/{{frame:04d}}{OUTPUTS[o].suffix}" for o in outputs}
     job = {"scene": args.scene, "path": views.to_dict(), "outputs": outputs,
            "output": {o: str(out / n) for o, n in names.items()}, "depth_scale": args.depth_scale,
            **render_options(args), "size": [width, height]}

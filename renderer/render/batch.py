@@ -17,11 +17,15 @@ A **job** is plain data (one line of a JSON Lines file, or a dict)::
   ``backend``, ``method`` (default ``"auto"``: HW3 files ray-traced), ``shadows``:
   as ``renderer render``'s options; ``depth_scale`` (default 1000).
 - ``outputs``: the per-pixel outputs to write, a list of names from
-  :data:`OUTPUTS` (``"color"``, ``"depth"``; default ``["color"]``).
+  :data:`OUTPUTS` (default ``["color"]``): ``"color"`` (PNG), ``"depth"`` (16-bit
+  PNG, as ``renderer render --depth``), and the geometry outputs ``"distance"``,
+  ``"normals"`` (in ``normal_space``: camera, world or opencv) and ``"instance"``
+  as ``.npy`` (as ``renderer render --outputs``).
 - ``output``: the file name pattern, with ``{frame}`` (the path's frame number),
   ``{job}`` (the job's index), ``{name}`` (the scene's name) and ``{output}`` (the
-  output's name) in :meth:`str.format` syntax; without ``{output}``, outputs other
-  than colour get ``.NAME`` before the extension (``0001.png``, ``0001.depth.png``).
+  output's name) in :meth:`str.format` syntax, ending in ``.png``; without
+  ``{output}``, outputs other than colour get ``.NAME`` before the extension
+  (``0001.png``, ``0001.depth.png``, ``0001.normals.npy``).
   Or a dict, one pattern per output. Without ``output`` (Python only) the images
   come back in the results instead.
 
@@ -58,7 +62,8 @@ from ..scene.material import ILLUMINATIONS, SHADINGS
 from .options import DEFAULT_SIZE
 
 JOB_FIELDS = ("scene", "scene_args", "camera", "path", "frames", "size", "samples", "outputs", "output",
-              "depth_scale", "shading", "illumination", "srgb", "lenient", "backend", "method", "shadows", "name")
+              "depth_scale", "normal_space", "shading", "illumination", "srgb", "lenient", "backend", "method", "shadows",
+              "name")
 METHODS = ("raster", "raytrace", "auto")
 _FACTORY = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
 _PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
@@ -87,6 +92,7 @@ class OutputKind:
     encode: Callable
     write: Callable
     complete: Callable
+    suffix: str = ".png"  # the file name's ending
 
 
 def png_complete(path, size=None) -> bool:
@@ -143,10 +149,39 @@ def _write_uint16(path, data):
     save_uint16_png(path, data)
 
 
+def npy_complete(path, size=None) -> bool:
+    """Whether ``path`` is a whole ``.npy`` file (its header reads and the file holds
+    all the data it declares), of ``size`` (w, h) where ``size`` is given."""
+    try:
+        a = np.load(path, mmap_mode="r", allow_pickle=False)
+        return size is None or tuple(a.shape[:2]) == (size[1], size[0])
+    except Exception:  # unreadable, truncated: not complete
+        return False
+
+
+def _geometry(name):
+    """An output of the geometry pass (:class:`~renderer.render.outputs.RenderResult`):
+    float32 distance and normals, int32 instance ids (-1 = background), as ``.npy``."""
+
+    def render(r, scene, camera, task):
+        result = r.render(scene, camera, outputs=[name], normal_space=task.get("normal_space", "camera"),
+                          method="raster")
+        return result[name]
+
+    def write(path, data):
+        from ..io.sidecar import save_npy
+
+        save_npy(path, data)
+
+    return OutputKind(name, render, lambda a, task: a, write, npy_complete, ".npy")
+
+
 #: The outputs a job may name in ``outputs``; more kinds plug in with :func:`register_output`.
+#: ``depth`` is the 16-bit PNG of ``renderer render --depth`` (depth x ``depth_scale``).
 OUTPUTS: dict[str, OutputKind] = {
     "color": OutputKind("color", _render_color, _encode_color, _write_png, png_complete),
     "depth": OutputKind("depth", _render_depth, _encode_depth, _write_uint16, png_complete),
+    **{n: _geometry(n) for n in ("distance", "normals", "instance")},
 }
 
 
@@ -258,6 +293,8 @@ def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = 
             raise JobError(f"{name} must be true or false, got {job[name]!r}")
     if job.get("method", "auto") not in METHODS:
         raise JobError(f"method must be one of {', '.join(METHODS)}, got {job['method']!r}")
+    if job.get("normal_space", "camera") not in ("camera", "world", "opencv"):
+        raise JobError(f"normal_space must be camera, world or opencv, got {job['normal_space']!r}")
     if job.get("shadows") is not None and not isinstance(job["shadows"], bool):
         raise JobError(f"shadows must be true, false or null, got {job['shadows']!r}")
     size = _size(job.get("size"))
@@ -296,6 +333,7 @@ def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = 
         "outputs": outputs, "depth_scale": float(depth_scale), "shading": job.get("shading"),
         "illumination": job.get("illumination"), "srgb": job.get("srgb", False), "lenient": job.get("lenient", False),
         "backend": job.get("backend"), "method": job.get("method", "auto"), "shadows": job.get("shadows"),
+        "normal_space": job.get("normal_space", "camera"),
         "name": scene_name,
     }
     out["patterns"] = _patterns(job.get("output"), outputs, base)
@@ -330,18 +368,22 @@ def _patterns(output, outputs: list[str], base: Path | None) -> dict[str, str] |
             raise JobError(f"output names {extra[0]!r}, which is not in outputs")
         patterns = dict(output)
     elif isinstance(output, str):
+        if not output.lower().endswith(".png"):
+            raise JobError(f"output must be a .png file name pattern, got {output!r}")
+        stem = output[:-4]
         patterns = {}
         for o in outputs:
-            if "{output" in output or o == "color":
-                patterns[o] = output
+            suffix = OUTPUTS[o].suffix
+            if "{output" in output:
+                patterns[o] = stem + suffix
             else:
-                stem, dot, ext = output.rpartition(".")
-                patterns[o] = f"{stem}.{o}.{ext}" if dot and "/" not in ext else f"{output}.{o}"
+                patterns[o] = output if o == "color" else f"{stem}.{o}{suffix}"
     else:
         raise JobError(f"output must be a file name pattern or a dict of them, got {output!r}")
     for o, p in patterns.items():
-        if not isinstance(p, str) or not p.lower().endswith(".png"):
-            raise JobError(f"output for {o!r} must be a .png file name pattern, got {p!r}")
+        suffix = OUTPUTS[o].suffix
+        if not isinstance(p, str) or not p.lower().endswith(suffix):
+            raise JobError(f"output for {o!r} must be a {suffix} file name pattern, got {p!r}")
     return {o: absolute(p) for o, p in patterns.items()}
 
 
