@@ -187,16 +187,18 @@ threads; the vertex stage, the draw calls, the readback, our Python per frame an
 the PNG encoding run on the worker's own thread.
 
 - **One worker already uses more than one core.** With llvmpipe's default threads a
-  single worker keeps 1.3 (small teapot frames) to 1.6 (W2) of the 2 cores busy:
-  its rasterizer threads work while its own thread prepares the next draws. That is
-  why the default is 1.15-1.45x faster than `LP_NUM_THREADS=1` or `0` for one worker,
-  and it is also the core a second worker would have used.
-- **So two workers give about 2 / (cores one worker keeps busy)**: 1.4-1.7x for the
-  teapot (both sizes, over several runs), 1.3-1.5x for W2, whatever `LP_NUM_THREADS` the two workers
-  run (they keep both cores busy with 0, 1 or 2 threads each; the differences are
-  within the noise). 1.6x or more is reached against a worker that leaves a core
-  free: a single-threaded one (`LP_NUM_THREADS=0`, about 1.05-1.1 cores busy),
-  which two workers beat by 1.8-2.1x in every row.
+  single worker keeps 1.2 (small teapot frames) to 1.4 (large ones, W2) of the 2
+  cores busy: its rasterizer threads work while its own thread prepares the next
+  draws. That is why the default is faster than `LP_NUM_THREADS=1` or `0` for one
+  worker (1.0-1.1x for small frames, 1.2-1.4x for large frames and W2), and it is
+  also the core a second worker would have used.
+- **So two workers give about 2 / (cores one worker keeps busy)**: 1.7-1.9x for the
+  small teapot frames, 1.5-1.6x for the large ones, 1.5x for W2, whatever
+  `LP_NUM_THREADS` the two workers run (they keep both cores busy with 0, 1 or 2
+  threads each; the differences are within the noise, and runs differ by about
+  10 %). 1.6x or more is reached where one worker leaves most of a core free (the
+  small frames), and against a single-threaded worker (`LP_NUM_THREADS=0`, about
+  1.1 cores busy) in every row: 1.7-2.0x.
 - Hence `render_many`'s defaults: as many workers as cores, each with
   `LP_NUM_THREADS = cores // workers` unless the environment sets it (1 here), so
   that N workers never start N x cores rasterizer threads; `--workers 1` keeps
