@@ -51,6 +51,12 @@ _LAZY = {
     "Outline": ("renderer.render.post", "Outline"),
     "Blur": ("renderer.render.post", "Blur"),
     "UserPass": ("renderer.render.post", "UserPass"),
+    "render_many": ("renderer.render.batch", "render_many"),
+    "camera_paths": ("renderer.scene.camera_paths", None),
+    "Orbit": ("renderer.scene.camera_paths", "Orbit"),
+    "KeyframePath": ("renderer.scene.camera_paths", "KeyframePath"),
+    "RandomViews": ("renderer.scene.camera_paths", "RandomViews"),
+    "VideoWriter": ("renderer.io.video", "VideoWriter"),
 }
 
 __all__ = [

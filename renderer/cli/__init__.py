@@ -12,6 +12,7 @@ from ..render.outputs import NORMAL_SPACES, OUTPUTS, output_paths
 from ..scene.material import ILLUMINATIONS, SHADINGS
 from ..viewer.keys import keys_help
 from .arguments import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, add_stereo_arguments, positive_int, size
+from .batch import add_many_parsers, many_commands
 from .replay import add_replay_parser, cmd_replay
 from .safety import (Terminated, add_untrusted_arguments, budgets_from, guarded, located, scene_output,
                      terminations_raise)
@@ -78,6 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_untrusted_arguments(render)
 
     add_replay_parser(sub)
+    add_many_parsers(sub)  # batch, turntable, dataset
 
     info = sub.add_parser("info", help="print the OpenGL backend, implementation and limits")
     info.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend to query")
@@ -267,6 +269,8 @@ def cmd_view(args) -> int:
 
 def _run(args) -> int:
     with guarded(getattr(args, "timeout", None)):
+        if args.command in many_commands():
+            return many_commands()[args.command](args)
         if args.command == "render":
             return cmd_render(args)
         if args.command == "view":
