@@ -34,13 +34,11 @@ import os
 import re
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
 
-from ..errors import FileAccessError, SceneBudgetError, SceneError
-from ..io.files import read_bytes
+from ..errors import SceneBudgetError, SceneError
 from ..scene.budgets import DEFAULT_BUDGETS, Budgets, raise_hint
 from .scene_file import SceneWarning
-from .scene_file.tokens import split_words
+from .scene_file.tokens import read_source, split_words
 
 __all__ = ["Action", "parse_keyscript", "load_keyscript", "SPECIAL_KEYS", "ESC"]
 
@@ -83,11 +81,7 @@ def load_keyscript(path, lenient: bool = False, budgets: Budgets | None = None) 
     most ``budgets.max_scene_bytes``."""
     name = os.fsdecode(os.fspath(path))
     budgets = budgets or DEFAULT_BUDGETS
-    try:
-        data = read_bytes(name, "key script", budgets.max_scene_bytes, hint=raise_hint("max_scene_bytes"))
-    except FileAccessError as exc:
-        problem = exc.problem.replace("not a regular file", "not a key script")
-        raise SceneError(problem if problem.startswith("is ") else f"key script {problem}", name) from None
+    data = read_source(name, "key script", budgets.max_scene_bytes)
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:

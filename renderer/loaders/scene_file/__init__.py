@@ -42,13 +42,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import FileAccessError, SceneError
-from ...io.files import ReadPolicy, read_bytes
-from ...scene.budgets import DEFAULT_BUDGETS, Budgets, raise_hint
+from ...errors import SceneError
+from ...io.files import ReadPolicy
+from ...scene.budgets import DEFAULT_BUDGETS, Budgets
 from ...scene.graph import Scene
 from .commands import COMMANDS
 from .state import State
-from .tokens import MAX_LINE_LENGTH, Line, command_lines, short
+from .tokens import MAX_LINE_LENGTH, Line, command_lines, read_source, short
 
 __all__ = ["load_scene", "parse_scene", "read_policy", "sandbox_requested", "SceneWarning", "MAX_LINE_LENGTH",
            "COMMANDS"]
@@ -92,11 +92,7 @@ def load_scene(path, lenient: bool = False, *, sandbox: bool | None = None, asse
     if isinstance(name, bytes):
         name = os.fsdecode(name)
     budgets = budgets or DEFAULT_BUDGETS
-    try:
-        data = read_bytes(name, "scene file", budgets.max_scene_bytes, hint=raise_hint("max_scene_bytes"))
-    except FileAccessError as exc:
-        problem = exc.problem.replace("not a regular file", "not a scene file")
-        raise SceneError(problem if problem.startswith("is ") else f"scene file {problem}", name) from None
+    data = read_source(name, "scene file", budgets.max_scene_bytes)
     text = _decode(data, name)
     return parse_scene(text, path=name, lenient=lenient, base_dir=Path(name).parent,
                        policy=read_policy(name, sandbox, asset_roots), budgets=budgets)

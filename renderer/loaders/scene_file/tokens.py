@@ -23,7 +23,9 @@ import math
 import re
 from collections.abc import Iterator
 
-from ...errors import SceneBudgetError, SceneError
+from ...errors import FileAccessError, SceneBudgetError, SceneError
+from ...io.files import read_bytes
+from ...scene.budgets import raise_hint
 
 #: The longest line accepted, in characters.
 MAX_LINE_LENGTH = 64 * 1024
@@ -272,3 +274,14 @@ def rest_of_line(line: Line) -> str:
     if m is not None:
         text = text[: m.start()]
     return text.strip(" \t")[len(line.cmd):].strip(" \t")
+
+
+def read_source(name: str, what: str, max_bytes: int) -> bytes:
+    """The bytes of a scene file or key script (``what``): a regular file of at most
+    ``max_bytes`` (the ``max_scene_bytes`` budget), else one :class:`SceneError`
+    naming the file."""
+    try:
+        return read_bytes(name, what, max_bytes, hint=raise_hint("max_scene_bytes"))
+    except FileAccessError as exc:
+        problem = exc.problem.replace("not a regular file", f"not a {what}")
+        raise SceneError(problem if problem.startswith("is ") else f"{what} {problem}", name) from None
