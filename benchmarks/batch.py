@@ -31,6 +31,9 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+
+from machine import cpu_model  # noqa: E402
 SCENE = ROOT / "scenes" / "teapot_room.txt"
 
 # (scene, size, samples, frames). teapot_room: small frames, where one worker's
@@ -127,14 +130,7 @@ def main() -> None:
 
 
 def report(rows, cases, repeats, seconds, args, loads) -> None:
-    cpu = "?"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model("?")
     cores = os.cpu_count()
     lines = [
         "# Batch throughput",

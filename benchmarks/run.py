@@ -28,6 +28,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
+from machine import cpu_model  # noqa: E402
 from workloads import DESCRIPTIONS, WORKLOADS  # noqa: E402
 
 VARIANTS = ("floor", "ours", "pyrender", "pyvista")
@@ -109,14 +110,7 @@ def peer_python(peer: str, choice: str | None) -> tuple[str | None, str]:
 
 
 def machine_description(gl_renderer: str, gl_version: str) -> list[str]:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model("unknown CPU")
     import moderngl
     import numpy
 

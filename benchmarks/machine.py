@@ -1,0 +1,16 @@
+"""What machine a benchmark ran on, for the reports of run.py and batch.py."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def cpu_model(default: str = "?") -> str:
+    """The CPU's model name from /proc/cpuinfo, else ``default``."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return default
