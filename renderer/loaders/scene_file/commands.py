@@ -20,7 +20,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ...errors import ArgumentError, BudgetError, FileAccessError, SceneBudgetError, SceneError, TextureError
-from ...io.files import check_relative_name, read_bytes
+from ...io.files import check_relative_name
 from ...io.images import read_image
 from ...math import transforms
 from ...scene import shapes
