@@ -5,6 +5,7 @@ module only executes it."""
 
 from __future__ import annotations
 
+import weakref
 from struct import error as struct_error
 
 import moderngl
@@ -87,6 +88,8 @@ class SceneDrawer:
         self._light_buffer: moderngl.Buffer | None = None
         self._shadow_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
+        self._record_memo: dict = {}  # (pass, ...) -> {(material, key, mesh) -> _DrawRecord}: see _records_of
+        self._interned_variants: dict = {}
         self._background_vaos: dict = {}  # program -> the attribute-less vertex array of draw_background
         self.draw_calls = 0  # in the last draw()
         self.pacer = DrawPacer(ctx)  # the GPU kept close behind, so signals are handled between draw calls
@@ -159,10 +162,15 @@ class SceneDrawer:
             self._shadow_buffer.bind_to_uniform_block(SHADOWS_BINDING)
             shadows.texture.use(SHADOW_UNIT)
         gpus = [self.meshes.get(d.mesh) for d in drawables]
-        variants = [render_pass.variant(d.material, g, any_spot, len(frame.lights)) for d, g in zip(drawables, gpus)]
-        batches = draw_batches(frame, variants, self.instancing and render_pass.instancing)
+        records = self._records_of(render_pass, drawables, gpus, any_spot, len(frame.lights))
+        cull_back, mirrored = frame.cull_back.tolist(), frame.mirrored.tolist()
+        blended = getattr(frame, "blended", None) if materials else None
+        blended = blended.tolist() if blended is not None else None
+        batches = draw_batches(records, cull_back, mirrored, self.instancing and render_pass.instancing)
         model_views = _column_major(frame.model_views)  # (N, 16) float32
+        model_view_bytes = model_views.tobytes()
         normal_matrices = _column_major(_normal_matrices(frame.model_views)) if normals else None  # (N, 9)
+        normal_bytes = normal_matrices.tobytes() if normals else b""
         projection = _bytes(frame.projection.T)
         ids = render_pass.ids
         layout = INSTANCE_LAYOUTS[(normals, materials, ids is not None)]
@@ -170,40 +178,48 @@ class SceneDrawer:
         pass_uniforms["viewport"] = tuple(float(x) for x in ctx.viewport)
         pass_uniforms["viewport_size"] = tuple(float(x) for x in ctx.viewport[2:])
         ready: dict[int, _Uniforms] = {}  # programs given this frame's uniforms
+        written = None  # the program whose per-object writers are at hand
         last_material = None
         last_program = None
         culling, clockwise, blending = False, False, False
-        blended = getattr(frame, "blended", None) if materials else None
         environment = getattr(frame, "environment", None) if materials else None
         if environment is not None:
             self.textures.get(environment.texture).use(ENVIRONMENT_UNIT)
         fbo = ctx.fbo
         sizes = _Sizes(ctx, self.point_size_range, self.line_width_range, render_pass.wireframe)
-        self.pacer.start()
+        pacer = self.pacer
+        pacer.start()
         bias = getattr(render_pass, "depth_bias", None)
         if bias is not None:
             ctx.polygon_offset = bias
         try:
-            for variant, members in batches:
+            for record, members in batches:
+                variant = record.variant
                 if variant is None:  # the pass leaves these objects out
                     continue
                 first = members[0]
-                blend = blended is not None and bool(blended[first])
+                blend = blended is not None and blended[first]
                 if blend != blending:
                     _blending(ctx, fbo, blend)
                     blending = blend
-                sizes.apply(drawables[first].material, gpus[first], render_pass.wireframe)
-                cull = bool(frame.cull_back[first]) and not sizes.wireframe
-                cw = bool(frame.mirrored[first])
+                m, gpu = drawables[first].material, record.gpu
+                sizes.apply(m, gpu, render_pass.wireframe)
+                cull = cull_back[first] and not sizes.wireframe
+                cw = mirrored[first]
                 if cull != culling:
                     (ctx.enable if cull else ctx.disable)(moderngl.CULL_FACE)
                     culling = cull
                 if cw != clockwise:
                     ctx.front_face = "cw" if cw else "ccw"
                     clockwise = cw
-                gpu, m = gpus[first], drawables[first].material
                 instanced = len(members) > 1
-                prog = self.program(variant.instancing() if instanced else variant)
+                prog = record.instanced_program if instanced else record.program
+                if prog is None:
+                    prog = self.program(variant.instancing() if instanced else variant)
+                    if instanced:
+                        record.instanced_program = prog
+                    else:
+                        record.program = prog
                 u = ready.get(prog.glo)
                 if u is None:
                     u = ready[prog.glo] = self._uniforms(prog)
@@ -218,8 +234,7 @@ class SceneDrawer:
                     if shadows is not None:
                         u.bind_block("Shadows", SHADOWS_BINDING)
                         u.set("shadow_atlas", SHADOW_UNIT)
-                if materials and getattr(variant, "texture", "none") != "none" \
-                        and (instanced or m is not last_material or prog is not last_program):
+                if materials and record.textured and (instanced or m is not last_material or prog is not last_program):
                     self.textures.get(m.texture).use(0)
                     u.set("material_texture", 0)
                 if instanced:
@@ -227,30 +242,34 @@ class SceneDrawer:
                     if normals:
                         columns.append(normal_matrices[members])
                     if materials:
-                        columns.append(np.stack([self._material_array(drawables[i].material) for i in members]))
+                        columns.append(np.stack([records[i].material_data for i in members]))
                     if ids is not None:  # int32 bits in the float32 rows
                         columns.append(np.array([ids[i] for i in members], np.int32).view(_F4)[:, None])
                     data = np.ascontiguousarray(np.hstack(columns), dtype=_F4)
                     gpu.draw_instanced(prog, data.tobytes(), len(members), layout)
                     last_material = None
                 else:
-                    u.write("model_view", model_views[first].tobytes())
+                    if u is not written:
+                        written = u
+                        write_model_view, write_normal_matrix = u.writer("model_view"), u.writer("normal_matrix")
+                        write_material = u.writer("material_data")
+                    write_model_view(model_view_bytes[64 * first:64 * first + 64])
                     if normals:
-                        u.write("normal_matrix", normal_matrices[first].tobytes())
+                        write_normal_matrix(normal_bytes[36 * first:36 * first + 36])
                     if ids is not None:
                         u.set("object_id", ids[first])
                     if materials and (m is not last_material or prog is not last_program):
                         if isinstance(m, PbrMaterial):
                             self._use_pbr(u, m, variant.maps)
                         else:
-                            u.write("material_data", self._material_array(m).tobytes())
+                            write_material(record.material_bytes)
                             self._material_extras(u, m, variant, render_pass)
                         last_material, last_program = m, prog
                     if gpu.patches:
                         _tessellation_uniforms(u, gpu.tessellation)
                     gpu.draw(prog)
                 self.draw_calls += 1
-                self.pacer.tick()
+                pacer.tick()
         finally:
             if blending:
                 _blending(ctx, fbo, False)
@@ -260,6 +279,41 @@ class SceneDrawer:
                 ctx.polygon_offset = (0.0, 0.0)
             ctx.disable(moderngl.CULL_FACE)
             ctx.front_face = "ccw"
+
+    def _records_of(self, render_pass, drawables, gpus, any_spot: bool, light_count: int) -> list["_DrawRecord"]:
+        """Each drawable's :class:`_DrawRecord` under ``render_pass``, remembered per
+        pass, material (its identity and :meth:`key`) and mesh: what decides a
+        variant and a material's packed data changes rarely between frames, and
+        working it out again costs microseconds an object."""
+        try:
+            memo_key = (type(render_pass), render_pass, getattr(render_pass, "shadows", None) is not None,
+                        any_spot, light_count)
+            memo = self._record_memo.get(memo_key)
+        except TypeError:  # a pass that cannot be hashed: nothing remembered of it
+            memo_key, memo = None, {}
+        if memo is None:
+            if len(self._record_memo) >= 32:
+                self._record_memo.clear()
+            memo = self._record_memo[memo_key] = {}
+        elif len(memo) > 8192:
+            memo.clear()
+        interned = self._interned_variants
+        if len(interned) > 4096:
+            interned.clear()
+        records = []
+        for d, gpu in zip(drawables, gpus):
+            m = d.material
+            texture, program = getattr(m, "texture", None), getattr(m, "shader", None)
+            key = (id(m), m.key(), id(gpu), texture.wrap if texture is not None else None,
+                   program.key() if program is not None else None)  # what key() names by identity only
+            record = memo.get(key)
+            if record is None or record.material() is not m or record.gpu is not gpu:
+                variant = render_pass.variant(m, gpu, any_spot, light_count)
+                if variant is not None:  # one object for equal keys: batching compares them by identity first
+                    variant = interned.setdefault(variant, variant)
+                record = memo[key] = _DrawRecord(m, gpu, d.mesh, variant)
+            records.append(record)
+        return records
 
     def _material_extras(self, u: "_Uniforms", m, variant, render_pass) -> None:
         """What a material sets beyond its colours: its edges' colour and width, and
@@ -287,19 +341,6 @@ class SceneDrawer:
         if u is None or u.program is not prog:
             u = self._uniform_cache[prog.glo] = _Uniforms(prog)
         return u
-
-    def _material_array(self, m) -> np.ndarray:
-        """The material as shaders/include/material.glsl packs it: four vec4s (16
-        float32), one uniform write per material, or one mat4 per instance."""
-        key = m.key()
-        cached = self._material_cache.get(id(m))
-        if cached is None or cached[0] != key or cached[1] is not m:
-            packed = np.array([[*m.ambient, m.shininess], [*m.diffuse, m.roughness], [*m.specular, m.uv_scale[0]],
-                               [*m.emission, m.uv_scale[1]]], dtype=_F4).reshape(16)
-            if len(self._material_cache) > 4096:
-                self._material_cache.clear()
-            cached = self._material_cache[id(m)] = (key, m, packed)
-        return cached[2]
 
     def _use_pbr(self, u: "_Uniforms", m: PbrMaterial, maps) -> None:
         """A PbrMaterial's uniforms (shaders/include/pbr.glsl) and its maps on
@@ -359,6 +400,8 @@ class SceneDrawer:
         self._uniform_cache.clear()
         self._material_cache.clear()
         self._variants.clear()
+        self._record_memo.clear()
+        self._interned_variants.clear()
         for buffer in (self._light_buffer, self._shadow_buffer):
             if buffer is not None:
                 buffer.release()
@@ -377,6 +420,8 @@ class _Sizes:
         ctx.wireframe = self.wireframe = wireframe
 
     def apply(self, m, gpu, wireframe: bool) -> None:
+        if not (wireframe or m.wireframe or self.wireframe or gpu.is_points or gpu.is_lines):
+            return  # filled triangles, as the last call: nothing to change
         ctx = self.ctx
         wire = wireframe or m.wireframe
         if wire != self.wireframe:
@@ -404,6 +449,21 @@ class _Uniforms:
     def __init__(self, program: moderngl.Program):
         self.program = program
         self._members: dict = {}
+        self._writers: dict = {}
+
+    def writer(self, name: str):
+        """A function of bytes that does what ``write(name, data)`` does, looked up
+        once: for the uniforms written for every object drawn."""
+        w = self._writers.get(name)
+        if w is None:
+            member = self._get(name)
+            if member is None:
+                w = _ignore
+            else:
+                size = member.array_length * member.dimension * 4
+                w = (lambda data, write=member.write, size=size: write(data[:size]))
+            w = self._writers[name] = w
+        return w
 
     def _get(self, name: str):
         try:
@@ -479,6 +539,10 @@ def _blending(ctx: moderngl.Context, fbo, on: bool) -> None:
         fbo.depth_mask = not on
 
 
+def _ignore(data) -> None:
+    pass
+
+
 def _bytes(value) -> bytes:
     return np.ascontiguousarray(value, dtype=_F4).tobytes()
 
@@ -498,28 +562,53 @@ def _normal_matrices(model_views: np.ndarray) -> np.ndarray:
         return np.array([_normal_matrix(a) for a in upper])
 
 
-def draw_batches(frame, variants: list, instancing: bool) -> list[tuple[object, list[int]]]:
-    """The draw calls: ``(variant, drawable indices)`` per call, in the scene's order.
+def draw_batches(records: list, cull_back: list, mirrored: list, instancing: bool) -> list[tuple[object, list[int]]]:
+    """The draw calls: ``(record, drawable indices)`` per call, in the scene's order.
 
     With ``instancing``, a run of consecutive objects drawn alike (the same variant,
-    texture, mesh, culling and winding, point size, line width and wireframe) is one
-    instanced call. Only consecutive
+    texture, mesh, culling and winding, point size, line width and wireframe: see
+    :attr:`_DrawRecord.batch_key`) is one instanced call. Only consecutive
     ones: drawing in another order (sorted by program, or nearest first) changes
     which of two coplanar surfaces wins the depth test, and the course's scenes have
     such surfaces (it changed 430 pixels of demo.txt), so the scene's order is kept."""
     batches: list[tuple[object, list[int]]] = []
     last = None
-    for i, d in enumerate(frame.drawables):
-        texture = d.material.texture if getattr(variants[i], "texture", "none") != "none" else None
-        m = d.material
-        key = (variants[i], id(texture), id(d.mesh), bool(frame.cull_back[i]), bool(frame.mirrored[i]),
-               m.point_size, m.line_width, m.wireframe)
-        if instancing and key == last and getattr(variants[i], "instanceable", True):
+    for i, record in enumerate(records):
+        key = (record.batch_key, cull_back[i], mirrored[i])
+        if instancing and key == last and record.instanceable:
             batches[-1][1].append(i)
         else:
-            batches.append((variants[i], [i]))
+            batches.append((record, [i]))
         last = key
     return batches
+
+
+class _DrawRecord:
+    """What one pass needs to draw one material on one mesh, worked out once and
+    kept while neither changes: the variant key and its programs (one object at a
+    time, and instanced), the material packed as ``shaders/include/material.glsl``
+    reads it (four vec4s: one uniform write per object, or one mat4 per instance),
+    and what decides whether consecutive objects are drawn in one call."""
+
+    __slots__ = ("material", "gpu", "variant", "program", "instanced_program", "textured", "instanceable",
+                 "batch_key", "material_data", "material_bytes")
+
+    def __init__(self, material, gpu, mesh, variant):
+        # The material only weakly: a memory of how to draw it keeps neither it nor its textures alive.
+        self.material, self.gpu, self.variant = weakref.ref(material), gpu, variant
+        self.program = self.instanced_program = None
+        self.textured = getattr(variant, "texture", "none") != "none"
+        self.instanceable = getattr(variant, "instanceable", True)
+        m = material
+        self.batch_key = (variant, id(m.texture) if self.textured else 0, id(mesh), m.point_size, m.line_width,
+                          m.wireframe)
+        if isinstance(m, PbrMaterial):
+            self.material_data = self.material_bytes = None
+        else:
+            self.material_data = np.array([[*m.ambient, m.shininess], [*m.diffuse, m.roughness],
+                                           [*m.specular, m.uv_scale[0]], [*m.emission, m.uv_scale[1]]],
+                                          dtype=_F4).reshape(16)
+            self.material_bytes = self.material_data.tobytes()
 
 
 def _normal_matrix(upper: np.ndarray) -> np.ndarray:

@@ -17,17 +17,22 @@ import numpy as np
 from ..scene.graph import Drawable
 
 
-def _clip_corners(drawables: list[Drawable], model_views: np.ndarray, projection: np.ndarray) -> np.ndarray:
-    corners = np.stack([d.mesh.corners() for d in drawables])  # (N, 8, 4), object space
-    return np.einsum("nij,nkj->nki", projection @ model_views, corners)  # (N, 8, 4) clip space
+def object_corners(drawables: list[Drawable]) -> np.ndarray:
+    """(N, 8, 4): the corners of each object's bounding box, homogeneous, in its
+    own space."""
+    return np.stack([d.mesh.corners() for d in drawables]) if drawables else np.zeros((0, 8, 4))
 
 
-def outside_frustum(drawables: list[Drawable], model_views: np.ndarray, projection: np.ndarray) -> np.ndarray:
+def outside_frustum(drawables: list[Drawable], model_views: np.ndarray, projection: np.ndarray,
+                    corners: np.ndarray | None = None) -> np.ndarray:
     """(N,) bool: whether each object's bounding box lies wholly outside one of
-    the six clip planes (-w <= x, y, z <= w)."""
+    the six clip planes (-w <= x, y, z <= w). ``corners``: :func:`object_corners`
+    of the drawables, where already at hand."""
     if not drawables:
         return np.zeros(0, bool)
-    clip = _clip_corners(drawables, model_views, projection)
+    if corners is None:
+        corners = object_corners(drawables)
+    clip = corners @ (projection @ model_views).transpose(0, 2, 1)  # (N, 8, 4) clip space
     xyz, w = clip[..., :3], clip[..., 3:]
     above = np.all(xyz > w, axis=1)  # (N, 3): every corner beyond +w on that axis
     below = np.all(xyz < -w, axis=1)
@@ -44,9 +49,11 @@ def near_reach(projection: np.ndarray) -> float:
     return float(np.linalg.norm(eye, axis=1).max())
 
 
-def cull_back_faces(drawables: list[Drawable], model_views: np.ndarray, projection: np.ndarray) -> np.ndarray:
+def cull_back_faces(drawables: list[Drawable], model_views: np.ndarray, projection: np.ndarray,
+                    corners: np.ndarray | None = None) -> np.ndarray:
     """(N,) bool: whether each object's back faces are culled. ``double_sided``
-    decides where a material sets it; else closed meshes seen from outside are."""
+    decides where a material sets it; else closed meshes seen from outside are.
+    ``corners``: :func:`object_corners` of the drawables, where at hand."""
     out = np.zeros(len(drawables), bool)
     auto = []
     for i, d in enumerate(drawables):
@@ -57,8 +64,8 @@ def cull_back_faces(drawables: list[Drawable], model_views: np.ndarray, projecti
         else:
             out[i] = not sided
     if auto:
-        corners = np.stack([drawables[i].mesh.corners() for i in auto])
-        eye = np.einsum("nij,nkj->nki", model_views[auto], corners)[..., :3]  # (M, 8, 3) eye space
+        corners = np.stack([drawables[i].mesh.corners() for i in auto]) if corners is None else corners[auto]
+        eye = (corners @ model_views[auto].transpose(0, 2, 1))[..., :3]  # (M, 8, 3) eye space
         reach = near_reach(projection)
         lo, hi = eye.min(axis=1) - reach, eye.max(axis=1) + reach
         eye_inside = np.all((lo <= 0.0) & (hi >= 0.0), axis=1)

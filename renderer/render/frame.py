@@ -12,7 +12,7 @@ from ..scene.camera import Camera
 from ..scene.framing import frame_camera
 from ..scene.graph import Drawable, PlacedLight, Scene
 from ..scene.light import MAX_LIGHTS
-from .culling import cull_back_faces, mirrored, outside_frustum
+from .culling import cull_back_faces, mirrored, object_corners, outside_frustum
 
 
 @dataclass
@@ -75,14 +75,18 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
         raise ArgumentError("an object's model-view matrix is beyond single precision (about 3.4e38): "
                             "a scale or translation too large to draw")
     everything = drawables
-    outside = outside_frustum(drawables, model_views, projection)
+    corners = object_corners(drawables)
+    outside = outside_frustum(drawables, model_views, projection, corners)
     visible = np.flatnonzero(~outside) if len(drawables) else np.zeros(0, np.int64)
     if outside.any():
         drawables = [d for d, out in zip(drawables, outside) if not out]
-        model_views = model_views[~outside]
+        model_views, corners = model_views[~outside], corners[~outside]
     drawables, model_views, visible, blended = blended_last(drawables, model_views, visible)
+    if blended is not None:
+        corners = object_corners(drawables)  # in the new order
     return Frame(view, projection, drawables, lights, scene.background, object_view, model_views,
-                 cull_back_faces(drawables, model_views, projection), mirrored(model_views), int(outside.sum()),
+                 cull_back_faces(drawables, model_views, projection, corners), mirrored(model_views),
+                 int(outside.sum()),
                  camera, near, far, everything, visible, blended, getattr(scene, "background_alpha", 1.0),
                  getattr(scene, "environment", None), object_transform)
 

@@ -216,13 +216,23 @@ class Scene:
     def collect(self) -> tuple[list[Drawable], list[PlacedLight], list[tuple[Camera, np.ndarray]]]:
         """One traversal: drawables, lights and cameras with their world matrices."""
         drawables, lights, cameras = [], [], []
-        for node, world, path in self._walk():
+
+        # What _walk does, without its generators (a frame of 1000 nodes calls this once).
+        def visit(node: Node, parent: np.ndarray | None, path: tuple) -> None:
+            world = np.array(node.matrix, dtype=np.float64) if parent is None else parent @ node.matrix
+            world.setflags(write=False)  # each matrix is a fresh array, never changed after
+            path = (*path, node)
             if node.mesh is not None:
                 drawables.append(Drawable(node, node.mesh, node.material, world, path))
             if node.light is not None:
                 lights.append(PlacedLight(node.light, world))
             if node.camera is not None:
                 cameras.append((node.camera, world))
+            for child in node.children:
+                visit(child, world, path)
+
+        for root in self.nodes:
+            visit(root, None, ())
         return drawables, lights, cameras
 
     @property
