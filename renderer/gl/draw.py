@@ -259,15 +259,20 @@ class SceneDrawer:
                     if ids is not None:
                         u.set("object_id", ids[first])
                     if materials and (m is not last_material or prog is not last_program):
-                        if isinstance(m, PbrMaterial):
+                        if record.material_bytes is None:  # a PbrMaterial
                             self._use_pbr(u, m, variant.maps)
                         else:
                             write_material(record.material_bytes)
-                            self._material_extras(u, m, variant, render_pass)
+                            if record.extras:
+                                self._material_extras(u, m, variant, render_pass)
                         last_material, last_program = m, prog
                     if gpu.patches:
                         _tessellation_uniforms(u, gpu.tessellation)
-                    gpu.draw(prog)
+                        gpu.draw(prog)
+                    else:
+                        if record.vao_program is not prog:
+                            record.vao, record.vao_program = gpu.vao(prog), prog
+                        record.vao.render(gpu.mode, gpu.vertices)
                 self.draw_calls += 1
                 pacer.tick()
         finally:
@@ -591,12 +596,15 @@ class _DrawRecord:
     and what decides whether consecutive objects are drawn in one call."""
 
     __slots__ = ("material", "gpu", "variant", "program", "instanced_program", "textured", "instanceable",
-                 "batch_key", "material_data", "material_bytes")
+                 "batch_key", "material_data", "material_bytes", "extras", "vao", "vao_program")
 
     def __init__(self, material, gpu, mesh, variant):
         # The material only weakly: a memory of how to draw it keeps neither it nor its textures alive.
         self.material, self.gpu, self.variant = weakref.ref(material), gpu, variant
         self.program = self.instanced_program = None
+        self.vao = self.vao_program = None  # the mesh's vertex array for ``program`` (one object a call)
+        # uniforms beyond the colours (see SceneDrawer._material_extras)
+        self.extras = bool(getattr(variant, "edges", False) or getattr(material, "shader", None) is not None)
         self.textured = getattr(variant, "texture", "none") != "none"
         self.instanceable = getattr(variant, "instanceable", True)
         m = material
