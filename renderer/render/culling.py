@@ -12,6 +12,8 @@ cutting it open, its back faces are what one sees, so it is drawn two-sided.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ..scene.graph import Drawable
@@ -42,7 +44,13 @@ def outside_frustum(drawables: list[Drawable], model_views: np.ndarray, projecti
 def near_reach(projection: np.ndarray) -> float:
     """How far from the eye the near-plane rectangle reaches (eye space): the
     largest distance of its corners."""
-    inverse = np.linalg.inv(projection)
+    projection = np.asarray(projection, dtype=np.float64)
+    return _near_reach(projection.tobytes())
+
+
+@lru_cache(maxsize=64)  # one projection a camera: the same from frame to frame
+def _near_reach(projection_bytes: bytes) -> float:
+    inverse = np.linalg.inv(np.frombuffer(projection_bytes, np.float64).reshape(4, 4))
     ndc = np.array([[x, y, -1.0, 1.0] for x in (-1.0, 1.0) for y in (-1.0, 1.0)])
     eye = ndc @ inverse.T
     eye = eye[:, :3] / eye[:, 3:]
