@@ -5,7 +5,8 @@
 // OpenGL's fixed pipeline does, flat shading holding the provoking (last) vertex's
 // colour across the primitive; an unlit material's colour as it is).
 // Attribute locations are fixed so one vertex array object serves every program;
-// INSTANCED takes the matrices (and the material) per instance from locations 4-14.
+// INSTANCED takes the matrices per instance from locations 4-10 (and the material from
+// include/material.glsl's InstanceMaterials block).
 #include "surface_out.glsl"
 
 layout(location = 0) in vec3 in_position;
@@ -26,7 +27,7 @@ uniform mat3 normal_matrix;   // inverse transpose of model_view's upper 3x3
 
 void main() {
 #if INSTANCED
-    v_material = instance_material;
+    v_instance = gl_InstanceID;
 #endif
     vec4 eye = model_view * vec4(in_position, 1.0);
 #if HAS_VERTEX_COLOR

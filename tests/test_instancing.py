@@ -56,6 +56,32 @@ def test_instanced_draws_match_per_object_draws(make_renderer, samples):
     np.testing.assert_array_equal(instanced, separate)
 
 
+def test_more_objects_than_one_call_holds_are_split_and_each_keeps_its_material(make_renderer):
+    """MAX_INSTANCES materials fit one call's block: 600 objects sharing one mesh are
+    three calls (256 + 256 + 88), each object in its own colour, as drawn one by one."""
+    from renderer.scene.mesh import MAX_INSTANCES
+
+    assert MAX_INSTANCES == 256
+    r = make_renderer(240, 180)
+    scene = Scene(background=(0, 0, 0))
+    ball = shapes.sphere(0.2, 8, 6)
+    rng = np.random.default_rng(3)
+    for i in range(600):
+        x, y = i % 30 - 14.5, i // 30 - 9.5
+        scene.add(ball, matrix=T.translate(x * 0.5, y * 0.5, -4.0),
+                  material=Material(ambient=(0, 0, 0), emission=tuple(rng.uniform(0.1, 1.0, 3))))
+    camera = Camera.orthographic(7.6, 5.7, near=1, far=10).look_at((0, 0, 0), (0, 0, -1), (0, 1, 0))
+    instanced, separate, calls = both_ways(r, scene, lambda: r.render(scene, camera))
+    assert calls == 3
+    np.testing.assert_array_equal(instanced, separate)
+    # the ball centres show their own emission: the last ones (the third call) too
+    for i in (0, 255, 256, 511, 512, 599):
+        x, y = i % 30 - 14.5, i // 30 - 9.5
+        col, row = int(round((x * 0.5 + 7.6) / 15.2 * 240 - 0.5)), int(round((5.7 - y * 0.5) / 11.4 * 180 - 0.5))
+        expected = 255 * np.asarray(scene.nodes[i].material.emission)
+        assert np.abs(instanced[row, col, :3] - expected).max() <= 1.5, (i, instanced[row, col], expected)
+
+
 @pytest.mark.parametrize("shading", ["flat", "gouraud"])
 def test_per_vertex_shading_instanced(make_renderer, shading):
     r = make_renderer(96, 72)

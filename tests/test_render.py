@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from renderer import Camera, DirectionalLight, Material, Mesh, PointLight, Scene, shapes, transforms as T
-from renderer.errors import SizeError
+from renderer.errors import ArgumentError, SizeError
 
 WHITE = Material(ambient=(0, 0, 0), emission=(1, 1, 1))
 
@@ -296,3 +296,25 @@ def test_closed_renderer_says_so(make_renderer):
     r.close()
     with pytest.raises(RendererError, match="closed"):
         r.render(Scene(), ortho_camera())
+
+
+@pytest.mark.parametrize("background", [(0.1, 0.2, 0.3), (0.1, 0.2, 0.3, 0.5)])
+def test_channels_3_is_the_rgb_of_the_rgba_frame(make_renderer, background):
+    """RGB read back on its own (or, over a transparent background, taken from the
+    straight-alpha RGBA) is the RGBA frame's first three channels, byte for byte."""
+    r = make_renderer(32, 24)
+    scene = Scene(background=background)
+    scene.add(shapes.plane(1, 1), material=Material(ambient=(0, 0, 0), emission=(1, 0.5, 0.25)))
+    rgba = r.render(scene, ortho_camera())
+    rgb = r.render(scene, ortho_camera(), channels=3)
+    assert rgba.shape == (24, 32, 4) and rgb.shape == (24, 32, 3) and rgb.flags.c_contiguous
+    assert np.array_equal(rgb, rgba[:, :, :3])
+    assert np.abs(rgb[12, 16].astype(int) - (255, 127.5, 63.75)).max() <= 1  # the plane: emission (1, 0.5, 0.25)
+    assert np.abs(rgb[0, 0].astype(int) - 255 * np.array(background[:3])).max() <= 2  # the background
+
+
+@pytest.mark.parametrize("bad", [2, 5, True, "3"])
+def test_channels_other_than_3_or_4_are_refused(make_renderer, bad):
+    r = make_renderer(8, 8)
+    with pytest.raises(ArgumentError, match="channels must be 3"):
+        r.render(Scene(), ortho_camera(), channels=bad)

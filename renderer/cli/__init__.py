@@ -187,7 +187,8 @@ def cmd_render(args) -> int:
             result = r.render(scene, outputs=names, normal_space=args.normal_space, method=args.method, **options)
             image = result.color
         else:
-            image = r.render(scene, method=args.method, progress=_progress_printer(), **options)
+            image = r.render(scene, method=args.method, progress=_progress_printer(), channels=4 if transparent else 3,
+                             **options)
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None

@@ -186,6 +186,7 @@ def gl_info(ctx: moderngl.Context) -> dict:
         "max_viewport_dims": tuple(int(v) for v in info.get("GL_MAX_VIEWPORT_DIMS")),
         "point_size_range": _range(info.get("GL_POINT_SIZE_RANGE")),
         "line_width_range": _range(info.get("GL_ALIASED_LINE_WIDTH_RANGE")),
+        "uniform_buffer_offset_alignment": int(info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT") or 256),
     }
 
 

@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import ShaderError
 from ..math import transforms
 from ..scene.light import MAX_LIGHTS, SpotLight
-from ..scene.mesh import MAX_TESSELLATION
+from ..scene.mesh import MAX_INSTANCES, MAX_TESSELLATION
 from ..scene.pbr_material import PbrMaterial
 from .context import collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
@@ -29,17 +29,19 @@ LIGHTS_BINDING = 0  # the uniform-buffer binding point of the Lights block
 SHADOWS_BINDING = 1  # ... of the Shadows block
 
 
-def _instance_layout(normals: bool, materials: bool, ids: bool) -> tuple[str, tuple[str, ...]]:
+def _instance_layout(normals: bool, ids: bool) -> tuple[str, tuple[str, ...]]:
     """The per-instance attributes of an instanced draw (shaders/mesh.vert,
-    depth.vert, gbuffer.vert, include/material.glsl): (moderngl format, names)."""
+    depth.vert, gbuffer.vert): (moderngl format, names). Materials come in a
+    uniform block instead (see :func:`_instance_materials`)."""
     parts = [("16f", "instance_model_view")] + [("9f", "instance_normal_matrix")] * normals \
-        + [("16f", "instance_material")] * materials + [("1i", "instance_object_id")] * ids
+        + [("1i", "instance_object_id")] * ids
     return " ".join(f for f, _ in parts) + "/i", tuple(n for _, n in parts)
 
 
-# (uses normals, uses materials, ids) -> (moderngl format, attribute names)
-INSTANCE_LAYOUTS = {(n, m, i): _instance_layout(n, m, i) for n in (True, False) for m in (True, False)
-                    for i in (True, False)}
+# (uses normals, ids) -> (moderngl format, attribute names)
+INSTANCE_LAYOUTS = {(n, i): _instance_layout(n, i) for n in (True, False) for i in (True, False)}
+INSTANCE_MATERIALS_BINDING = 2  # the uniform-buffer binding point of the InstanceMaterials block
+_INSTANCE_BLOCK_SIZE = MAX_INSTANCES * 64  # bytes: the block as include/material.glsl declares it
 
 
 def light_block(view: np.ndarray, lights) -> tuple[bool, bytes]:
@@ -86,6 +88,8 @@ class SceneDrawer:
         self._uniform_cache: dict[int, _Uniforms] = {}
         self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
+        self._instance_buffer: moderngl.Buffer | None = None  # the frame's InstanceMaterials blocks
+        self._uniform_alignment = int(limits.get("uniform_buffer_offset_alignment", 256))
         self._shadow_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
         self._record_memo: dict = {}  # (pass, ...) -> {(material, key, mesh) -> _DrawRecord}: see _records_of
@@ -173,7 +177,8 @@ class SceneDrawer:
         normal_bytes = normal_matrices.tobytes() if normals else b""
         projection = _bytes(frame.projection.T)
         ids = render_pass.ids
-        layout = INSTANCE_LAYOUTS[(normals, materials, ids is not None)]
+        layout = INSTANCE_LAYOUTS[(normals, ids is not None)]
+        block_offsets = self._instance_materials(records, batches) if materials else {}
         pass_uniforms = dict(getattr(render_pass, "uniforms", {}))
         pass_uniforms["viewport"] = tuple(float(x) for x in ctx.viewport)
         pass_uniforms["viewport_size"] = tuple(float(x) for x in ctx.viewport[2:])
@@ -242,7 +247,10 @@ class SceneDrawer:
                     if normals:
                         columns.append(normal_matrices[members])
                     if materials:
-                        columns.append(np.stack([records[i].material_data for i in members]))
+                        self._instance_buffer.bind_to_uniform_block(INSTANCE_MATERIALS_BINDING,
+                                                                    offset=block_offsets[first],
+                                                                    size=_INSTANCE_BLOCK_SIZE)
+                        u.bind_block("InstanceMaterials", INSTANCE_MATERIALS_BINDING)
                     if ids is not None:  # int32 bits in the float32 rows
                         columns.append(np.array([ids[i] for i in members], np.int32).view(_F4)[:, None])
                     data = np.ascontiguousarray(np.hstack(columns), dtype=_F4)
@@ -284,6 +292,32 @@ class SceneDrawer:
                 ctx.polygon_offset = (0.0, 0.0)
             ctx.disable(moderngl.CULL_FACE)
             ctx.front_face = "ccw"
+
+    def _instance_materials(self, records: list, batches: list) -> dict[int, int]:
+        """Write the materials of every instanced call of the frame into one buffer,
+        once, before the first call (writing a buffer between calls would make
+        llvmpipe wait for the calls before): each call's block at its own aligned
+        offset, with a whole block (MAX_INSTANCES records) of buffer after it, as GL
+        wants of a bound range. Returns first drawable index -> offset."""
+        instanced = [members for record, members in batches if len(members) > 1 and record.variant is not None
+                     and record.material_data is not None]
+        if not instanced:
+            return {}
+        align = self._uniform_alignment
+        offsets, parts, end = {}, [], 0
+        for members in instanced:
+            offsets[members[0]] = end
+            data = b"".join(records[i].material_bytes for i in members)
+            parts.append(data + bytes(-len(data) % align))
+            end += len(parts[-1])
+        data = b"".join(parts)
+        size = max(end, offsets[instanced[-1][0]] + _INSTANCE_BLOCK_SIZE)
+        if self._instance_buffer is None or self._instance_buffer.size < size:
+            if self._instance_buffer is not None:
+                self._instance_buffer.release()
+            self._instance_buffer = self.ctx.buffer(reserve=max(size, 2 * _INSTANCE_BLOCK_SIZE))
+        self._instance_buffer.write(data)
+        return offsets
 
     def _records_of(self, render_pass, drawables, gpus, any_spot: bool, light_count: int) -> list["_DrawRecord"]:
         """Each drawable's :class:`_DrawRecord` under ``render_pass``, remembered per
@@ -407,10 +441,10 @@ class SceneDrawer:
         self._variants.clear()
         self._record_memo.clear()
         self._interned_variants.clear()
-        for buffer in (self._light_buffer, self._shadow_buffer):
+        for buffer in (self._light_buffer, self._shadow_buffer, self._instance_buffer):
             if buffer is not None:
                 buffer.release()
-        self._light_buffer = self._shadow_buffer = None
+        self._light_buffer = self._shadow_buffer = self._instance_buffer = None
 
 
 class _Sizes:
@@ -572,7 +606,8 @@ def draw_batches(records: list, cull_back: list, mirrored: list, instancing: boo
 
     With ``instancing``, a run of consecutive objects drawn alike (the same variant,
     texture, mesh, culling and winding, point size, line width and wireframe: see
-    :attr:`_DrawRecord.batch_key`) is one instanced call. Only consecutive
+    :attr:`_DrawRecord.batch_key`) is one instanced call of up to MAX_INSTANCES
+    objects. Only consecutive
     ones: drawing in another order (sorted by program, or nearest first) changes
     which of two coplanar surfaces wins the depth test, and the course's scenes have
     such surfaces (it changed 430 pixels of demo.txt), so the scene's order is kept."""
@@ -580,7 +615,7 @@ def draw_batches(records: list, cull_back: list, mirrored: list, instancing: boo
     last = None
     for i, record in enumerate(records):
         key = (record.batch_key, cull_back[i], mirrored[i])
-        if instancing and key == last and record.instanceable:
+        if instancing and key == last and record.instanceable and len(batches[-1][1]) < MAX_INSTANCES:
             batches[-1][1].append(i)
         else:
             batches.append((record, [i]))

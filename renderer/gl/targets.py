@@ -57,13 +57,14 @@ class ColorTarget:
         r, g, b = rgb
         self.draw_fbo.clear(r * alpha, g * alpha, b * alpha, alpha, depth=1.0)
 
-    def read(self) -> np.ndarray:
-        """The frame as (H, W, 4) uint8, top row first."""
+    def read(self, components: int = 4) -> np.ndarray:
+        """The frame as (H, W, ``components``) uint8 (4: RGBA, 3: RGB, which reads
+        a quarter less), top row first, after one resolve where multisampled."""
         if self.read_fbo is not self.draw_fbo:
             self.ctx.copy_framebuffer(self.read_fbo, self.draw_fbo)
         w, h = self.size
-        data = self.read_fbo.read(components=4, alignment=1)
-        return np.frombuffer(data, dtype=np.uint8).reshape(h, w, 4)[::-1].copy()
+        data = self.read_fbo.read(components=components, alignment=1)
+        return np.frombuffer(data, dtype=np.uint8).reshape(h, w, components)[::-1].copy()
 
     def release(self) -> None:
         for obj in reversed(self._objects):

@@ -120,7 +120,7 @@ class OffscreenRenderer:
                shading: str | None = None, illumination: str | None = None, wireframe: bool = False,
                outputs=None, normal_space: str = "camera", classes: dict | None = None, edges: bool = False,
                normal_lines: str | None = None, normal_length: float | None = None, post=None,
-               method: str = "raster", progress=None, shadows: bool | None = None):
+               method: str = "raster", progress=None, shadows: bool | None = None, channels: int = 4):
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
         multisampling. With a transparent background (``Scene(background=(r, g, b,
@@ -160,10 +160,14 @@ class OffscreenRenderer:
 
         ``shadows`` (rasterizing): shadow maps for every light (``None``: the
         scene's ``shadows``, on for HW3 files); a light's maps are drawn again only
-        when it or the geometry moved. ``outputs``, ``post``, ``edges``,
+        when it or the geometry moved. ``channels=3`` returns (H, W, 3) RGB
+        (read back as such where nothing needs the alpha: a quarter less to read),
+        the colour of a :class:`RenderResult` too. ``outputs``, ``post``, ``edges``,
         ``normal_lines`` and ``wireframe`` are the rasterizer's: with them
         ``"auto"`` rasterizes and ``"raytrace"`` is an error."""
         chain = check_chain(post)
+        if isinstance(channels, bool) or channels not in (3, 4):
+            raise ArgumentError(f"channels must be 3 (RGB) or 4 (RGBA), got {channels!r}")
         options = RenderOptions(shading=shading, illumination=illumination, srgb=self.srgb, wireframe=wireframe,
                                 edges=edges, hdr=bool(chain))
         normal_pass = None
@@ -190,13 +194,14 @@ class OffscreenRenderer:
             with gl.ctx:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
                 if method == "raytrace":
-                    return self._tracer().render(frame, scene, self.width, self.height,
-                                                 object_transform=object_transform, illumination=illumination,
-                                                 srgb=self.srgb, progress=progress)
+                    traced = self._tracer().render(frame, scene, self.width, self.height,
+                                                   object_transform=object_transform, illumination=illumination,
+                                                   srgb=self.srgb, progress=progress)
+                    return traced if channels == 4 else np.ascontiguousarray(traced[:, :, :3])
                 shadow_maps = self._frames.shadow_maps(frame, self.shadow_resolution) if shadows else None
                 color = None
                 if names is None or "color" in names:
-                    color = self._render_color(scene, frame, options, chain, normal_pass, shadow_maps)
+                    color = self._render_color(scene, frame, options, chain, normal_pass, shadow_maps, channels)
                 if names is None:
                     return color
                 result = RenderResult(self.width, self.height, frame.camera, frame.near, frame.far, names,
@@ -205,10 +210,11 @@ class OffscreenRenderer:
                     self._render_geometry(frame, names, options, classes, result)
                 return result
 
-    def _render_color(self, scene, frame, options, chain, normal_pass, shadow_maps=None) -> np.ndarray:
+    def _render_color(self, scene, frame, options, chain, normal_pass, shadow_maps=None,
+                      channels: int = 4) -> np.ndarray:
         """The colour of a frame (render textures first, normal lines over it, shadow
         maps where drawn), and the passes over the image of ``chain`` after it, as
-        uint8."""
+        uint8 with ``channels`` (3: RGB, 4: RGBA)."""
         self._frames.update_render_textures(scene, frame, options)
         target = self._color
         if chain:
@@ -228,11 +234,11 @@ class OffscreenRenderer:
                 post.use_surface()
                 self._frames.draw(frame, SurfaceDataPass())
             color = encode(post.read(post.run(_steps(chain))), self.srgb)
-        else:
-            color = target.read()
+        else:  # RGB only where no alpha is needed to make it
+            color = target.read(3 if channels == 3 and frame.background_alpha >= 1.0 else 4)
         if frame.background_alpha < 1.0:  # coverage in alpha, straight colours
             color = straight_alpha(color, frame.background)
-        return color
+        return color if color.shape[2] == channels else np.ascontiguousarray(color[:, :, :channels])
 
     def post_process(self, image: np.ndarray, post, surface: np.ndarray | None = None) -> np.ndarray:
         """Run a chain of passes over the image (:mod:`renderer.render.post`) on

@@ -18,6 +18,7 @@ from typing import ClassVar
 from ..math.checks import choice
 from ..scene.light import MAX_LIGHTS
 from ..scene.material import ILLUMINATIONS, SHADINGS
+from ..scene.mesh import MAX_INSTANCES
 from ..scene.pbr_material import ALPHA_MODES, PbrMaterial
 
 TEXTURE_MODES = ("none", "sampled", "mirrored")  # mirrored: mirrored repeat, folded in the shader
@@ -117,6 +118,7 @@ class MeshVariant:
             "INSTANCED": int(self.instanced),
             "UNLIT": int(self.unlit),
             "ROUND_POINTS": int(self.round_points),
+            **({"MAX_INSTANCES": MAX_INSTANCES} if self.instanced else {}),
             **self._feature_defines(),
         }
 

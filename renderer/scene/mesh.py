@@ -25,6 +25,9 @@ PRIMITIVE_MODES = (
 TRIANGLE_MODES = ("triangles", "triangle_strip", "triangle_fan")
 PATCH_SIZE = 16  # control points of a bicubic Bezier patch
 MAX_TESSELLATION = 64  # the least GL_MAX_TESS_GEN_LEVEL that GL 4.0 guarantees
+# Objects drawn by one instanced call at most: their materials fill one uniform block
+# of 256 x 64 bytes, the 16 KiB that every GL guarantees (GL_MAX_UNIFORM_BLOCK_SIZE).
+MAX_INSTANCES = 256
 
 
 class Mesh:

@@ -36,16 +36,22 @@
 #endif
 
 // Packed in four vec4s, so that a material is one uniform write. Instanced draws
-// (many objects sharing a mesh in one call) take it per instance instead, as the
-// columns of a mat4 attribute that the vertex stage hands on unchanged.
+// (many objects sharing a mesh in one call) read each instance's from the
+// InstanceMaterials block, at most MAX_INSTANCES of them (renderer/scene/mesh.py), by
+// the instance's number: the fragment stage gets only that number from the vertex
+// stage (one flat int costs llvmpipe less than a flat mat4 through every triangle).
 #if INSTANCED
+#ifndef MAX_INSTANCES
+#error "MAX_INSTANCES is defined by the program's variant key (renderer/render/variants.py)"
+#endif
+struct InstanceMaterial { vec4 data[4]; };
+layout(std140) uniform InstanceMaterials { InstanceMaterial instance_materials[MAX_INSTANCES]; };
 #ifdef STAGE_VERTEX
-layout(location = 11) in mat4 instance_material;
-flat out mat4 v_material;
-#define MATERIAL_DATA instance_material
+flat out int v_instance;
+#define MATERIAL_DATA (instance_materials[gl_InstanceID].data)
 #else
-flat in mat4 v_material;
-#define MATERIAL_DATA v_material
+flat in int v_instance;
+#define MATERIAL_DATA (instance_materials[v_instance].data)
 #endif
 #else
 uniform vec4 material_data[4];
