@@ -57,21 +57,30 @@ def _near_reach(projection_bytes: bytes) -> float:
     return float(np.linalg.norm(eye, axis=1).max())
 
 
+NEVER, ALWAYS, OUTSIDE = 0, 1, 2  # culling_rule(): back faces kept, culled, culled when seen from outside
+
+
+def culling_rule(drawable: Drawable) -> int:
+    """Whether an object's back faces may be culled: ``double_sided`` decides
+    where its material sets it (NEVER, ALWAYS); else a closed mesh's are when seen
+    from outside (OUTSIDE), an open one's never."""
+    material = drawable.material
+    sided = material.double_sided if material is not None else None
+    if sided is None:
+        return OUTSIDE if drawable.mesh.closed else NEVER
+    return NEVER if sided else ALWAYS
+
+
 def cull_back_faces(drawables: list[Drawable], model_views: np.ndarray, projection: np.ndarray,
-                    corners: np.ndarray | None = None) -> np.ndarray:
-    """(N,) bool: whether each object's back faces are culled. ``double_sided``
-    decides where a material sets it; else closed meshes seen from outside are.
-    ``corners``: :func:`object_corners` of the drawables, where at hand."""
-    out = np.zeros(len(drawables), bool)
-    auto = []
-    for i, d in enumerate(drawables):
-        sided = d.material.double_sided if d.material is not None else None
-        if sided is None:
-            if d.mesh.closed:
-                auto.append(i)
-        else:
-            out[i] = not sided
-    if auto:
+                    corners: np.ndarray | None = None, rules: np.ndarray | None = None) -> np.ndarray:
+    """(N,) bool: whether each object's back faces are culled, by its
+    :func:`culling_rule`. ``corners`` (:func:`object_corners`) and ``rules`` (N,)
+    of the drawables, where already at hand."""
+    if rules is None:
+        rules = np.array([culling_rule(d) for d in drawables], np.int8)
+    out = rules == ALWAYS
+    auto = np.flatnonzero(rules == OUTSIDE)
+    if len(auto):
         corners = np.stack([drawables[i].mesh.corners() for i in auto]) if corners is None else corners[auto]
         eye = (corners @ model_views[auto].transpose(0, 2, 1))[..., :3]  # (M, 8, 3) eye space
         reach = near_reach(projection)

@@ -12,7 +12,7 @@ from ..scene.camera import Camera
 from ..scene.framing import frame_camera
 from ..scene.graph import Drawable, PlacedLight, Scene
 from ..scene.light import MAX_LIGHTS
-from .culling import cull_back_faces, mirrored, object_corners, outside_frustum
+from .culling import cull_back_faces, culling_rule, mirrored, outside_frustum
 
 
 @dataclass
@@ -75,17 +75,17 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
         raise ArgumentError("an object's model-view matrix is beyond single precision (about 3.4e38): "
                             "a scale or translation too large to draw")
     everything = drawables
-    corners = object_corners(drawables)
+    corners, rules, flags = _object_table(drawables)
     outside = outside_frustum(drawables, model_views, projection, corners)
     visible = np.flatnonzero(~outside) if len(drawables) else np.zeros(0, np.int64)
     if outside.any():
         drawables = [d for d, out in zip(drawables, outside) if not out]
-        model_views, corners = model_views[~outside], corners[~outside]
-    drawables, model_views, visible, blended = blended_last(drawables, model_views, visible)
-    if blended is not None:
-        corners = object_corners(drawables)  # in the new order
+        model_views, corners, rules, flags = model_views[~outside], corners[~outside], rules[~outside], flags[~outside]
+    drawables, model_views, visible, blended = blended_last(drawables, model_views, visible, flags)
+    if blended is not None:  # in the new order
+        corners, rules, _ = _object_table(drawables)
     return Frame(view, projection, drawables, lights, scene.background, object_view, model_views,
-                 cull_back_faces(drawables, model_views, projection, corners), mirrored(model_views),
+                 cull_back_faces(drawables, model_views, projection, corners, rules), mirrored(model_views),
                  int(outside.sum()),
                  camera, near, far, everything, visible, blended, getattr(scene, "background_alpha", 1.0),
                  getattr(scene, "environment", None), object_transform)
@@ -107,13 +107,29 @@ def light_frame(frame: Frame, view: np.ndarray, projection: np.ndarray) -> Frame
                  object_transform=frame.object_transform)
 
 
-def blended_last(drawables: list[Drawable], model_views: np.ndarray, visible: np.ndarray):
+def _object_table(drawables: list[Drawable]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What the frame's tests read of every object, in one pass over them: its
+    bounding-box corners (N, 8, 4), its :func:`culling_rule` (N,) and whether it
+    is blended (N,)."""
+    if not drawables:
+        return np.zeros((0, 8, 4)), np.zeros(0, np.int8), np.zeros(0, bool)
+    corners, rules, flags = [], [], []
+    for d in drawables:
+        corners.append(d.mesh.corners())
+        rules.append(culling_rule(d))
+        flags.append(bool(getattr(d.material, "blended", False)))
+    return np.stack(corners), np.array(rules, np.int8), np.array(flags, bool)
+
+
+def blended_last(drawables: list[Drawable], model_views: np.ndarray, visible: np.ndarray,
+                 flags: np.ndarray | None = None):
     """The drawables (their model-views, and their indices among the scene's) with
     the blended ones moved after the opaque ones, those sorted farthest first
     (eye-space depth of the bounding box centre, ties in scene order); and the (N,)
     bool blended mask, or None when no object is blended (the order is then
-    untouched)."""
-    flags = np.array([bool(getattr(d.material, "blended", False)) for d in drawables], bool)
+    untouched). ``flags``: whether each is blended, where at hand."""
+    if flags is None:
+        flags = np.array([bool(getattr(d.material, "blended", False)) for d in drawables], bool)
     if not flags.any():
         return drawables, model_views, visible, None
     centres = np.array([d.mesh.bounds().mean(axis=0) for d in drawables])
