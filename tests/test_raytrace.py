@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import io
 import math
+from dataclasses import replace
 import re
 
 import numpy as np
 import pytest
 from PIL import Image, JpegImagePlugin
 
-from renderer import Camera, DirectionalLight, Material, Mesh, PointLight, Scene, shapes
+from renderer import Camera, DirectionalLight, Material, Mesh, PointLight, Scene, Texture, checkerboard, shapes
 from renderer.errors import ArgumentError
 from renderer.loaders.scene_file import load_scene, parse_scene
 from renderer.scene.analytic import Sphere
@@ -278,6 +279,11 @@ def test_method_is_checked_and_auto_follows_the_dialect(make_renderer):
     # a GL without compute shaders (before 4.3) rasterizes what auto would ray-trace
     assert resolve_method("auto", hw3, gl_version=410) == "raster"
     assert resolve_method("raytrace", hw3, gl_version=410) == "raytrace"  # and says so when asked
+    # the ray tracer samples no textures: auto rasterizes an HW3 scene that has one, and keeps it
+    ball = hw3.collect()[0][0]
+    ball.node.material = replace(ball.material, texture=Texture(checkerboard(8, 2)))
+    assert resolve_method("auto", hw3) == "raster"
+    assert resolve_method("raytrace", hw3) == "raytrace"
     with pytest.raises(ArgumentError, match="method"):
         make_renderer(8, 8).render(hw3, method="pathtrace")
 

@@ -9,6 +9,7 @@ import numpy as np
 from ...errors import ArgumentError
 from ...gl.compute import REQUIRED_GL, ComputeRayTracer
 from ...scene.graph import Drawable
+from ...scene.pbr_material import PbrMaterial
 from .buffers import DEFAULT_MAXDEPTH, RAY_OFFSET, RayTraceBuffers, ray_camera, scene_buffers
 
 METHODS = ("raster", "raytrace", "auto")
@@ -18,15 +19,33 @@ TILE = 64
 
 def resolve_method(method: str, scene, gl_version: int | None = None) -> str:
     """``raster`` or ``raytrace``: ``auto`` ray-traces HW3-dialect scenes (the
-    course's ray-tracer files) and rasterizes everything else, and rasterizes
+    course's ray-tracer files) and rasterizes everything else; it rasterizes
     (with shadow maps) where the GL (``gl_version``, moderngl's code: 430 = 4.3)
-    has no compute shaders."""
+    has no compute shaders, and HW3 scenes that use what only the rasterizer draws
+    (:func:`rasterizer_only`)."""
     if method not in METHODS:
         raise ArgumentError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     if method == "auto":
         compute = gl_version is None or gl_version >= REQUIRED_GL
-        return "raytrace" if getattr(scene, "dialect", None) == "hw3" and compute else "raster"
+        hw3 = getattr(scene, "dialect", None) == "hw3"
+        return "raytrace" if hw3 and compute and not rasterizer_only(scene) else "raster"
     return method
+
+
+def rasterizer_only(scene) -> bool:
+    """Whether a scene has materials that only the rasterizer draws as they say:
+    a texture (the ray tracer uses a material's own colours), a glTF material's
+    maps, or a user's shader program."""
+    collect = getattr(scene, "collect", None)
+    if collect is None:
+        return False
+    for d in collect()[0]:
+        m = d.material
+        if getattr(m, "texture", None) is not None or getattr(m, "shader", None) is not None:
+            return True
+        if isinstance(m, PbrMaterial) and m.textures():
+            return True
+    return False
 
 
 class RayTracer:
