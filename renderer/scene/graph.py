@@ -1,9 +1,9 @@
 """A thin scene graph: a :class:`Scene` of :class:`Node` trees.
 
 Each node has a local transform and may carry a mesh (with its material), a light
-or a camera. World matrices come from one top-down traversal with a
-:class:`~renderer.matrix_stack.MatrixStack`: a node's world matrix is its parent's
-world matrix times its own local matrix.
+or a camera. World matrices come from one top-down traversal: a node's world
+matrix is its parent's world matrix times its own local matrix, right-multiplied
+as a :class:`~renderer.math.matrix_stack.MatrixStack`'s push and mult make it.
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ import numpy as np
 
 from ..errors import ArgumentError, ArgumentTypeError
 from ..math.checks import numbers
-from ..math.matrix_stack import MatrixStack
 from .camera import Camera
 from .environment import Environment
 from .light import DirectionalLight, PointLight, SpotLight
@@ -196,43 +195,37 @@ class Scene:
         for node, world, _ in self._walk():
             yield node, world
 
-    def _walk(self) -> Iterator[tuple[Node, np.ndarray, tuple]]:
-        """:meth:`traverse`, with each node's path from its root (itself last)."""
-        stack = MatrixStack()
-        path: list[Node] = []
+    def _walk(self) -> list[tuple[Node, np.ndarray, tuple]]:
+        """:meth:`traverse`, with each node's path from its root (itself last), as a
+        list: one pass in which each node's world is its parent's right-multiplied
+        by its matrix, as a MatrixStack's push and mult make it (a root's is a copy of
+        its matrix: the identity's product, without the product). Plain recursive
+        calls, not generators nor the stack's methods: a frame of 1000 nodes walks
+        this once, and those cost about a millisecond more."""
+        visited: list[tuple[Node, np.ndarray, tuple]] = []
 
-        def visit(node: Node):
-            stack.push_mult(node.matrix)
-            path.append(node)
-            yield node, stack.peek(), tuple(path)  # each matrix is a fresh array, never changed after
-            for child in node.children:
-                yield from visit(child)
-            path.pop()
-            stack.pop()
-
-        for root in self.nodes:
-            yield from visit(root)
-
-    def collect(self) -> tuple[list[Drawable], list[PlacedLight], list[tuple[Camera, np.ndarray]]]:
-        """One traversal: drawables, lights and cameras with their world matrices."""
-        drawables, lights, cameras = [], [], []
-
-        # What _walk does, without its generators (a frame of 1000 nodes calls this once).
         def visit(node: Node, parent: np.ndarray | None, path: tuple) -> None:
             world = np.array(node.matrix, dtype=np.float64) if parent is None else parent @ node.matrix
             world.setflags(write=False)  # each matrix is a fresh array, never changed after
             path = (*path, node)
+            visited.append((node, world, path))
+            for child in node.children:
+                visit(child, world, path)
+
+        for root in self.nodes:
+            visit(root, None, ())
+        return visited
+
+    def collect(self) -> tuple[list[Drawable], list[PlacedLight], list[tuple[Camera, np.ndarray]]]:
+        """One traversal: drawables, lights and cameras with their world matrices."""
+        drawables, lights, cameras = [], [], []
+        for node, world, path in self._walk():
             if node.mesh is not None:
                 drawables.append(Drawable(node, node.mesh, node.material, world, path))
             if node.light is not None:
                 lights.append(PlacedLight(node.light, world))
             if node.camera is not None:
                 cameras.append((node.camera, world))
-            for child in node.children:
-                visit(child, world, path)
-
-        for root in self.nodes:
-            visit(root, None, ())
         return drawables, lights, cameras
 
     @property
