@@ -81,9 +81,12 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
     if outside.any():
         drawables = [d for d, out in zip(drawables, outside) if not out]
         model_views, corners, rules, flags = model_views[~outside], corners[~outside], rules[~outside], flags[~outside]
-    drawables, model_views, visible, blended = blended_last(drawables, model_views, visible, flags)
-    if blended is not None:  # in the new order
-        corners, rules, _ = _object_table(drawables)
+    blended = None
+    order = blended_last(drawables, model_views, flags)
+    if order is not None:
+        drawables = [drawables[i] for i in order]
+        model_views, visible, corners, rules, blended = (model_views[order], visible[order], corners[order],
+                                                         rules[order], flags[order])
     return Frame(view, projection, drawables, lights, scene.background, object_view, model_views,
                  cull_back_faces(drawables, model_views, projection, corners, rules), mirrored(model_views),
                  int(outside.sum()),
@@ -121,21 +124,16 @@ def _object_table(drawables: list[Drawable]) -> tuple[np.ndarray, np.ndarray, np
     return np.stack(corners), np.array(rules, np.int8), np.array(flags, bool)
 
 
-def blended_last(drawables: list[Drawable], model_views: np.ndarray, visible: np.ndarray,
-                 flags: np.ndarray | None = None):
-    """The drawables (their model-views, and their indices among the scene's) with
-    the blended ones moved after the opaque ones, those sorted farthest first
-    (eye-space depth of the bounding box centre, ties in scene order); and the (N,)
-    bool blended mask, or None when no object is blended (the order is then
-    untouched). ``flags``: whether each is blended, where at hand."""
-    if flags is None:
-        flags = np.array([bool(getattr(d.material, "blended", False)) for d in drawables], bool)
+def blended_last(drawables: list[Drawable], model_views: np.ndarray, flags: np.ndarray) -> np.ndarray | None:
+    """The order to draw the drawables in (indices), given whether each is
+    blended (``flags``): the opaque ones as they come, then the blended ones,
+    farthest first (eye-space depth of the bounding box centre, ties in scene
+    order); None when no object is blended (the order is then untouched)."""
     if not flags.any():
-        return drawables, model_views, visible, None
+        return None
     centres = np.array([d.mesh.bounds().mean(axis=0) for d in drawables])
     depth = np.einsum("nj,nj->n", model_views[:, 2, :3], centres) + model_views[:, 2, 3]  # z_eye, < 0 in front
     opaque = np.flatnonzero(~flags)
     late = np.flatnonzero(flags)
     late = late[np.argsort(depth[late], kind="stable")]  # most negative z (farthest) first
-    order = np.concatenate([opaque, late])
-    return [drawables[i] for i in order], model_views[order], visible[order], flags[order]
+    return np.concatenate([opaque, late])
