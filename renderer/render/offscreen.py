@@ -190,9 +190,9 @@ class OffscreenRenderer:
                                 "render with method='raster'")
         with self._lock:
             gl = self._context()
-            method = resolve_method(method, scene, gl.ctx.version_code)
             with gl.ctx:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
+                method = resolve_method(method, scene, gl.ctx.version_code, frame.scene_drawables)
                 if method == "raytrace":
                     traced = self._tracer().render(frame, scene, self.width, self.height,
                                                    object_transform=object_transform, illumination=illumination,

@@ -17,29 +17,30 @@ METHODS = ("raster", "raytrace", "auto")
 TILE = 64
 
 
-def resolve_method(method: str, scene, gl_version: int | None = None) -> str:
+def resolve_method(method: str, scene, gl_version: int | None = None, drawables: list | None = None) -> str:
     """``raster`` or ``raytrace``: ``auto`` ray-traces HW3-dialect scenes (the
     course's ray-tracer files) and rasterizes everything else; it rasterizes
     (with shadow maps) where the GL (``gl_version``, moderngl's code: 430 = 4.3)
     has no compute shaders, and HW3 scenes that use what only the rasterizer draws
-    (:func:`rasterizer_only`)."""
+    (:func:`rasterizer_only`; ``drawables``: the scene's, where a frame has them
+    already)."""
     if method not in METHODS:
         raise ArgumentError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     if method == "auto":
         compute = gl_version is None or gl_version >= REQUIRED_GL
         hw3 = getattr(scene, "dialect", None) == "hw3"
-        return "raytrace" if hw3 and compute and not rasterizer_only(scene) else "raster"
+        return "raytrace" if hw3 and compute and not rasterizer_only(scene, drawables) else "raster"
     return method
 
 
-def rasterizer_only(scene) -> bool:
-    """Whether a scene has materials that only the rasterizer draws as they say:
-    a texture (the ray tracer uses a material's own colours), a glTF material's
-    maps, or a user's shader program."""
-    collect = getattr(scene, "collect", None)
-    if collect is None:
-        return False
-    for d in collect()[0]:
+def rasterizer_only(scene, drawables: list | None = None) -> bool:
+    """Whether a scene (its ``drawables``, where at hand) has materials that only
+    the rasterizer draws as they say: a texture (the ray tracer uses a material's
+    own colours), a glTF material's maps, or a user's shader program."""
+    if drawables is None:
+        collect = getattr(scene, "collect", None)
+        drawables = collect()[0] if collect is not None else []
+    for d in drawables:
         m = d.material
         if getattr(m, "texture", None) is not None or getattr(m, "shader", None) is not None:
             return True
