@@ -232,11 +232,26 @@ class BackgroundVariant:
 
 @dataclass(frozen=True)
 class _ShapeOnlyVariant:
-    """A program whose only features are the point shape and instancing
-    (position-only passes)."""
+    """A program whose only features are the point shape, instancing and patches
+    (position-only passes: ``shaders/{SHADERS}.{vert,frag}``; patch meshes are
+    tessellated by ``bezier.{vert,tesc,tese}`` first, one a call)."""
 
     round_points: bool = False
     instanced: bool = False
+    patches: bool = False
+
+    SHADERS: ClassVar[str]
+
+    @property
+    def stages(self) -> dict:
+        fragment = f"{self.SHADERS}.frag"
+        if self.patches:
+            return {**PATCH_STAGES, "fragment": fragment}
+        return {"vertex": f"{self.SHADERS}.vert", "fragment": fragment}
+
+    @property
+    def instanceable(self) -> bool:
+        return not self.patches
 
     def defines(self) -> dict:
         return {"ROUND_POINTS": int(self.round_points), "INSTANCED": int(self.instanced)}
@@ -250,20 +265,9 @@ class _ShapeOnlyVariant:
 
 @dataclass(frozen=True)
 class DepthVariant(_ShapeOnlyVariant):
-    """Exact eye-space depth (``shaders/depth.{vert,frag}``): position only; patch
-    meshes are tessellated by ``bezier.{vert,tesc,tese}`` first (one a call)."""
+    """Exact eye-space depth (``shaders/depth.{vert,frag}``)."""
 
-    patches: bool = False
-
-    @property
-    def stages(self) -> dict:
-        if self.patches:
-            return {**PATCH_STAGES, "fragment": "depth.frag"}
-        return {"vertex": "depth.vert", "fragment": "depth.frag"}
-
-    @property
-    def instanceable(self) -> bool:
-        return not self.patches
+    SHADERS: ClassVar[str] = "depth"
 
     def defines(self) -> dict:
         return {**super().defines(), **({"DEPTH_ONLY": 1} if self.patches else {})}
@@ -275,17 +279,7 @@ class GeometryVariant(_ShapeOnlyVariant):
     depth, distance along the ray and instance id, into three targets at once;
     instanced, the id comes per instance with the matrices."""
 
-    patches: bool = False
-
-    @property
-    def stages(self) -> dict:
-        if self.patches:
-            return {**PATCH_STAGES, "fragment": "gbuffer.frag"}
-        return {"vertex": "gbuffer.vert", "fragment": "gbuffer.frag"}
-
-    @property
-    def instanceable(self) -> bool:
-        return not self.patches
+    SHADERS: ClassVar[str] = "gbuffer"
 
     def defines(self) -> dict:
         if self.patches:  # bezier.tese with Phong shading's outputs and the object's id
