@@ -366,3 +366,34 @@ def test_bad_meshes_are_scene_errors(tmp_path, content, match):
     with pytest.raises(SceneError, match=match) as info:
         parse_scene("camera 0 0 3 0 0 0 0 1 0 40\nmesh m.obj\n", path=str(tmp_path / "s.txt"))
     assert "s.txt:2:" in str(info.value)
+
+
+def test_releasing_the_cache_survives_an_object_dying_meanwhile():
+    """ResourceCache.release walks its entries; an object of the cache that dies
+    while it does (here, dropped by another entry's release, as a garbage
+    collection can at any allocation) must neither break the walk nor escape it."""
+    from renderer.gl.resource_cache import ResourceCache
+
+    class Obj:
+        pass
+
+    released = []
+    keep = {}
+
+    class Entry:
+        def __init__(self, obj):
+            self.name = obj.name
+
+        def release(self):
+            released.append(self.name)
+            keep.pop("b", None)  # the last reference to b: it dies now
+
+    cache = ResourceCache(Entry)
+    a, b = Obj(), Obj()
+    a.name, b.name = "a", "b"
+    cache.get(a), cache.get(b)
+    keep["b"] = b
+    del b
+    cache.release()
+    assert sorted(released) == ["a", "b"] and len(cache) == 0
+    assert cache.collect() == 0  # nothing left queued to release twice

@@ -51,12 +51,14 @@ class ResourceCache(Generic[T]):
 
     def release(self) -> None:
         self.collect()
-        for entry in self._entries.values():
-            entry.release()
-        self._entries.clear()
-        for finalizer in self._finalizers.values():
+        # Taken out first: releasing allocates, a garbage collection may then finalize
+        # an object of ours, and its _forget must not change the dicts being walked.
+        entries, self._entries = self._entries, {}
+        finalizers, self._finalizers = self._finalizers, {}
+        for finalizer in finalizers.values():
             finalizer.detach()
-        self._finalizers.clear()
+        for entry in entries.values():
+            entry.release()
 
 
 def _forget(cache_ref, key: int) -> None:
