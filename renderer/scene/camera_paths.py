@@ -211,6 +211,15 @@ def _opt_vector(value, name: str):
     return None if value is None else vector(value, name)
 
 
+def _center_and_up(center, up):
+    """An optional centre and an optional up vector (not the zero vector),
+    checked in that order."""
+    center, up = _opt_vector(center, "center"), _opt_vector(up, "up")
+    if up is not None:
+        _unit(up, "up")
+    return center, up
+
+
 def _common(fovy, radius, margin, near, far):
     return (_opt_number(fovy, "fovy", 0.0, 180.0, "a number of degrees in (0, 180)"),
             _opt_number(radius, "radius", 0.0, None, "a positive number"),
@@ -246,9 +255,7 @@ class Orbit(CameraPath):
         self.elevation = _opt_number(elevation, "elevation", -90.0, 90.0, "a number of degrees in (-90, 90)")
         self.azimuth = _opt_number(azimuth, "azimuth")
         self.turns = number(turns, "turns")
-        self.center, self.up = _opt_vector(center, "center"), _opt_vector(up, "up")
-        if self.up is not None:
-            _unit(self.up, "up")
+        self.center, self.up = _center_and_up(center, up)
         self.fovy, self.radius, self.margin, self.near, self.far = _common(fovy, radius, margin, near, far)
 
     def __len__(self) -> int:
@@ -430,9 +437,7 @@ class RandomViews(CameraPath):
         if lo >= hi:
             raise ArgumentError(f"min_elevation must be below max_elevation, got {lo} and {hi}")
         self._range = (lo, hi)
-        self.center, self.up = _opt_vector(center, "center"), _opt_vector(up, "up")
-        if self.up is not None:
-            _unit(self.up, "up")
+        self.center, self.up = _center_and_up(center, up)
         self.fovy, self.radius, self.margin, self.near, self.far = _common(fovy, radius, margin, near, far)
 
     def __len__(self) -> int:
