@@ -1,5 +1,8 @@
 #version 330 core
 // Eye-space depth for render_depth: only the position matters.
+#define COVERAGE_VERTEX_STAGE
+#include "coverage.glsl"
+
 layout(location = 0) in vec3 in_position;
 
 uniform mat4 projection;
@@ -15,5 +18,6 @@ out float v_depth;
 void main() {
     vec4 eye = model_view * vec4(in_position, 1.0);
     v_depth = -eye.z / eye.w;
+    pass_coverage();
     gl_Position = projection * eye;
 }

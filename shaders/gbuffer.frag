@@ -7,6 +7,7 @@
 // An orthographic camera's rays are parallel and start on the plane z = 0, so there
 // the distance along the ray is the depth.
 #include "points.glsl"
+#include "coverage.glsl"
 
 in vec3 v_position;
 in vec3 v_normal;
@@ -20,6 +21,7 @@ layout(location = 2) out int g_id;
 
 void main() {
     clip_point();
+    if (!covered()) discard;
     float n = length(v_normal);
     g_normal = vec4(n > 0.0 ? v_normal / n : vec3(0.0), 1.0);
     bool orthographic = projection[2][3] == 0.0;

@@ -2,6 +2,9 @@
 // Geometry for the exact outputs (depth, distance, normals, instance ids): eye-space
 // position and normal, interpolated perspective-correctly, single-sampled.
 // INSTANCED takes the matrices and the id per instance from locations 4-11.
+#define COVERAGE_VERTEX_STAGE
+#include "coverage.glsl"
+
 layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
 
@@ -28,5 +31,6 @@ void main() {
     v_position = eye.xyz / eye.w;
     v_normal = normal_matrix * in_normal;
     v_object_id = object_id;
+    pass_coverage();
     gl_Position = projection * eye;
 }

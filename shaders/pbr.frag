@@ -5,6 +5,15 @@
 #include "pbr.glsl"
 #include "shadows.glsl"
 #include "output.glsl"
+#include "edges.glsl"
+#if HAS_EDGES  // pbr.geom between the stages hands on the same values as g_...
+#define v_position g_position
+#define v_normal g_normal
+#define v_texcoord g_texcoord
+#define v_texcoord1 g_texcoord1
+#define v_color g_color
+#define v_tangent g_tangent
+#endif
 
 in vec3 v_position;
 in vec3 v_normal;
@@ -116,8 +125,8 @@ void main() {
 #if ALPHA_MODE == ALPHA_BLEND
     // Premultiplied: blended with (ONE, ONE_MINUS_SRC_ALPHA), so the alpha channel
     // accumulates coverage and a transparent background stays exact.
-    frag_color = vec4(encode_output(color) * base.a, base.a);
+    frag_color = vec4(encode_output(with_edges(color)) * base.a, base.a);
 #else
-    frag_color = vec4(encode_output(color), 1.0);
+    frag_color = vec4(encode_output(with_edges(color)), 1.0);
 #endif
 }

@@ -130,7 +130,7 @@ def test_compile_error_names_file_and_line(gl_available, tmp_path):
 
 @pytest.mark.parametrize("features_on", [False, True])
 def test_the_shipped_shader_variants_compile(make_renderer, features_on):
-    from renderer.render.variants import DepthVariant, MeshVariant
+    from renderer.render.variants import DepthVariant, MeshVariant, OutputFeatures
     from renderer.scene.material import ILLUMINATIONS, SHADINGS
 
     r = make_renderer(8, 8)
@@ -138,7 +138,8 @@ def test_the_shipped_shader_variants_compile(make_renderer, features_on):
         for shading in SHADINGS:
             for illumination in ILLUMINATIONS:
                 on = features_on
-                prog = r._frames.drawer.program(MeshVariant(shading, illumination, "sampled" if on else "none", on, on, on))
+                prog = r._frames.drawer.program(MeshVariant(shading, illumination, "sampled" if on else "none", on,
+                                                             output=OutputFeatures(srgb=on, spot=on)))
                 assert "model_view" in prog and "num_lights" in prog
                 assert ("material_texture" in prog) == on
         assert "model_view" in r._frames.drawer.program(DepthVariant())

@@ -30,5 +30,5 @@ def test_every_count_lights_as_the_equation_says(make_renderer, count):
     image = r.render(quad_scene(m, lights), camera())
     for row, col in [(10, 10), (32, 32), (50, 20), (5, 60)]:
         assert pixels(image, row, col) == pytest.approx(shade(world_of(row, col), (0, 0, 1), m, lights), abs=2 / 255)
-    used = {v.lights for v in r._frames.drawer._variants}
+    used = {v.output.lights for v in r._frames.drawer._variants}
     assert used == {light_bucket(count)}

@@ -279,11 +279,13 @@ def test_method_is_checked_and_auto_follows_the_dialect(make_renderer):
     # a GL without compute shaders (before 4.3) rasterizes what auto would ray-trace
     assert resolve_method("auto", hw3, gl_version=410) == "raster"
     assert resolve_method("raytrace", hw3, gl_version=410) == "raytrace"  # and says so when asked
-    # the ray tracer samples no textures: auto rasterizes an HW3 scene that has one, and keeps it
+    # the ray tracer samples no textures: auto rasterizes an HW3 scene that has one, and keeps it;
+    # asked for by name, the ray tracer refuses it, naming the feature and the node
     ball = hw3.collect()[0][0]
     ball.node.material = replace(ball.material, texture=Texture(checkerboard(8, 2)))
     assert resolve_method("auto", hw3) == "raster"
-    assert resolve_method("raytrace", hw3) == "raytrace"
+    with pytest.raises(ArgumentError, match=r"material texture \(node #0\)"):
+        resolve_method("raytrace", hw3)
     with pytest.raises(ArgumentError, match="method"):
         make_renderer(8, 8).render(hw3, method="pathtrace")
 
@@ -330,11 +332,15 @@ def test_render_cli_ray_traces_hw3_files_by_default(gl_available, tmp_path, caps
 
 def test_a_scene_with_nothing_to_hit_is_its_background(make_renderer):
     scene = Scene(background=(0.2, 0.4, 0.6))
-    scene.add(Mesh([(0, 0, 0), (1, 0, 0)], mode="lines"))  # not traced
     scene.add(PointLight(position=(0, 0, 3)))
-    image = make_renderer(16, 12).render(scene, Camera.perspective(45).look_at((0, 0, 5), (0, 0, 0), (0, 1, 0)),
-                                         method="raytrace")
+    camera = Camera.perspective(45, near=0.1, far=10).look_at((0, 0, 5), (0, 0, 0), (0, 1, 0))
+    r = make_renderer(16, 12)
+    image = r.render(scene, camera, method="raytrace")
     assert (image[:, :, :3] == [51, 102, 153]).all()  # int(255 c), as the grader truncates
+    # lines are not traced: refused by name, never dropped
+    scene.add(Mesh([(0, 0, 0), (1, 0, 0)], mode="lines"), name="axis")
+    with pytest.raises(ArgumentError, match="line meshes \\(node 'axis'\\)"):
+        r.render(scene, camera, method="raytrace")
 
 
 def test_vertex_colours_replace_the_diffuse_colour_as_rasterized(make_renderer):

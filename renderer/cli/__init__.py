@@ -62,7 +62,8 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend (default: RENDERER_GL, else egl then osmesa)")
     render.add_argument("--method", choices=("raster", "raytrace", "auto"), default="auto",
                         help="raster: OpenGL's pipeline; raytrace: the course's HW3 ray tracer (shadows, mirrors, "
-                             "maxdepth; a compute shader); auto (default): ray-trace HW3 files, rasterize the rest")
+                             "maxdepth; a compute shader; refuses, by name, what it cannot draw); auto (default): "
+                             "ray-trace files with HW3-only commands that the ray tracer draws whole, rasterize the rest")
     render.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=None,
                         help="shadow maps when rasterizing (default: the scene's `shadows` line; on for HW3 files)")
     render.add_argument("--shadow-resolution", type=positive_int, default=1024, metavar="N",
@@ -138,7 +139,6 @@ def cmd_render(args) -> int:
     from ..io.images import OutputSet, check_output_paths, depth_to_uint16
     from ..render.offscreen import OffscreenRenderer
     from ..render.raytrace.buffers import DEFAULT_MAXDEPTH
-    from ..render.raytrace.tracer import resolve_method
     from ..loaders.scene_file import load_scene
 
     from ..render.post import parse_chain
@@ -170,13 +170,11 @@ def cmd_render(args) -> int:
             check_output(out, "output image")  # an image format of its extension
     options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe, edges=args.edges,
                    normal_lines=args.normal_lines, post=post, shadows=args.shadows)
-    raster_only = bool(names or post or args.edges or args.normal_lines or args.wireframe)  # auto rasterizes these
     result = None
     with located(scene, "size", applies=not args.size):  # a size the GL or the budget refuses, at its line
         r = OffscreenRenderer(width, height, samples=args.samples, backend=args.backend, srgb=args.srgb,
                               budgets=budgets, shadow_resolution=args.shadow_resolution)
     with r:
-        traced = not stereo and not raster_only and resolve_method(args.method, scene, r.ctx.version_code) == "raytrace"
         if stereo:
             from ..render.stereo import render_stereo
 
@@ -189,6 +187,7 @@ def cmd_render(args) -> int:
         else:
             image = r.render(scene, method=args.method, progress=_progress_printer(), channels=4 if transparent else 3,
                              **options)
+        traced = not stereo and r.last_method == "raytrace"  # the method that drew it (auto decides per frame)
         depth = r.render_depth(scene) if args.depth else None
     # Everything is rendered and converted before anything is written: an error leaves no file.
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None

@@ -86,7 +86,6 @@ class SceneDrawer:
         self.meshes: ResourceCache[GpuMesh] = ResourceCache(lambda mesh: GpuMesh(ctx, mesh))
         self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: gpu_texture(ctx, tex, limits))
         self._uniform_cache: dict[int, _Uniforms] = {}
-        self._material_cache: dict[int, tuple] = {}
         self._light_buffer: moderngl.Buffer | None = None
         self._instance_buffer: moderngl.Buffer | None = None  # the frame's InstanceMaterials blocks
         self._uniform_alignment = int(limits.get("uniform_buffer_offset_alignment", 256))
@@ -239,9 +238,8 @@ class SceneDrawer:
                     if shadows is not None:
                         u.bind_block("Shadows", SHADOWS_BINDING)
                         u.set("shadow_atlas", SHADOW_UNIT)
-                if materials and record.textured and (instanced or m is not last_material or prog is not last_program):
-                    self.textures.get(m.texture).use(0)
-                    u.set("material_texture", 0)
+                if record.samplers and (instanced or m is not last_material or prog is not last_program):
+                    self._bind_samplers(u, record.samplers)
                 if instanced:
                     columns = [model_views[members]]
                     if normals:
@@ -266,13 +264,13 @@ class SceneDrawer:
                         write_normal_matrix(normal_bytes[36 * first:36 * first + 36])
                     if ids is not None:
                         u.set("object_id", ids[first])
-                    if materials and (m is not last_material or prog is not last_program):
-                        if record.material_bytes is None:  # a PbrMaterial
-                            self._use_pbr(u, m, variant.maps)
-                        else:
+                    if record.material_uniform is not None and (m is not last_material or prog is not last_program):
+                        if record.material_uniform == "material_data":
                             write_material(record.material_bytes)
-                            if record.extras:
-                                self._material_extras(u, m, variant, render_pass)
+                        else:
+                            u.write(record.material_uniform, record.material_bytes)
+                        if record.extras:
+                            self._material_extras(u, m, variant, render_pass)
                         last_material, last_program = m, prog
                     if gpu.patches:
                         _tessellation_uniforms(u, gpu.tessellation)
@@ -300,14 +298,14 @@ class SceneDrawer:
         offset, with a whole block (MAX_INSTANCES records) of buffer after it, as GL
         wants of a bound range. Returns first drawable index -> offset."""
         instanced = [members for record, members in batches if len(members) > 1 and record.variant is not None
-                     and record.material_data is not None]
+                     and record.instance_row is not None]
         if not instanced:
             return {}
         align = self._uniform_alignment
         offsets, parts, end = {}, [], 0
         for members in instanced:
             offsets[members[0]] = end
-            data = b"".join(records[i].material_bytes for i in members)
+            data = b"".join(records[i].instance_row for i in members)
             parts.append(data + bytes(-len(data) % align))
             end += len(parts[-1])
         data = b"".join(parts)
@@ -350,7 +348,9 @@ class SceneDrawer:
                 variant = render_pass.variant(m, gpu, any_spot, light_count)
                 if variant is not None:  # one object for equal keys: batching compares them by identity first
                     variant = interned.setdefault(variant, variant)
-                record = memo[key] = _DrawRecord(m, gpu, d.mesh, variant)
+                packed = render_pass.packed(m, variant) if variant is not None and hasattr(render_pass, "packed") \
+                    else None
+                record = memo[key] = _DrawRecord(m, gpu, d.mesh, variant, packed)
             records.append(record)
         return records
 
@@ -358,9 +358,9 @@ class SceneDrawer:
         """What a material sets beyond its colours: its edges' colour and width, and
         the uniforms of its user program (textures on units 1, 2, ...)."""
         if getattr(variant, "edges", False):
-            color = m.edges if m.edges is not None else render_pass.edge_color
-            u.value("edge_color", tuple(color))
-            u.value("edge_width", float(m.edge_width))
+            own = getattr(m, "edges", None)  # a material kind without edges of its own takes the pass's
+            u.value("edge_color", tuple(own if own is not None else render_pass.edge_color))
+            u.value("edge_width", float(getattr(m, "edge_width", 1.0)))
         program = getattr(m, "shader", None)
         if program is None:
             return
@@ -381,32 +381,13 @@ class SceneDrawer:
             u = self._uniform_cache[prog.glo] = _Uniforms(prog)
         return u
 
-    def _use_pbr(self, u: "_Uniforms", m: PbrMaterial, maps) -> None:
-        """A PbrMaterial's uniforms (shaders/include/pbr.glsl) and its maps on
-        texture units 0-4, in the order of PbrMaterial.TEXTURES."""
-        key = m.key()
-        cached = self._material_cache.get(id(m))
-        if cached is None or cached[0] != key or cached[1] is not m:
-            data = np.zeros((9, 4), _F4)
-            data[0] = m.base_color
-            data[1] = (*m.emissive, m.metallic)
-            data[2] = (*m.ambient, m.roughness)
-            data[3, :3] = (m.normal_scale, m.occlusion_strength, m.alpha_cutoff)
-            flat_sets, flat_mirror = data[4:6].reshape(-1), data[6:9].reshape(-1)
-            for k, slot in enumerate(m.TEXTURES):
-                t = getattr(m, slot)
-                if t is not None:
-                    flat_sets[k] = t.texcoord
-                    flat_mirror[2 * k:2 * k + 2] = (t.texture.wrap_s == "mirrored-repeat",
-                                                    t.texture.wrap_t == "mirrored-repeat")
-            if len(self._material_cache) > 4096:
-                self._material_cache.clear()
-            cached = self._material_cache[id(m)] = (key, m, data.tobytes())
-        u.write("pbr_data", cached[2])
-        for unit, slot in enumerate(m.TEXTURES):
-            if slot in maps:
-                self.textures.get(getattr(m, slot).texture).use(unit)
-                u.set(_PBR_SAMPLERS[slot], unit)
+    def _bind_samplers(self, u: "_Uniforms", samplers) -> None:
+        """A material's textures on units 0, 1, ... in the order its kind gives
+        them (a slot without a texture keeps its unit unbound)."""
+        for unit, (name, texture) in enumerate(samplers):
+            if texture is not None:
+                self.textures.get(texture).use(unit)
+                u.set(name, unit)
 
     def draw_background(self, frame, variant) -> None:
         """The frame's environment image behind everything, in the direction of
@@ -437,7 +418,6 @@ class SceneDrawer:
         self.textures.release()
         self.programs.release()
         self._uniform_cache.clear()
-        self._material_cache.clear()
         self._variants.clear()
         self._record_memo.clear()
         self._interned_variants.clear()
@@ -549,7 +529,6 @@ def _tessellation_uniforms(u: "_Uniforms", level) -> None:
     u.value("tess_pixels", TESS_PIXELS_PER_SEGMENT)
 
 
-_PBR_SAMPLERS = {slot: slot.replace("_texture", "_map") for slot in PbrMaterial.TEXTURES}
 ENVIRONMENT_UNIT = len(PbrMaterial.TEXTURES)  # after the material's maps
 SHADOW_UNIT = ENVIRONMENT_UNIT + 1  # the shadow atlas
 
@@ -626,32 +605,28 @@ def draw_batches(records: list, cull_back: list, mirrored: list, instancing: boo
 class _DrawRecord:
     """What one pass needs to draw one material on one mesh, worked out once and
     kept while neither changes: the variant key and its programs (one object at a
-    time, and instanced), the material packed as ``shaders/include/material.glsl``
-    reads it (four vec4s: one uniform write per object, or one mat4 per instance),
-    and what decides whether consecutive objects are drawn in one call."""
+    time, and instanced), the material as its kind packs it (``packed``: the
+    uniform and its bytes, the row of the instanced block, the texture slots), and
+    what decides whether consecutive objects are drawn in one call."""
 
-    __slots__ = ("material", "gpu", "variant", "program", "instanced_program", "textured", "instanceable",
-                 "batch_key", "material_data", "material_bytes", "extras", "vao", "vao_program")
+    __slots__ = ("material", "gpu", "variant", "program", "instanced_program", "samplers", "instanceable",
+                 "batch_key", "material_uniform", "material_bytes", "instance_row", "extras", "vao", "vao_program")
 
-    def __init__(self, material, gpu, mesh, variant):
+    def __init__(self, material, gpu, mesh, variant, packed=None):
         # The material only weakly: a memory of how to draw it keeps neither it nor its textures alive.
         self.material, self.gpu, self.variant = weakref.ref(material), gpu, variant
         self.program = self.instanced_program = None
         self.vao = self.vao_program = None  # the mesh's vertex array for ``program`` (one object a call)
         # uniforms beyond the colours (see SceneDrawer._material_extras)
         self.extras = bool(getattr(variant, "edges", False) or getattr(material, "shader", None) is not None)
-        self.textured = getattr(variant, "texture", "none") != "none"
         self.instanceable = getattr(variant, "instanceable", True)
-        m = material
-        self.batch_key = (variant, id(m.texture) if self.textured else 0, id(mesh), m.point_size, m.line_width,
-                          m.wireframe)
-        if isinstance(m, PbrMaterial):
-            self.material_data = self.material_bytes = None
+        if packed is None:
+            self.material_uniform, self.material_bytes, self.instance_row, self.samplers = None, b"", None, ()
         else:
-            self.material_data = np.array([[*m.ambient, m.shininess], [*m.diffuse, m.roughness],
-                                           [*m.specular, m.uv_scale[0]], [*m.emission, m.uv_scale[1]]],
-                                          dtype=_F4).reshape(16)
-            self.material_bytes = self.material_data.tobytes()
+            self.material_uniform, self.material_bytes = packed.uniform, packed.data
+            self.instance_row, self.samplers = packed.instance_row, packed.samplers
+        textures = tuple(id(t) for _, t in self.samplers)
+        self.batch_key = (variant, textures, id(mesh), material.point_size, material.line_width, material.wireframe)
 
 
 def _normal_matrix(upper: np.ndarray) -> np.ndarray:

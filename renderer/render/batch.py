@@ -59,12 +59,12 @@ import numpy as np
 from ..errors import ArgumentError, RendererError
 from ..scene.camera_paths import camera_from_dict, path_from_dict
 from ..scene.material import ILLUMINATIONS, SHADINGS
+from .methods import METHODS
 from .options import DEFAULT_SIZE
 
 JOB_FIELDS = ("scene", "scene_args", "camera", "path", "frames", "size", "samples", "outputs", "output",
               "depth_scale", "normal_space", "shading", "illumination", "srgb", "lenient", "backend", "method", "shadows",
               "name")
-METHODS = ("raster", "raytrace", "auto")
 _FACTORY = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
 _PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
 

@@ -21,6 +21,7 @@ from .outputs import (GEOMETRY_OUTPUTS, NORMAL_SPACES, RenderResult, check_outpu
                       normals_in, segmentation_image)
 from .passes import ColorPass, DepthPass, GeometryPass, NormalsPass, SurfaceDataPass, normal_length_for
 from .post import check_chain, encode
+from .methods import check_method
 from .raytrace.tracer import RayTracer, resolve_method
 from .shadows import DEFAULT_RESOLUTION as DEFAULT_SHADOW_RESOLUTION, check_resolution
 from .sizes import check_size
@@ -75,6 +76,7 @@ class OffscreenRenderer:
                 self._hdr: ColorTarget | None = None  # float colour, for passes over the image
                 self._post = None  # gl.post.PostProcessor, made on first use
                 self._frames = FrameRenderer(self._gl, self.limits)
+                self.last_method: str | None = None  # the method the last render() used: raster or raytrace
         except BaseException:
             self._gl.release()
             self._gl = None
@@ -155,16 +157,22 @@ class OffscreenRenderer:
         ``method`` is ``"raster"`` (OpenGL's pipeline), ``"raytrace"`` (the course's
         HW3 Whitted ray tracer, a compute shader: shadows, mirror reflections, one
         ray per pixel centre, colours truncated to 8 bits as the course's grader
-        does) or ``"auto"`` (ray-trace HW3 files, rasterize the rest).
-        ``progress(done, total)`` is called after each tile of a ray trace.
+        does) or ``"auto"``: ray-trace scene files that use an HW3-only command when
+        the ray tracer can draw everything in the frame, rasterize the rest. What the
+        ray tracer cannot draw (points, lines, patches, textures, user shaders,
+        glTF materials, an environment ... :mod:`renderer.render.raytrace.capabilities`)
+        makes ``"raytrace"`` an ``ArgumentError`` naming each feature and node, before
+        anything is drawn. ``last_method`` then says which method drew the frame
+        (``RenderResult.method`` too). ``progress(done, total)`` is called after each
+        tile of a ray trace.
 
         ``shadows`` (rasterizing): shadow maps for every light (``None``: the
         scene's ``shadows``, on for HW3 files); a light's maps are drawn again only
         when it or the geometry moved. ``channels=3`` returns (H, W, 3) RGB
         (read back as such where nothing needs the alpha: a quarter less to read),
         the colour of a :class:`RenderResult` too. ``outputs``, ``post``, ``edges``,
-        ``normal_lines`` and ``wireframe`` are the rasterizer's: with them
-        ``"auto"`` rasterizes and ``"raytrace"`` is an error."""
+        ``normal_lines``, ``wireframe``, ``shading`` and ``shadows=False`` are the
+        rasterizer's: with them ``"auto"`` rasterizes and ``"raytrace"`` is an error."""
         chain = check_chain(post)
         if isinstance(channels, bool) or channels not in (3, 4):
             raise ArgumentError(f"channels must be 3 (RGB) or 4 (RGBA), got {channels!r}")
@@ -179,20 +187,19 @@ class OffscreenRenderer:
             choice(normal_space, "normal_space", NORMAL_SPACES)
             if "segmentation" in names and classes is None:
                 raise ArgumentError("the segmentation output needs classes: a dict of node (or node name) -> class")
+        check_method(method)
+        raster_options = [name for name, given in (("outputs", names is not None), ("post", bool(chain)),
+                                                    ("edges", edges), ("normal_lines", normal_pass is not None),
+                                                    ("wireframe", wireframe), ("shading", shading is not None),
+                                                    ("shadows_off", shadows is False)) if given]
         shadows = getattr(scene, "shadows", False) if shadows is None else bool(shadows)
-        raster_only = [name for name, given in (("outputs", names is not None), ("post", bool(chain)),
-                                                ("edges", edges), ("normal_lines", normal_pass is not None),
-                                                ("wireframe", wireframe)) if given]
-        if raster_only and method == "auto":
-            method = "raster"
-        if raster_only and method == "raytrace":
-            raise ArgumentError(f"{', '.join(raster_only)}: the rasterizer's, not the ray tracer's; "
-                                "render with method='raster'")
         with self._lock:
             gl = self._context()
             with gl.ctx:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
-                method = resolve_method(method, scene, gl.ctx.version_code, frame.scene_drawables)
+                # decided before any pixel is drawn: a method that cannot draw the frame is refused by name
+                method = resolve_method(method, scene, gl.ctx.version_code, frame.scene_drawables, raster_options)
+                self.last_method = method
                 if method == "raytrace":
                     traced = self._tracer().render(frame, scene, self.width, self.height,
                                                    object_transform=object_transform, illumination=illumination,
@@ -205,7 +212,7 @@ class OffscreenRenderer:
                 if names is None:
                     return color
                 result = RenderResult(self.width, self.height, frame.camera, frame.near, frame.far, names,
-                                      normal_space, color=color)
+                                      normal_space, color=color, method=method)
                 if any(n in GEOMETRY_OUTPUTS for n in names):
                     self._render_geometry(frame, names, options, classes, result)
                 return result

@@ -159,7 +159,7 @@ class RenderResult:
     of the nearest surface at its centre, and ids and classes are exact integers.
     ``instances`` maps each id to its node; ``camera``, ``near``, ``far`` are the
     camera the frame was seen through; :meth:`camera_record` is what a JSON sidecar
-    holds."""
+    holds; ``method`` is the method that drew the frame (``raster``, ``raytrace``)."""
 
     width: int
     height: int
@@ -175,6 +175,7 @@ class RenderResult:
     instance: np.ndarray | None = None
     segmentation: np.ndarray | None = None
     instances: dict = field(default_factory=dict)
+    method: str = "raster"  # which method drew the frame
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name not in self.outputs:

@@ -38,11 +38,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
+import numpy as np
+
 from ..errors import ArgumentError
 from ..math.checks import choice, number
 from .options import RenderOptions
-from ..scene.pbr_material import PbrMaterial
-from .variants import (LIGHT_BUCKETS, BackgroundVariant, DepthVariant, GeometryVariant, MeshVariant, NormalsVariant,
+from .material_kinds import PackedMaterial, kind_of
+from .variants import (BackgroundVariant, DepthVariant, GeometryVariant, MeshVariant, NormalsVariant, OutputFeatures,
                        PbrVariant, SurfaceDataVariant, light_bucket)
 
 NORMAL_LINES = ("vertex", "face")
@@ -79,32 +81,15 @@ class ColorPass:
         return self.options.wireframe
 
     def variant(self, material, mesh, any_spot: bool, light_count: int) -> MeshVariant | PbrVariant:
-        if isinstance(material, PbrMaterial):
-            pbr = PbrVariant.of(material, mesh, any_spot, self.options.srgb, self.environment, light_count)
-            return replace(pbr, shadows=True) if self.shadows is not None else pbr
-        texture = "none"
-        if material.texture is not None and mesh.has_texcoords:
-            texture = "mirrored" if material.texture.wrap == "mirrored-repeat" else "sampled"
         o = self.options
-        round_ = round_points(material, mesh)
-        if material.unlit:  # the colour as given, interpolated (or held, with flat shading forced)
-            shading = "flat" if o.shading == "flat" else "gouraud"
-            return MeshVariant(shading, "blinn-phong", texture, mesh.has_colors, False, o.srgb,
-                               lights=LIGHT_BUCKETS[0], unlit=True, round_points=round_)
-        surface = getattr(mesh, "has_triangles", True) or _patches(mesh)
-        edges = surface and (material.edges is not None or o.edges)
-        face_normals = surface and material.face_normals
-        program = material.shader
-        shading = o.shading or material.shading
-        if program is not None or face_normals:
-            shading = "phong"  # a user's program, and face normals, get the Phong interface
-        user, user_defines = program.key() if program is not None else ((), ())
-        return MeshVariant(shading, o.illumination or material.illumination, texture,
-                           mesh.has_colors, any_spot, o.srgb, lights=light_bucket(light_count), round_points=round_,
-                           patches=_patches(mesh), edges=edges, face_normals=face_normals, user=user,
-                           user_defines=user_defines, texcoords=program is not None and mesh.has_texcoords,
-                           hdr=o.hdr, shadows=self.shadows is not None)
+        output = OutputFeatures(srgb=o.srgb, hdr=o.hdr, shadows=self.shadows is not None,
+                                lights=light_bucket(light_count), spot=any_spot, edges=o.edges)
+        return kind_of(material).color_variant(material, mesh, output, o, self.environment)
 
+    @staticmethod
+    def packed(material, variant) -> PackedMaterial:
+        """The material's uniform data and texture slots for its variant."""
+        return kind_of(material).packed(material, variant)
 
     def background_variant(self) -> BackgroundVariant:
         """The program that draws the frame's environment behind the scene."""
@@ -113,7 +98,10 @@ class ColorPass:
 
 class _UnlitPass:
     """A pass that draws no lights and no materials, only geometry, with the
-    program of the object's point shape (``_VARIANTS``)."""
+    program of the object's point shape (``_VARIANTS``); a material whose kind
+    alpha-tests or blends (:meth:`MaterialKind.coverage`) is drawn by a variant
+    that keeps the fragments the colour pass shows, so every output covers the same
+    pixels."""
 
     uses_lights = False
     uses_materials = False
@@ -123,7 +111,37 @@ class _UnlitPass:
     def variant(self, material, mesh, any_spot: bool, light_count: int):
         if _patches(mesh):
             return _DEPTH_PATCHES if self._VARIANTS is _DEPTH else _GEOMETRY_PATCHES
-        return self._VARIANTS[round_points(material, mesh)]
+        plain = self._VARIANTS[round_points(material, mesh)]
+        coverage = kind_of(material).coverage(material, mesh)
+        if not coverage.tested:
+            return plain
+        return replace(plain, coverage=coverage.mode, coverage_map=coverage.texture is not None,
+                       coverage_texcoord1=coverage.texture is not None and coverage.texture.texcoord == 1,
+                       vertex_alpha=coverage.vertex_alpha)
+
+    @staticmethod
+    def packed(material, variant) -> PackedMaterial | None:
+        """The coverage uniforms of an alpha-tested variant (None for the others)."""
+        if getattr(variant, "coverage", "opaque") == "opaque":
+            return None
+        c = kind_of(material).coverage(material, _EVERY_SET)  # the variant says which of it the mesh has
+        mirrored = (0.0, 0.0)
+        samplers = ()
+        if variant.coverage_map and c.texture is not None:
+            t = c.texture.texture
+            mirrored = (float(t.wrap_s == "mirrored-repeat"), float(t.wrap_t == "mirrored-repeat"))
+            samplers = (("coverage_map", t),)
+        data = np.array([c.factor, c.cutoff, *mirrored], np.float32).tobytes()
+        return PackedMaterial("coverage_data", data, None, samplers)
+
+
+class _EverySet:
+    """A mesh with every vertex attribute, for :meth:`_UnlitPass.packed`."""
+
+    has_texcoords = has_texcoords1 = has_colors = True
+
+
+_EVERY_SET = _EverySet()
 
 
 @dataclass(frozen=True)

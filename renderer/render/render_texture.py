@@ -8,6 +8,7 @@ from dataclasses import replace
 
 from ..scene.render_texture import RenderTexture
 from .frame import Frame
+from .material_kinds import kind_of
 from .passes import ColorPass
 
 
@@ -16,12 +17,7 @@ def render_textures_of(frame: Frame) -> list[RenderTexture]:
     texture uniform of their program), each once, in the order met."""
     found: list[RenderTexture] = []
     for d in frame.drawables:
-        m = d.material
-        candidates = [getattr(m, "texture", None)]  # a PbrMaterial has texture slots of its own instead
-        program = getattr(m, "shader", None)
-        if program is not None:
-            candidates += list(program.uniforms.values())
-        for t in candidates:
+        for t in kind_of(d.material).textures(d.material):
             if isinstance(t, RenderTexture) and not any(t is f for f in found):
                 found.append(t)
     return found
@@ -55,5 +51,4 @@ def _without(frame: Frame, texture: RenderTexture) -> Frame:
 
 
 def _shows(material, texture: RenderTexture) -> bool:
-    program = getattr(material, "shader", None)
-    return material.texture is texture or (program is not None and any(v is texture for v in program.uniforms.values()))
+    return any(t is texture for t in kind_of(material).textures(material))

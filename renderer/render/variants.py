@@ -21,7 +21,8 @@ from ..scene.material import ILLUMINATIONS, SHADINGS
 from ..scene.mesh import MAX_INSTANCES
 from ..scene.pbr_material import ALPHA_MODES, PbrMaterial
 
-TEXTURE_MODES = ("none", "sampled", "mirrored")  # mirrored: mirrored repeat, folded in the shader
+TEXTURE_MODES = ("none", "sampled", "mirrored")
+COVERAGES = ("opaque", "mask", "blend")  # shaders/include/coverage.glsl  # mirrored: mirrored repeat, folded in the shader
 # Light capacities a program is compiled for: a loop over an array the size of the
 # scene's lights costs llvmpipe less than one over MAX_LIGHTS (about 10 % of a frame
 # with 2 lights), and all of them are compiled together.
@@ -49,24 +50,54 @@ def _symbol(prefix: str, word: str) -> str:
 
 
 @dataclass(frozen=True)
+class OutputFeatures:
+    """What every colour variant of a frame shares, whatever its material kind:
+    sRGB or HDR output, shadow maps, the light array's capacity (one of
+    LIGHT_BUCKETS), spot-light code, and the edges the ``edges`` option draws over
+    every surface. One :meth:`defines` for all of them, so no variant can forget an
+    option."""
+
+    srgb: bool = False
+    hdr: bool = False  # unclamped and unencoded: passes over the image follow
+    shadows: bool = False  # shadow maps (shaders/include/shadows.glsl)
+    lights: int = MAX_LIGHTS
+    spot: bool = False
+    edges: bool = False  # the edges render option (a material's own edges are its surface's)
+
+    def __post_init__(self):
+        choice(self.lights, "lights", LIGHT_BUCKETS)
+
+    def defines(self) -> dict:
+        return {
+            "MAX_LIGHTS": self.lights,
+            "HAS_SPOT": int(self.spot),
+            "OUTPUT_SRGB": int(self.srgb),
+            **({"OUTPUT_HDR": 1} if self.hdr else {}),
+            **({"HAS_SHADOWS": 1} if self.shadows else {}),
+        }
+
+    def light_variants(self) -> tuple["OutputFeatures", ...]:
+        """The same output for every light capacity, with and without spot-light code."""
+        return tuple(replace(self, lights=b, spot=spot) for b in LIGHT_BUCKETS for spot in (False, True)
+                     if (b, spot) != (self.lights, self.spot))
+
+
+@dataclass(frozen=True)
 class MeshVariant:
     """The lit colour program of ``shaders/mesh.{vert,frag}``; for patch meshes
     (``patches``) the vertex stage is ``bezier.{vert,tesc,tese}``; with ``edges`` or
     ``face_normals`` our geometry stage ``surface.geom`` sits before the fragment
     stage; ``user`` gives (stage, file) pairs of a user's own program that replace
     ours, compiled with ``user_defines`` on top and, where ``texcoords``, the
-    mesh's texture coordinates handed on (``HAS_TEXCOORDS``); ``hdr`` leaves the
-    colour unclamped for passes over the image. Those programs draw one object a
-    call (``instanceable`` is False)."""
+    mesh's texture coordinates handed on (``HAS_TEXCOORDS``). ``output`` is what
+    the frame asks of every colour program. Programs with patches, our geometry
+    stage or a user's stages draw one object a call (``instanceable`` is False)."""
 
     shading: str = "phong"
     illumination: str = "blinn-phong"
     texture: str = "none"
     vertex_colors: bool = False
-    spot: bool = False
-    srgb: bool = False
     instanced: bool = False  # matrices and material per instance (one call for many objects)
-    lights: int = MAX_LIGHTS  # the capacity of the light array (one of LIGHT_BUCKETS)
     unlit: bool = False  # no lighting: vertex or diffuse colour (compiled with flat or Gouraud shading)
     round_points: bool = False  # points are discs (shaders/include/points.glsl)
     patches: bool = False
@@ -75,14 +106,12 @@ class MeshVariant:
     user: tuple = ()
     user_defines: tuple = ()
     texcoords: bool = False
-    hdr: bool = False
-    shadows: bool = False  # shadow maps (shaders/include/shadows.glsl)
+    output: OutputFeatures = OutputFeatures()
 
     def __post_init__(self):
         choice(self.shading, "shading", SHADINGS)
         choice(self.illumination, "illumination", ILLUMINATIONS)
         choice(self.texture, "texture", TEXTURE_MODES)
-        choice(self.lights, "lights", LIGHT_BUCKETS)
         assert not (self.unlit and self.shading == "phong")
 
     @property
@@ -107,31 +136,21 @@ class MeshVariant:
         return stages
 
     def defines(self) -> dict:
-        return {
-            "MAX_LIGHTS": self.lights,
+        defines = {
+            **self.output.defines(),
             "SHADING": _symbol("SHADING", self.shading),
             "ILLUMINATION": _symbol("ILLUMINATION", self.illumination),
             "HAS_TEXTURE": _symbol("TEXTURE", self.texture),
             "HAS_VERTEX_COLOR": int(self.vertex_colors),
-            "HAS_SPOT": int(self.spot),
-            "OUTPUT_SRGB": int(self.srgb),
             "INSTANCED": int(self.instanced),
             "UNLIT": int(self.unlit),
             "ROUND_POINTS": int(self.round_points),
             **({"MAX_INSTANCES": MAX_INSTANCES} if self.instanced else {}),
-            **self._feature_defines(),
         }
-
-    def _feature_defines(self) -> dict:
-        defines = {}
         if self.our_geometry:
             defines.update(HAS_GEOMETRY=1, HAS_EDGES=int(self.edges), FACE_NORMALS=int(self.face_normals))
         if self.texcoords:
             defines["HAS_TEXCOORDS"] = 1
-        if self.hdr:
-            defines["OUTPUT_HDR"] = 1
-        if self.shadows:
-            defines["HAS_SHADOWS"] = 1
         if self.user:
             defines["USER_PROGRAM"] = 1
             defines.update(dict(self.user_defines))
@@ -144,8 +163,7 @@ class MeshVariant:
         an unlit one, which no light changes)."""
         if self.unlit:
             return ()
-        return tuple(replace(self, lights=b, spot=spot) for b in LIGHT_BUCKETS for spot in (False, True)
-                     if (b, spot) != (self.lights, self.spot))
+        return tuple(replace(self, output=o) for o in self.output.light_variants())
 
     def instancing(self) -> "MeshVariant":
         """The same program drawing many objects in one instanced call."""
@@ -155,61 +173,62 @@ class MeshVariant:
 @dataclass(frozen=True)
 class PbrVariant:
     """The glTF metallic-roughness program of ``shaders/pbr.{vert,frag}``: which
-    maps, vertex data and alpha mode it compiles in (always per-fragment). Never
-    instanced (``instanceable``): each object sets its own material uniforms."""
+    maps, vertex data and alpha mode it compiles in (always per-fragment), and
+    the frame's ``output``. With ``edges`` (the edges option) the geometry stage
+    ``pbr.geom`` hands on the triangles' corners. Never instanced
+    (``instanceable``): each object sets its own material uniforms."""
 
     maps: frozenset = frozenset()  # slots of PbrMaterial.TEXTURES that are sampled
     tangents: bool = False  # the mesh's tangents; else a frame from screen derivatives
     texcoords1: bool = False
     vertex_colors: bool = False
     alpha_mode: str = "opaque"
-    spot: bool = False
-    srgb: bool = False
     environment: bool = False  # image-based ambient light
-    lights: int = MAX_LIGHTS  # the capacity of the light array (one of LIGHT_BUCKETS)
-    shadows: bool = False  # shadow maps (shaders/include/shadows.glsl)
+    edges: bool = False
+    output: OutputFeatures = OutputFeatures()
 
-    stages: ClassVar[dict] = {"vertex": "pbr.vert", "fragment": "pbr.frag"}
     instanceable: ClassVar[bool] = False
 
     def __post_init__(self):
         for slot in self.maps:
             choice(slot, "maps", PbrMaterial.TEXTURES)
         choice(self.alpha_mode, "alpha_mode", ALPHA_MODES)
-        choice(self.lights, "lights", LIGHT_BUCKETS)
+
+    @property
+    def stages(self) -> dict:
+        if self.edges:
+            return {"vertex": "pbr.vert", "geometry": "pbr.geom", "fragment": "pbr.frag"}
+        return {"vertex": "pbr.vert", "fragment": "pbr.frag"}
 
     @classmethod
-    def of(cls, material, mesh, any_spot: bool, srgb: bool, environment: bool = False,
-           light_count: int = MAX_LIGHTS) -> "PbrVariant":
+    def of(cls, material, mesh, output: OutputFeatures, environment: bool = False) -> "PbrVariant":
         """The variant that draws ``material`` on ``mesh`` (which tells
         ``has_texcoords``, ``has_texcoords1``, ``has_tangents``, ``has_colors``):
         a map whose texture-coordinate set the mesh lacks is left out."""
         sets = (mesh.has_texcoords, getattr(mesh, "has_texcoords1", False))
         maps = frozenset(slot for slot, t in material.textures() if sets[t.texcoord])
+        edges = output.edges and getattr(mesh, "has_triangles", True)
         return cls(maps, "normal_texture" in maps and getattr(mesh, "has_tangents", False),
                    any(getattr(material, s).texcoord == 1 for s in maps), mesh.has_colors,
-                   material.alpha_mode, any_spot, srgb, environment, light_bucket(light_count))
+                   material.alpha_mode, environment, edges, output)
 
     def defines(self) -> dict:
         flags = {f"HAS_{slot.upper().replace('_TEXTURE', '_MAP')}": int(slot in self.maps)
                  for slot in PbrMaterial.TEXTURES}
         return {
-            "MAX_LIGHTS": self.lights,
+            **self.output.defines(),
             **flags,
             "HAS_TANGENTS": int(self.tangents),
             "HAS_TEXCOORD1": int(self.texcoords1),
             "HAS_VERTEX_COLOR": int(self.vertex_colors),
             "ALPHA_MODE": _symbol("ALPHA", self.alpha_mode),
-            "HAS_SPOT": int(self.spot),
-            "OUTPUT_SRGB": int(self.srgb),
             "HAS_ENVIRONMENT": int(self.environment),
-            **({"HAS_SHADOWS": 1} if self.shadows else {}),
+            **({"HAS_EDGES": 1} if self.edges else {}),
         }
 
     def companions(self) -> tuple["PbrVariant", ...]:
         """Every light capacity, with and without spot-light code (as MeshVariant's)."""
-        return tuple(replace(self, lights=b, spot=spot) for b in LIGHT_BUCKETS for spot in (False, True)
-                     if (b, spot) != (self.lights, self.spot))
+        return tuple(replace(self, output=o) for o in self.output.light_variants())
 
     def instancing(self) -> "PbrVariant":
         return self  # never batched: see instanceable
@@ -232,15 +251,27 @@ class BackgroundVariant:
 
 @dataclass(frozen=True)
 class _ShapeOnlyVariant:
-    """A program whose only features are the point shape, instancing and patches
-    (position-only passes: ``shaders/{SHADERS}.{vert,frag}``; patch meshes are
-    tessellated by ``bezier.{vert,tesc,tese}`` first, one a call)."""
+    """A program whose only features are the point shape, instancing, patches and
+    coverage (position-only passes: ``shaders/{SHADERS}.{vert,frag}``; patch meshes
+    are tessellated by ``bezier.{vert,tesc,tese}`` first, one a call). ``coverage``
+    (``opaque``, ``mask``, ``blend``: ``shaders/include/coverage.glsl``) keeps the
+    fragments an alpha-tested or blended material shows in the colour pass, by the
+    base colour's alpha, the vertex colours' (``vertex_alpha``) and the base colour
+    map's (``coverage_map``, at set 1 where ``coverage_texcoord1``); such programs
+    draw one object a call."""
 
     round_points: bool = False
     instanced: bool = False
     patches: bool = False
+    coverage: str = "opaque"
+    coverage_map: bool = False
+    coverage_texcoord1: bool = False
+    vertex_alpha: bool = False
 
     SHADERS: ClassVar[str]
+
+    def __post_init__(self):
+        choice(self.coverage, "coverage", COVERAGES)
 
     @property
     def stages(self) -> dict:
@@ -251,10 +282,14 @@ class _ShapeOnlyVariant:
 
     @property
     def instanceable(self) -> bool:
-        return not self.patches
+        return not (self.patches or self.coverage != "opaque")
 
     def defines(self) -> dict:
-        return {"ROUND_POINTS": int(self.round_points), "INSTANCED": int(self.instanced)}
+        defines = {"ROUND_POINTS": int(self.round_points), "INSTANCED": int(self.instanced)}
+        if self.coverage != "opaque":
+            defines.update(COVERAGE=_symbol("COVERAGE", self.coverage), HAS_COVERAGE_MAP=int(self.coverage_map),
+                           COVERAGE_TEXCOORD1=int(self.coverage_texcoord1), HAS_VERTEX_ALPHA=int(self.vertex_alpha))
+        return defines
 
     def companions(self) -> tuple:
         return ()

@@ -108,7 +108,9 @@ class Scene:
 
     What a scene file said about itself is kept too: ``size`` (width, height),
     ``output`` (the image name), ``dialect`` (``"hw2"`` or ``"hw3"``), ``source`` (the
-    file's path), ``maxdepth`` (the ray tracer's recursion depth) and ``origins``
+    file's path), ``dialect_commands`` (the dialects whose own commands the file
+    used: a file with an HW3-only command is the ray tracer's, one with neither
+    dialect's is neutral), ``maxdepth`` (the ray tracer's recursion depth) and ``origins``
     (where the file set ``size`` and ``output``: ``{"size": ("scene.txt", 3)}``, for
     messages about them). ``shadows`` asks the rasterizer for shadow maps (the ray
     tracer always traces shadows)."""
@@ -116,7 +118,8 @@ class Scene:
     def __init__(self, nodes=(), background=(0.0, 0.0, 0.0), camera: Camera | None = None,
                  size: tuple[int, int] | None = None, output: str | None = None, name: str | None = None,
                  dialect: str | None = None, source: str | None = None, maxdepth: int | None = None,
-                 environment: Environment | None = None, origins: dict | None = None, shadows: bool = False):
+                 environment: Environment | None = None, origins: dict | None = None, shadows: bool = False,
+                 dialect_commands=None):
         self.nodes: list[Node] = list(nodes)
         _check_type("environment", environment, Environment, "a renderer.Environment")
         self.environment = environment
@@ -130,6 +133,8 @@ class Scene:
         if dialect not in (None, "hw2", "hw3"):
             raise ArgumentError(f"dialect must be 'hw2', 'hw3' or None, got {dialect!r}")
         self.dialect = dialect
+        # the dialects whose own commands a scene file used (None: not read from a file; see methods.prefers_raytrace)
+        self.dialect_commands = None if dialect_commands is None else frozenset(dialect_commands)
         self.source = source
         self.maxdepth = maxdepth
         self.origins = dict(origins or {})

@@ -33,7 +33,7 @@ vec3 specular_term(int model, vec3 N, vec3 L, vec3 V, vec3 specular, float shini
     float n_dot_v = max(dot(N, V), 1e-4);
     float n_dot_h = max(dot(N, H), 0.0);
     float v_dot_h = max(dot(V, H), 0.0);
-    vec3 F = specular + (vec3(1.0) - specular) * pow(1.0 - v_dot_h, 5.0);
+    vec3 F = specular + (vec3(1.0) - specular) * pow(max(1.0 - v_dot_h, 0.0), 5.0);  // V = L: 1 - 1 may round below 0, and pow of it is NaN
     return PI * F * ggx_distribution(n_dot_h, alpha) * smith_visibility(n_dot_l, n_dot_v, alpha) * n_dot_l;
 }
 

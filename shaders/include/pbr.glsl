@@ -59,7 +59,7 @@ vec3 pbr_brdf(vec3 N, vec3 V, vec3 L, vec3 base, float metallic, float alpha) {
     float n_dot_l = max(dot(N, L), 0.0);
     float n_dot_v = max(dot(N, V), 1e-4);
     float n_dot_h = max(dot(N, H), 0.0);
-    float x = pow(1.0 - max(dot(V, H), 0.0), 5.0);
+    float x = pow(clamp(1.0 - dot(V, H), 0.0, 1.0), 5.0);  // clamped: V = L (a headlight) may round 1 - V.H below 0, and pow of it is NaN
     float specular = ggx_distribution(n_dot_h, alpha) * smith_visibility(n_dot_l, n_dot_v, alpha);
     float f_dielectric = 0.04 + 0.96 * x;
     vec3 f_metal = base + (vec3(1.0) - base) * x;

@@ -328,4 +328,4 @@ class State:
         return Scene(nodes=self.nodes, background=background, camera=self.camera, size=self.size,
                      output=self.output, name=Path(self.path).stem, dialect=dialect, source=self.path,
                      maxdepth=self.maxdepth, environment=self.environment, origins=self.origins,
-                     shadows=shadows)
+                     shadows=shadows, dialect_commands=self.dialects)

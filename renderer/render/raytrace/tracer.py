@@ -6,47 +6,35 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...errors import ArgumentError
 from ...gl.compute import REQUIRED_GL, ComputeRayTracer
 from ...scene.graph import Drawable
-from ...scene.pbr_material import PbrMaterial
+from ..methods import check_method, choose_method
+from .capabilities import unsupported
 from .buffers import DEFAULT_MAXDEPTH, RAY_OFFSET, RayTraceBuffers, ray_camera, scene_buffers
 
-METHODS = ("raster", "raytrace", "auto")
 #: Pixels per side of a tile: the unit of progress and of interruption.
 TILE = 64
 
 
-def resolve_method(method: str, scene, gl_version: int | None = None, drawables: list | None = None) -> str:
-    """``raster`` or ``raytrace``: ``auto`` ray-traces HW3-dialect scenes (the
-    course's ray-tracer files) and rasterizes everything else; it rasterizes
-    (with shadow maps) where the GL (``gl_version``, moderngl's code: 430 = 4.3)
-    has no compute shaders, and HW3 scenes that use what only the rasterizer draws
-    (:func:`rasterizer_only`; ``drawables``: the scene's, where a frame has them
-    already)."""
-    if method not in METHODS:
-        raise ArgumentError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
-    if method == "auto":
-        compute = gl_version is None or gl_version >= REQUIRED_GL
-        hw3 = getattr(scene, "dialect", None) == "hw3"
-        return "raytrace" if hw3 and compute and not rasterizer_only(scene, drawables) else "raster"
-    return method
+def resolve_method(method: str, scene, gl_version: int | None = None, drawables: list | None = None,
+                   options=()) -> str:
+    """``raster`` or ``raytrace`` (:func:`renderer.render.methods.choose_method`):
+    ``auto`` ray-traces scene files that use an HW3-only command when the ray
+    tracer can draw everything in them (its :func:`~.capabilities.unsupported`
+    list for ``drawables``, the scene's where not given, and the render
+    ``options`` asked for, is empty) and the GL (``gl_version``, moderngl's code:
+    430 = 4.3) has compute shaders; ``raytrace`` on anything in that list is an
+    ArgumentError naming each feature and node."""
+    check_method(method)
 
+    def missing():
+        nonlocal drawables
+        if drawables is None:
+            collect = getattr(scene, "collect", None)
+            drawables = collect()[0] if collect is not None else []
+        return unsupported(drawables, scene, options)
 
-def rasterizer_only(scene, drawables: list | None = None) -> bool:
-    """Whether a scene (its ``drawables``, where at hand) has materials that only
-    the rasterizer draws as they say: a texture (the ray tracer uses a material's
-    own colours), a glTF material's maps, or a user's shader program."""
-    if drawables is None:
-        collect = getattr(scene, "collect", None)
-        drawables = collect()[0] if collect is not None else []
-    for d in drawables:
-        m = d.material
-        if getattr(m, "texture", None) is not None or getattr(m, "shader", None) is not None:
-            return True
-        if isinstance(m, PbrMaterial) and m.textures():
-            return True
-    return False
+    return choose_method(method, scene, missing, gl_version is None or gl_version >= REQUIRED_GL)
 
 
 class RayTracer:

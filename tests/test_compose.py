@@ -1,0 +1,337 @@
+"""Features compose: every material field, mesh mode, scene field and render option
+against every method and every output (issue 22).
+
+Each cell either draws what an independent expectation says or raises the named
+error; nothing is dropped silently:
+
+* **methods**: ``raytrace`` draws the case as the rasterizer's reference does
+  (coverage and colour of a convex object under one light, where the two methods
+  agree by construction), or refuses with an ``ArgumentError`` that names the
+  case's feature and its node; ``auto`` then rasterizes (the same image as
+  ``raster``), and a file with an HW3-only command is ray-traced by ``auto`` only
+  when nothing in it is refused;
+* **outputs**: with a transparent background the colour's alpha is the colour
+  pass's coverage (single-sampled: the pixel centres); depth, distance, normals,
+  instance ids and segmentation must cover exactly those pixels, and the depth of
+  a plane facing the camera is its distance;
+* **values**: a few cells are checked against the lighting equation by hand (the
+  headlight, sRGB through a pass over the image).
+
+Images are tiny (32x32) so that the whole matrix runs in seconds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from renderer import (Camera, DirectionalLight, Material, Mesh, PbrMaterial, PointLight, Scene, Texture, shapes)
+from renderer.errors import ArgumentError
+from renderer.render.post import FXAA, ToneMap
+
+SIZE = 32
+EYE = (0.0, 0.0, 3.0)
+CAMERA = Camera.perspective(50, near=0.5, far=10.0).look_at(EYE, (0, 0, 0), (0, 1, 0))
+CLEAR = (0.0, 0.0, 0.0, 0.0)  # transparent: alpha is coverage
+
+
+def _half_alpha_texture() -> Texture:
+    """White, alpha 1 on the left half (u < 0.5) and 0 on the right."""
+    image = np.full((8, 8, 4), 255, np.uint8)
+    image[:, 4:, 3] = 0
+    return Texture(image, filter="nearest")
+
+
+def _patch_mesh() -> Mesh:
+    """One flat bicubic Bezier patch over [-1, 1]^2 at z = 0, facing +z."""
+    t = np.linspace(-1.0, 1.0, 4)
+    points = np.array([(x, y, 0.0) for y in t for x in t])
+    return Mesh(points, mode="patches", tessellation=8)
+
+
+def _quad(colors=None) -> Mesh:
+    return Mesh([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], indices=[0, 1, 2, 0, 2, 3],
+                texcoords=[(0, 0), (1, 0), (1, 1), (0, 1)], colors=colors)
+
+
+PLAIN = dict(diffuse=(0.7, 0.5, 0.3), ambient=(0.1, 0.1, 0.1))
+
+#: name -> (mesh factory, material factory, the feature name the ray tracer must give if it refuses)
+CASES = {
+    "sphere": (lambda: shapes.sphere(1.0, 24, 12), lambda: Material(**PLAIN), None),
+    "quad": (_quad, lambda: Material(**PLAIN), None),
+    "specular": (lambda: shapes.sphere(1.0, 24, 12),
+                 lambda: Material(**PLAIN, specular=(0.5, 0.5, 0.5), shininess=20), None),
+    "torrance-sparrow": (lambda: shapes.sphere(1.0, 24, 12),
+                         lambda: Material(**PLAIN, specular=(0.5, 0.5, 0.5), illumination="torrance-sparrow",
+                                          roughness=0.4), None),
+    "emission": (_quad, lambda: Material(emission=(0.2, 0.6, 0.4), ambient=(0, 0, 0)), None),
+    "vertex colours": (lambda: _quad([(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0)]),
+                       lambda: Material(diffuse=(1, 1, 1), ambient=(0.1, 0.1, 0.1)), None),
+    "texture": (_quad, lambda: Material(**PLAIN, texture=_half_alpha_texture()), "texture"),
+    "unlit": (_quad, lambda: Material(diffuse=(0.3, 0.6, 0.9), unlit=True), "unlit"),
+    "flat shading": (lambda: shapes.sphere(1.0, 24, 12), lambda: Material(**PLAIN, shading="flat"), "shading"),
+    "gouraud shading": (lambda: shapes.sphere(1.0, 24, 12), lambda: Material(**PLAIN, shading="gouraud"),
+                        "shading"),
+    "material edges": (_quad, lambda: Material(**PLAIN, edges=(1, 1, 0)), "edges"),
+    "face normals": (lambda: shapes.sphere(1.0, 12, 6), lambda: Material(**PLAIN, face_normals=True),
+                     "face_normals"),
+    "material wireframe": (_quad, lambda: Material(**PLAIN, wireframe=True), "wireframe"),
+    "culled open quad": (_quad, lambda: Material(**PLAIN, double_sided=False), "double_sided"),
+    "points": (lambda: Mesh(np.array([(x, y, 0.0) for x in (-0.5, 0, 0.5) for y in (-0.5, 0, 0.5)]),
+                            mode="points"),
+               lambda: Material(diffuse=(1, 0, 0), unlit=True, point_size=3.0), "point"),
+    "lines": (lambda: Mesh([(-1, -1, 0), (1, 1, 0), (-1, 1, 0), (1, -1, 0)], mode="lines"),
+              lambda: Material(diffuse=(0, 1, 0), unlit=True, line_width=2.0), "line"),
+    "patch": (_patch_mesh, lambda: Material(**PLAIN), "patch"),
+    "pbr": (lambda: shapes.sphere(1.0, 24, 12),
+            lambda: PbrMaterial(base_color=(0.8, 0.4, 0.2), metallic=0.0, roughness=0.6, ambient=(0.1, 0.1, 0.1)),
+            "PbrMaterial"),
+    "pbr metal": (lambda: shapes.sphere(1.0, 24, 12),
+                  lambda: PbrMaterial(base_color=(0.9, 0.8, 0.5), metallic=1.0, roughness=0.3), "PbrMaterial"),
+    "pbr vertex colours": (lambda: _quad([(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0)]),
+                           lambda: PbrMaterial(base_color=(0.5, 0.5, 0.5), metallic=0.0, roughness=1.0),
+                           "PbrMaterial"),
+    "pbr base map": (_quad, lambda: PbrMaterial(base_color_texture=_half_alpha_texture(), metallic=0.0),
+                     "PbrMaterial"),
+    "alpha mask": (_quad, lambda: PbrMaterial(base_color_texture=_half_alpha_texture(), metallic=0.0,
+                                              alpha_mode="mask"), "alpha_mode"),
+    "alpha blend": (_quad, lambda: PbrMaterial(base_color=(0.2, 0.9, 0.2, 0.5), metallic=0.0, alpha_mode="blend"),
+                    "alpha_mode"),
+    "vertex alpha mask": (lambda: _quad([(1, 1, 1, 1), (1, 1, 1, 0), (1, 1, 1, 0), (1, 1, 1, 1)]),
+                          lambda: PbrMaterial(metallic=0.0, alpha_mode="mask"), "alpha_mode"),
+}
+
+#: render() options the ray tracer never draws, and the word its refusal must hold
+RASTER_OPTIONS = {
+    "edges": (dict(edges=True), "edges"),
+    "wireframe": (dict(wireframe=True), "wireframe"),
+    "normal_lines": (dict(normal_lines="vertex"), "normal_lines"),
+    "post": (dict(post=[ToneMap(curve="clamp")]), "post"),
+    "shading": (dict(shading="flat"), "shading"),
+    "no shadows": (dict(shadows=False), "shadows"),
+    "outputs": (dict(outputs="color,depth"), "outputs"),
+}
+
+
+def scene_of(case: str, dialect_commands=("hw3",), background=CLEAR) -> Scene:
+    mesh_of, material_of, _ = CASES[case]
+    scene = Scene(background=background, dialect="hw3", dialect_commands=dialect_commands)
+    scene.add(mesh_of(), material=material_of(), name=case.replace(" ", "-"), id=7)
+    scene.add(PointLight(position=(1.0, 1.5, 4.0), color=(1, 1, 1)))
+    return scene
+
+
+def interior(mask: np.ndarray) -> np.ndarray:
+    """Pixels whose 4 neighbours are in ``mask`` too (silhouettes differ by a pixel
+    between methods)."""
+    inner = mask.copy()
+    inner[1:] &= mask[:-1]
+    inner[:-1] &= mask[1:]
+    inner[:, 1:] &= mask[:, :-1]
+    inner[:, :-1] &= mask[:, 1:]
+    return inner
+
+
+@pytest.fixture(scope="module")
+def renderer_(gl_available):
+    from renderer.render.offscreen import OffscreenRenderer
+
+    r = OffscreenRenderer(SIZE, SIZE, samples=1)
+    yield r
+    r.close()
+
+
+# ---------------------------------------------------------------------------------- methods
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_every_case_is_traced_as_rasterized_or_refused_by_name(renderer_, case):
+    r = renderer_
+    scene = scene_of(case)
+    raster = r.render(scene, CAMERA, method="raster", shadows=False)
+    assert r.last_method == "raster"
+    assert (raster[:, :, 3] > 0).sum() > 20, "the rasterizer draws every case"
+    feature = CASES[case][2]
+    try:
+        traced = r.render(scene, CAMERA, method="raytrace")
+    except ArgumentError as exc:
+        message = str(exc)
+        assert feature is not None, f"{case}: the ray tracer refused what it must draw: {message}"
+        assert feature in message and repr(case.replace(" ", "-")) in message, message
+        auto = r.render(scene, CAMERA, method="auto", shadows=False)
+        assert r.last_method == "raster"
+        assert np.array_equal(auto, raster), "auto rasterizes what the ray tracer refuses"
+        return
+    assert r.last_method == "raytrace"
+    covered_r, covered_t = raster[:, :, 3] > 0, traced[:, :, 3] > 0
+    assert (covered_r != covered_t).sum() <= max(4, 0.05 * covered_r.sum()), "the same pixels are covered"
+    inner = interior(covered_r & covered_t)
+    difference = np.abs(raster[inner, :3].astype(int) - traced[inner, :3].astype(int))
+    assert np.percentile(difference, 95) <= 3, f"{case}: traced colours differ from rasterized ones"
+    assert r.render(scene, CAMERA, method="auto") is not None and r.last_method == "raytrace"
+
+
+@pytest.mark.parametrize("option", sorted(RASTER_OPTIONS))
+def test_raster_options_are_refused_by_the_ray_tracer_by_name_and_rasterized_by_auto(renderer_, option):
+    r = renderer_
+    scene = scene_of("sphere")
+    kwargs, word = RASTER_OPTIONS[option]
+    with pytest.raises(ArgumentError, match=word):
+        r.render(scene, CAMERA, method="raytrace", **kwargs)
+    r.render(scene, CAMERA, method="auto", **kwargs)
+    assert r.last_method == "raster"
+
+
+def test_a_neutral_file_is_rasterized_and_an_hw3_file_traced(renderer_):
+    from renderer.loaders.scene_file import parse_scene
+
+    neutral = parse_scene("camera 0 0 3 0 0 0 0 1 0 50\nambient 0.1 0.1 0.1\ndiffuse 1 0 0\n"
+                          "translate 0 0 0\nscale 1 1 1\n")
+    hw3 = parse_scene("camera 0 0 3 0 0 0 0 1 0 50\nsphere 0 0 0 1\n")
+    assert neutral.dialect_commands == frozenset() and hw3.dialect_commands == {"hw3"}
+    renderer_.render(hw3, method="auto")
+    assert renderer_.last_method == "raytrace"
+    renderer_.render(neutral, method="auto")
+    assert renderer_.last_method == "raster"
+
+
+def test_an_environment_is_refused_by_the_ray_tracer_by_name(renderer_):
+    from renderer import Environment
+
+    scene = scene_of("sphere")
+    scene.environment = Environment(np.full((4, 8, 3), 0.5, np.float32))
+    try:
+        traced = renderer_.render(scene, CAMERA, method="raytrace")
+    except ArgumentError as exc:
+        assert "environment (the scene)" in str(exc)
+        renderer_.render(scene, CAMERA, method="auto")
+        assert renderer_.last_method == "raster"
+        return
+    # drawn: rays that miss see the environment, not the background
+    assert (traced[0, 0, :3] > 0).all()
+
+
+# ---------------------------------------------------------------------------------- outputs
+GEOMETRY = ("depth", "distance", "normals", "instance", "segmentation")
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_every_output_covers_the_pixels_the_colour_covers(renderer_, case):
+    scene = scene_of(case)
+    classes = {case.replace(" ", "-"): 3}
+    result = renderer_.render(scene, CAMERA, outputs=("color",) + GEOMETRY, classes=classes, method="auto")
+    covered = result.color[:, :, 3] > 0
+    assert covered.sum() > 20
+    assert np.array_equal(np.isfinite(result.depth), covered), "depth"
+    assert np.array_equal(np.isfinite(result.distance), covered), "distance"
+    assert np.array_equal(np.any(result.normals != 0, axis=2), covered), "normals"
+    assert np.array_equal(result.instance >= 0, covered) and set(np.unique(result.instance[covered])) == {7}
+    assert np.array_equal(result.segmentation == 3, covered), "segmentation"
+
+
+def test_a_cut_out_is_a_hole_in_depth_ids_and_shadows(renderer_):
+    """An alpha-MASK quad (its right half transparent) in front of a wall: where it
+    is cut out, the depth is the wall's and the id the wall's, and a light behind
+    the camera casts the quad's shadow onto the wall through its left half only."""
+    scene = Scene(background=(0, 0, 0))
+    scene.add(_quad(), material=PbrMaterial(base_color_texture=_half_alpha_texture(), metallic=0.0,
+                                            alpha_mode="mask", double_sided=True),
+              matrix=np.diag([0.5, 0.5, 1.0, 1.0]), id=1, name="leaf")
+    wall = np.eye(4)
+    wall[2, 3] = -1.0
+    scene.add(shapes.plane(6.0), material=Material(diffuse=(1, 1, 1), ambient=(0, 0, 0)), matrix=wall, id=2)
+    scene.add(DirectionalLight(direction=(0, 0, 1), color=(1, 1, 1)))
+    r = renderer_
+    result = r.render(scene, CAMERA, outputs="color,depth,instance", shadows=True)
+    # the quad spans x in [-0.5, 0.5] at z = 0: its projection, by the camera's matrices
+    centre_row = SIZE // 2
+    from renderer import transforms
+
+    def column(x, z):
+        w = transforms.project(np.array([[x, 0.0, z]]), np.eye(4), CAMERA.view, CAMERA.projection_matrix(1.0),
+                               (0, 0, SIZE, SIZE)).window[0]
+        return int(w[0])
+
+    left, right = column(-0.25, 0.0), column(0.25, 0.0)
+    assert result.instance[centre_row, left] == 1 and result.instance[centre_row, right] == 2
+    assert result.depth[centre_row, left] == pytest.approx(3.0, abs=1e-3)
+    assert result.depth[centre_row, right] == pytest.approx(4.0, abs=1e-3)
+    # the wall seen through the cut-out is lit: the quad's transparent half casts no shadow
+    through = column(0.25, -1.0)
+    assert result.instance[centre_row, through] == 2
+    assert result.color[centre_row, through, 0] > 200, "the cut-out half casts no shadow"
+    # and where the quad is opaque, its shadow falls: the wall behind its left half, seen past its edge
+    below = r.render(scene, Camera.perspective(50, near=0.5, far=10.0).look_at((0, -2.5, 3), (0, 0, -1), (0, 1, 0)),
+                     outputs="color,instance", shadows=True)
+    wall = below.instance == 2
+    assert (below.color[wall, 0] < 30).sum() > 10, "the opaque half shadows the wall"
+
+
+# ---------------------------------------------------------------------------------- values
+def _srgb(c: float) -> float:
+    return 12.92 * c if c <= 0.0031308 else 1.055 * c ** (1 / 2.4) - 0.055
+
+
+def test_a_headlight_lights_torrance_sparrow_and_pbr_surfaces(renderer_):
+    """A point light at the eye, head-on on a quad: V = L = H, so 1 - V.H is 0 (or
+    rounds just below it); lit by the equation, never NaN-black."""
+    for material, expected in (
+            (Material(diffuse=(0.5, 0.5, 0.5), ambient=(0.1, 0.1, 0.1), illumination="torrance-sparrow",
+                      specular=(0, 0, 0), roughness=0.5), 0.6),
+            (PbrMaterial(base_color=(0.5, 0.5, 0.5), metallic=0.0, roughness=1.0, ambient=(0.1, 0.1, 0.1)), None)):
+        scene = Scene(background=(0, 0, 0))
+        scene.add(_quad(), material=material)
+        scene.add(PointLight(position=EYE, color=(1, 1, 1)))
+        image = renderer_.render(scene, CAMERA)
+        centre = image[SIZE // 2, SIZE // 2, :3].astype(int)
+        if expected is None:  # pbr: (1 - F) base / pi * pi + ambient * base, F = 0.04 at normal incidence
+            # plus the GGX lobe head-on: D(alpha=1) = 1/pi, V = 1/(4) * ... (at N.L = N.V = 1: 1/4)
+            d_ggx, vis = 1 / np.pi, 0.25
+            f = 0.04
+            expected = (1 - f) * 0.5 + np.pi * f * d_ggx * vis + 0.05
+        assert np.all(np.abs(centre - expected * 255) <= 2), (type(material).__name__, centre, expected * 255)
+
+
+@pytest.mark.parametrize("kind", ["course", "pbr"])
+def test_srgb_is_encoded_once_through_a_pass_over_the_image(gl_available, kind):
+    """A surface of linear colour 0.2 (unlit emission) under srgb=True: 124 with or
+    without a pass over the image that leaves a flat region as it is."""
+    from renderer.render.offscreen import OffscreenRenderer
+
+    material = (Material(emission=(0.2, 0.2, 0.2), ambient=(0, 0, 0)) if kind == "course"
+                else PbrMaterial(emissive=(0.2, 0.2, 0.2), base_color=(0, 0, 0), metallic=0.0))
+    scene = Scene(background=(0, 0, 0))
+    scene.add(shapes.plane(8.0), material=material)
+    expected = round(_srgb(0.2) * 255)
+    assert expected == 124
+    with OffscreenRenderer(SIZE, SIZE, samples=1, srgb=True) as r:
+        for post in (None, [FXAA()], [ToneMap(curve="clamp")]):
+            image = r.render(scene, CAMERA, post=post)
+            assert abs(int(image[SIZE // 2, SIZE // 2, 0]) - expected) <= 1, (post, image[SIZE // 2, SIZE // 2])
+
+
+def test_edges_are_drawn_on_pbr_surfaces_too(renderer_):
+    for material in (Material(diffuse=(1, 1, 1), ambient=(1, 1, 1)),
+                     PbrMaterial(base_color=(1, 1, 1), emissive=(1, 1, 1), metallic=0.0)):
+        scene = Scene(background=(0, 0, 0))
+        scene.add(_quad(), material=material)
+        plain = renderer_.render(scene, CAMERA)
+        edged = renderer_.render(scene, CAMERA, edges=True)
+        # the quad's diagonal from (-1, -1) to (1, 1) is an edge, through the pixel centres of window
+        # row = column (image row SIZE - 1 - column): black over white there
+        diagonal = [(SIZE - 1 - i, i) for i in range(SIZE // 2 - 3, SIZE // 2 + 3)]
+        assert all(plain[y, x, 0] == 255 for y, x in diagonal), type(material).__name__
+        assert all(edged[y, x, 0] < 64 for y, x in diagonal), type(material).__name__
+        assert edged[SIZE // 2 - 4, SIZE // 2 - 4, 0] == 255, "away from the edges the surface is as it was"
+
+
+def test_a_render_texture_in_a_pbr_slot_is_drawn(renderer_):
+    from renderer import RenderTexture
+
+    source = Scene(background=(1, 0, 0))  # a red picture
+    monitor = RenderTexture(Camera.perspective(40).look_at((0, 0, 5), (0, 0, 0), (0, 1, 0)), 16, 16, scene=source)
+    scene = Scene(background=(0, 0, 0))
+    scene.add(_quad(), material=PbrMaterial(base_color=(0, 0, 0), emissive=(1, 1, 1), emissive_texture=monitor,
+                                            metallic=0.0))
+    scene.add(_quad(), material=Material(diffuse=(0, 0, 1), ambient=(0, 0, 0)), matrix=np.diag([0.1, 0.1, 1, 1]))
+    image = renderer_.render(scene, CAMERA)
+    assert tuple(image[4 + SIZE // 4, SIZE // 2, :3]) == (255, 0, 0)
