@@ -11,7 +11,15 @@
 
 in vec3 v_position;
 in vec3 v_normal;
+#ifndef SURFACE_INPUT
+#define SURFACE_INPUT 0
+#endif
+#if SURFACE_INPUT  // after a user's vertex stages (surface_out.glsl's outputs): the id is the object's
+uniform int object_id;
+#define v_object_id object_id
+#else
 flat in int v_object_id;
+#endif
 
 uniform mat4 projection;
 

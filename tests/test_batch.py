@@ -355,3 +355,34 @@ def test_geometry_outputs_are_npy_files_as_renderer_render_writes_them(gl_availa
     again = render_many([job], workers=1)
     assert again.done == 1 and np.array_equal(np.load(names["normals"]), want["normals"], equal_nan=True)
     assert render_many([job], workers=1).skipped == 1
+
+
+def test_a_task_is_rendered_once_with_every_output_it_asks_for(gl_available, monkeypatch):
+    """Colour, depth, normals and ids of a rasterized job: one render() (one colour
+    pass and one geometry pass), not one a kind; an HW3 file's colour is still
+    ray-traced by itself, and its geometry outputs come from one more render."""
+    from renderer.render.offscreen import OffscreenRenderer
+
+    calls = []
+    real_render, real_depth = OffscreenRenderer.render, OffscreenRenderer.render_depth
+
+    def render(self, *args, **kwargs):
+        calls.append(("render", kwargs.get("outputs")))
+        return real_render(self, *args, **kwargs)
+
+    def render_depth(self, *args, **kwargs):
+        calls.append(("render_depth", None))
+        return real_depth(self, *args, **kwargs)
+
+    monkeypatch.setattr(OffscreenRenderer, "render", render)
+    monkeypatch.setattr(OffscreenRenderer, "render_depth", render_depth)
+    job = {"scene": str(SCENES / "teapot_room.txt"), "size": [32, 24], "samples": 1,
+           "outputs": ["color", "depth", "normals", "instance"]}
+    res = render_many([job], workers=1)
+    assert res.ok, res[0].error
+    assert calls == [("render", ["color", "depth", "normals", "instance"])]
+    calls.clear()
+    traced = {**job, "scene": str(SCENES / "spheres.txt")}  # HW3: its colour is ray-traced
+    res = render_many([traced], workers=1)
+    assert res.ok, res[0].error
+    assert calls == [("render", None), ("render", ["depth", "normals", "instance"])]

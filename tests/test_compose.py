@@ -25,7 +25,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from renderer import (Camera, DirectionalLight, Material, Mesh, PbrMaterial, PointLight, Scene, Texture, shapes)
+from pathlib import Path
+
+from renderer import (Camera, DirectionalLight, Material, Mesh, PbrMaterial, PointLight, Program, Scene, Texture,
+                      shapes)
 from renderer.errors import ArgumentError
 from renderer.render.post import FXAA, ToneMap
 
@@ -55,6 +58,13 @@ def _quad(colors=None) -> Mesh:
 
 
 PLAIN = dict(diffuse=(0.7, 0.5, 0.3), ambient=(0.1, 0.1, 0.1))
+USER = Path(__file__).parent / "fixtures" / "user_shaders"
+TOON = Path(__file__).parent.parent / "shaders" / "examples" / "toon.frag"
+
+
+def _swollen() -> Material:
+    """A user's vertex stage that moves every vertex 0.3 out along its normal."""
+    return Material(**PLAIN, shader=Program.from_files(vertex=USER / "swell.vert", uniforms={"swell": 0.3}))
 
 #: name -> (mesh factory, material factory, the feature name the ray tracer must give if it refuses)
 CASES = {
@@ -76,6 +86,9 @@ CASES = {
     "material edges": (_quad, lambda: Material(**PLAIN, edges=(1, 1, 0)), "edges"),
     "face normals": (lambda: shapes.sphere(1.0, 12, 6), lambda: Material(**PLAIN, face_normals=True),
                      "face_normals"),
+    "user fragment shader": (lambda: shapes.sphere(1.0, 24, 12),
+                             lambda: Material(**PLAIN, shader=Program.from_files(fragment=TOON)), "shader"),
+    "user vertex shader": (lambda: shapes.sphere(0.6, 24, 12), _swollen, "shader"),
     "material wireframe": (_quad, lambda: Material(**PLAIN, wireframe=True), "wireframe"),
     "culled open quad": (_quad, lambda: Material(**PLAIN, double_sided=False), "double_sided"),
     "points": (lambda: Mesh(np.array([(x, y, 0.0) for x in (-0.5, 0, 0.5) for y in (-0.5, 0, 0.5)]),

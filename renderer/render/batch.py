@@ -93,6 +93,7 @@ class OutputKind:
     write: Callable
     complete: Callable
     suffix: str = ".png"  # the file name's ending
+    result: str | None = None  # the RenderResult output it is, drawn with the task's others in one render
 
 
 def png_complete(path, size=None) -> bool:
@@ -173,16 +174,44 @@ def _geometry(name):
 
         save_npy(path, data)
 
-    return OutputKind(name, render, lambda a, task: a, write, npy_complete, ".npy")
+    return OutputKind(name, render, lambda a, task: a, write, npy_complete, ".npy", result=name)
 
 
 #: The outputs a job may name in ``outputs``; more kinds plug in with :func:`register_output`.
 #: ``depth`` is the 16-bit PNG of ``renderer render --depth`` (depth x ``depth_scale``).
 OUTPUTS: dict[str, OutputKind] = {
-    "color": OutputKind("color", _render_color, _encode_color, _write_png, png_complete),
-    "depth": OutputKind("depth", _render_depth, _encode_depth, _write_uint16, png_complete),
+    "color": OutputKind("color", _render_color, _encode_color, _write_png, png_complete, result="color"),
+    "depth": OutputKind("depth", _render_depth, _encode_depth, _write_uint16, png_complete, result="depth"),
     **{n: _geometry(n) for n in ("distance", "normals", "instance")},
 }
+
+
+def render_outputs(r, scene, camera, task, todo) -> dict:
+    """Every output of a task that ``todo`` names, drawn once: the outputs that are
+    a :class:`RenderResult`'s (colour, depth and the geometry outputs) in one
+    ``render(outputs=...)`` (one colour pass and one geometry pass), except a colour
+    that the task's method ray-traces, which is rendered by itself; other kinds by
+    their own ``render``."""
+    from .raytrace.tracer import resolve_method
+
+    together = [o for o in todo if OUTPUTS[o].result is not None]
+    arrays = {}
+    if "color" in together:
+        options = tuple(name for name, given in (("shading", task.get("shading") is not None),
+                                                 ("shadows_off", task.get("shadows") is False)) if given)
+        traced = resolve_method(task.get("method", "auto"), scene, r.ctx.version_code, options=options) == "raytrace"
+        if traced or len(together) == 1:
+            arrays["color"] = _render_color(r, scene, camera, task)
+            together.remove("color")
+    if together:
+        result = r.render(scene, camera, outputs=[OUTPUTS[o].result for o in together],
+                          normal_space=task.get("normal_space", "camera"), shading=task.get("shading"),
+                          illumination=task.get("illumination"), shadows=task.get("shadows"), method="raster")
+        arrays.update({o: result[OUTPUTS[o].result] for o in together})
+    for o in todo:
+        if o not in arrays:
+            arrays[o] = OUTPUTS[o].render(r, scene, camera, task)
+    return {o: arrays[o] for o in todo}
 
 
 def register_output(kind: OutputKind) -> None:
@@ -633,7 +662,7 @@ def run_task(task: dict) -> FrameResult:
         else:
             camera = None
         task = {**task, "transparent": getattr(scene, "background_alpha", 1.0) < 1.0}
-        arrays = {o: OUTPUTS[o].render(r, scene, camera, task) for o in task["todo"]}
+        arrays = render_outputs(r, scene, camera, task, task["todo"])
         files = task["files"]
         if files is None:
             result.images = arrays

@@ -110,8 +110,13 @@ class _UnlitPass:
 
     def variant(self, material, mesh, any_spot: bool, light_count: int):
         if _patches(mesh):
-            return _DEPTH_PATCHES if self._VARIANTS is _DEPTH else _GEOMETRY_PATCHES
-        plain = self._VARIANTS[round_points(material, mesh)]
+            plain = _DEPTH_PATCHES if self._VARIANTS is _DEPTH else _GEOMETRY_PATCHES
+        else:
+            plain = self._VARIANTS[round_points(material, mesh)]
+        program = getattr(material, "shader", None)
+        moving = tuple((stage, path) for stage, path in program.key()[0] if stage != "fragment") if program else ()
+        if moving:  # a user's vertex stages place the surface: they do so in every output
+            plain = replace(plain, user=moving, user_defines=program.key()[1])
         coverage = kind_of(material).coverage(material, mesh)
         if not coverage.tested:
             return plain
@@ -121,7 +126,10 @@ class _UnlitPass:
 
     @staticmethod
     def packed(material, variant) -> PackedMaterial | None:
-        """The coverage uniforms of an alpha-tested variant (None for the others)."""
+        """The coverage uniforms of an alpha-tested variant, the material of a user's
+        vertex stages (which may read it); None for the others."""
+        if getattr(variant, "user", ()):
+            return kind_of(material).packed(material, None)
         if getattr(variant, "coverage", "opaque") == "opaque":
             return None
         c = kind_of(material).coverage(material, _EVERY_SET)  # the variant says which of it the mesh has
@@ -146,11 +154,12 @@ _EVERY_SET = _EverySet()
 
 @dataclass(frozen=True)
 class DepthPass(_UnlitPass):
-    """Exact eye-space depth (``-z_eye``) into a float target."""
+    """Exact eye-space depth (``-z_eye``) into a float target (normal matrices are
+    set for a user's vertex stage, which may move vertices along normals)."""
 
     wireframe: bool = False
 
-    uses_normals = False
+    uses_normals = True
     ids = None
     _VARIANTS = _DEPTH
 

@@ -267,6 +267,8 @@ class _ShapeOnlyVariant:
     coverage_map: bool = False
     coverage_texcoord1: bool = False
     vertex_alpha: bool = False
+    user: tuple = ()  # a user program's vertex-processing stages (stage, file): they place the surface
+    user_defines: tuple = ()
 
     SHADERS: ClassVar[str]
 
@@ -276,16 +278,20 @@ class _ShapeOnlyVariant:
     @property
     def stages(self) -> dict:
         fragment = f"{self.SHADERS}.frag"
-        if self.patches:
-            return {**PATCH_STAGES, "fragment": fragment}
-        return {"vertex": f"{self.SHADERS}.vert", "fragment": fragment}
+        stages = dict(PATCH_STAGES) if self.patches else {"vertex": f"{self.SHADERS}.vert"}
+        stages.update(dict(self.user))
+        stages["fragment"] = fragment
+        return stages
 
     @property
     def instanceable(self) -> bool:
-        return not (self.patches or self.coverage != "opaque")
+        return not (self.patches or self.coverage != "opaque" or self.user)
 
     def defines(self) -> dict:
         defines = {"ROUND_POINTS": int(self.round_points), "INSTANCED": int(self.instanced)}
+        if self.user:  # the user's stages hand on surface_out.glsl's Phong outputs
+            defines.update(SURFACE_INPUT=1, MAX_LIGHTS=LIGHT_BUCKETS[0], SHADING="SHADING_PHONG", USER_PROGRAM=1)
+            defines.update(dict(self.user_defines))
         if self.coverage != "opaque":
             defines.update(COVERAGE=_symbol("COVERAGE", self.coverage), HAS_COVERAGE_MAP=int(self.coverage_map),
                            COVERAGE_TEXCOORD1=int(self.coverage_texcoord1), HAS_VERTEX_ALPHA=int(self.vertex_alpha))
@@ -305,7 +311,7 @@ class DepthVariant(_ShapeOnlyVariant):
     SHADERS: ClassVar[str] = "depth"
 
     def defines(self) -> dict:
-        return {**super().defines(), **({"DEPTH_ONLY": 1} if self.patches else {})}
+        return {**super().defines(), **({"DEPTH_ONLY": 1} if self.patches and not self.user else {})}
 
 
 @dataclass(frozen=True)
@@ -317,7 +323,7 @@ class GeometryVariant(_ShapeOnlyVariant):
     SHADERS: ClassVar[str] = "gbuffer"
 
     def defines(self) -> dict:
-        if self.patches:  # bezier.tese with Phong shading's outputs and the object's id
+        if self.patches and not self.user:  # bezier.tese with Phong shading's outputs and the object's id
             return {**super().defines(), "MAX_LIGHTS": LIGHT_BUCKETS[0], "SHADING": "SHADING_PHONG", "OBJECT_ID": 1}
         return super().defines()
 
