@@ -348,3 +348,18 @@ def test_a_render_texture_in_a_pbr_slot_is_drawn(renderer_):
     scene.add(_quad(), material=Material(diffuse=(0, 0, 1), ambient=(0, 0, 0)), matrix=np.diag([0.1, 0.1, 1, 1]))
     image = renderer_.render(scene, CAMERA)
     assert tuple(image[4 + SIZE // 4, SIZE // 2, :3]) == (255, 0, 0)
+
+
+def test_a_fitted_depth_range_holds_the_object_transform(renderer_):
+    """HW3 cameras fit near/far to the scene; an object_transform (the HW2 viewer's
+    translate) that moves the object 5 units back must be fitted as drawn: the
+    rasterizer shows the object where the ray tracer does."""
+    scene = scene_of("sphere")
+    fitted = Camera.perspective(50).look_at(EYE, (0, 0, 0), (0, 1, 0))  # near, far None: fitted
+    back = np.eye(4)
+    back[2, 3] = -5.0
+    raster = renderer_.render(scene, fitted, back, method="raster", shadows=False)
+    traced = renderer_.render(scene, fitted, back, method="raytrace")
+    covered = raster[:, :, 3] > 0
+    assert covered.sum() > 20
+    assert (covered != (traced[:, :, 3] > 0)).sum() <= 10  # the corners of a tessellated sphere's outline

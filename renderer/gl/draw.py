@@ -150,7 +150,10 @@ class SceneDrawer:
         lights, normals, materials = render_pass.uses_lights, render_pass.uses_normals, render_pass.uses_materials
         any_spot = False
         if lights:
-            any_spot, block = light_block(frame.view, frame.lights)
+            shared = getattr(frame, "cache", {})  # computed once a frame (render.frame.Frame.cache)
+            if "lights" not in shared:
+                shared["lights"] = light_block(frame.view, frame.lights)
+            any_spot, block = shared["lights"]
             if self._light_buffer is None:
                 self._light_buffer = ctx.buffer(reserve=len(block))
             self._light_buffer.write(block)
@@ -172,7 +175,12 @@ class SceneDrawer:
         batches = draw_batches(records, cull_back, mirrored, self.instancing and render_pass.instancing)
         model_views = _column_major(frame.model_views)  # (N, 16) float32
         model_view_bytes = model_views.tobytes()
-        normal_matrices = _column_major(_normal_matrices(frame.model_views)) if normals else None  # (N, 9)
+        normal_matrices = None
+        if normals:  # (N, 9), once a frame
+            shared = getattr(frame, "cache", {})
+            if "normal_matrices" not in shared:
+                shared["normal_matrices"] = _column_major(_normal_matrices(frame.model_views))
+            normal_matrices = shared["normal_matrices"]
         normal_bytes = normal_matrices.tobytes() if normals else b""
         projection = _bytes(frame.projection.T)
         ids = render_pass.ids

@@ -3,7 +3,7 @@ seen through a camera, made once per frame and drawn by every pass of it."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -46,6 +46,11 @@ class Frame:
     background_alpha: float = 1.0
     environment: object = None  # the scene's Environment, or None
     object_transform: np.ndarray | None = None
+    maxdepth: int | None = None  # the scene's ray recursion depth (None: HW3's default)
+    # What every pass of this frame shares, worked out by the first that needs it (the
+    # lights' uniform block, the normal matrices): once a frame, not once a pass. Not
+    # copied by dataclasses.replace, whose frame may hold other objects.
+    cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
 
 def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_transform=None) -> Frame:
@@ -67,7 +72,7 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
     drawables, lights, cameras = scene.collect()
     if len(lights) > MAX_LIGHTS:
         raise ArgumentError(f"the scene has {len(lights)} lights; at most {MAX_LIGHTS} are supported")
-    camera, near, far = frame_camera(scene, camera, drawables, cameras)
+    camera, near, far = frame_camera(scene, camera, drawables, cameras, object_transform)
     view, projection = camera.view, camera.projection_matrix(aspect, near, far)
     object_view = view if object_transform is None else view @ object_transform
     model_views = object_view @ np.array([d.world for d in drawables]) if drawables else np.zeros((0, 4, 4))
@@ -91,7 +96,7 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
                  cull_back_faces(drawables, model_views, projection, corners, rules), mirrored(model_views),
                  int(outside.sum()),
                  camera, near, far, everything, visible, blended, getattr(scene, "background_alpha", 1.0),
-                 getattr(scene, "environment", None), object_transform)
+                 getattr(scene, "environment", None), object_transform, getattr(scene, "maxdepth", None))
 
 
 def light_frame(frame: Frame, view: np.ndarray, projection: np.ndarray) -> Frame:

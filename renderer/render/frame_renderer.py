@@ -67,6 +67,24 @@ class FrameRenderer:
                 self.drawer.draw_background(frame, render_pass.background_variant())
         self.drawer.draw(frame, render_pass)
 
+    def draw_colour(self, scene, frame: Frame, options, bind, *, shadow_resolution: int | None = None,
+                    normal_pass=None) -> None:
+        """The colour passes of one frame, in the one order every caller uses (the
+        offscreen renderer, the viewer, and through them jobs): the render textures
+        the frame shows, the shadow maps (with ``shadow_resolution``; None: no
+        shadows), then ``bind()`` (the caller binds and clears its own target), the
+        environment behind and the :class:`ColorPass` with the frame's ``options``,
+        and ``normal_pass`` (normal lines) over it."""
+        self.update_render_textures(scene, frame, options)
+        shadows = None
+        if shadow_resolution is not None:  # drawn again only where a light or the geometry moved
+            maps = self.shadow_maps(frame, shadow_resolution)
+            shadows = maps.seen_from(frame.view) if maps is not None else None
+        bind()
+        self.draw(frame, ColorPass(options, shadows=shadows))
+        if normal_pass is not None:
+            self.draw(frame, normal_pass)
+
     def update_render_textures(self, scene, frame: Frame, options) -> None:
         """Draw the image of every render texture the frame's materials use (each
         from its own camera, of its own scene or this one) into its texture, before

@@ -19,7 +19,7 @@ from .grid import tile
 from .options import RenderOptions
 from .outputs import (GEOMETRY_OUTPUTS, NORMAL_SPACES, RenderResult, check_outputs, drawable_classes, instance_ids,
                       normals_in, segmentation_image)
-from .passes import ColorPass, DepthPass, GeometryPass, NormalsPass, SurfaceDataPass, normal_length_for
+from .passes import DepthPass, GeometryPass, NormalsPass, SurfaceDataPass, normal_length_for
 from .post import check_chain, encode
 from .methods import check_method
 from .raytrace.tracer import RayTracer, resolve_method
@@ -202,13 +202,13 @@ class OffscreenRenderer:
                 self.last_method = method
                 if method == "raytrace":
                     traced = self._tracer().render(frame, scene, self.width, self.height,
-                                                   object_transform=object_transform, illumination=illumination,
+                                                   object_transform=frame.object_transform, illumination=illumination,
                                                    srgb=self.srgb, progress=progress)
                     return traced if channels == 4 else np.ascontiguousarray(traced[:, :, :3])
-                shadow_maps = self._frames.shadow_maps(frame, self.shadow_resolution) if shadows else None
                 color = None
                 if names is None or "color" in names:
-                    color = self._render_color(scene, frame, options, chain, normal_pass, shadow_maps, channels)
+                    color = self._render_color(scene, frame, options, chain, normal_pass,
+                                               self.shadow_resolution if shadows else None, channels)
                 if names is None:
                     return color
                 result = RenderResult(self.width, self.height, frame.camera, frame.near, frame.far, names,
@@ -217,23 +217,24 @@ class OffscreenRenderer:
                     self._render_geometry(frame, names, options, classes, result)
                 return result
 
-    def _render_color(self, scene, frame, options, chain, normal_pass, shadow_maps=None,
+    def _render_color(self, scene, frame, options, chain, normal_pass, shadow_resolution=None,
                       channels: int = 4) -> np.ndarray:
-        """The colour of a frame (render textures first, normal lines over it, shadow
-        maps where drawn), and the passes over the image of ``chain`` after it, as
-        uint8 with ``channels`` (3: RGB, 4: RGBA)."""
-        self._frames.update_render_textures(scene, frame, options)
+        """The colour of a frame (:meth:`FrameRenderer.draw_colour`: render textures,
+        shadow maps where ``shadow_resolution``, the colour pass, normal lines), and
+        the passes over the image of ``chain`` after it, as uint8 with ``channels``
+        (3: RGB, 4: RGBA)."""
         target = self._color
         if chain:
             if self._hdr is None:
                 self._hdr = ColorTarget(self._context().ctx, self.width, self.height, self.samples, dtype="f4")
             target = self._hdr
-        target.use()
-        target.clear(frame.background, frame.background_alpha)
-        shadows = shadow_maps.seen_from(frame.view) if shadow_maps is not None else None
-        self._frames.draw(frame, ColorPass(options, shadows=shadows))
-        if normal_pass is not None:
-            self._frames.draw(frame, normal_pass)
+
+        def bind():
+            target.use()
+            target.clear(frame.background, frame.background_alpha)
+
+        self._frames.draw_colour(scene, frame, options, bind, shadow_resolution=shadow_resolution,
+                                 normal_pass=normal_pass)
         if chain:
             post = self._post_processor()
             post.resolve(target.draw_fbo)

@@ -38,15 +38,17 @@ def resolve_camera(scene: Scene, camera: Camera | None, aspect: float, drawables
 
 
 def frame_camera(scene: Scene, camera: Camera | None, drawables: list[Drawable],
-                 cameras) -> tuple[Camera, float, float]:
+                 cameras, object_transform=None) -> tuple[Camera, float, float]:
     """The camera a frame is seen through (the one given, else
     :func:`scene_camera`) and its near and far planes (``None`` fitted to the
-    drawables)."""
+    drawables, placed as the frame draws them: through ``object_transform``, where
+    given, between the view and the world)."""
     if camera is None:
         camera = scene_camera(scene, cameras)
     near, far = camera.near, camera.far
     if near is None or far is None:
-        near, far = fit_depth_range(camera.view, drawables, near, far)
+        geometry_view = camera.view if object_transform is None else camera.view @ object_transform
+        near, far = fit_depth_range(geometry_view, drawables, near, far)
     return camera, near, far
 
 

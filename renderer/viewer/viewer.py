@@ -28,7 +28,7 @@ from ..render.frame_renderer import FrameRenderer
 from ..render.options import DEFAULT_SIZE
 from ..render.grid import axis_cameras, grid_shape, grid_viewports
 
-from ..render.passes import NORMAL_LINES, ColorPass, NormalsPass, normal_length_for
+from ..render.passes import NORMAL_LINES, NormalsPass, normal_length_for
 from ..render.shadows import DEFAULT_RESOLUTION as DEFAULT_SHADOW_RESOLUTION, check_resolution
 from ..render.stereo import MODES as STEREO_MODES
 from ..scene.camera import Camera
@@ -258,16 +258,12 @@ class Viewer(WindowEvents):
     def _draw(self, camera: Camera, viewport: tuple[int, int, int, int]) -> None:
         frame = self.renderer.frame(self.scene, camera, viewport[2] / viewport[3], self.object_transform())
         frame.lights = [light for i, light in enumerate(frame.lights) if self.state.light_enabled(i)]
-        options = self.state.options()
-        self.renderer.update_render_textures(self.scene, frame, options)  # may bind their framebuffers
-        shadows = None
-        if self.state.shadows:  # drawn again only where a light or the geometry moved; binds the atlas
-            maps = self.renderer.shadow_maps(frame, self.shadow_resolution)
-            shadows = maps.seen_from(frame.view) if maps is not None else None
-        self.window.screen.use(viewport)
-        self.renderer.draw(frame, ColorPass(options, shadows=shadows))
+        normals = None
         if self.state.normal_lines is not None:
-            self.renderer.draw(frame, NormalsPass(self.state.normal_lines, normal_length_for(self.scene)))
+            normals = NormalsPass(self.state.normal_lines, normal_length_for(self.scene))
+        self.renderer.draw_colour(self.scene, frame, self.state.options(), lambda: self.window.screen.use(viewport),
+                                  shadow_resolution=self.shadow_resolution if self.state.shadows else None,
+                                  normal_pass=normals)
 
     def render_frame(self) -> tuple[int, int, int, int]:
         """Draw the current view into the back buffer (not shown until
