@@ -363,3 +363,57 @@ def test_a_fitted_depth_range_holds_the_object_transform(renderer_):
     covered = raster[:, :, 3] > 0
     assert covered.sum() > 20
     assert (covered != (traced[:, :, 3] > 0)).sum() <= 10  # the corners of a tessellated sphere's outline
+
+
+#: render() options of the rasterizer, each with every output: (keywords, changes coverage?)
+RASTER_WITH_OUTPUTS = {
+    "wireframe": dict(wireframe=True),
+    "edges": dict(edges=True),
+    "shading flat": dict(shading="flat"),
+    "illumination": dict(illumination="torrance-sparrow"),
+    "shadows": dict(shadows=True),
+    "tone map": dict(post=[ToneMap(curve="clamp")]),
+    "object_transform": dict(object_transform=np.diag([0.5, 1.0, 1.0, 1.0])),
+}
+
+
+@pytest.mark.parametrize("option", sorted(RASTER_WITH_OUTPUTS))
+@pytest.mark.parametrize("case", ["sphere", "alpha mask", "points", "patch", "user vertex shader", "pbr"])
+def test_render_options_reach_every_output(renderer_, option, case):
+    """Each option with every output: the geometry outputs cover what the colour
+    covers (a wireframe's lines, a squeezed object, a cut-out), and options that
+    only colour (edges, illumination, shadows, a tone map) leave them as they are."""
+    scene = scene_of(case)
+    kwargs = dict(RASTER_WITH_OUTPUTS[option])
+    transform = kwargs.pop("object_transform", None)
+    result = renderer_.render(scene, CAMERA, transform, outputs=("color",) + GEOMETRY, classes={}, **kwargs)
+    assert result.method == "raster"
+    covered = result.color[:, :, 3] > 0
+    assert covered.sum() > 5
+    assert np.array_equal(np.isfinite(result.depth), covered)
+    assert np.array_equal(result.instance >= 0, covered)
+    assert np.array_equal(np.any(result.normals != 0, axis=2), covered)
+    if option in ("edges", "illumination", "shadows", "tone map"):
+        plain = renderer_.render(scene, CAMERA, outputs=GEOMETRY, classes={})
+        assert np.array_equal(plain.depth, result.depth) and np.array_equal(plain.instance, result.instance)
+
+
+def test_normal_lines_with_geometry_outputs_are_refused_by_name(renderer_):
+    """Normal lines are drawn over the colour only: with depth or ids they would cover
+    pixels no other output covers, so the call says so instead."""
+    scene = scene_of("sphere")
+    with pytest.raises(ArgumentError, match="normal_lines"):
+        renderer_.render(scene, CAMERA, outputs="color,depth", normal_lines="vertex")
+    assert renderer_.render(scene, CAMERA, outputs="color", normal_lines="vertex").color is not None
+
+
+def test_an_environment_changes_the_colour_only(renderer_):
+    from renderer import Environment
+
+    scene = scene_of("pbr", background=(0, 0, 0))
+    plain = renderer_.render(scene, CAMERA, outputs=("color",) + GEOMETRY, classes={})
+    scene.environment = Environment(np.full((4, 8, 3), 0.5, np.float32))
+    lit = renderer_.render(scene, CAMERA, outputs=("color",) + GEOMETRY, classes={})
+    assert (lit.color[0, 0, :3] > 0).all() and (plain.color[0, 0, :3] == 0).all()  # the background is it
+    for name in GEOMETRY:
+        assert np.array_equal(getattr(plain, name), getattr(lit, name), equal_nan=True), name

@@ -187,6 +187,10 @@ class OffscreenRenderer:
             choice(normal_space, "normal_space", NORMAL_SPACES)
             if "segmentation" in names and classes is None:
                 raise ArgumentError("the segmentation output needs classes: a dict of node (or node name) -> class")
+            if normal_pass is not None and any(n in GEOMETRY_OUTPUTS for n in names):
+                raise ArgumentError("normal_lines are drawn over the colour only, so they would cover pixels that "
+                                    f"{', '.join(n for n in names if n in GEOMETRY_OUTPUTS)} do not; render the "
+                                    "normal lines in a call of their own")
         check_method(method)
         raster_options = [name for name, given in (("outputs", names is not None), ("post", bool(chain)),
                                                     ("edges", edges), ("normal_lines", normal_pass is not None),
