@@ -15,7 +15,8 @@ import math
 import numpy as np
 import pytest
 
-from renderer import (Camera, DirectionalLight, Material, Mesh, PbrMaterial, PointLight, Scene, Texture, shapes, transforms as T)
+from renderer import (Camera, DirectionalLight, Material, Mesh, PbrMaterial, PointLight, RenderTexture, Scene, Texture,
+                      shapes, transforms as T)
 
 from test_pbr import brdf_pi
 
@@ -166,3 +167,49 @@ def test_normal_scale_scales_the_maps_x_and_y(make_renderer):
     want, unscaled = lit(t * [0.3, 0.3, 1.0]), lit(t)
     assert np.abs(want - unscaled).max() > 20 / 255
     assert got == pytest.approx(want, abs=3 / 255)
+
+
+# --------------------------------------------------------------------------------------
+# Render textures: mipmaps and filters after each drawing
+
+
+def screen(texture) -> tuple[Scene, Camera]:
+    """A self-lit white square showing ``texture``, exactly filling an orthographic
+    view (each pixel centre at a texel centre of a same-sized image)."""
+    room = Scene(background=(1, 0, 1))
+    room.add(shapes.plane(2.0, 2.0), material=Material(ambient=(0, 0, 0), emission=(1, 1, 1), texture=texture))
+    return room, ortho_camera()
+
+
+def test_a_minified_render_texture_shows_its_image_at_every_drawing(make_renderer):
+    """A 256x256 render texture of a uniform colour, shown at 64x64 with trilinear
+    filtering (level of detail 2): every mipmap level of a uniform image is that
+    colour, so the screen is that colour. Rules out mipmaps not rebuilt after the
+    texture is drawn (the levels stay as allocated: black), and rebuilt only after
+    the first drawing (the second colour would show the first)."""
+    content = Scene(background=(0.2, 0.6, 0.4))
+    monitor = RenderTexture(ortho_camera(), 256, 256, scene=content, filter="trilinear")
+    r = make_renderer(W, H)
+    for colour in ((0.2, 0.6, 0.4), (0.9, 0.1, 0.5)):
+        content.background = colour
+        shown = r.render(*screen(monitor))[8:56, 8:56, :3].astype(int)
+        assert np.abs(shown - np.round(np.array(colour) * 255)).max() <= 1, (colour, shown.min((0, 1)),
+                                                                                 shown.max((0, 1)))
+
+
+def test_a_nearest_mipmap_render_texture_keeps_its_filter_after_drawing(make_renderer):
+    """``filter="nearest-mipmap"`` magnifies with GL_NEAREST: a 16x16 render texture
+    shown at 64x64 is its image with each texel a 4x4 block, the image being what
+    the texture's camera sees (rendered directly at 16x16). Rules out the filter
+    left as moderngl's ``build_mipmaps`` sets it (trilinear, bilinear when
+    magnified) after the mipmaps are rebuilt: blended texels at every edge."""
+    content = Scene(background=(0, 0, 0))
+    for x, y, colour in ((-0.5, 0.25, (1, 0, 0)), (0.375, -0.25, (0, 1, 0)), (0.125, 0.5, (0, 0, 1))):
+        content.add(shapes.plane(0.75, 0.5), material=Material(ambient=(0, 0, 0), emission=colour),
+                    matrix=T.translate(x, y, 0))
+    direct = make_renderer(16, 16).render(content, ortho_camera())[:, :, :3].astype(int)
+    assert len(np.unique(direct.reshape(-1, 3), axis=0)) == 4  # three squares on black, edges on texel bounds
+    monitor = RenderTexture(ortho_camera(), 16, 16, scene=content, filter="nearest-mipmap")
+    shown = make_renderer(W, H).render(*screen(monitor))[:, :, :3].astype(int)
+    blocks = np.repeat(np.repeat(direct, 4, axis=0), 4, axis=1)
+    assert np.abs(shown - blocks).max() <= 1

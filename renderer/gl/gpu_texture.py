@@ -106,9 +106,10 @@ class GpuRenderTexture:
         self.size = (w, h)
         self.mipmaps = texture.uses_mipmaps
         self.texture = ctx.texture((w, h), 4)
+        self.filter = GL_FILTERS[texture.filter]
         if self.mipmaps:
             self.texture.build_mipmaps()
-        self.texture.filter = GL_FILTERS[texture.filter]
+        self.texture.filter = self.filter
         if texture.filter == "anisotropic":
             self.texture.anisotropy = float(ctx.max_anisotropy)
         self.texture.repeat_x = self.texture.repeat_y = texture.wrap == "repeat"
@@ -123,9 +124,11 @@ class GpuRenderTexture:
         self.fbo.clear(*background, 1.0, depth=1.0)
 
     def finish(self) -> None:
-        """After drawing: regenerate the mipmaps, where the filter uses them."""
+        """After drawing: regenerate the mipmaps, where the filter uses them, and
+        set the filter again (moderngl's ``build_mipmaps`` sets it to trilinear)."""
         if self.mipmaps:
             self.texture.build_mipmaps()
+            self.texture.filter = self.filter
 
     def use(self, location: int = 0) -> None:
         self.texture.use(location)
