@@ -213,3 +213,144 @@ def test_a_nearest_mipmap_render_texture_keeps_its_filter_after_drawing(make_ren
     shown = make_renderer(W, H).render(*screen(monitor))[:, :, :3].astype(int)
     blocks = np.repeat(np.repeat(direct, 4, axis=0), 4, axis=1)
     assert np.abs(shown - blocks).max() <= 1
+
+
+# --------------------------------------------------------------------------------------
+# Point-light shadows through the cube's -y face
+
+
+def test_a_light_above_a_ball_shadows_the_floor_below(make_renderer):
+    """A point light above a ball casts its shadow through the cube's -y face (all
+    of it within 40 degrees of straight down, so no other face sees it). A floor
+    point is dark exactly where its segment to the light passes through the ball
+    (numpy, from the geometry), away from the outline, where the maps' filtering
+    may go either way. Rules out the +y and -y faces swapped, in the layout of
+    renderer/render/shadows.py or in the face choice of shadows.glsl: the floor
+    below is then looked up in the map that looks up, which holds nothing, and
+    nothing is dark (agreement 95.9 %; the right maps: 100 %, asked: 99.5 %)."""
+    light = np.array([0.1, 3.0, -0.1])
+    centre, radius = np.array([0.6, 1.5, 0.2]), 0.4
+    scene = Scene()
+    floor = Material(ambient=(0.1, 0.1, 0.1), diffuse=(0.8, 0.8, 0.8))
+    scene.add(Mesh([(-4, 0, -4), (4, 0, -4), (4, 0, 4), (-4, 0, 4)], indices=[0, 2, 1, 0, 3, 2]), material=floor)
+    scene.add(shapes.sphere(radius, 96, 48), matrix=T.translate(*centre),
+              material=Material(ambient=(0, 0, 0), emission=(0, 0, 1)))
+    scene.add(PointLight(position=tuple(light), color=(1, 1, 1)))
+    # the whole shadow is seen from the light within 40 degrees of -y: the -y face alone
+    to_centre = centre - light
+    assert math.degrees(math.acos(-to_centre[1] / np.linalg.norm(to_centre))
+                        + math.asin(radius / np.linalg.norm(to_centre))) < 40
+    eye = np.array([-1.5, 5.0, 4.0])
+    fovy = 50
+    camera = Camera.perspective(fovy).look_at(eye, (0.4, 0, 0), (0, 1, 0))
+    w, h = 160, 120
+    image = make_renderer(w, h).render(scene, camera, shadows=True)[:, :, :3].astype(int)
+    # each pixel centre's ray, and the floor point it meets
+    jj, ii = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+    view = camera.view
+    t = math.tan(math.radians(fovy / 2))
+    d = ((t * w / h * (2 * jj / w - 1))[..., None] * view[0, :3] + (t * (1 - 2 * ii / h))[..., None] * view[1, :3]
+         - view[2, :3])
+    s = -eye[1] / d[..., 1]
+    x = eye + s[..., None] * d
+    dn = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    oc = eye - centre
+    b = (dn * oc).sum(-1)
+    sees_ball = b * b - ((oc * oc).sum() - radius ** 2) > -0.01
+    seg = light - x
+    k = np.clip(((centre - x) * seg).sum(-1) / (seg * seg).sum(-1), 0, 1)
+    gap = np.linalg.norm(x + k[..., None] * seg - centre, axis=-1)
+    region = (s > 0) & (np.abs(x[..., [0, 2]]) < 3.9).all(-1) & ~sees_ball & (np.abs(gap - radius) > 0.03)
+    in_shadow = gap < radius
+    dark = image[:, :, 0] <= int(0.1 * 255) + 2  # the ambient term alone: 26 of 255; lit ones: 127 and more
+    assert in_shadow[region].sum() > 300 and (~in_shadow[region]).sum() > 3000
+    agree = (dark == in_shadow)[region]
+    print(f"-y face: {agree.mean():.4%} of {region.sum()} floor pixels agree, {in_shadow[region].sum()} shadowed; "
+          f"lit ones from {image[:, :, 0][region & ~in_shadow].min()}")
+    assert agree.mean() >= 0.995, (agree.mean(), (dark & region).sum(), (in_shadow & region).sum())
+
+
+# --------------------------------------------------------------------------------------
+# Batch resume: a finished file of another size is not finished
+
+
+def test_a_rerun_at_another_size_renders_the_frames_again(gl_available, tmp_path):
+    """``renderer batch`` skips a frame whose files are complete, and of the job's
+    size: a job rerun at 64x48 over the 80x60 files of an earlier run renders them
+    again (PNG and .npy), then skips them at 64x48. Rules out the resume check
+    ignoring the size (in the plan, or in png_complete or npy_complete): the 80x60
+    files would stay."""
+    from PIL import Image
+
+    from renderer.render.batch import render_many
+    from conftest import REPO
+
+    def job(size):
+        return {"scene": str(REPO / "scenes" / "teapot_room.txt"), "size": list(size), "samples": 1,
+                "outputs": ["color", "normals"], "output": str(tmp_path / "frame.png")}
+
+    def sizes():
+        with Image.open(tmp_path / "frame.png") as im:
+            png = im.size
+        npy = np.load(tmp_path / "frame.normals.npy").shape[:2]
+        return png, (npy[1], npy[0])
+
+    assert [x.status for x in render_many([job((80, 60))], workers=1)] == ["done"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["frame.normals.npy", "frame.png"]
+    assert sizes() == ((80, 60), (80, 60))
+    assert [x.status for x in render_many([job((80, 60))], workers=1)] == ["skipped"]
+    assert [x.status for x in render_many([job((64, 48))], workers=1)] == ["done"]
+    assert sizes() == ((64, 48), (64, 48))
+    assert [x.status for x in render_many([job((64, 48))], workers=1)] == ["skipped"]
+
+
+def test_a_finished_frame_of_another_size_is_redone_for_each_output(tmp_path):
+    """The same, one output at a time (no rendering: the plan alone): an 80x60 PNG
+    or .npy where the job asks for 64x48 is to do, whatever the other file is."""
+    from PIL import Image
+
+    from renderer.render.batch import plan
+    from conftest import REPO
+
+    job = {"scene": str(REPO / "scenes" / "spheres.txt"), "size": [64, 48], "outputs": ["color", "normals"],
+           "output": str(tmp_path / "f.png")}
+    for png, npy, todo in (((64, 48), (64, 48), []), ((80, 60), (64, 48), ["color"]),
+                           ((64, 48), (80, 60), ["normals"]), ((80, 60), (80, 60), ["color", "normals"])):
+        Image.new("RGB", png).save(tmp_path / "f.png")
+        np.save(tmp_path / "f.normals.npy", np.zeros((npy[1], npy[0], 3), np.float32))
+        p = plan([job])
+        assert [t["todo"] for t in p.tasks] == ([todo] if todo else []), (png, npy)
+        assert [r.status for r in p.finished] == ([] if todo else ["skipped"])
+
+
+# --------------------------------------------------------------------------------------
+# The sandbox: a folder's tree, not every name that starts like it
+
+
+def test_the_sandbox_does_not_take_a_sibling_folder_with_a_longer_name(tmp_path):
+    """A scene in ``X/scenes`` may read ``X/scenes/...`` but not
+    ``X/scenes-private/secret.png`` (nor ``X/scenesX``): the roots are folders,
+    compared up to a separator. Rules out a prefix check of the strings."""
+    from PIL import Image
+
+    from renderer.errors import FileAccessError, SceneError
+    from renderer.io.files import ReadPolicy, read_bytes
+    from renderer.loaders.scene_file import parse_scene
+
+    for folder in ("scenes", "scenes-private", "scenesX"):
+        (tmp_path / folder).mkdir()
+        Image.fromarray(np.full((4, 4, 3), 200, np.uint8)).save(tmp_path / folder / "secret.png")
+    policy = ReadPolicy.confined([tmp_path / "scenes"])
+    assert read_bytes(tmp_path / "scenes" / "secret.png", policy=policy)[:4] == b"\x89PNG"
+    for outside in ("scenes-private", "scenesX"):
+        with pytest.raises(FileAccessError, match="outside the folders"):
+            read_bytes(tmp_path / outside / "secret.png", policy=policy)
+        with pytest.raises(FileAccessError, match="outside the folders"):  # also given with a trailing separator
+            ReadPolicy.confined([str(tmp_path / "scenes") + "/"]).check(tmp_path / outside / "secret.png")
+    # and a scene file's texture, by a relative and by an absolute path
+    cam = "camera 0 0 5 0 0 0 0 1 0 45\n"
+    scene = str(tmp_path / "scenes" / "s.txt")
+    assert parse_scene(cam + "texture secret.png\nsphere 0 0 0 1\n", path=scene, policy=policy).nodes[0].material.texture
+    for name in ("../scenes-private/secret.png", str(tmp_path / "scenes-private" / "secret.png")):
+        with pytest.raises(SceneError, match="outside the folders"):
+            parse_scene(cam + f"texture {name}\nsphere 0 0 0 1\n", path=scene, policy=policy)
