@@ -185,34 +185,79 @@ def test_jobs_writing_one_file_are_refused(gl_available, tmp_path):
     assert "must contain {frame}: this path has 3 frames" in res[2].error
 
 
+def wait_for(condition, proc, what: str, hang: float = 600.0):
+    """Wait until ``condition()`` holds (a state of the batch, not a time); fail at
+    once if ``proc`` ends first. ``hang`` only stops a test that would hang."""
+    deadline = time.monotonic() + hang
+    while not condition():
+        if proc.poll() is not None:
+            _, err = proc.communicate()
+            raise AssertionError(f"the batch ended (exit {proc.returncode}) before {what}: {err}")
+        assert time.monotonic() < deadline, f"no {what} after {hang:.0f} s"
+        time.sleep(0.02)
+
+
+def default_sigint():
+    """In the child, before it runs: Ctrl-C's default action, as a terminal's
+    foreground job has it (a background job of a non-interactive shell inherits
+    SIGINT ignored, and Python then keeps ignoring it)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_an_interrupted_batch_leaves_no_partial_files(gl_available, tmp_path):
+    """Ctrl-C (to the whole process group, as a terminal sends it) and SIGTERM (to
+    the batch alone, as a job scheduler would) while both workers are inside a
+    frame: the batch starts nothing new, lets the frames it handed out finish
+    whole, says why it stopped, leaves no partial or temporary file, and a rerun
+    renders the rest. The signal comes at a state, not after a time, so that no
+    machine is too slow or too fast for it: batch_scenes.gated holds every frame
+    from the fourth on until the test, having sent the signal, opens the gate."""
+    frames, hold_from = 20, 3
+    camera = {"eye": [0, 0, 4], "center": [0, 0, 0], "up": [0, 1, 0], "fovy": 40}
     jobs = write_jobs(tmp_path / "jobs.jsonl", [
-        {"scene": str(SCENES / "teapot_room.txt"), "size": [400, 300], "path": {"kind": "orbit", "frames": 80},
-         "output": "out/{frame:04d}.png"}])
+        {"scene": "batch_scenes:gated", "scene_args": {"index": i, "hold_from": hold_from}, "size": [64, 48],
+         "samples": 1, "camera": camera, "output": f"out/{i:02d}.png"} for i in range(frames)])
     out = tmp_path / "out"
     for how in ("ctrl-c", "sigterm"):
+        gate = tmp_path / f"gate-{how}"
+        gate.mkdir()
+        before = sorted(out.glob("*.png"))
         proc = subprocess.Popen([sys.executable, "-m", "renderer", "batch", str(jobs), "--workers", "2"],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=cli_env(),
-                                start_new_session=True)
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and len(list(out.glob("*.png"))) < 3 + (how == "sigterm") * 10:
-            time.sleep(0.05)
-        if how == "ctrl-c":
-            os.killpg(proc.pid, signal.SIGINT)  # what a terminal sends the whole group
-        else:
-            proc.send_signal(signal.SIGTERM)  # to the batch process alone, as a job scheduler would
-        _, err = proc.communicate(timeout=60)
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                env={**cli_env(), "BATCH_GATE": str(gate)}, start_new_session=True,
+                                preexec_fn=default_sigint)
+        try:
+            wait_for(lambda: len(list(gate.glob("waiting-*"))) == 2, proc, "both workers inside a frame")
+            held = {int(p.name.split("-")[1]) for p in gate.glob("waiting-*")}
+            at_signal = sorted(out.glob("*.png"))
+            # the first run has written the frames before the gate, the second nothing (all it has left is held)
+            first = [f"{i:02d}.png" for i in range(hold_from)]
+            assert [p.name for p in at_signal] == (first if how == "ctrl-c" else [p.name for p in before])
+            if how == "ctrl-c":
+                os.killpg(proc.pid, signal.SIGINT)  # what a terminal sends the whole group
+            else:
+                proc.send_signal(signal.SIGTERM)  # to the batch process alone
+            (gate / "open").touch()  # the frames in flight go on
+            _, err = proc.communicate(timeout=600)  # only against a hang
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
         if how == "ctrl-c":
             assert proc.returncode == 130 and "interrupted" in err, err
         else:
             assert proc.returncode == 128 + signal.SIGTERM and "terminated (SIGTERM)" in err, err
         assert "Traceback" not in err
         files = sorted(out.glob("*.png"))
-        assert 3 <= len(files) < 80
-        assert all(png_complete(f, (400, 300)) for f in files)
+        # the held frames finish; beyond them only what the batch had already handed
+        # its workers (it keeps 2 frames a worker in flight): nothing started after
+        finished = {int(f.stem) for f in files if f not in at_signal}
+        print(f"{how}: frames held {sorted(held)}, finished after the signal {sorted(finished)}")
+        assert held <= finished and len(finished) <= 4 and len(files) < frames, (held, finished)
+        assert all(png_complete(f, (64, 48)) for f in files)
         assert no_temporary_files(tmp_path)
-    res = run("batch", jobs, "--workers", "2", "--quiet")  # and the rest resumes
-    assert res.returncode == 0 and f"{80 - len(files)} done, {len(files)} skipped" in res.stdout
+    res = run("batch", jobs, "--workers", "2", "--quiet")  # and the rest resumes (no gate: nothing held)
+    assert res.returncode == 0 and f"{frames - len(files)} done, {len(files)} skipped" in res.stdout, res.stdout
 
 
 def test_a_worker_that_dies_fails_its_frame_and_the_others_go_on(gl_available, tmp_path):
