@@ -301,11 +301,24 @@ def test_the_same_scene_gives_identical_bytes_in_one_process_and_in_two(gl_avail
 
 # Runs the command line with OffscreenRenderer.render (or the PNG encoder) stopped
 # half-way, and says so on stdout: the test interrupts it exactly there, on any
-# machine however fast (a sleep before the interrupt would let a fast GPU finish).
+# machine however fast or slow (a sleep before the interrupt would let a fast GPU
+# finish; a pause of fixed length could end before a loaded machine's test sends
+# it). It stays there until the interrupt comes. Ctrl-C has its default action, as
+# in a terminal's foreground job, whatever this run inherits (a background job of a
+# non-interactive shell has SIGINT ignored, and Python then keeps it so).
 _PAUSED_RUN = """
-import sys, time
+import signal, sys, time
 import PIL.Image
 from renderer.render import offscreen
+
+signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def pause():
+    print("paused", flush=True)
+    while True:  # until the interrupt
+        time.sleep(0.05)
+
 
 where = sys.argv.pop(1)
 if where == "render":
@@ -313,8 +326,7 @@ if where == "render":
 
     def render(self, *args, **kwargs):
         image = real_render(self, *args, **kwargs)  # the GL work is done, the call not returned
-        print("paused", flush=True)
-        time.sleep(120)
+        pause()
         return image
 
     offscreen.OffscreenRenderer.render = render
@@ -327,8 +339,7 @@ else:
         real_save(self, whole, *args, **kwargs)
         fp.write(whole.getvalue()[: len(whole.getvalue()) // 2])  # half the file written
         fp.flush()
-        print("paused", flush=True)
-        time.sleep(120)
+        pause()
 
     PIL.Image.Image.save = save
 from renderer.cli import main
@@ -346,7 +357,7 @@ def test_ctrl_c_during_a_render_leaves_no_file(gl_available, tmp_path, where):
         line = proc.stdout.readline()
         assert line.strip() == "paused", (line, proc.stderr.read() if proc.poll() is not None else "")
         proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=600)  # only against a hang: the run ends on the interrupt
     finally:
         if proc.poll() is None:
             proc.kill()

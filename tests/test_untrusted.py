@@ -215,8 +215,11 @@ def test_ctrl_c_is_honoured_between_draw_calls(gl_available, tmp_path):
     lights = "".join(f"point {i - 2} 1 5 0.2 0.2 0.2\n" for i in range(4))
     scene.write_text("size 2500 2500\n" + CAM + "diffuse 0.5 0.5 0.5\nspecular 1 1 1\nshininess 20\n" + lights
                      + "".join(f"sphere 0 0 {i * 0.001} {3 + i * 0.001}\n" for i in range(60)))  # 60 draw calls
+    # Ctrl-C's default action, as a terminal's foreground job has it (a background
+    # job of a non-interactive shell inherits SIGINT ignored: the render would finish)
     proc = subprocess.Popen([sys.executable, "-m", "renderer", "render", str(scene), "-o", str(tmp_path / "o.png")],
-                            env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(3.0)
     sent = time.monotonic()
     proc.send_signal(signal.SIGINT)
