@@ -6,6 +6,9 @@
 #include "shadows.glsl"
 #include "output.glsl"
 #include "edges.glsl"
+#ifndef PBR_PATCHES
+#define PBR_PATCHES 0
+#endif
 #if HAS_EDGES  // pbr.geom between the stages hands on the same values as g_...
 #define v_position g_position
 #define v_normal g_normal
@@ -72,7 +75,14 @@ void main() {
 #endif
     float alpha = max(roughness * roughness, 1e-3);  // GGX is a delta at alpha 0
     vec3 N = normalize(v_normal);
+#if PBR_PATCHES
+    // The side the interpolated normal shows the eye (against the screen-space
+    // surface normal): llvmpipe corrupts its heap when a tessellated program that
+    // reads gl_FrontFacing is first drawn as a wireframe.
+    float side = dot(v_normal, cross(dFdx(v_position), dFdy(v_position))) < 0.0 ? -1.0 : 1.0;
+#else
     float side = gl_FrontFacing ? 1.0 : -1.0;  // back faces are lit from their own side
+#endif
     N *= side;
 #if HAS_NORMAL_MAP
     vec2 uv = texcoord_set(pbr_data[4].z);

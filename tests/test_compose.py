@@ -97,6 +97,8 @@ CASES = {
     "lines": (lambda: Mesh([(-1, -1, 0), (1, 1, 0), (-1, 1, 0), (1, -1, 0)], mode="lines"),
               lambda: Material(diffuse=(0, 1, 0), unlit=True, line_width=2.0), "line"),
     "patch": (_patch_mesh, lambda: Material(**PLAIN), "patch"),
+    "pbr patch": (_patch_mesh, lambda: PbrMaterial(base_color=(0.8, 0.4, 0.2), metallic=0.0, roughness=0.6,
+                                                   ambient=(0.1, 0.1, 0.1)), "patch"),
     "pbr": (lambda: shapes.sphere(1.0, 24, 12),
             lambda: PbrMaterial(base_color=(0.8, 0.4, 0.2), metallic=0.0, roughness=0.6, ambient=(0.1, 0.1, 0.1)),
             "PbrMaterial"),
@@ -378,7 +380,7 @@ RASTER_WITH_OUTPUTS = {
 
 
 @pytest.mark.parametrize("option", sorted(RASTER_WITH_OUTPUTS))
-@pytest.mark.parametrize("case", ["sphere", "alpha mask", "points", "patch", "user vertex shader", "pbr"])
+@pytest.mark.parametrize("case", ["sphere", "alpha mask", "points", "patch", "pbr patch", "user vertex shader", "pbr"])
 def test_render_options_reach_every_output(renderer_, option, case):
     """Each option with every output: the geometry outputs cover what the colour
     covers (a wireframe's lines, a squeezed object, a cut-out), and options that
@@ -417,3 +419,19 @@ def test_an_environment_changes_the_colour_only(renderer_):
     assert (lit.color[0, 0, :3] > 0).all() and (plain.color[0, 0, :3] == 0).all()  # the background is it
     for name in GEOMETRY:
         assert np.array_equal(getattr(plain, name), getattr(lit, name), equal_nan=True), name
+
+
+def test_a_pbr_patch_is_lit_as_the_same_surface_made_of_triangles(renderer_):
+    """A flat Bezier patch and the quad it spans, under one PbrMaterial and one light:
+    the same colours (patch meshes were drawn as nothing with a PbrMaterial)."""
+    material = PbrMaterial(base_color=(0.8, 0.4, 0.2), metallic=0.3, roughness=0.5, ambient=(0.1, 0.1, 0.1))
+    images = []
+    for mesh in (_patch_mesh(), _quad()):
+        scene = Scene(background=CLEAR)
+        scene.add(mesh, material=material)
+        scene.add(PointLight(position=(1.0, 1.5, 4.0), color=(1, 1, 1)))
+        images.append(renderer_.render(scene, CAMERA))
+    patch, quad = images
+    covered = interior((patch[:, :, 3] > 0) & (quad[:, :, 3] > 0))
+    assert covered.sum() > 100 and np.array_equal(patch[:, :, 3] > 0, quad[:, :, 3] > 0)
+    assert np.abs(patch[covered, :3].astype(int) - quad[covered, :3].astype(int)).max() <= 2

@@ -13,6 +13,7 @@ from ..scene.framing import frame_camera
 from ..scene.graph import Drawable, PlacedLight, Scene
 from ..scene.light import MAX_LIGHTS
 from .culling import cull_back_faces, culling_rule, mirrored, outside_frustum
+from .material_kinds import kind_of
 
 
 @dataclass
@@ -125,7 +126,7 @@ def _object_table(drawables: list[Drawable]) -> tuple[np.ndarray, np.ndarray, np
     for d in drawables:
         corners.append(d.mesh.corners())
         rules.append(culling_rule(d))
-        flags.append(bool(getattr(d.material, "blended", False)))
+        flags.append(kind_of(d.material).blends(d.material))
     return np.stack(corners), np.array(rules, np.int8), np.array(flags, bool)
 
 

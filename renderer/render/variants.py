@@ -186,6 +186,7 @@ class PbrVariant:
     environment: bool = False  # image-based ambient light
     edges: bool = False
     output: OutputFeatures = OutputFeatures()
+    patches: bool = False  # bezier.{vert,tesc,tese} hand pbr.frag the surface (Phong shading's outputs)
 
     instanceable: ClassVar[bool] = False
 
@@ -196,9 +197,11 @@ class PbrVariant:
 
     @property
     def stages(self) -> dict:
+        stages = dict(PATCH_STAGES) if self.patches else {"vertex": "pbr.vert"}
         if self.edges:
-            return {"vertex": "pbr.vert", "geometry": "pbr.geom", "fragment": "pbr.frag"}
-        return {"vertex": "pbr.vert", "fragment": "pbr.frag"}
+            stages["geometry"] = "pbr.geom"
+        stages["fragment"] = "pbr.frag"
+        return stages
 
     @classmethod
     def of(cls, material, mesh, output: OutputFeatures, environment: bool = False) -> "PbrVariant":
@@ -207,10 +210,11 @@ class PbrVariant:
         a map whose texture-coordinate set the mesh lacks is left out."""
         sets = (mesh.has_texcoords, getattr(mesh, "has_texcoords1", False))
         maps = frozenset(slot for slot, t in material.textures() if sets[t.texcoord])
-        edges = output.edges and getattr(mesh, "has_triangles", True)
+        patches = getattr(mesh, "patches", False)
+        edges = output.edges and (getattr(mesh, "has_triangles", True) or patches)
         return cls(maps, "normal_texture" in maps and getattr(mesh, "has_tangents", False),
                    any(getattr(material, s).texcoord == 1 for s in maps), mesh.has_colors,
-                   material.alpha_mode, environment, edges, output)
+                   material.alpha_mode, environment, edges, output, patches)
 
     def defines(self) -> dict:
         flags = {f"HAS_{slot.upper().replace('_TEXTURE', '_MAP')}": int(slot in self.maps)
@@ -224,6 +228,7 @@ class PbrVariant:
             "ALPHA_MODE": _symbol("ALPHA", self.alpha_mode),
             "HAS_ENVIRONMENT": int(self.environment),
             **({"HAS_EDGES": 1} if self.edges else {}),
+            **({"SHADING": "SHADING_PHONG", "HAS_TEXCOORDS": 1, "PBR_PATCHES": 1} if self.patches else {}),
         }
 
     def companions(self) -> tuple["PbrVariant", ...]:
