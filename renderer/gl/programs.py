@@ -1,13 +1,16 @@
 """GLSL programs from the files in ``shaders/``, with any set of stages.
 
-A program is given as a mapping of stage -> file name: ``vertex`` and ``fragment``
+A program is given as a mapping of stage -> source: ``vertex`` and ``fragment``
 (optionally ``tess_control``, ``tess_evaluation`` and ``geometry`` between them), or
-``compute`` alone. Shader files may ``#include "name.glsl"`` other files (looked up
+``compute`` alone. A source is a file name under the root (``shaders/`` by default;
+an absolute path works too), read and expanded when it is compiled
+(:func:`renderer.scene.glsl.read_glsl`: ``#include "name.glsl"`` is looked up
 beside the including file, then in the root's ``include/``, then in our own
-``shaders/include/``). A stage's file is a name under the root (``shaders/`` by
-default) or an absolute path: a user's own shader anywhere on disk, which can
-include our lighting, material and light blocks all the same, and whose errors name
-it by its own path (relative to the current folder where it is under it).
+``shaders/include/``), or a :class:`~renderer.scene.glsl.GlslSource` read already:
+a user's :class:`~renderer.scene.program.Program` reads its files (through the
+read policy and budgets it was given) when it is made, and names them by their own
+paths (relative to the current folder where they are under it). The GL layer reads
+no user file.
 
 The assembled source carries ``#line`` directives that give every file of a program
 its own range of line numbers: file ``k`` (counted across all the stages) has its
@@ -28,6 +31,7 @@ from typing import Mapping
 import moderngl
 
 from ..errors import ArgumentError, ShaderError
+from ..scene.glsl import MAX_FILE_LINES, GlslSource, display_path, own_include, read_glsl, shader_root
 
 #: The stages of a graphics program, in pipeline order, as moderngl names them.
 GRAPHICS_STAGES = ("vertex", "tess_control", "tess_evaluation", "geometry", "fragment")
@@ -36,54 +40,43 @@ _MODERNGL_ARGUMENT = {"vertex": "vertex_shader", "tess_control": "tess_control_s
                       "tess_evaluation": "tess_evaluation_shader", "geometry": "geometry_shader",
                       "fragment": "fragment_shader"}
 
-_INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
 # Mesa: "0:12(5): error: ..."; NVIDIA: "0(12) : error C0000: ..."
 _MESA_LOC = re.compile(r"\b(\d+):(\d+)\((\d+)\)")
 _NV_LOC = re.compile(r"\b(\d+)\((\d+)\)\s*:")
-LINE_STRIDE = 10_000  # lines per file in a program's numbering; no shader file is that long
+LINE_STRIDE = MAX_FILE_LINES + 2  # lines per file in a program's numbering; no shader file is that long
 _LOG_NOISE = {"GLSL Compiler failed", "GLSL Linker failed", "compute_shader", *_MODERNGL_ARGUMENT.values()}
 
 
-def shader_root() -> Path:
-    """The folder that holds the GLSL files: ``shaders/`` of a source checkout or
-    editable install, else the copy installed as package data."""
-    package = Path(__file__).resolve().parents[1]
-    source = package.parent / "shaders"
-    if (source / "mesh.vert").is_file():
-        return source
-    installed = package / "shaders"  # pyproject maps shaders/ to the renderer.shaders package
-    if (installed / "mesh.vert").is_file():
-        return installed
-    raise ShaderError(f"the GLSL files are missing: looked in {source} and {installed}; reinstall the package")
-
-
 class ShaderSource:
-    """One shader stage assembled from its file and includes. ``first_index`` is
-    the source-string number of its own file; its includes take the next ones."""
+    """One shader stage assembled from its file and includes. ``name`` is a file
+    under ``root`` (or an absolute path), read now, or a
+    :class:`~renderer.scene.glsl.GlslSource` read already (a user's
+    :class:`~renderer.scene.program.Program` reads its files when it is made).
+    ``first_index`` is the source-string number of its own file; its includes take
+    the next ones."""
 
-    def __init__(self, name: str, defines: dict | None = None, root: Path | None = None, *,
+    def __init__(self, name, defines: dict | None = None, root: Path | None = None, *,
                  stage: str | None = None, first_index: int = 0):
         self.root = root or shader_root()
         self.name = name
         self.stage = stage
         self.first_index = first_index
-        self.files: list[str] = []
-        path = self.root / name
-        if not path.is_file():
-            raise ShaderError(f"shader file not found: {self._display(path)}")
-        text = path.read_text(encoding="utf-8")
-        lines = text.splitlines()
-        if not lines or not lines[0].lstrip().startswith("#version"):
-            raise ShaderError(f"{self._display(path)}:1: the first line must be a #version directive")
-        out = [lines[0]]
+        source = name if isinstance(name, GlslSource) else self._read(name)
+        self.files: list[str] = list(source.files)
+        out = [source.version]
         if stage is not None:  # shared includes can tell the stages apart (#ifdef STAGE_VERTEX)
             out.append(f"#define STAGE_{stage.upper()} 1")
         for key, value in sorted((defines or {}).items()):
             out.append(f"#define {key} {value}".rstrip())
-        index = self._register(path)
-        out.append(self._line(2, index))
-        out += self._expand(path, lines[1:], index, first_line=2, active=(path,))
+        for k, line, text in source.pieces:
+            out += [self._line(line, first_index + k), text]
         self.text = "\n".join(out) + "\n"
+
+    def _read(self, name: str) -> GlslSource:
+        path = self.root / name
+        if not path.is_file():
+            raise ShaderError(f"shader file not found: {self._display(path)}")
+        return read_glsl(path, search=(self.root / "include", own_include()), display=self._display)
 
     @property
     def indices(self) -> range:
@@ -101,64 +94,10 @@ class ShaderSource:
     def _display(self, path: Path) -> str:
         return display_path(path, self.root)
 
-    def _register(self, path: Path) -> int:
-        self.files.append(self._display(path))
-        return self.first_index + len(self.files) - 1
-
-    def _expand(self, path: Path, lines: list[str], index: int, first_line: int, active: tuple) -> list[str]:
-        out = []
-        if len(lines) >= LINE_STRIDE - 1:
-            raise ShaderError(f"{self._display(path)}: longer than {LINE_STRIDE - 2} lines")
-        for offset, line in enumerate(lines):
-            m = _INCLUDE.match(line)
-            if not m:
-                out.append(line)
-                continue
-            lineno = first_line + offset
-            target = self._resolve(path, m.group(1))
-            if target is None:
-                raise ShaderError(f"{self._display(path)}:{lineno}: include file {m.group(1)!r} not found")
-            if target in active:
-                raise ShaderError(f"{self._display(path)}:{lineno}: {m.group(1)!r} includes itself")
-            child = self._register(target)
-            out.append(self._line(1, child))
-            out += self._expand(target, target.read_text(encoding="utf-8").splitlines(), child, 1, active + (target,))
-            out.append(self._line(lineno + 1, index))
-        return out
-
-    def _resolve(self, including: Path, name: str) -> Path | None:
-        for folder in (including.parent, self.root / "include", _own_include()):
-            candidate = (folder / name).resolve()
-            if candidate.is_file():
-                return candidate
-        return None
-
     def rewrite_log(self, log: str) -> str:
         """Replace the driver's source-string numbers of this stage's files with
         the files' names."""
         return rewrite_log(log, [self])
-
-
-def display_path(path: Path, root: Path) -> str:
-    """How messages name a shader file: ``shaders/<name>`` under the root, else its
-    path relative to the current folder where it is under it, else the absolute path."""
-    path = Path(path)
-    try:
-        return "shaders/" + path.relative_to(root).as_posix()
-    except ValueError:
-        pass
-    try:
-        return path.resolve().relative_to(Path.cwd().resolve()).as_posix()
-    except (ValueError, OSError):
-        return str(path)
-
-
-def _own_include() -> Path:
-    """Our ``shaders/include/``, searched last by every shader (a user's too)."""
-    try:
-        return shader_root() / "include"
-    except ShaderError:
-        return Path("/nonexistent")
 
 
 def rewrite_log(log: str, sources: list[ShaderSource]) -> str:
@@ -288,3 +227,4 @@ class ProgramLibrary:
         for prog in self._programs.values():
             prog.release()
         self._programs.clear()
+
