@@ -22,9 +22,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from renderer import Budgets
-from renderer.errors import (ArgumentError, ArgumentTypeError, FileAccessError, ForkError, OutputError, RendererError,
-                             SceneBudgetError, SceneError, SizeBudgetError)
+from renderer import Budgets, Program
+from renderer.errors import (ArgumentError, ArgumentTypeError, BudgetError, FileAccessError, ForkError, OutputError,
+                             RendererError, SceneBudgetError, SceneError, SizeBudgetError)
 from renderer.io.files import TEMP_PREFIX, ReadPolicy, check_output, clean_stale_temporaries, read_bytes, write_outputs
 from renderer.loaders.keyscript import load_keyscript, parse_keyscript
 from renderer.loaders.scene_file import load_scene, parse_scene
@@ -357,6 +357,110 @@ def test_sandbox_from_the_command_line_and_the_environment(gl_available, sandbox
     (root / "scenes" / "s.txt").write_text(SCENE + "texture ../assets/shared.png\ncube 1\n")
     res = cli("render", root / "scenes" / "s.txt", "-o", root / "o.png", "--sandbox", "--asset-root", root / "assets")
     assert res.returncode == 0, res.stderr
+
+
+SECRET_GLSL = "// TOP-SECRET-42\nfloat leaked() { return 42.0; }\n"
+USER_FRAG = '#version 330 core\n#include "surface_in.glsl"\n#include "{include}"\nout vec4 c;\nvoid main() {{ c = vec4(1.0); }}\n'
+
+
+def test_a_sandboxed_shader_cannot_include_a_file_outside_its_folders(sandbox):
+    """The includes of a user's shader are read through the sandbox when the Program
+    is made: one outside is refused, with the same words whether it exists or not,
+    and its content never appears; our own include blocks stay includable."""
+    root = sandbox
+    (root / "private" / "secret.glsl").write_text(SECRET_GLSL)
+    policy = ReadPolicy.confined([root / "scenes"])
+    messages = {}
+    for name in ("../private/secret.glsl", "../private/nothing.glsl", str(root / "private" / "secret.glsl"),
+                 "link/secret.glsl", "link/nothing.glsl", "sub/../../private/secret.glsl"):
+        (root / "scenes" / "mine.frag").write_text(USER_FRAG.format(include=name))
+        with pytest.raises(FileAccessError) as info:
+            Program.from_files(root / "scenes" / "mine.frag", policy=policy)
+        message = str(info.value)
+        assert message.startswith(f"{root / 'scenes' / 'mine.frag'}:3: include file "), message
+        assert "is outside the folders this scene may read" in message, message
+        assert "TOP-SECRET" not in message and "leaked" not in message
+        messages[name] = message.replace("secret", "X").replace("nothing", "X")
+    assert messages["../private/secret.glsl"] == messages["../private/nothing.glsl"]
+    assert messages["link/secret.glsl"] == messages["link/nothing.glsl"]
+    # the same file is read without the sandbox (so the refusal above is the sandbox's)
+    (root / "scenes" / "mine.frag").write_text(USER_FRAG.format(include="../private/secret.glsl"))
+    assert "TOP-SECRET-42" in Program.from_files(root / "scenes" / "mine.frag").sources["fragment"].text
+    # inside the sandbox, and our own blocks, are fine
+    (root / "scenes" / "sub" / "mine.glsl").write_text("float mine() { return 1.0; }\n")
+    (root / "scenes" / "mine.frag").write_text(USER_FRAG.format(include="sub/mine.glsl"))
+    text = Program.from_files(root / "scenes" / "mine.frag", policy=policy).sources["fragment"].text
+    assert "float mine()" in text and "v_normal" in text  # surface_in.glsl, from shaders/include/
+    # a stage's own file outside is refused before it is looked at
+    with pytest.raises(FileAccessError, match="fragment shader .*private/x.frag is outside the folders"):
+        Program.from_files(root / "private" / "x.frag", policy=policy)
+
+
+def test_a_sandboxed_scene_file_shader_cannot_include_outside(gl_available, sandbox):
+    root = sandbox
+    (root / "private" / "secret.glsl").write_text(SECRET_GLSL)
+    (root / "scenes" / "mine.frag").write_text(USER_FRAG.format(include="../private/secret.glsl"))
+    with pytest.raises(SceneError, match=r"s\.txt:2: shader: .*mine\.frag:3: include file .*secret\.glsl is outside"):
+        sandboxed(root, "shader mine.frag")
+    (root / "scenes" / "s.txt").write_text(SCENE + "shader mine.frag\ncube 1\n")
+    line = one_error_line(cli("render", root / "scenes" / "s.txt", "-o", root / "o.png", "--sandbox"))
+    assert "s.txt:6: shader: " in line and "secret.glsl is outside the folders" in line, line
+    assert "TOP-SECRET" not in line and "leaked" not in line
+    assert not (root / "o.png").exists()
+
+
+def _include_chain(folder: Path, levels: int, copies: int) -> Path:
+    """f0.frag includes f1.glsl ``copies`` times, which includes f2.glsl as often, ...,
+    down to a leaf: ``copies ** levels`` leaves when expanded."""
+    for k in range(levels, 0, -1):
+        body = "float leaf() { return 1.0; }\n" if k == levels else f'#include "f{k + 1}.glsl"\n' * copies
+        (folder / f"f{k}.glsl").write_text("// level %d\n" % k + body)
+    (folder / "f0.frag").write_text('#version 330 core\n' + '#include "f1.glsl"\n' * copies
+                                    + "out vec4 c;\nvoid main() { c = vec4(1.0); }\n")
+    return folder / "f0.frag"
+
+
+def test_an_include_bomb_is_refused_at_once(tmp_path):
+    """A file that includes the next twice, 17 levels deep (2^17 copies of the leaf),
+    is refused by its depth as soon as the expansion gets there; one 4 times, 9 levels
+    deep (within the depth), by the number of includes; neither is expanded."""
+    from renderer import Program
+    from renderer.errors import ShaderError
+
+    for name in ("deep", "wide"):
+        (tmp_path / name).mkdir()
+    deep, wide = _include_chain(tmp_path / "deep", 17, 2), _include_chain(tmp_path / "wide", 9, 4)
+    t0 = time.perf_counter()
+    with pytest.raises(ShaderError, match=r"f16\.glsl:2: includes nest deeper than 16 levels \(from .*f0\.frag\)"):
+        Program.from_files(deep)
+    t1 = time.perf_counter()
+    with pytest.raises(ShaderError, match=r"f0\.frag: more than 1024 #include expansions"):
+        Program.from_files(wide)
+    t2 = time.perf_counter()
+    print(f"include bombs refused in {(t1 - t0) * 1e3:.1f} ms (deep) and {(t2 - t1) * 1e3:.1f} ms (wide)")
+    assert t2 - t0 < 0.5
+    ok = tmp_path / "ok"
+    ok.mkdir()
+    source = Program.from_files(_include_chain(ok, 16, 1)).sources["fragment"]  # 16 levels is allowed
+    assert source.text.count("float leaf()") == 1 and len(source.files) == 17
+
+
+def test_a_shader_and_its_expanded_includes_are_bounded_by_max_shader_bytes(tmp_path):
+    from renderer import Program
+
+    (tmp_path / "big.glsl").write_text("// " + "x" * 100_000 + "\n")
+    (tmp_path / "a.frag").write_text('#version 330 core\n' + '#include "big.glsl"\n' * 12
+                                     + "out vec4 c;\nvoid main() { c = vec4(1.0); }\n")
+    with pytest.raises(BudgetError, match=r"a\.frag with its includes expanded is over 1048576 bytes \(reached at "
+                                          r".*big\.glsl:1\); raise it with --max-shader-bytes N \(Budgets\.max_shader_bytes\)"):
+        Program.from_files(tmp_path / "a.frag")
+    assert len(Program.from_files(tmp_path / "a.frag", budgets=Budgets(max_shader_bytes=2 << 20))
+               .sources["fragment"].text) > 1_200_000
+    with pytest.raises(FileAccessError, match=r"big\.glsl is 100004 bytes or more, over the limit of 50000 bytes"):
+        Program.from_files(tmp_path / "a.frag", budgets=Budgets(max_shader_bytes=50_000))
+    (tmp_path / "s.txt").write_text(CAM + "shader a.frag\nsphere 0 0 0 1\n")
+    with pytest.raises(SceneBudgetError, match=r"s\.txt:2: shader: .*over 1048576 bytes"):
+        load_scene(tmp_path / "s.txt")
 
 
 # ------------------------------------------------------------------------------------

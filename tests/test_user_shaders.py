@@ -134,9 +134,11 @@ def test_bad_programs_are_refused_naming_the_argument(call, error, words):
         call()
 
 
-def test_uniform_values_are_converted_as_gl_takes_them():
+def test_uniform_values_are_converted_as_gl_takes_them(tmp_path):
+    (tmp_path / "u.frag").write_text("#version 330 core\nuniform bool a;\nuniform int b;\nuniform float c;\n"
+                                     "uniform vec3 d;\nuniform mat4 e;\nout vec4 f;\nvoid main() { f = vec4(c); }\n")
     m = np.arange(16.0).reshape(4, 4)
-    p = Program(fragment=USER / "normal.frag", uniforms={"a": True, "b": 2, "c": 0.5, "d": (1, 2, 3), "e": m})
+    p = Program(fragment=tmp_path / "u.frag", uniforms={"a": True, "b": 2, "c": 0.5, "d": (1, 2, 3), "e": m})
     assert p["a"] == 1 and p["b"] == 2 and p["c"] == 0.5 and p["d"] == (1.0, 2.0, 3.0)
     assert p["e"] == tuple(m.T.reshape(-1))  # column by column, as GL reads a mat4
 
@@ -165,3 +167,90 @@ def test_bad_shader_lines_name_the_file_and_line(tmp_path, text, words):
     with pytest.raises(SceneError, match=words.replace("(", r"\(")):
         parse_scene(text + "camera 0 0 5 0 0 0 0 1 0 30\nsphere 0 0 0 1\n",
                     path="s.txt", base_dir=tmp_path)
+
+
+# ------------------------------------------------------------------------------------
+# programs as data read once: by content, declared uniforms
+
+
+SOLID = "#version 330 core\nout vec4 frag_color;\nvoid main() {{ frag_color = vec4({rgb}, 1.0); }}\n"
+
+
+def test_an_edited_shader_file_is_compiled_again_and_an_unchanged_one_is_not(make_renderer, tmp_path):
+    path = tmp_path / "solid.frag"
+    path.write_text(SOLID.format(rgb="1.0, 0.0, 0.0"))
+    r = make_renderer(16, 16)
+    camera = _ortho_camera()
+    red = r.render(_sphere_scene(Material(shader=Program.from_files(path))), camera)
+    assert tuple(red[8, 8, :3]) == (255, 0, 0)
+    compiled = len(r._frames.drawer.programs)
+    again = r.render(_sphere_scene(Material(shader=Program.from_files(path))), camera)  # the same file, made again
+    assert tuple(again[8, 8, :3]) == (255, 0, 0) and len(r._frames.drawer.programs) == compiled
+    path.write_text(SOLID.format(rgb="0.0, 1.0, 0.0"))
+    edited = Program.from_files(path)
+    green = r.render(_sphere_scene(Material(shader=edited)), camera)
+    assert tuple(green[8, 8, :3]) == (0, 255, 0)  # the edited file, not the program compiled before
+    assert len(r._frames.drawer.programs) > compiled
+    path.unlink()  # read when it was made: the file is not needed any more
+    assert tuple(r.render(_sphere_scene(Material(shader=edited.copy())), camera)[8, 8, :3]) == (0, 255, 0)
+
+
+def test_an_error_in_a_users_include_names_the_include_and_its_line(make_renderer, tmp_path):
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "helpers.glsl").write_text("// helpers\n\nfloat helper() { return not_declared_here; }\n")
+    (tmp_path / "mine" / "main.frag").write_text('#version 330 core\nout vec4 c;\n#include "helpers.glsl"\n'
+                                                 "void main() { c = vec4(helper()); }\n")
+    with pytest.raises(ShaderError) as info:
+        make_renderer(16, 16).render(_sphere_scene(Material(shader=Program.from_files(tmp_path / "mine" / "main.frag"))),
+                                     _ortho_camera())
+    message = str(info.value)
+    assert message.startswith(f"GLSL compile error in the fragment stage, {tmp_path / 'mine' / 'helpers.glsl'}:3:"), message
+    assert "not_declared_here" in message
+
+
+def test_a_misspelt_uniform_is_refused_naming_those_the_program_declares(tmp_path):
+    program = Program.from_files(USER / "lit.frag", uniforms={"tint": (1, 1, 1)})
+    words = r"program 'lit' \(lit\.frag\) declares no uniform 'tnit' \(did you mean 'tint'\?\); the uniforms it declares: tint$"
+    with pytest.raises(ArgumentError, match=words):
+        Program.from_files(USER / "lit.frag", uniforms={"tnit": (1, 0, 0)})
+    with pytest.raises(ArgumentError, match=words):
+        program.set(tnit=(1, 0, 0))
+    with pytest.raises(ArgumentError, match=words):
+        program["tnit"] = (1, 0, 0)
+    with pytest.raises(ArgumentError, match="declares no uniform 'strenght'; the uniforms it declares: tint$"):
+        program.copy(strenght=1.0)
+    assert program["tint"] == (1.0, 1.0, 1.0) and set(program.uniforms) == {"tint"}  # nothing was set
+    shutil.copy(USER / "lit.frag", tmp_path / "lit.frag")
+    with pytest.raises(SceneError, match=r"s\.txt:2: uniform: program 'lit' \(lit\.frag\) declares no uniform 'tnit'"):
+        parse_scene("shader lit.frag\nuniform tnit 1 0 0\ncamera 0 0 5 0 0 0 0 1 0 30\nsphere 0 0 0 1\n",
+                    path="s.txt", base_dir=tmp_path)
+    (tmp_path / "none.frag").write_text("#version 330 core\nout vec4 c;\nvoid main() { c = vec4(1.0); }\n")
+    with pytest.raises(ArgumentError, match="declares no uniform 'gain'; it declares no uniforms of its own"):
+        Program.from_files(tmp_path / "none.frag", uniforms={"gain": 1.0})
+
+
+def test_a_declared_uniform_the_compiler_optimizes_out_can_be_set(make_renderer, tmp_path):
+    (tmp_path / "unused.frag").write_text("#version 330 core\nuniform float unused;\nuniform vec3 color;\n"
+                                          "out vec4 c;\nvoid main() { c = vec4(color, 1.0); }\n")
+    program = Program.from_files(tmp_path / "unused.frag", uniforms={"unused": 2.0, "color": (0, 0, 1)})
+    image = make_renderer(16, 16).render(_sphere_scene(Material(shader=program)), _ortho_camera())
+    assert tuple(image[8, 8, :3]) == (0, 0, 255)
+
+
+def test_uniform_declarations_are_read_from_the_source_text():
+    from renderer.scene.program import declared_uniforms
+
+    text = """
+    uniform float a;                      // one
+    uniform vec3 b, c[4];                 /* several, an array */
+    layout(location = 3) uniform highp mat4 d;
+    uniform vec2 e = vec2(1.0, f(2.0)), g;
+    // uniform float commented_out;
+    /* uniform float also_commented;
+       out */
+    layout(std140) uniform Block { vec4 member; } block;
+    uniform sampler2D
+        tex;
+    float uniform_scale;
+    """
+    assert declared_uniforms(text) == {"a", "b", "c", "d", "e", "g", "tex"}

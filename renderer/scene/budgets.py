@@ -8,7 +8,8 @@ that names the budget and the command-line flag that raises it. Each budget is
 checked where its resource is about to be spent: file sizes before a file is read,
 decoded texture bytes from the image header before decoding, triangles before a
 shape is built, key presses before an alias is expanded, glTF node depth before the
-node transforms are combined, pixels x samples before a framebuffer is made.
+node transforms are combined, a user shader's expanded size as its includes are
+expanded, pixels x samples before a framebuffer is made.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ FLAGS = {
     "max_scene_bytes": "--max-scene-bytes",
     "max_asset_bytes": "--max-asset-bytes",
     "max_node_depth": "--max-node-depth",
+    "max_shader_bytes": "--max-shader-bytes",
 }
 
 
@@ -41,7 +43,9 @@ class Budgets:
     instance counted. ``max_key_presses``: key presses a key script expands to.
     ``max_scene_bytes``: the size of a scene file or key script.
     ``max_asset_bytes``: the size of a texture or mesh file. ``max_node_depth``: how
-    deep a mesh file's node hierarchy (glTF) may nest."""
+    deep a mesh file's node hierarchy (glTF) may nest. ``max_shader_bytes``: the
+    size of one stage of a user's program with its includes expanded (and so of
+    each of its files)."""
 
     max_pixel_samples: int = 1 << 27
     max_texture_bytes: int = 256 * MiB
@@ -50,6 +54,7 @@ class Budgets:
     max_scene_bytes: int = 64 * MiB
     max_asset_bytes: int = 512 * MiB
     max_node_depth: int = 256
+    max_shader_bytes: int = 1 * MiB
 
     def __post_init__(self):
         for f in fields(self):

@@ -133,12 +133,19 @@ class _Reader:
         self.policy = policy if policy is not None and policy.sandboxed else None
         self.max_bytes = max_bytes
         self.hint = hint
-        self.display = display
+        self._display = display
+        self._names: dict[Path, str] = {}
         self.lines: dict[Path, list[str]] = {}  # each file read once
         self.files: list[str] = []
         self.pieces: list[tuple[int, int, str]] = []
         self.size = 0
         self.stage_name = ""
+
+    def display(self, path: Path) -> str:
+        name = self._names.get(path)
+        if name is None:
+            name = self._names[path] = self._display(path)
+        return name
 
     def stage(self, path: Path, what: str) -> GlslSource:
         lines = self.read(path, what, trusted=False)
@@ -172,8 +179,8 @@ class _Reader:
     def add_size(self, n: int, path: Path, line: int) -> None:
         self.size += n
         if self.max_bytes is not None and self.size > self.max_bytes:
-            raise BudgetError(f"{self.display(path)}:{line}: {self.stage_name} with its includes expanded is over "
-                              f"{self.max_bytes} bytes" + (f"; {self.hint}" if self.hint else ""))
+            raise BudgetError(f"{self.stage_name} with its includes expanded is over {self.max_bytes} bytes "
+                              f"(reached at {self.display(path)}:{line})" + (f"; {self.hint}" if self.hint else ""))
 
     def piece(self, index: int, first_line: int, lines: list[str], path: Path) -> None:
         text = "\n".join(lines)

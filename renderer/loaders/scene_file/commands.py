@@ -19,7 +19,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ...errors import ArgumentError, BudgetError, FileAccessError, SceneBudgetError, SceneError, TextureError
+from ...errors import (ArgumentError, BudgetError, FileAccessError, SceneBudgetError, SceneError, ShaderError,
+                       TextureError)
 from ...io.files import check_relative_name
 from ...io.images import read_image
 from ...math import transforms
@@ -231,7 +232,8 @@ def texture(state: State, line: Line, name: str):
 def shader(state: State, line: Line, text: str):
     """shader FILE [FILE ...]: a user program of these GLSL files (their stages from
     their suffixes; paths relative to the scene file) for the objects that follow;
-    shader none: ours again."""
+    shader none: ours again. The files and their includes are read here, confined
+    and bounded as every file the scene names."""
     if text == "none":
         state.set_material("shader", None)
         return
@@ -239,11 +241,12 @@ def shader(state: State, line: Line, text: str):
     if not names:
         raise line.expect_error(0)
     paths = [state.resolve(n) for n in names]
-    for path in paths:
-        state.check_readable(line, path, "shader file")
-    try:
-        program = state.cached(("shader", *map(str, paths)), lambda: Program.from_files(*paths))
-    except ArgumentError as exc:
+    try:  # the files and their includes are read now, under the file's read policy and budgets
+        program = state.cached(("shader", *map(str, paths)),
+                               lambda: Program.from_files(*paths, policy=state.policy, budgets=state.budgets))
+    except BudgetError as exc:
+        raise line.budget_error(str(exc)) from None
+    except (ArgumentError, FileAccessError, ShaderError) as exc:
         raise line.error(f"shader: {exc}") from None
     state.set_material("shader", program)
 

@@ -187,7 +187,7 @@ class State:
     def check_readable(self, line: Line, path: Path, what: str) -> None:
         """Refuse, at ``line``, a file that the read policy or the asset budget does
         not allow, or that is not a regular file (for readers that open files
-        themselves: shaders, environment images). A missing file is left to the
+        themselves: environment images). A missing file is left to the
         reader's own message, unless reads are confined."""
         if not self.policy.sandboxed and not os.path.lexists(path):
             return
