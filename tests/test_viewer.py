@@ -223,6 +223,33 @@ def test_window_frame_equals_offscreen_render(make_viewer):
     assert glfw.get_window_attrib(v.window.handle, glfw.DOUBLEBUFFER)
 
 
+def test_an_offscreen_renderer_after_a_window_frame_draws_in_its_own_context(make_viewer):
+    """A window's context stays current after a frame; a headless context entered
+    then must really become current (libglvnd refuses eglMakeCurrent while a GLX
+    context is current, and says nothing: the offscreen renderer drew in the
+    window's context, with its pooled context's programs, which are not there)."""
+    import ctypes
+
+    from renderer.loaders.scene_file import load_scene
+    from renderer.render.offscreen import OffscreenRenderer
+
+    markers = marker_scene()
+    v = make_viewer(load_scene(SPHERES))
+    cam = v.camera()
+    expected = offscreen(markers, cam, (160, 120))  # compiles its programs in a context, pooled after
+    v.render_frame()
+    shown = v.read_back_buffer()
+    np.testing.assert_array_equal(offscreen(markers, cam, (160, 120)), expected)  # that context, after the frame
+    v.render_frame()  # and the window draws as before
+    np.testing.assert_array_equal(v.read_back_buffer(), shown)
+    if _IMPLEMENTATION.get("backend") in (None, "egl"):
+        egl = ctypes.CDLL("libEGL.so.1")
+        egl.eglGetCurrentContext.restype = ctypes.c_void_p
+        v.render_frame()
+        with OffscreenRenderer(8, 8, backend="egl") as r, r.ctx:
+            assert egl.eglGetCurrentContext(), "the headless context is not current inside `with ctx:`"
+
+
 def test_drag_orbits_by_the_trackball_angle(make_viewer):
     import glfw
 

@@ -4,7 +4,8 @@ A :class:`Platform` opens a :class:`moderngl.Context` of at least the required G
 version on a GL context of its own making:
 
 * :class:`EGLPlatform`: headless, through EGL (Mesa's llvmpipe without a GPU, the
-  vendor's driver with one); the context loader is glcontext's;
+  vendor's driver with one); the context loader is glcontext's, entered only after
+  a window's context current on the thread is released (:data:`BEFORE_HEADLESS`);
 * :class:`~renderer.gl.osmesa.OSMesaPlatform`: headless, through Mesa's off-screen library (the fallback
   of last resort); the loader is :class:`renderer.gl.osmesa.OSMesaContext`;
 * :class:`WindowPlatform`: the GL context of a window (GLFW), whose default
@@ -18,7 +19,7 @@ pools their contexts.
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Callable, Protocol
 
 import moderngl
 
@@ -58,13 +59,48 @@ def wrap(require: int, standalone: bool, **settings) -> moderngl.Context:
     return ctx
 
 
+#: What runs before a headless EGL context is made current (each ``with ctx:``):
+#: :mod:`renderer.gl.window` adds the release of a window's context that is current
+#: on the thread. libglvnd keeps one current context per thread and refuses
+#: ``eglMakeCurrent`` while a GLX context is current; glcontext does not report the
+#: failure, so every GL call of the block would go to the window's context instead
+#: (drawing with objects that do not exist there, such as a pooled context's programs).
+BEFORE_HEADLESS: list[Callable[[], None]] = []
+
+
+class _EGLLoader:
+    """glcontext's EGL loader, entered only after :data:`BEFORE_HEADLESS` ran."""
+
+    def __init__(self, inner):
+        self._inner = inner
+
+    def load_opengl_function(self, name: str) -> int:
+        return self._inner.load_opengl_function(name)
+
+    def __enter__(self):
+        for release in BEFORE_HEADLESS:
+            release()
+        return self._inner.__enter__()
+
+    def __exit__(self, *exc):
+        return self._inner.__exit__(*exc)
+
+    def release(self) -> None:
+        self._inner.release()
+
+
 class EGLPlatform:
     name = "egl"
     headless = True
 
     def open(self, require: int) -> moderngl.Context:
         try:
-            ctx = wrap(require, True, backend="egl")
+            import glcontext
+
+            for release in BEFORE_HEADLESS:  # a new context is made current at once
+                release()
+            loader = _EGLLoader(glcontext.get_backend_by_name("egl")(mode="standalone", glversion=require))
+            ctx = wrap(require, True, context=loader)
         except Exception as exc:  # glcontext raises bare Exceptions with a reason
             raise GLUnavailableError(f"EGL: {reason(exc)} (install {EGL_PACKAGES})") from exc
         # A new context is left current; leaving a `with` block unbinds it, so that no

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import GLUnavailableError
 from .context import GLContext, create_window_context
+from .platforms import BEFORE_HEADLESS
 
 NO_DISPLAY = ("no display: renderer view needs a window system (DISPLAY is not set); "
               "use `renderer render SCENE` for images")
@@ -100,6 +101,18 @@ def _drop_current_egl_context() -> None:
         _egl.eglMakeCurrent.restype = ctypes.c_uint
     if _egl.eglGetCurrentContext():
         _egl.eglMakeCurrent(_egl.eglGetCurrentDisplay(), None, None, None)
+
+
+def _release_current_window() -> None:
+    """Leave no window context current on this thread, before a headless EGL
+    context is made current (see :data:`renderer.gl.platforms.BEFORE_HEADLESS`);
+    a window's code makes its context current again before it draws
+    (:func:`make_current`)."""
+    if _users and glfw.get_current_context():
+        glfw.make_context_current(None)
+
+
+BEFORE_HEADLESS.append(_release_current_window)
 
 
 def make_current(handle) -> None:
