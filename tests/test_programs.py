@@ -108,3 +108,90 @@ def test_impossible_stage_sets_are_refused(stages, words):
 def test_stages_come_out_in_pipeline_order():
     given = {"fragment": "f", "geometry": "g", "vertex": "v", "tess_evaluation": "e", "tess_control": "c"}
     assert list(check_stages(given)) == ["vertex", "tess_control", "tess_evaluation", "geometry", "fragment"]
+
+
+# ------------------------------------------------------------------------------------
+# the library lives with the context
+
+
+def _user_scene(tmp_path, colour: str):
+    """A sphere drawn by a user program whose source is new to this process (so the
+    first renderer must compile it), and a cube drawn by ours."""
+    from renderer import Camera, Material, PointLight, Program, Scene, shapes
+
+    path = tmp_path / f"solid{len(list(tmp_path.iterdir()))}.frag"
+    path.write_text(f"#version 330 core\n// {path}\nout vec4 c;\nvoid main() {{ c = vec4({colour}, 1.0); }}\n")
+    scene = Scene(background=(0, 0, 0))
+    scene.add(shapes.sphere(1.0, 16, 8), material=Material(shader=Program.from_files(path)))
+    scene.add(shapes.cube(0.5), material=Material(diffuse=(0.8, 0.5, 0.2)))
+    scene.add(PointLight(position=(2, 3, 4), color=(1, 1, 1)))
+    return scene, Camera.perspective(45).look_at((0, 0, 5), (0, 0, 0), (0, 1, 0))
+
+
+def test_a_second_renderer_on_the_pooled_context_compiles_nothing(gl_available, tmp_path, monkeypatch):
+    import moderngl
+
+    from conftest import count_live_gl_objects
+    from renderer.gl.context import release_pooled_contexts
+    from renderer.render.offscreen import OffscreenRenderer
+
+    monkeypatch.delenv("RENDERER_GL_POOL", raising=False)
+    scene, camera = _user_scene(tmp_path, "1.0, 0.5, 0.0")
+    with OffscreenRenderer(32, 32, backend="egl") as first:
+        ctx, library = first.ctx, first._frames.drawer.programs
+        before = library.compiles
+        expected = first.render(scene, camera)
+        compiled = library.compiles - before
+        programs = list(library._programs.values())
+    assert compiled >= 2  # the user's program, ours for the cube
+    assert (expected[16, 16, :3] == (255, 128, 0)).all()
+    with OffscreenRenderer(32, 32, backend="egl") as second:
+        assert second.ctx is ctx  # the pooled context ...
+        with second.ctx:  # ... still holds the programs: closing the first released none
+            assert count_live_gl_objects(second.ctx)["Program"] == len(library) == len(programs)
+        mine = second._frames.drawer.programs
+        before = mine.compiles
+        np.testing.assert_array_equal(second.render(scene, camera), expected)
+        assert mine.compiles == before  # nothing compiled again
+    assert not any(isinstance(p.mglo, moderngl.InvalidObject) for p in programs)
+    release_pooled_contexts()  # the context's destruction releases its programs
+    assert len(library) == 0 and all(isinstance(p.mglo, moderngl.InvalidObject) for p in programs)
+
+
+def test_a_context_that_saw_a_failed_compile_is_destroyed_with_its_programs(gl_available, tmp_path):
+    import moderngl
+
+    from renderer.render.offscreen import OffscreenRenderer
+
+    scene, camera = _user_scene(tmp_path, "1.0, 0.0, 0.0")
+    broken, _ = _user_scene(tmp_path, "not_declared")
+    with OffscreenRenderer(16, 16, backend="egl") as r:
+        ctx, library = r.ctx, r._frames.drawer.programs
+        r.render(scene, camera)
+        programs = list(library._programs.values())
+        with pytest.raises(ShaderError, match="not_declared"):
+            r.render(broken, camera)
+        assert library.failed
+    assert len(library) == 0 and all(isinstance(p.mglo, moderngl.InvalidObject) for p in programs)
+    with OffscreenRenderer(16, 16, backend="egl") as r:
+        assert r.ctx is not ctx and not r._frames.drawer.programs.failed
+
+
+def test_a_pooled_context_keeps_at_most_pooled_programs(gl_available, tmp_path, monkeypatch):
+    import moderngl
+
+    from renderer.gl import context
+    from renderer.render.offscreen import OffscreenRenderer
+
+    monkeypatch.delenv("RENDERER_GL_POOL", raising=False)
+    monkeypatch.setattr(context, "POOLED_PROGRAMS", 1)
+    scene, camera = _user_scene(tmp_path, "0.0, 0.0, 1.0")
+    with OffscreenRenderer(16, 16, backend="egl") as r:
+        ctx, library = r.ctx, r._frames.drawer.programs
+        r.render(scene, camera)
+        programs = list(library._programs.values())
+    assert len(programs) > 1 and len(library) == 0  # pooled without them ...
+    assert all(isinstance(p.mglo, moderngl.InvalidObject) for p in programs)
+    with OffscreenRenderer(16, 16, backend="egl") as r:
+        assert r.ctx is ctx and r._frames.drawer.programs is library  # ... but pooled
+        assert (r.render(scene, camera)[8, 8, :3] == (0, 0, 255)).all()

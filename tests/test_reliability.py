@@ -103,9 +103,15 @@ def test_create_render_close_cycles_keep_memory_bounded(gl_available, request):
             if i in (0, cycles - 1):  # what a new renderer holds, before and after the cycles
                 with r.ctx:
                     counts = count_live_gl_objects(r.ctx)
+                # the programs its context keeps compiled (for this scene, after the first cycle)
+                assert counts.pop("Program") == len(r._frames.drawer.programs)
                 fresh = fresh or counts
                 assert counts == fresh
+            if i == 1:
+                compiled = r._frames.drawer.programs.compiles
             r.render(scene, camera)
+            if i == cycles - 1:
+                assert r._frames.drawer.programs.compiles == compiled  # the cycles compiled nothing again
         if i == 20:  # after warm-up
             gc.collect()
             first = rss_mb()
@@ -115,11 +121,14 @@ def test_create_render_close_cycles_keep_memory_bounded(gl_available, request):
     assert growth < 3.0
     assert pooled_context_count() <= POOL_SIZE * 2
     print(f"GL objects of a new renderer: {fresh}")
-    assert fresh["Framebuffer"] == 1 and fresh["Buffer"] == 0 and fresh["Program"] == 0
+    assert fresh["Framebuffer"] == 1 and fresh["Buffer"] == 0
 
 
 def test_many_frames_in_one_renderer_keep_memory_and_gl_objects_bounded(make_renderer, request):
+    from renderer.gl.context import release_pooled_contexts
+
     frames = 10_000 if request.config.getoption("--soak") else 1000
+    release_pooled_contexts()  # a new context: its library holds only what this scene compiles
     r = make_renderer(64, 64, backend="egl")
     scene, camera = scene_and_camera()
     for _ in range(50):
@@ -148,6 +157,7 @@ def test_dropped_meshes_release_their_gl_objects(make_renderer):
     _, camera = scene_and_camera()
     with r.ctx:
         before = count_live_gl_objects(r.ctx)
+    kept = len(r._frames.drawer.programs)  # compiled by earlier renderers on this (pooled) context
     for i in range(50):
         scene = Scene()
         scene.add(shapes.sphere(0.5, 8 + i % 5, 8), material=Material(diffuse=(1, 1, 1)))
@@ -160,7 +170,7 @@ def test_dropped_meshes_release_their_gl_objects(make_renderer):
     with r.ctx:
         after = count_live_gl_objects(r.ctx)
     # only the programs compiled on the first frame remain (a variant and its spot twin)
-    assert after == {**before, "Program": before["Program"] + len(r._frames.drawer.programs),
+    assert after == {**before, "Program": before["Program"] + len(r._frames.drawer.programs) - kept,
                      "Buffer": before["Buffer"] + 1}  # and the lights' uniform buffer
 
 

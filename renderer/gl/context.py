@@ -11,7 +11,11 @@ up to :data:`POOL_SIZE` idle contexts per backend. Mesa does not give back all t
 memory of a destroyed context (about 40 KB each, with EGL and OSMesa alike), so a
 process that opens and closes renderers for hours would otherwise grow.
 ``release_pooled_contexts()`` destroys the idle ones; ``RENDERER_GL_POOL=0`` turns
-pooling off.
+pooling off. The compiled programs stay with the context (its library,
+:func:`renderer.gl.programs.library_of`, up to :data:`POOLED_PROGRAMS` of them), so
+the next renderer compiles nothing its predecessor compiled; destroying a context
+releases them first. A context that saw a failed compile is destroyed, not pooled
+(its owner sets ``poolable`` false).
 
 Fork safety: Mesa's state (its threads, locks and display connections) does not
 survive ``fork``; a child of a process that has opened a context blocks forever in
@@ -34,6 +38,7 @@ import moderngl
 from ..errors import ForkError, GLUnavailableError
 from .osmesa import OSMesaPlatform
 from .platforms import EGL_PACKAGES, OSMESA_PACKAGE, EGLPlatform, Platform, WindowPlatform
+from .programs import library_of, release_library
 
 REQUIRED_GL = 330
 HEADLESS: dict[str, Platform] = {"egl": EGLPlatform(), "osmesa": OSMesaPlatform()}
@@ -41,6 +46,7 @@ BACKENDS = tuple(HEADLESS)  # tried in this order
 
 
 POOL_SIZE = 4
+POOLED_PROGRAMS = 256  # a context whose library holds more is pooled without them (see GLContext.release)
 _pool: dict[str, list[moderngl.Context]] = {}
 _pool_lock = threading.Lock()
 
@@ -96,7 +102,9 @@ class GLContext:
 
     def release(self) -> None:
         """Give the context back: to the pool if it is a headless one and the pool
-        has room (the caller has released the GL objects it made), else destroy it."""
+        has room (the caller has released the GL objects it made, except the
+        programs of the context's library, which stay with it), else destroy it
+        (and those programs first)."""
         if self.ctx is None:
             return
         ctx, self.ctx = self.ctx, None
@@ -110,9 +118,12 @@ class GLContext:
                     with ctx:
                         collect_garbage(ctx)
                         ctx.wireframe = False
+                        library = library_of(ctx, create=False)
+                        if library is not None and len(library) > POOLED_PROGRAMS:
+                            library.release()  # a process making program after program keeps none
                     idle.append(ctx)
                     return
-        ctx.release()
+        _destroy(ctx)
 
 
 def release_pooled_contexts() -> int:
@@ -124,8 +135,16 @@ def release_pooled_contexts() -> int:
         keep_inherited(*contexts)
         return len(contexts)
     for ctx in contexts:
-        ctx.release()
+        _destroy(ctx)
     return len(contexts)
+
+
+def _destroy(ctx: moderngl.Context) -> None:
+    """Destroy a context, releasing first the programs that lived with it."""
+    try:
+        release_library(ctx)
+    finally:
+        ctx.release()
 
 
 def pooled_context_count() -> int:

@@ -20,7 +20,7 @@ from .context import collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
 from .gpu_texture import GpuTexture, gpu_texture
 from .pacing import DrawPacer
-from .programs import ProgramLibrary
+from .programs import ProgramLibrary, library_of
 from .resource_cache import ResourceCache
 
 _F4 = np.float32
@@ -76,13 +76,18 @@ def light_block(view: np.ndarray, lights) -> tuple[bool, bytes]:
 
 class SceneDrawer:
     """Executes passes with the programs in ``shaders/``; owns the per-context
-    caches (programs, mesh buffers, textures, uniform handles)."""
+    caches (mesh buffers, textures, uniform handles) and uses the context's program
+    library (:func:`~renderer.gl.programs.library_of`), which outlives it."""
 
     def __init__(self, ctx: moderngl.Context, limits: dict | None = None):
         self.ctx = ctx
         if limits is None:
             limits = gl_info(ctx)
-        self.programs = ProgramLibrary(ctx)
+        # The context's library: compiled programs outlive the drawer (a pooled context
+        # keeps them for the next renderer; the context's destruction releases them).
+        shared = library_of(ctx)
+        self._owns_programs = shared is None  # ctx.extra taken by someone else: a library of its own
+        self.programs = shared if shared is not None else ProgramLibrary(ctx)
         self.meshes: ResourceCache[GpuMesh] = ResourceCache(lambda mesh: GpuMesh(ctx, mesh))
         self.textures: ResourceCache[GpuTexture] = ResourceCache(lambda tex: gpu_texture(ctx, tex, limits))
         self._uniform_cache: dict[int, _Uniforms] = {}
@@ -435,7 +440,8 @@ class SceneDrawer:
         self._background_vaos.clear()
         self.meshes.release()
         self.textures.release()
-        self.programs.release()
+        if self._owns_programs:
+            self.programs.release()
         self._uniform_cache.clear()
         self._material_cache.clear()
         self._variants.clear()

@@ -191,12 +191,18 @@ def _failing_stage(log: str, sources: list[ShaderSource]) -> ShaderSource | None
 
 class ProgramLibrary:
     """Compiles and caches the programs of one context, keyed by their stages and
-    defines (a variant key gives both, see :mod:`renderer.render.variants`)."""
+    defines (a variant key gives both, see :mod:`renderer.render.variants`; a
+    user's program gives its sources, so an edited file is another key).
+
+    The library of a context lives as long as the context (:func:`library_of`): a
+    pooled context keeps its compiled programs for the next renderer, and they are
+    released only when the context is destroyed (:func:`release_library`)."""
 
     def __init__(self, ctx: moderngl.Context, root: Path | None = None):
         self.ctx = ctx
         self.root = root
         self._programs: dict = {}
+        self.compiles = 0  # programs compiled (or tried) by this library
         # moderngl does not delete a program whose shaders failed to compile: a context
         # that saw a failure holds a stray object and should not be reused.
         self.failed = False
@@ -209,6 +215,7 @@ class ProgramLibrary:
         key = self.key(stages, defines)
         prog = self._programs.get(key)
         if prog is None:
+            self.compiles += 1
             try:
                 prog = build_program(self.ctx, stages, defines, self.root)
             except ShaderError:
@@ -228,3 +235,31 @@ class ProgramLibrary:
             prog.release()
         self._programs.clear()
 
+
+_LIBRARY = "renderer.programs"  # the key of a context's library in its ``extra`` dict
+
+
+def library_of(ctx: moderngl.Context, create: bool = True) -> ProgramLibrary | None:
+    """The program library that lives with ``ctx`` (kept in ``ctx.extra``, so it
+    travels with the context through the pool of :mod:`renderer.gl.context`), made
+    on first use. None where ``ctx.extra`` holds something other than a dict (set
+    by someone else), or where there is none yet and ``create`` is false."""
+    extra = ctx.extra
+    if extra is None and create:
+        extra = ctx.extra = {}
+    if not isinstance(extra, dict):
+        return None
+    library = extra.get(_LIBRARY)
+    if library is None and create:
+        library = extra[_LIBRARY] = ProgramLibrary(ctx)
+    return library
+
+
+def release_library(ctx: moderngl.Context) -> None:
+    """Release the programs of ``ctx``'s library and forget it: what the context's
+    destruction does first (it makes the context current)."""
+    extra = ctx.extra
+    library = extra.pop(_LIBRARY, None) if isinstance(extra, dict) else None
+    if library is not None and len(library):
+        with ctx:
+            library.release()
