@@ -254,3 +254,32 @@ def test_uniform_declarations_are_read_from_the_source_text():
     float uniform_scale;
     """
     assert declared_uniforms(text) == {"a", "b", "c", "d", "e", "g", "tex"}
+
+
+def test_a_uniform_a_program_does_not_set_has_its_initial_value_whoever_set_it_before(gl_available, tmp_path):
+    """One compiled program serves every Program of the same sources, and outlives
+    renderers (the pooled context keeps it): a uniform one Program sets must not
+    leak into another's draws, in the same frame or in a later renderer's."""
+    from renderer.gl.context import release_pooled_contexts
+    from renderer.render.offscreen import OffscreenRenderer
+
+    path = tmp_path / "gain.frag"
+    path.write_text("#version 330 core\nuniform float gain = 1.0;\nout vec4 c;\n"
+                    "void main() { c = vec4(gain, 0.0, 0.0, 1.0); }\n")
+
+    def scene(*programs):
+        s = Scene(background=(0, 0, 0))
+        for k, program in enumerate(programs):
+            s.add(shapes.cube(0.4), matrix=np.array([[1, 0, 0, 0.6 * (2 * k - 1)], [0, 1, 0, 0], [0, 0, 1, 0],
+                                                     [0, 0, 0, 1.0]]), material=Material(shader=program))
+        return s
+
+    def reds(image):
+        return int(image[16, 8, 0]), int(image[16, 24, 0])
+
+    set_half, unset = Program.from_files(path, uniforms={"gain": 0.5}), Program.from_files(path)
+    with OffscreenRenderer(32, 32, backend="egl") as r:
+        assert reds(r.render(scene(set_half, unset), _ortho_camera())) == (128, 255)  # in one frame
+    with OffscreenRenderer(32, 32, backend="egl") as r:  # the pooled context: gain was last set to 0.5
+        assert reds(r.render(scene(unset, unset), _ortho_camera())) == (255, 255)
+    release_pooled_contexts()

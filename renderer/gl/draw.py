@@ -361,7 +361,8 @@ class SceneDrawer:
 
     def _material_extras(self, u: "_Uniforms", m, variant, render_pass) -> None:
         """What a material sets beyond its colours: its edges' colour and width, and
-        the uniforms of its user program (textures on units 1, 2, ...)."""
+        the uniforms of its user program (textures on units 1, 2, ...; those it does
+        not set get their values as linked, not another Program's)."""
         if getattr(variant, "edges", False):
             color = m.edges if m.edges is not None else render_pass.edge_color
             u.value("edge_color", tuple(color))
@@ -369,6 +370,9 @@ class SceneDrawer:
         program = getattr(m, "shader", None)
         if program is None:
             return
+        for name, data in self.programs.initial(u.program).items():  # what another Program set, undone
+            if name not in program.uniforms and name in program.declared:
+                u.write(name, data)
         unit = 1
         for name, value in program.uniforms.items():
             if not isinstance(value, (int, float, tuple)):  # a Texture

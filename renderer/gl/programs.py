@@ -203,6 +203,7 @@ class ProgramLibrary:
         self.root = root
         self._programs: dict = {}
         self.compiles = 0  # programs compiled (or tried) by this library
+        self._initial: dict[int, dict[str, bytes]] = {}  # a user program's uniforms as linked, by its name
         # moderngl does not delete a program whose shaders failed to compile: a context
         # that saw a failure holds a stray object and should not be reused.
         self.failed = False
@@ -222,7 +223,17 @@ class ProgramLibrary:
                 self.failed = True
                 raise
             self._programs[key] = prog
+            if any(isinstance(source, GlslSource) for source in stages.values()):  # a user's
+                self._initial[prog.glo] = {name: prog[name].read() for name in prog
+                                           if isinstance(prog[name], moderngl.Uniform)}
         return prog
+
+    def initial(self, prog) -> dict[str, bytes]:
+        """The values the uniforms of a user's program had when it was linked (its
+        GLSL initializers, else zeros), by name: what a draw gives the uniforms its
+        Program does not set, since one compiled program serves every Program of the
+        same sources, in every renderer of the context, and keeps what the last one set."""
+        return self._initial.get(prog.glo, {})
 
     def __contains__(self, key) -> bool:
         return key in self._programs
@@ -234,6 +245,7 @@ class ProgramLibrary:
         for prog in self._programs.values():
             prog.release()
         self._programs.clear()
+        self._initial.clear()
 
 
 _LIBRARY = "renderer.programs"  # the key of a context's library in its ``extra`` dict

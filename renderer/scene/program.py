@@ -95,7 +95,10 @@ class Program:
                              max_bytes=budgets.max_shader_bytes, hint=raise_hint("max_shader_bytes"))
             for stage, path in self.stages.items()}
         self.name = name or Path(next(iter(self.stages.values()))).stem
-        self._declared = frozenset().union(*(declared_uniforms(s.text) for s in self.sources.values()))
+        #: The uniforms of its own that its sources declare: the names :meth:`set` takes.
+        self.declared: frozenset[str] = frozenset(
+            n for n in frozenset().union(*(declared_uniforms(s.text) for s in self.sources.values()))
+            if n not in RESERVED_UNIFORMS and not n.startswith("gl_"))
         self._key = (tuple(self.sources.items()), tuple(sorted(self.defines.items())))
         self.uniforms: dict[str, object] = {}
         self.set(**(uniforms or {}))
@@ -128,7 +131,7 @@ class Program:
         does). Returns the program."""
         for key, value in values.items():
             _check_uniform_name(key)
-            if key not in self._declared:
+            if key not in self.declared:
                 raise ArgumentError(self._undeclared(key))
             self.uniforms[key] = uniform_value(key, value)
         return self
@@ -137,7 +140,7 @@ class Program:
     def declared_uniforms(self) -> list[str]:
         """The uniforms of its own that the program's sources declare (sorted): the
         names :meth:`set` takes."""
-        return sorted(n for n in self._declared if n not in RESERVED_UNIFORMS and not n.startswith("gl_"))
+        return sorted(self.declared)
 
     def _undeclared(self, key: str) -> str:
         own = self.declared_uniforms
@@ -158,7 +161,7 @@ class Program:
         uniforms updated by ``uniforms``."""
         clone = Program.__new__(Program)
         clone.stages, clone.defines, clone.name = dict(self.stages), dict(self.defines), self.name
-        clone.sources, clone._declared, clone._key = dict(self.sources), self._declared, self._key
+        clone.sources, clone.declared, clone._key = dict(self.sources), self.declared, self._key
         clone.uniforms = dict(self.uniforms)
         clone.set(**uniforms)
         return clone
