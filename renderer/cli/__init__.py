@@ -14,7 +14,7 @@ from ..viewer.keys import keys_help
 from .arguments import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, add_stereo_arguments, positive_int, size
 from .batch import add_many_parsers, many_commands
 from .replay import add_replay_parser, cmd_replay
-from .safety import (Terminated, add_untrusted_arguments, budgets_from, guarded, located, scene_output,
+from .safety import (Expired, Terminated, add_untrusted_arguments, budgets_from, guarded, located, scene_output,
                      terminations_raise)
 
 EXIT_TIMEOUT = 124  # as timeout(1)
@@ -107,10 +107,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _output_path(args, scene) -> Path:
+def _output_path(args, scene) -> tuple[Path, str | None]:
+    """The colour image's path, and the folder it must stay inside (``--out-dir``,
+    for a name the scene's ``output`` line gives; else None)."""
     if args.output:
-        return Path(args.output)
-    return scene_output(scene, args.out_dir) or Path(args.out_dir) / (Path(args.scene).stem + ".png")
+        return Path(args.output), None
+    named = scene_output(scene, args.out_dir)
+    if named is not None:
+        return named, args.out_dir
+    return Path(args.out_dir) / (Path(args.scene).stem + ".png"), None
 
 
 def _output_names(args) -> tuple[str, ...] | None:
@@ -149,7 +154,7 @@ def cmd_render(args) -> int:
     scene = load_scene(args.scene, lenient=args.lenient, sandbox=args.sandbox, asset_roots=args.asset_root,
                        budgets=budgets)
     width, height = args.size or scene.size or DEFAULT_SIZE
-    out = _output_path(args, scene)
+    out, root = _output_path(args, scene)
     stereo = getattr(args, "stereo", None)
     if stereo and args.depth:
         raise RendererError("--depth cannot be combined with --stereo (which eye's depth?); render the depth without --stereo")
@@ -161,13 +166,14 @@ def cmd_render(args) -> int:
     transparent = not stereo and scene.background_alpha < 1.0  # RGBA, straight alpha; else RGB as always
     outputs = OutputSet()  # the colour image in the format of its extension, the 16-bit depth: all or none
     if not names:
-        outputs.add("colour", out, "output image", mode="RGBA" if transparent else "RGB")
+        outputs.add("colour", out, "output image", mode="RGBA" if transparent else "RGB", root=root)
     if args.depth:
         outputs.add("depth", args.depth, "--depth image", mode="I;16")
     if names:
+        check_output_paths(list(output_paths(out, names).values()), root)
         check_output_paths([*output_paths(out, names).values(), *([args.depth] if args.depth else [])])
         if "color" in names:
-            check_output(out, "output image")  # an image format of its extension
+            check_output(out, "output image", root=root)  # an image format of its extension
     options = dict(shading=args.shading, illumination=args.illumination, wireframe=args.wireframe, edges=args.edges,
                    normal_lines=args.normal_lines, post=post, shadows=args.shadows)
     result = None
@@ -193,7 +199,7 @@ def cmd_render(args) -> int:
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
     with terminations_raise():  # temporary files exist from here on: SIGTERM removes them
         if result is not None:
-            for name, path in result.save(out).items():
+            for name, path in result.save(out, root).items():
                 print(f"wrote {path} ({_describe(result, name, args.samples)})")
         colour = None if result is not None else (image if transparent else image[:, :, :3])
         outputs.write({"colour": colour, "depth": depth_png})
@@ -284,7 +290,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return _run(args)
-    except RenderTimeout as exc:
+    except (RenderTimeout, Expired) as exc:
         print(f"renderer: error: {exc}", file=sys.stderr)
         return EXIT_TIMEOUT
     except Terminated as exc:

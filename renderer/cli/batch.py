@@ -45,9 +45,13 @@ def add_batch_parser(subparsers):
 def cmd_batch(args) -> int:
     from ..render.batch import read_jobs
 
+    from .many import sandboxed
+    from .safety import budgets_from
+
     path = Path(args.jobs)
-    jobs = read_jobs(path)
-    factory_path(path.parent)
+    jobs = read_jobs(path, budgets_from(args).max_scene_bytes)
+    if not sandboxed(args):  # a jobs file is code: its factories import from beside it
+        factory_path(path.parent)
     if not jobs:
         raise RendererError(f"{path}: no jobs")
     labelled = []

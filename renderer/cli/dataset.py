@@ -42,20 +42,29 @@ FOLDERS = {"color": "images"}  # other outputs get a folder of their own name
 
 
 def cmd_dataset(args) -> int:
+    import sys
+
+    from ..io.files import check_target
     from ..loaders.nerf import write_transforms
     from ..scene.camera_paths import RandomViews
-    from .many import load_cli_scene, render_options, run_jobs
+    from .many import check_frame_count, load_cli_scene, make_out_dir, render_options, run_jobs
 
-    scene, (width, height) = load_cli_scene(args)
+    check_frame_count(args.views, args)  # before anything is loaded
     views = RandomViews(args.views, seed=args.seed, hemisphere=args.hemisphere, min_elevation=args.min_elevation,
                         max_elevation=args.max_elevation, radius=args.radius, fovy=args.fovy)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        from ..errors import OutputError
+
+        raise OutputError(f"--out {out} is not a folder (a file is there); name a folder for the dataset")
+    scene, (width, height) = load_cli_scene(args)
     outputs = [o.strip() for o in args.outputs.split(",") if o.strip()] if args.outputs else ["color"]
     if args.depth and "depth" not in outputs:
         outputs.append("depth")
     if "color" not in outputs:
         outputs.insert(0, "color")  # transforms.json lists images
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    make_out_dir(out, "--out")
+    check_target(out / "transforms.json", "transforms.json")  # a folder or a FIFO there: said before rendering
     from ..render.batch import OUTPUTS
 
     unknown = [o for o in outputs if o not in OUTPUTS]
@@ -68,11 +77,15 @@ def cmd_dataset(args) -> int:
            "output": {o: str(out / n) for o, n in names.items()}, "depth_scale": args.depth_scale,
            **render_options(args), "size": [width, height]}
     result = run_jobs([("dataset", job)], args, command="dataset")
-    cameras = views.cameras(scene, width / height)
-    there = [r.frame for r in result if r.ok]
-    write_transforms(out / "transforms.json", [cameras[i] for i in there],
+    if not result.ok:  # a transforms.json already there (of a whole run) is left as it was
+        print(f"renderer: {out / 'transforms.json'} not written: {result.failed} of {len(result)} views failed; "
+              "run again to render them", file=sys.stderr)
+        return EXIT_FAILURE
+    there = [r.frame for r in result]
+    cameras = views.cameras(scene, width / height, there)  # only the views asked for
+    write_transforms(out / "transforms.json", cameras,
                      [names["color"].format(frame=i) for i in there], width, height,
                      depth_files=[names["depth"].format(frame=i) for i in there] if "depth" in outputs else None,
                      depth_scale=args.depth_scale if "depth" in outputs else None, bounds=scene.bounds())
     print(f"wrote {out / 'transforms.json'} ({len(there)} views, {width}x{height})")
-    return EXIT_OK if result.ok else EXIT_FAILURE
+    return EXIT_OK

@@ -4,6 +4,7 @@ options, loading the scene, running jobs with progress, the summary line."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -13,15 +14,30 @@ from .arguments import positive_int, size
 
 
 def add_worker_arguments(p: argparse.ArgumentParser) -> None:
+    """The worker options, and those of untrusted input (--sandbox, --asset-root,
+    --timeout, the budgets)."""
+    from .safety import add_untrusted_arguments
+
+    add_untrusted_arguments(p)
     p.add_argument("--workers", type=positive_int, metavar="N",
                    help="worker processes, each with one OpenGL context for the whole run "
                         "(default: one per core; 1 renders in this process)")
-    p.add_argument("--scheduler", metavar="ADDRESS",
+    p.add_argument("--scheduler", metavar="ADDRESS", type=_scheduler,
                    help="render on a Dask cluster instead (tcp://host:8786; needs cse167-renderer[dask]); "
                         "paths must be the same on the workers")
     p.add_argument("--overwrite", action="store_true",
                    help="render every frame again (default: frames whose files are complete are skipped)")
     p.add_argument("--quiet", action="store_true", help="no progress; only errors and the summary line")
+
+
+def _scheduler(text: str) -> str:
+    from ..errors import ArgumentError
+    from ..render.batch import check_scheduler_address
+
+    try:
+        return check_scheduler_address(text)
+    except ArgumentError as exc:
+        raise argparse.ArgumentTypeError(str(exc).replace("--scheduler must", "must")) from None
 
 
 def add_render_arguments(p: argparse.ArgumentParser) -> None:
@@ -48,15 +64,58 @@ def render_options(args) -> dict:
     return job
 
 
-def load_cli_scene(args):
-    """The scene of ``args.scene`` (a file, or ``module:function``) and the image size."""
-    from ..render.batch import _load_scene, _scene_source
+def sandboxed(args) -> bool:
+    """Whether ``--sandbox`` (or ``RENDERER_SANDBOX=1``) is in force."""
+    from ..loaders.scene_file import sandbox_requested
 
-    factory_path()
-    kind, source = _scene_source(args.scene, None)
-    scene = _load_scene({"scene_kind": kind, "scene": source, "scene_args": {}, "lenient": args.lenient})
+    return sandbox_requested(getattr(args, "sandbox", None))
+
+
+def load_cli_scene(args):
+    """The scene of ``args.scene`` (a file, or ``module:function``; under
+    ``--sandbox`` a file only) and the image size."""
+    from ..errors import RendererError
+    from ..render.batch import JobError, Sandbox, _load_scene, _scene_source
+    from .safety import budgets_from
+
+    box = Sandbox(tuple(args.asset_root)) if sandboxed(args) else None
+    if box is None:
+        factory_path()
+    try:
+        kind, source = _scene_source(args.scene, None, box)
+    except JobError as exc:
+        raise RendererError(str(exc)) from None
+    budgets = budgets_from(args)
+    scene = _load_scene({"scene_kind": kind, "scene": source, "scene_args": {}, "lenient": args.lenient,
+                         "sandbox": box is not None, "asset_roots": list(args.asset_root),
+                         "budgets": dataclasses.asdict(budgets)})
     width, height = args.size or getattr(scene, "size", None) or DEFAULT_SIZE
     return scene, (width, height)
+
+
+def check_frame_count(count: int, args) -> None:
+    """Refuse ``--frames`` or ``--views`` over the ``max_frames`` budget, before the
+    scene is loaded or a frame planned."""
+    from ..errors import BudgetError
+    from ..scene.budgets import raise_hint
+    from .safety import budgets_from
+
+    limit = budgets_from(args).max_frames
+    if count > limit:
+        raise BudgetError(f"{count} frames is over the budget of {limit} frames per job; " + raise_hint("max_frames"))
+
+
+def make_out_dir(folder: Path, what: str) -> None:
+    """Make the output folder ``folder`` (and its parents), or say in one line why
+    it cannot be (a file is there, no permission)."""
+    from ..errors import OutputError
+
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"{what} {folder} is not a folder (a file is there); name a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot make {what} {folder}: {exc.strerror or exc}") from None
 
 
 def factory_path(*folders) -> None:
@@ -93,14 +152,15 @@ def run_jobs(jobs, args, base_dir=None, command: str = "batch"):
         bar["p"] = p
         return p
 
-    from .safety import terminations_raise
+    from .safety import budgets_from, terminations_raise
 
     try:
         # Files are being written all along: SIGTERM and SIGHUP raise (Terminated), so that
         # the workers finish their frames and no temporary file is left.
         with terminations_raise():
             result = render_many(jobs, executor, workers=workers, overwrite=args.overwrite, base_dir=base_dir,
-                                 progress=make, on_result=on_result)
+                                 progress=make, on_result=on_result, sandbox=sandboxed(args),
+                                 asset_roots=args.asset_root, budgets=budgets_from(args))
     finally:
         if client is not None:
             client.close()

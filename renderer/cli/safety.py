@@ -14,13 +14,20 @@ import threading
 from dataclasses import fields
 from pathlib import Path
 
-from ..errors import OutputError, RenderTimeout, SceneError
+from ..errors import OutputError, SceneError
 from ..io.files import check_relative_name
 from ..scene.budgets import DEFAULT_BUDGETS, FLAGS, Budgets
 from .arguments import positive_float
 
 _UNITS = {"": 1, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}
 _QUANTITY = re.compile(r"([0-9]+)([kKmMgGtT]?)(?:i?[bB])?")
+
+
+class Expired(BaseException):
+    """``--timeout`` ran out (a BaseException, like KeyboardInterrupt, so that no
+    reader's ``except Exception`` or ``except OSError`` on the way, while a model
+    loads, turns it into an error about a file); the command line reports it as a
+    :class:`~renderer.errors.RenderTimeout`, with exit status 124."""
 
 
 class Terminated(BaseException):
@@ -44,8 +51,9 @@ def add_untrusted_arguments(p: argparse.ArgumentParser) -> None:
     """--sandbox, --asset-root, --timeout and the budget flags."""
     g = p.add_argument_group("untrusted input (see the README's \"Running on untrusted input\")")
     g.add_argument("--sandbox", action="store_true", default=None,
-                   help="read only files inside the scene file's folder tree and the --asset-root folders "
-                        "(also RENDERER_SANDBOX=1)")
+                   help="read only files inside the scene file's folder tree and the --asset-root folders; "
+                        "batch, turntable, dataset: scene files only, no module:function factories (a jobs file's "
+                        "scene files and outputs inside its folder) (also RENDERER_SANDBOX=1)")
     g.add_argument("--asset-root", action="append", default=[], metavar="DIR",
                    help="with --sandbox, another folder whose files the scene may read (repeatable)")
     g.add_argument("--timeout", type=positive_float, metavar="SECONDS",
@@ -70,7 +78,7 @@ def guarded(timeout: float | None = None):
     default action, unless they are ignored, as ``nohup`` ignores SIGHUP): nothing has
     a name on disk while a command reads and renders, and Python could not run a
     handler inside a long draw call anyway. ``timeout`` seconds in, SIGALRM raises
-    :class:`RenderTimeout` (between draw calls); if a single call holds on for
+    :class:`Expired` (between draw calls; reported as :class:`RenderTimeout`); if a single call holds on for
     :data:`GRACE` seconds more, faulthandler's watchdog thread ends the process
     (status 1). The previous handlers come back after the block."""
     import faulthandler
@@ -80,7 +88,7 @@ def guarded(timeout: float | None = None):
         return
 
     def expire(signum, frame):
-        raise RenderTimeout(f"stopped after --timeout {timeout:g} seconds")
+        raise Expired(f"stopped after --timeout {timeout:g} seconds")
 
     previous = {}
     for sig in (signal.SIGTERM, signal.SIGHUP):

@@ -38,17 +38,21 @@ def add_turntable_parser(subparsers):
 
 def cmd_turntable(args) -> int:
     from ..errors import RendererError
-    from ..io.video import VideoWriter
+    from ..io.video import VideoWriter, check_video
     from ..scene.camera_paths import Orbit
-    from .many import load_cli_scene, render_options, run_jobs
+    from .many import check_frame_count, load_cli_scene, make_out_dir, render_options, run_jobs
+    from .safety import terminations_raise
 
-    scene, (width, height) = load_cli_scene(args)
+    check_frame_count(args.frames, args)  # before anything is loaded
     orbit = Orbit(args.frames, elevation=args.elevation, radius=args.radius, azimuth=args.azimuth, turns=args.turns,
                   fovy=args.fovy)
-    video = Path(args.video) if args.video else None
+    video = None
+    if args.video:
+        if Path(args.video).suffix.lower() not in (".mp4", ".gif"):
+            raise RendererError(f"--video must name an .mp4 or a .gif file, got {Path(args.video).name}")
+        video, _ = check_video(args.video, args.fps)  # a folder, a FIFO, a missing folder: said now
+    scene, (width, height) = load_cli_scene(args)
     if video is not None:
-        if video.suffix.lower() not in (".mp4", ".gif"):
-            raise RendererError(f"--video must name an .mp4 or a .gif file, got {video.name}")
         if video.suffix.lower() == ".mp4" and (width % 2 or height % 2):
             raise RendererError(f"an MP4 needs an even width and height, got {width}x{height}; use --size")
         if video.suffix.lower() == ".mp4":
@@ -56,7 +60,7 @@ def cmd_turntable(args) -> int:
 
             _imageio_ffmpeg()  # before rendering: say now that the encoder is missing
     out_dir = Path(args.out_dir) if args.out_dir else Path(Path(args.scene.split(":")[-1]).stem + "_turntable")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    make_out_dir(out_dir, "--out-dir")
     job = {"scene": args.scene, "path": orbit.to_dict(), "output": str(out_dir / FRAME_NAME),
            **render_options(args), "size": [width, height]}
     result = run_jobs([("turntable", job)], args, command="turntable")
@@ -66,9 +70,12 @@ def cmd_turntable(args) -> int:
         from PIL import Image
         import numpy as np
 
-        with VideoWriter(video, fps=args.fps) as writer:
-            for r in result:  # in frame order, one image in memory at a time
-                with Image.open(r.files["color"]) as im:
-                    writer.write(np.asarray(im.convert("RGB")))
+        from ..io.files import open_file
+
+        with terminations_raise():  # the partial video has a name: SIGTERM removes it
+            with VideoWriter(video, fps=args.fps) as writer:
+                for r in result:  # in frame order, one image in memory at a time
+                    with open_file(r.files["color"], "frame") as f, Image.open(f) as im:
+                        writer.write(np.asarray(im.convert("RGB")))
         print(f"wrote {video} ({writer.frames} frames, {width}x{height}, {args.fps:g} fps)")
     return EXIT_OK

@@ -1,12 +1,15 @@
 """Reading and writing files safely, for scenes the renderer did not write.
 
-Reads (:func:`read_bytes`): only regular files, of bounded size; a FIFO, a device or
-a directory is refused with its own message before it is opened (and it is opened
-with ``O_NONBLOCK`` and checked again, so a file swapped for a FIFO in between cannot
-block the process). A :class:`ReadPolicy` with ``roots`` confines reads to those
+Reads (:func:`read_bytes`, :func:`open_regular`): only regular files, of bounded
+size; a FIFO, a device or a directory is refused with its own message before it is
+opened. A file is opened once (with ``O_NONBLOCK``, so a file swapped for a FIFO in
+between cannot block the process) and the opened file is checked (``fstat``, and its
+real path from the descriptor) and read from that descriptor, so nothing swapped in
+after a check is read. A :class:`ReadPolicy` with ``roots`` confines reads to those
 folder trees: a path outside them (lexically, or once symbolic links are resolved)
 is refused with one message that does not say whether the file exists, because the
-check happens before the file system is asked anything about it.
+check happens before the file system is asked anything about it; the opened file's
+real path is checked again.
 
 Writes (:func:`check_output`, :func:`write_outputs`): every target is checked before
 anything is rendered (a regular file or absent; its folder an existing, writable
@@ -116,16 +119,21 @@ def _refusal(what: str, name: str, problem: str) -> FileAccessError:
     return exc
 
 
-def read_bytes(path, what: str = "file", max_bytes: int | None = None, policy: ReadPolicy | None = None,
-               hint: str = "") -> bytes:
-    """The whole content of a regular file of at most ``max_bytes`` bytes.
-
-    Raises :class:`FileAccessError` (``"<what> <path> <problem>"``, or ``"<what> not
-    found: <path>"``; ``.problem`` is the message without the path) for a path outside ``policy``'s roots, a missing file, a
-    directory, FIFO, device or socket, a file over ``max_bytes`` (``hint`` says how
-    to raise the limit) and any OS error."""
+def open_regular(path, what: str = "file", max_bytes: int | None = None, policy: ReadPolicy | None = None,
+                 hint: str = "") -> int:
+    """A read-only descriptor of the regular file at ``path`` (the caller closes it),
+    after every check :func:`read_bytes` makes. The file is opened once and the
+    opened file is what is checked: it is opened with ``O_NONBLOCK`` (a FIFO swapped
+    in cannot block), ``fstat`` says it is a regular file of at most ``max_bytes``,
+    and under a sandboxed ``policy`` its real path (where the descriptor points, not
+    the name it was opened by) must lie inside the roots, so a symbolic link flipped
+    between the check and the open reads nothing outside. Before it is opened the
+    name is checked against the roots (lexically and with its links resolved), so
+    the refusal of a file outside never says whether it exists, and ``stat`` refuses
+    a FIFO, device or directory without opening it."""
     name = os.fsdecode(os.fspath(path))
-    if policy is not None and policy.sandboxed:
+    confined = policy is not None and policy.sandboxed
+    if confined:
         try:
             policy.check(name, what)
         except FileAccessError:
@@ -139,11 +147,44 @@ def read_bytes(path, what: str = "file", max_bytes: int | None = None, policy: R
     _check_regular(st, what, name, max_bytes, hint)
     try:
         fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        raise _refusal(what, name, OUTSIDE if confined else "not found") from None
     except OSError as exc:
         raise _refusal(what, name, f"cannot be read ({exc.strerror or exc})") from None
     try:
         _check_regular(os.fstat(fd), what, name, max_bytes, hint)  # the file opened is the one checked
-        chunks, total = [], 0
+        if confined and not _inside(opened_path(fd, name), policy.roots):
+            raise _refusal(what, name, OUTSIDE)
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def opened_path(fd: int, name: str) -> str:
+    """The real path of the file open on ``fd``: where ``/proc/self/fd`` says it
+    points, else (no ``/proc``) ``name`` with its links resolved, if that is the same
+    file (device and inode) as the descriptor's, else an empty string (inside no
+    folder)."""
+    try:
+        target = os.readlink(f"/proc/self/fd/{fd}")
+        if target.startswith(os.sep):
+            return target
+    except OSError:
+        pass
+    real = os.path.realpath(name)
+    try:
+        a, b = os.fstat(fd), os.stat(real)
+    except OSError:
+        return ""
+    return real if (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino) else ""
+
+
+def read_fd(fd: int, what: str, name: str, max_bytes: int | None = None, hint: str = "") -> bytes:
+    """The rest of the content of descriptor ``fd`` (opened by :func:`open_regular`),
+    refused if it grows over ``max_bytes`` while it is read."""
+    chunks, total = [], 0
+    try:
         while True:
             chunk = os.read(fd, _CHUNK)
             if not chunk:
@@ -152,13 +193,35 @@ def read_bytes(path, what: str = "file", max_bytes: int | None = None, policy: R
             if max_bytes is not None and total > max_bytes:  # it grew after the check
                 raise _refusal(what, name, _too_large(total, max_bytes, hint))
             chunks.append(chunk)
-        return b"".join(chunks)
-    except FileAccessError:
-        raise
     except OSError as exc:
+        if isinstance(exc, FileAccessError):
+            raise
         raise _refusal(what, name, f"cannot be read ({exc.strerror or exc})") from None
+    return b"".join(chunks)
+
+
+def read_bytes(path, what: str = "file", max_bytes: int | None = None, policy: ReadPolicy | None = None,
+               hint: str = "") -> bytes:
+    """The whole content of a regular file of at most ``max_bytes`` bytes, opened
+    once and read from that descriptor (:func:`open_regular`).
+
+    Raises :class:`FileAccessError` (``"<what> <path> <problem>"``, or ``"<what> not
+    found: <path>"``; ``.problem`` is the message without the path) for a path outside ``policy``'s roots, a missing file, a
+    directory, FIFO, device or socket, a file over ``max_bytes`` (``hint`` says how
+    to raise the limit) and any OS error."""
+    name = os.fsdecode(os.fspath(path))
+    fd = open_regular(name, what, max_bytes, policy, hint)
+    try:
+        return read_fd(fd, what, name, max_bytes, hint)
     finally:
         os.close(fd)
+
+
+def open_file(path, what: str = "file", max_bytes: int | None = None, policy: ReadPolicy | None = None,
+              hint: str = ""):
+    """:func:`open_regular` as a binary file object (seekable, for readers that only
+    want a header)."""
+    return os.fdopen(open_regular(path, what, max_bytes, policy, hint), "rb")
 
 
 OUTSIDE = "is outside the folders this scene may read (the scene's own folder and the --asset-root folders)"
@@ -199,11 +262,14 @@ def check_relative_name(name: str) -> str | None:
 
 @dataclass(frozen=True)
 class OutputTarget:
-    """A checked output: where (``path``) and in which Pillow ``format``."""
+    """A checked output: where (``path``) and in which Pillow ``format``; ``root``, if
+    not None, the folder (its real path) it must be written inside: checked when the
+    target is checked, and again on the folder opened to write it."""
 
     path: Path
     format: str
     what: str = "output"
+    root: str | None = None
 
 
 def image_format(path, what: str = "output", formats: tuple[str, ...] | None = None) -> str:
@@ -223,10 +289,11 @@ def image_format(path, what: str = "output", formats: tuple[str, ...] | None = N
     return fmt
 
 
-def check_output(path, what: str = "output", mode: str = "RGB", formats: tuple[str, ...] | None = None) -> OutputTarget:
+def check_output(path, what: str = "output", mode: str = "RGB", formats: tuple[str, ...] | None = None,
+                 root=None) -> OutputTarget:
     """Check that ``path`` can receive an image of Pillow ``mode``, before anything
     is rendered: the format its extension names can store ``mode``, and
-    :func:`check_target`."""
+    :func:`check_target` (inside ``root``, when given)."""
     from PIL import Image
 
     path = Path(os.fsdecode(os.fspath(path)))
@@ -237,18 +304,33 @@ def check_output(path, what: str = "output", mode: str = "RGB", formats: tuple[s
         Image.new(mode, (1, 1)).save(io.BytesIO(), format=fmt)
     except (OSError, ValueError, KeyError) as exc:
         raise OutputError(f"cannot write {what} {path}: the {fmt} format cannot store this image ({exc})") from None
-    check_target(path, what)
-    return OutputTarget(path, fmt, what)
+    check_target(path, what, root)
+    return OutputTarget(path, fmt, what, confined_root(root))
 
 
-def check_target(path, what: str = "output") -> Path:
+def confined_root(root) -> str | None:
+    """The real path of an output ``root`` folder (None stays None)."""
+    return None if root is None else os.path.realpath(os.fsdecode(os.fspath(root)))
+
+
+def outside_root(what: str, path, root: str) -> OutputError:
+    return OutputError(f"cannot write {what} {path}: it is outside the output folder {root} (a symbolic link "
+                       "leads out of it); name a file inside it")
+
+
+def check_target(path, what: str = "output", root=None) -> Path:
     """Check that a file can be written at ``path`` (any format): it is a regular
     file (or a symbolic link to one) or absent, never a directory, device, FIFO or
-    socket; its folder exists and is writable; its name is not too long."""
+    socket; its folder exists and is writable; its name is not too long. With
+    ``root``, its folder, once symbolic links are resolved, must be ``root`` or
+    inside it (a name from a scene file names a file in the output folder, and a
+    link in that folder does not take it elsewhere)."""
     path = Path(os.fsdecode(os.fspath(path)))
     if not path.name or str(path).endswith(os.sep):
         raise OutputError(f"cannot write {what} {path}: it names a folder, not a file")
     folder = path.parent
+    if root is not None and not _inside(os.path.realpath(folder), (confined_root(root),)):
+        raise outside_root(what, path, confined_root(root))
     try:
         fst = os.stat(folder)
     except FileNotFoundError:
@@ -290,20 +372,36 @@ def check_distinct(targets: Iterable[OutputTarget]) -> None:
 
 
 class _Staged:
-    """An output written and synced but not yet in place."""
+    """An output written and synced but not yet in place. Its folder is opened once
+    (and, for a target with a ``root``, the opened folder's real path is checked to
+    be inside it); the temporary file, the link and the rename all go through that
+    descriptor, so the folder written is the folder checked."""
 
     def __init__(self, target: OutputTarget):
         self.target = target
         self.folder = str(target.path.parent) or "."
+        self.name = target.path.name
         self.fd: int | None = None
-        self.temp: str | None = None  # a named temporary file, when there is one
+        self.dir_fd: int | None = None
+        self.temp: str | None = None  # a named temporary file (its name in the folder), when there is one
+        self.dir_fd = os.open(self.folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+        try:
+            self._open(target)
+        except BaseException:
+            self.discard()
+            raise
+
+    def _open(self, target: OutputTarget) -> None:
+        if target.root is not None and not _inside(opened_path(self.dir_fd, self.folder), (target.root,)):
+            raise outside_root(target.what, target.path, target.root)
         try:
             if not os.path.isdir("/proc/self/fd"):  # linkat needs it to name the file
                 raise OSError(errno.EOPNOTSUPP, "no /proc/self/fd")
-            self.fd = os.open(self.folder, os.O_TMPFILE | os.O_WRONLY | os.O_CLOEXEC, 0o666)
+            self.fd = os.open(".", os.O_TMPFILE | os.O_WRONLY | os.O_CLOEXEC, 0o666, dir_fd=self.dir_fd)
         except (AttributeError, OSError):  # no O_TMPFILE here: a named temporary file
-            self.temp = _temp_name(self.folder)
-            self.fd = os.open(self.temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666)
+            self.temp = _temp_name("")
+            self.fd = os.open(self.temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o666,
+                              dir_fd=self.dir_fd)
 
     def write(self, encode: Callable) -> None:
         with os.fdopen(self.fd, "wb", closefd=False) as f:
@@ -312,40 +410,48 @@ class _Staged:
         os.fsync(self.fd)
 
     def commit(self) -> None:
-        path = str(self.target.path)
         if self.temp is None:
             # linkat(AT_SYMLINK_FOLLOW) of the unnamed file; os.link uses linkat (and
             # not link, which would link the /proc symbolic link itself) only when given
             # a folder descriptor.
             source = f"/proc/self/fd/{self.fd}"
-            folder = os.open(self.folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
             try:
-                try:
-                    os.link(source, os.path.basename(path), dst_dir_fd=folder, follow_symlinks=True)
-                    return  # no file was there: straight onto the name
-                except FileExistsError:
-                    pass
-                self.temp = _temp_name(self.folder)
-                os.link(source, os.path.basename(self.temp), dst_dir_fd=folder, follow_symlinks=True)
-            finally:
-                os.close(folder)
-        os.replace(self.temp, path)
+                os.link(source, self.name, dst_dir_fd=self.dir_fd, follow_symlinks=True)
+                return  # no file was there: straight onto the name
+            except FileExistsError:
+                pass
+            self.temp = _temp_name("")
+            os.link(source, self.temp, dst_dir_fd=self.dir_fd, follow_symlinks=True)
+        os.replace(self.temp, self.name, src_dir_fd=self.dir_fd, dst_dir_fd=self.dir_fd)
         self.temp = None
 
     def discard(self) -> None:
         if self.temp is not None:
             try:
-                os.unlink(self.temp)
+                os.unlink(self.temp, dir_fd=self.dir_fd)
             except OSError:
                 pass
             self.temp = None
         if self.fd is not None:
             os.close(self.fd)
             self.fd = None
+        if self.dir_fd is not None:
+            os.close(self.dir_fd)
+            self.dir_fd = None
 
 
 def _temp_name(folder: str) -> str:
     return os.path.join(folder, f"{TEMP_PREFIX}{os.getpid()}-{secrets.token_hex(4)}")
+
+
+def temporary_name(folder) -> str:
+    """A new name for a temporary file in ``folder`` that this process writes by
+    name (for writers that need one: a video encoder), of the form that
+    :func:`clean_stale_temporaries` removes once the process is gone; the stale
+    ones of ``folder`` are removed first."""
+    folder = os.fsdecode(os.fspath(folder))
+    clean_stale_temporaries(folder)
+    return _temp_name(folder)
 
 
 def clean_stale_temporaries(folder) -> int:
@@ -415,8 +521,8 @@ def _write_error(target: OutputTarget, exc: OSError) -> OutputError:
     return OutputError(f"cannot write {target.what} {target.path}: {reason}")
 
 
-def atomic_write(path, write: Callable, what: str = "output") -> Path:
+def atomic_write(path, write: Callable, what: str = "output", root=None) -> Path:
     """Write one file atomically with ``write(file)`` (any format; the target is
-    checked with :func:`check_target` first)."""
-    path = check_target(path, what)
-    return write_outputs([(OutputTarget(path, "", what), write)])[0]
+    checked with :func:`check_target` first, inside ``root`` when given)."""
+    path = check_target(path, what, root)
+    return write_outputs([(OutputTarget(path, "", what, confined_root(root)), write)])[0]

@@ -21,12 +21,12 @@ def _atomic_write(path, write) -> Path:
     return atomic_write(path, write)
 
 
-def check_output_paths(paths) -> None:
+def check_output_paths(paths, root=None) -> None:
     """Refuse, before anything is rendered, output paths that cannot be written (see
     :func:`renderer.io.files.check_target`: a missing or read-only folder, a folder,
-    FIFO or device where the file should be, a name too long) and two outputs on one
-    path."""
-    targets = [OutputTarget(check_target(p), "", f"output {Path(p).name}") for p in paths]
+    FIFO or device where the file should be, a name too long, a folder outside
+    ``root``) and two outputs on one path."""
+    targets = [OutputTarget(check_target(p, root=root), "", f"output {Path(p).name}") for p in paths]
     check_distinct(targets)
 
 
@@ -94,10 +94,10 @@ class OutputSet:
         self.targets: dict[str, OutputTarget] = {}
 
     def add(self, key: str, path, what: str | None = None, mode: str = "RGB",
-            formats: tuple[str, ...] | None = None) -> OutputTarget:
+            formats: tuple[str, ...] | None = None, root=None) -> OutputTarget:
         """Check ``path`` for an image of Pillow ``mode`` (``"RGB"``, ``"I;16"`` for
-        16-bit greyscale) and keep it under ``key``."""
-        target = check_output(path, what or key, mode, formats)
+        16-bit greyscale), inside the folder ``root`` where given, and keep it under ``key``."""
+        target = check_output(path, what or key, mode, formats, root)
         check_distinct([*self.targets.values(), target])
         self.targets[key] = target
         return target

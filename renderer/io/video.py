@@ -13,7 +13,6 @@ from __future__ import annotations
 import io
 import os
 import struct
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +27,31 @@ class VideoError(RendererError):
     """A video that cannot be written (a missing encoder, an impossible size)."""
 
 
+MIN_FPS = 100.0 / 65535  # a GIF's longest frame time: 655.35 s
+MAX_FPS = 1000.0
+
+
+def check_video(path, fps) -> tuple[Path, float]:
+    """Check, before any frame is rendered, that a video can be written at ``path``
+    at ``fps``: an ``.mp4`` or ``.gif`` name, a frame rate from :data:`MIN_FPS` to
+    :data:`MAX_FPS` (a GIF counts frame times in hundredths of a second, in 16
+    bits), and a target that is a regular file or absent in an existing, writable
+    folder (:func:`renderer.io.files.check_target`). Returns the path and the rate."""
+    from .files import check_target
+
+    path = Path(os.fsdecode(os.fspath(path)))
+    if path.suffix.lower() not in FORMATS:
+        raise ArgumentError(f"a video must be .mp4 or .gif, got {path.name!r}")
+    try:
+        rate = float(fps)
+    except (TypeError, ValueError):
+        raise ArgumentError(f"fps must be a positive number, got {fps!r}") from None
+    if not (MIN_FPS <= rate <= MAX_FPS):
+        raise ArgumentError(f"fps must be from {MIN_FPS:.4g} to {MAX_FPS:g} frames per second, got {fps!r}")
+    check_target(path, "video")
+    return path, rate
+
+
 class VideoWriter:
     """Streams frames into ``path`` (``.mp4`` or ``.gif``, by its extension) at
     ``fps`` frames per second. Every frame must have the size of the first.
@@ -40,27 +64,20 @@ class VideoWriter:
     """
 
     def __init__(self, path, fps: float = 30.0, quality: float = 8.0, loop: int = 0):
-        self.path = Path(path)
+        self.path, self.fps = check_video(path, fps)
         self.format = self.path.suffix.lower()
-        if self.format not in FORMATS:
-            raise ArgumentError(f"a video must be .mp4 or .gif, got {self.path.name!r}")
-        try:
-            self.fps = float(fps)
-        except (TypeError, ValueError):
-            raise ArgumentError(f"fps must be a positive number, got {fps!r}") from None
-        if not (self.fps > 0 and np.isfinite(self.fps)):
-            raise ArgumentError(f"fps must be a positive number, got {fps!r}")
         if not 1 <= float(quality) <= 10:
             raise ArgumentError(f"quality must be from 1 to 10, got {quality!r}")
         self.quality = float(quality)
         self.loop = int(loop)
         folder = self.path.parent if str(self.path.parent) else Path(".")
-        if not folder.is_dir():
-            raise RendererError(f"cannot write {self.path}: folder {folder} does not exist")
         if self.format == ".mp4":
             _imageio_ffmpeg()  # fail before any frame is rendered
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=f".tmp{self.format}", dir=folder)
-        os.close(fd)
+        # a name that the next write to this folder removes if this process is killed
+        from .files import temporary_name
+
+        tmp = temporary_name(folder)
+        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o600))
         self._tmp = Path(tmp)
         self._size: tuple[int, int] | None = None
         self._encoder = None
@@ -82,7 +99,10 @@ class VideoWriter:
             self._start(size)
         elif size != self._size:
             raise ArgumentError(f"every frame must be {self._size[0]}x{self._size[1]}, got {size[0]}x{size[1]}")
-        self._encoder.write(a)
+        try:
+            self._encoder.write(a)
+        except (OSError, RuntimeError, ValueError) as exc:  # the encoder (ffmpeg) failed
+            raise VideoError(f"cannot write {self.path}: the encoder failed ({exc})") from None
         self.frames += 1
 
     def _start(self, size) -> None:
@@ -103,7 +123,13 @@ class VideoWriter:
         try:
             if self._encoder is None:
                 raise RendererError(f"no frames were written to {self.path}")
-            self._encoder.close()
+            try:
+                self._encoder.close()
+            except (OSError, RuntimeError, ValueError) as exc:
+                raise VideoError(f"cannot write {self.path}: the encoder failed ({exc})") from None
+            written = self._tmp.stat().st_size
+            if written == 0:
+                raise VideoError(f"the encoder wrote nothing to {self.path} (at {self.fps:g} fps)")
             os.chmod(self._tmp, 0o666 & ~_umask())
             os.replace(self._tmp, self.path)
         except BaseException:

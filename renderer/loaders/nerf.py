@@ -34,7 +34,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -115,22 +114,12 @@ def _close(a: dict, b: dict) -> bool:
 def write_transforms(path, cameras, files, width: int, height: int, depth_files=None,
                      depth_scale: float | None = None, bounds=None) -> Path:
     """Write ``transforms.json`` (see :func:`transforms_dict`) atomically."""
+    from ..io.files import atomic_write
+
     path = Path(path)
     text = json.dumps(transforms_dict(cameras, files, width, height, depth_files, depth_scale, bounds), indent=2)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text + "\n")
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    data = (text + "\n").encode("utf-8")
+    atomic_write(path, lambda f: f.write(data), "transforms.json")
     return path
 
 

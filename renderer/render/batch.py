@@ -42,6 +42,7 @@ never stops the others.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import json
 import math
 import os
@@ -56,7 +57,8 @@ from typing import Callable
 
 import numpy as np
 
-from ..errors import ArgumentError, RendererError
+from ..errors import ArgumentError, FileAccessError, RendererError
+from ..scene.budgets import Budgets
 from ..scene.camera_paths import camera_from_dict, path_from_dict
 from ..scene.material import ILLUMINATIONS, SHADINGS
 from .methods import METHODS
@@ -66,7 +68,6 @@ JOB_FIELDS = ("scene", "scene_args", "camera", "path", "frames", "size", "sample
               "depth_scale", "normal_space", "shading", "illumination", "srgb", "lenient", "backend", "method", "shadows",
               "name")
 _FACTORY = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
-_PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
 
 
 class JobError(ArgumentError):
@@ -85,7 +86,10 @@ class OutputKind:
     ``encode(array, task)`` turns it into what is written, and may raise (every
     output of a frame is encoded before any is written, so an error leaves no file);
     ``write(path, encoded)`` writes it atomically; ``complete(path, size)`` says
-    whether a file already there is whole (and of ``size``, where not ``None``)."""
+    whether a file already there is whole (and of ``size``, where not ``None``).
+    ``scan(path, size)``, where given, says both whether it is complete and the
+    frame key written in it (None: none), so that a file another job's frame wrote
+    (another seed, another number of frames) is not taken for this frame's."""
 
     name: str
     render: Callable
@@ -94,28 +98,102 @@ class OutputKind:
     complete: Callable
     suffix: str = ".png"  # the file name's ending
     result: str | None = None  # the RenderResult output it is, drawn with the task's others in one render
+    scan: Callable | None = None
+
+
+#: The PNG text chunk that holds the key of the frame a PNG shows (:func:`frame_key`).
+KEY_CHUNK = "renderer:frame"
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_PNG_CHANNELS = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}
+MAX_RESUME_BYTES = 1 << 30  # a PNG bigger than this (at the resume check) is not one of ours
+
+
+def png_scan(path, size=None) -> tuple[bool, str | None]:
+    """Whether ``path`` is a whole PNG of ``size`` (w, h) where ``size`` is given,
+    and the frame key it holds (:data:`KEY_CHUNK`; None without one). Whole: every
+    chunk is there with its checksum, IHDR first and IEND last, and the image data
+    inflates to its end and to exactly the bytes its header declares (one output
+    piece at a time, never held). The file is opened once as a regular file, never
+    a FIFO or a device (which is not complete)."""
+    import zlib
+
+    from ..io.files import open_file
+
+    key = None
+    try:
+        with open_file(path, "output", MAX_RESUME_BYTES) as f:
+            if f.read(8) != _PNG_SIGNATURE:
+                return False, None
+            expected = inflater = None
+            total = 0
+            first = True
+            while True:
+                head = f.read(8)
+                if len(head) != 8:
+                    return False, key
+                length, kind = int.from_bytes(head[:4], "big"), head[4:]
+                if length > 1 << 31:
+                    return False, key
+                data = f.read(length)
+                crc = f.read(4)
+                if len(data) != length or len(crc) != 4 or zlib.crc32(kind + data) != int.from_bytes(crc, "big"):
+                    return False, key
+                if first:
+                    if kind != b"IHDR" or length != 13:
+                        return False, key
+                    width, height = int.from_bytes(data[:4], "big"), int.from_bytes(data[4:8], "big")
+                    depth, colour, interlace = data[8], data[9], data[12]
+                    if colour not in _PNG_CHANNELS or interlace != 0 or width == 0 or height == 0:
+                        return False, key
+                    if size is not None and (width, height) != tuple(size):
+                        return False, key
+                    expected = height * (1 + (width * depth * _PNG_CHANNELS[colour] + 7) // 8)
+                    inflater = zlib.decompressobj()
+                    first = False
+                elif kind == b"IDAT":
+                    while data:
+                        out = inflater.decompress(data, 1 << 20)
+                        total += len(out)
+                        if total > expected:
+                            return False, key
+                        data = inflater.unconsumed_tail
+                elif kind == b"tEXt":
+                    name, _, value = data.partition(b"\0")
+                    if name.decode("latin-1") == KEY_CHUNK:
+                        key = value.decode("latin-1")
+                elif kind == b"IEND":
+                    return (inflater.eof and total == expected and not f.read(1)), key
+    except Exception:  # unreadable, not a regular file, corrupt: not complete
+        return False, key
 
 
 def png_complete(path, size=None) -> bool:
-    """Whether ``path`` is a whole PNG (it ends with its IEND chunk, and every chunk's
-    checksum holds), ``size`` (w, h) pixels where ``size`` is given."""
-    from PIL import Image
+    """Whether ``path`` is a whole PNG (see :func:`png_scan`), ``size`` (w, h)
+    pixels where ``size`` is given."""
+    return png_scan(path, size)[0]
 
-    try:
-        with open(path, "rb") as f:
-            f.seek(0, os.SEEK_END)
-            if f.tell() < len(_PNG_END) + 8:
-                return False
-            f.seek(-len(_PNG_END), os.SEEK_END)
-            if f.read() != _PNG_END:
-                return False
-        with Image.open(path) as im:
-            if im.format != "PNG" or (size is not None and tuple(im.size) != tuple(size)):
-                return False
-            im.verify()
-        return True
-    except Exception:  # unreadable, truncated, corrupt: not complete
-        return False
+
+@dataclass(frozen=True)
+class PngData:
+    """An encoded PNG output: its pixels and the key of the frame they show."""
+
+    array: np.ndarray
+    key: str | None = None
+
+
+def write_png(path, data) -> None:
+    """Write ``data`` (an array, or :class:`PngData` with its frame key in a
+    :data:`KEY_CHUNK` text chunk) as a PNG, atomically."""
+    from PIL import Image, PngImagePlugin
+
+    from ..io.files import atomic_write
+
+    array, key = (data.array, data.key) if isinstance(data, PngData) else (data, None)
+    img = Image.fromarray(np.ascontiguousarray(array))
+    info = PngImagePlugin.PngInfo()
+    if key is not None:
+        info.add_text(KEY_CHUNK, key)
+    atomic_write(path, lambda f: img.save(f, format="PNG", compress_level=6, pnginfo=info))
 
 
 def _render_color(r, scene, camera, task):
@@ -125,13 +203,10 @@ def _render_color(r, scene, camera, task):
 
 def _encode_color(image, task):
     # RGBA (straight alpha) over a transparent background, else RGB: as `renderer render` writes it
-    return np.ascontiguousarray(image if task.get("transparent") else image[:, :, :3])
+    from ..io.images import to_uint8
 
-
-def _write_png(path, data):
-    from ..io.images import save_png
-
-    save_png(path, data)
+    array = np.ascontiguousarray(to_uint8(image if task.get("transparent") else image[:, :, :3]))
+    return PngData(array, task.get("key"))
 
 
 def _render_depth(r, scene, camera, task):
@@ -141,21 +216,24 @@ def _render_depth(r, scene, camera, task):
 def _encode_depth(depth, task):
     from ..io.images import depth_to_uint16
 
-    return depth_to_uint16(depth, task.get("depth_scale", 1000.0))
-
-
-def _write_uint16(path, data):
-    from ..io.images import save_uint16_png
-
-    save_uint16_png(path, data)
+    return PngData(depth_to_uint16(depth, task.get("depth_scale", 1000.0)), task.get("key"))
 
 
 def npy_complete(path, size=None) -> bool:
     """Whether ``path`` is a whole ``.npy`` file (its header reads and the file holds
-    all the data it declares), of ``size`` (w, h) where ``size`` is given."""
+    all the data it declares), of ``size`` (w, h) where ``size`` is given; opened
+    once as a regular file (never a FIFO or a device, which is not complete)."""
+    from ..io.files import open_file
+
     try:
-        a = np.load(path, mmap_mode="r", allow_pickle=False)
-        return size is None or tuple(a.shape[:2]) == (size[1], size[0])
+        with open_file(path, "output") as f:
+            version = np.lib.format.read_magic(f)
+            shape, _, dtype = (np.lib.format.read_array_header_1_0(f) if version == (1, 0)
+                               else np.lib.format.read_array_header_2_0(f))
+            need = f.tell() + int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+            if dtype.hasobject or os.fstat(f.fileno()).st_size < need:
+                return False
+        return size is None or tuple(shape[:2]) == (size[1], size[0])
     except Exception:  # unreadable, truncated: not complete
         return False
 
@@ -180,8 +258,8 @@ def _geometry(name):
 #: The outputs a job may name in ``outputs``; more kinds plug in with :func:`register_output`.
 #: ``depth`` is the 16-bit PNG of ``renderer render --depth`` (depth x ``depth_scale``).
 OUTPUTS: dict[str, OutputKind] = {
-    "color": OutputKind("color", _render_color, _encode_color, _write_png, png_complete, result="color"),
-    "depth": OutputKind("depth", _render_depth, _encode_depth, _write_uint16, png_complete, result="depth"),
+    "color": OutputKind("color", _render_color, _encode_color, write_png, png_complete, result="color", scan=png_scan),
+    "depth": OutputKind("depth", _render_depth, _encode_depth, write_png, png_complete, result="depth", scan=png_scan),
     **{n: _geometry(n) for n in ("distance", "normals", "instance")},
 }
 
@@ -225,17 +303,24 @@ def register_output(kind: OutputKind) -> None:
 # jobs
 
 
-def read_jobs(path) -> list[tuple[str, object]]:
+def read_jobs(path, max_bytes: int | None = None) -> list[tuple[str, object]]:
     """The jobs of a JSON Lines file, as ``(label, job)``, ``label`` its file and line
     (``jobs.jsonl:3``); ``job`` is the line's dict, or a :class:`JobError` for a line
-    that is not a JSON object. Blank lines and lines starting with ``#`` are skipped."""
+    that is not a JSON object (nor readable JSON: nested too deeply, a number too
+    long). Blank lines and lines starting with ``#`` are skipped. The file must be a
+    regular file (a FIFO or a device is refused before it is opened) of at most
+    ``max_bytes`` (default: the ``max_scene_bytes`` budget)."""
+    from ..io.files import read_bytes
+    from ..scene.budgets import DEFAULT_BUDGETS, raise_hint
+
     path = Path(path)
+    limit = DEFAULT_BUDGETS.max_scene_bytes if max_bytes is None else max_bytes
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise RendererError(f"jobs file not found: {path}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RendererError(f"cannot read jobs file {path}: {exc}") from None
+        text = read_bytes(path, "jobs file", limit, hint=raise_hint("max_scene_bytes")).decode("utf-8")
+    except FileAccessError as exc:
+        raise RendererError(str(exc)) from None
+    except UnicodeDecodeError as exc:
+        raise RendererError(f"cannot read jobs file {path}: not UTF-8 text (byte {exc.start})") from None
     jobs = []
     for n, line in enumerate(text.splitlines(), 1):
         s = line.strip()
@@ -246,6 +331,12 @@ def read_jobs(path) -> list[tuple[str, object]]:
             job = json.loads(s)
         except json.JSONDecodeError as exc:
             jobs.append((label, JobError(f"not valid JSON ({exc.msg} at column {exc.colno})")))
+            continue
+        except RecursionError:
+            jobs.append((label, JobError("not readable JSON: it nests too deeply")))
+            continue
+        except ValueError as exc:  # a number of thousands of digits
+            jobs.append((label, JobError(f"not readable JSON ({_short(exc, 200)})")))
             continue
         if not isinstance(job, dict):
             jobs.append((label, JobError(f"a job must be a JSON object, got {type(job).__name__}")))
@@ -268,22 +359,65 @@ def _size(value):
     return (int(value[0]), int(value[1]))
 
 
-def _scene_source(scene, base: Path | None) -> tuple[str, str]:
-    """``("file", absolute path)`` or ``("factory", "module:function")``."""
+def _scene_source(scene, base: Path | None, sandbox: "Sandbox | None" = None) -> tuple[str, str]:
+    """``("file", absolute path)`` or ``("factory", "module:function")``. Under a
+    ``sandbox`` a factory (code) is refused, and a scene file must lie inside its
+    folders (decided from the name, before the file system is asked anything)."""
     if not isinstance(scene, (str, os.PathLike)) or not str(scene):
         raise JobError(f"scene must be a scene file or \"module:function\", got {scene!r}")
-    text = str(scene)
+    text = os.fsdecode(os.fspath(scene))
     p = Path(text)
     if not p.is_absolute() and base is not None:
         p = base / p
+    if sandbox is not None:
+        if sandbox.scenes is not None:
+            try:
+                sandbox.scenes.check(p, "scene file")
+            except FileAccessError as exc:
+                raise JobError(str(exc)) from None
+        if _FACTORY.match(text) and not p.exists():
+            raise JobError(f"scene {text!r} names a Python scene factory, which runs code: under --sandbox only "
+                           "scene files are accepted")
+        return "file", os.path.abspath(p)
     if _FACTORY.match(text) and not p.exists():
         return "factory", text
     return "file", str(p.absolute())
 
 
-def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = None) -> dict:
+@dataclass(frozen=True)
+class Sandbox:
+    """What ``--sandbox`` allows a run: scene files only (no factories), each
+    scene's files confined to its own folder and ``asset_roots``; for a jobs file
+    (``jobs_folder``), its scene files confined to the jobs file's folder and
+    ``asset_roots``, and its outputs to the jobs file's folder."""
+
+    asset_roots: tuple[str, ...] = ()
+    jobs_folder: str | None = None
+
+    @property
+    def scenes(self):
+        """The read policy a jobs file's scene files are held to (None: not a jobs file's)."""
+        from ..io.files import ReadPolicy
+
+        if self.jobs_folder is None:
+            return None
+        return ReadPolicy.confined([self.jobs_folder, *self.asset_roots])
+
+    @property
+    def outputs(self) -> str | None:
+        """The folder a jobs file's outputs must stay inside (None: anywhere)."""
+        return self.jobs_folder
+
+
+def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = None, *,
+                  sandbox: Sandbox | None = None, budgets=None) -> dict:
     """A job checked and made explicit (absolute paths, defaults filled in), as the
-    tasks carry it. Raises :class:`JobError` naming the field."""
+    tasks carry it. Raises :class:`JobError` naming the field. ``sandbox``: see
+    :class:`Sandbox`; ``budgets`` (:class:`~renderer.scene.budgets.Budgets`): what
+    its scene and frames may spend (``max_frames`` is checked here)."""
+    from ..scene.budgets import DEFAULT_BUDGETS
+
+    budgets = budgets or DEFAULT_BUDGETS
     if not isinstance(job, dict):
         raise JobError(f"a job must be a dict, got {type(job).__name__}")
     unknown = [k for k in job if k not in JOB_FIELDS]
@@ -292,7 +426,7 @@ def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = 
     if "scene" not in job:
         raise JobError("a job needs a scene (a scene file or \"module:function\")")
     base = Path(base_dir) if base_dir is not None else None
-    kind, source = _scene_source(job["scene"], base)
+    kind, source = _scene_source(job["scene"], base, sandbox)
     args = job.get("scene_args")
     if args is not None and (kind != "factory" or not isinstance(args, dict)):
         raise JobError("scene_args must be a dict, and only go with a scene factory (\"module:function\")")
@@ -329,7 +463,7 @@ def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = 
     size = _size(job.get("size"))
     if "camera" in job and "path" in job:
         raise JobError("give a camera or a path, not both")
-    frames = [0]
+    length = 1  # frames of the path
     camera = path = None
     try:
         if job.get("camera") is not None:
@@ -339,7 +473,7 @@ def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = 
         if job.get("path") is not None:
             p = path_from_dict(job["path"])
             path = p.to_dict()
-            frames = list(range(len(p)))
+            length = len(p)
     except ArgumentError as exc:
         raise JobError(str(exc)) from None
     if job.get("frames") is not None:
@@ -347,11 +481,15 @@ def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = 
         if path is None:
             raise JobError("frames goes with a path")
         if not isinstance(wanted, list) or not all(isinstance(f, int) and not isinstance(f, bool) for f in wanted):
-            raise JobError(f"frames must be a list of frame numbers, got {wanted!r}")
-        bad = [f for f in wanted if not 0 <= f < len(frames)]
+            raise JobError(f"frames must be a list of frame numbers, got {_short(wanted)}")
+        bad = [f for f in wanted if not 0 <= f < length]
         if bad:
-            raise JobError(f"frames: {bad[0]} is not a frame of this path (0 to {len(frames) - 1})")
+            raise JobError(f"frames: {_short(bad[0])} is not a frame of this path (0 to {length - 1})")
         frames = list(dict.fromkeys(wanted))
+        _check_frames(len(frames), budgets)
+    else:
+        _check_frames(length, budgets)  # before a list of them is made
+        frames = list(range(length))
     name = job.get("name")
     if name is not None and not isinstance(name, str):
         raise JobError(f"name must be a string, got {name!r}")
@@ -365,28 +503,85 @@ def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = 
         "normal_space": job.get("normal_space", "camera"),
         "name": scene_name,
     }
-    out["patterns"] = _patterns(job.get("output"), outputs, base)
+    if sandbox is not None:
+        out.update(sandbox=True, asset_roots=list(sandbox.asset_roots))
+    out["budgets"] = dataclasses.asdict(budgets)
+    out["output_root"] = sandbox.outputs if sandbox is not None else None
+    out["patterns"] = _patterns(job.get("output"), outputs, base, out["output_root"])
     if out["patterns"] is not None:
         for kind_, pattern in out["patterns"].items():
+            _check_pattern(pattern)
             if len(frames) > 1 and "{frame" not in pattern:
-                raise JobError(f"output {pattern!r} must contain {{frame}}: this path has {len(frames)} frames")
+                raise JobError(f"output {_short(pattern)} must contain {{frame}}: this path has {len(frames)} frames")
             try:
-                _format(pattern, index, 0, scene_name, kind_)
-            except (KeyError, IndexError, ValueError) as exc:
-                raise JobError(f"output {pattern!r}: cannot fill in {exc} (use {{frame}}, {{job}}, {{name}}, "
-                               "{output})") from None
+                _format(pattern, index, max(frames), scene_name, kind_)
+            except (KeyError, IndexError, ValueError, AttributeError) as exc:
+                raise JobError(f"output {_short(pattern)}: cannot fill in {_short(exc)} (use {{frame}}, {{job}}, "
+                               "{name}, {output})") from None
     return out
 
 
-def _patterns(output, outputs: list[str], base: Path | None) -> dict[str, str] | None:
+MAX_FIELD_WIDTH = 32  # of a {frame:04d} field in an output pattern
+MAX_PATH = 4096  # bytes of an output file's name, with its folders
+_FIELDS = ("frame", "job", "name", "output")
+_SPEC_WIDTH = re.compile(r"(?:.?[<>=^])?[+\- ]?z?#?0?(\d*)(?:[_,])?(?:\.(\d+))?[a-zA-Z%]?")
+
+
+def _short(value, limit: int = 80) -> str:
+    """``repr(value)``, cut to ``limit`` characters (messages quote what a job says)."""
+    text = repr(value) if not isinstance(value, BaseException) else str(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def _check_pattern(pattern: str) -> None:
+    """An output pattern fills in only {frame}, {job}, {name} and {output}, each at
+    most :data:`MAX_FIELD_WIDTH` wide (``{frame:1000000000d}`` would make a name of a
+    gigabyte), checked before anything is filled in."""
+    import string
+
+    try:
+        fields_ = list(string.Formatter().parse(pattern))
+    except ValueError as exc:
+        raise JobError(f"output {_short(pattern)}: {exc}") from None
+    for _, name, spec, conversion in fields_:
+        if name is None:
+            continue
+        if name not in _FIELDS:
+            raise JobError(f"output {_short(pattern)}: cannot fill in {{{_short(name, 20)}}} (use {{frame}}, {{job}}, "
+                           "{name}, {output})")
+        m = _SPEC_WIDTH.fullmatch(spec or "")
+        if m is None or conversion not in (None, "s", "r"):
+            raise JobError(f"output {_short(pattern)}: {{{name}:{_short(spec, 20)}}} is not a format this fills in "
+                           "(e.g. {frame:04d})")
+        for width in m.groups():
+            if width and int(width) > MAX_FIELD_WIDTH:
+                raise JobError(f"output {_short(pattern)}: a field {width} characters wide is too wide (at most "
+                               f"{MAX_FIELD_WIDTH})")
+
+
+def _check_frames(count: int, budgets) -> None:
+    from ..scene.budgets import raise_hint
+
+    if count > budgets.max_frames:
+        raise JobError(f"the job has {count} frames, over the budget of {budgets.max_frames} frames per job; "
+                       + raise_hint("max_frames"))
+
+
+def _patterns(output, outputs: list[str], base: Path | None, root: str | None = None) -> dict[str, str] | None:
     if output is None:
         return None
 
     def absolute(p: str) -> str:
+        if root is not None:  # a sandboxed jobs file names files in its own folder
+            from ..io.files import check_relative_name
+
+            problem = check_relative_name(p)
+            if problem is not None:
+                raise JobError(problem.replace("the output folder", "the jobs file's folder"))
         q = Path(p)
         if not q.is_absolute() and base is not None:
             q = base / q
-        return str(q.absolute())
+        return os.path.normpath(q.absolute())
 
     if isinstance(output, dict):
         missing = [o for o in outputs if o not in output]
@@ -398,7 +593,7 @@ def _patterns(output, outputs: list[str], base: Path | None) -> dict[str, str] |
         patterns = dict(output)
     elif isinstance(output, str):
         if not output.lower().endswith(".png"):
-            raise JobError(f"output must be a .png file name pattern, got {output!r}")
+            raise JobError(f"output must be a .png file name pattern, got {_short(output)}")
         stem = output[:-4]
         patterns = {}
         for o in outputs:
@@ -408,11 +603,11 @@ def _patterns(output, outputs: list[str], base: Path | None) -> dict[str, str] |
             else:
                 patterns[o] = output if o == "color" else f"{stem}.{o}{suffix}"
     else:
-        raise JobError(f"output must be a file name pattern or a dict of them, got {output!r}")
+        raise JobError(f"output must be a file name pattern or a dict of them, got {_short(output)}")
     for o, p in patterns.items():
         suffix = OUTPUTS[o].suffix
         if not isinstance(p, str) or not p.lower().endswith(suffix):
-            raise JobError(f"output for {o!r} must be a {suffix} file name pattern, got {p!r}")
+            raise JobError(f"output for {_short(o)} must be a {suffix} file name pattern, got {_short(p)}")
     return {o: absolute(p) for o, p in patterns.items()}
 
 
@@ -501,11 +696,21 @@ class Plan:
     order: list[tuple[int, int]]  # every (job, frame), in job order
 
 
-def plan(jobs, base_dir=None, overwrite: bool = False) -> Plan:
+def job_error(exc: BaseException) -> str:
+    """What a job's failure says: a :class:`RendererError`'s message, else the
+    error's type and message (cut short: a job's data can be long)."""
+    if isinstance(exc, RecursionError):
+        return "the job nests too deeply"
+    text = str(exc) if isinstance(exc, RendererError) else f"{type(exc).__name__}: {exc}"
+    return text if len(text) <= 2000 else text[:2000] + "..."
+
+
+def plan(jobs, base_dir=None, overwrite: bool = False, *, sandbox: Sandbox | None = None, budgets=None) -> Plan:
     """Check the jobs, expand them into frames, and set aside the frames whose files
     are complete (unless ``overwrite``). ``jobs`` holds dicts, or ``(label, dict)``
     pairs as :func:`read_jobs` gives them (a :class:`JobError` in place of the dict
-    is reported as that job's failure)."""
+    is reported as that job's failure). One error contract: whatever is wrong with
+    a job (its fields, its camera, its files) fails that job, never the others."""
     tasks, finished, order = [], [], []
     claimed: dict[str, str] = {}
     for index, item in enumerate(jobs):
@@ -513,44 +718,135 @@ def plan(jobs, base_dir=None, overwrite: bool = False) -> Plan:
         try:
             if isinstance(job, BaseException):
                 raise job
-            spec = normalize_job(job, index, base_dir, label)
-        except JobError as exc:
+            spec = normalize_job(job, index, base_dir, label, sandbox=sandbox, budgets=budgets)
+            # Two jobs (or two frames of one) writing one file would race: the later one fails.
+            files_of, clash = _claim(spec, index, claimed)
+        except Exception as exc:  # noqa: BLE001 - one job's failure, whatever it is
             label = label or f"job {index}"
-            finished.append(FrameResult(index, 0, "failed", label, error=str(exc)))
+            finished.append(FrameResult(index, 0, "failed", label, error=job_error(exc)))
             order.append((index, 0))
             continue
-        # Two jobs (or two frames of one) writing one file would race: the later one fails.
-        files_of: dict[int, dict] = {}
-        clash = None
-        if spec["patterns"] is not None:
-            mine: dict[str, str] = {}
-            for f in spec["frames"]:
-                files = {o: _format(p, index, f, spec["name"], o) for o, p in spec["patterns"].items()}
-                for o, path in files.items():
-                    other = claimed.get(path) or mine.get(path)
-                    if other is not None and clash is None:
-                        clash = f"frame {f} writes {path}, which {other} also writes"
-                    mine.setdefault(path, f"frame {f} of this job")
-                files_of[f] = files
         if clash is not None:
             finished.append(FrameResult(index, 0, "failed", spec["label"], error=clash))
             order.append((index, 0))
             continue
-        for files in files_of.values():
-            for path in files.values():
-                claimed[path] = spec["label"]
         for f in spec["frames"]:
             order.append((index, f))
             files = files_of.get(f)
             todo = list(spec["outputs"])
+            key = frame_key(spec, f)
             if files is not None and not overwrite:
-                todo = [o for o in todo if not OUTPUTS[o].complete(files[o], spec["size"])]
+                todo = _to_do(spec, files, key)
                 if not todo:
                     finished.append(FrameResult(index, f, "skipped", spec["label"], files=files,
                                                 of=len(spec["frames"])))
                     continue
-            tasks.append({**spec, "frame": f, "files": files, "todo": todo, "of": len(spec["frames"])})
+            # the key is written into the PNGs of a path's or a camera's frames (a job
+            # without either writes the bytes `renderer render` writes)
+            written = key if spec["path"] is not None or spec["camera"] is not None else None
+            tasks.append({**spec, "frame": f, "files": files, "todo": todo, "of": len(spec["frames"]),
+                          "key": written})
     return Plan(tasks, finished, order)
+
+
+def _to_do(spec: dict, files: dict, key: str) -> list[str]:
+    """The outputs of a frame to render: those whose files are not complete; all of
+    them if any file holds the key of another frame (its picture is not this
+    frame's, nor then are the others')."""
+    todo = []
+    for o in spec["outputs"]:
+        kind = OUTPUTS[o]
+        if kind.scan is not None:
+            complete, found = kind.scan(files[o], spec["size"])
+            if found is not None and found != key:
+                return list(spec["outputs"])
+        else:
+            complete = kind.complete(files[o], spec["size"])
+        if not complete:
+            todo.append(o)
+    return todo
+
+
+#: The job fields that decide what a frame's files hold (its picture and outputs).
+_KEYED = ("scene_kind", "scene", "scene_args", "size", "samples", "camera", "shading", "illumination", "srgb",
+          "lenient", "method", "shadows", "depth_scale", "normal_space")
+
+
+def frame_key(spec: dict, frame: int) -> str:
+    """What frame ``frame`` of a job shows, as a short hash: the scene, the options
+    and the camera. A path's frame is named by what places its camera, so view
+    ``i`` of random views is the same whatever their number (a dataset can be
+    extended), while an orbit's frame is its fraction of the turns (an orbit of
+    more frames has other cameras)."""
+    import hashlib
+
+    identity = {k: spec.get(k) for k in _KEYED}
+    path = spec.get("path")
+    if path is not None:
+        path = dict(path)
+        if path.get("kind") == "random":
+            path.pop("views", None)
+            path["view"] = frame
+        elif path.get("kind") == "orbit":
+            frames, turns = path.pop("frames", 1), path.pop("turns", 1.0)
+            path["turn"] = repr(float(turns) * frame / frames)
+        else:
+            path["frame"] = frame
+    identity["path"] = path
+    text = json.dumps(identity, sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
+
+
+def _claim(spec: dict, index: int, claimed: dict) -> tuple[dict, str | None]:
+    """The files of each frame of a job, and the first clash with a file that
+    another frame (of it, or of an earlier job in ``claimed``) writes: files are
+    compared by their real paths (``sub/../a.png`` is ``a.png``; a link to a folder
+    is that folder). Under a sandbox each must lie inside its output folder."""
+    files_of: dict[int, dict] = {}
+    clash = None
+    if spec["patterns"] is None:
+        return files_of, clash
+    mine: dict[str, str] = {}
+    folders: dict[str, str] = {}
+    for f in spec["frames"]:
+        files = {o: _format(p, index, f, spec["name"], o) for o, p in spec["patterns"].items()}
+        for o, path in files.items():
+            key = file_key(path, folders)
+            _check_inside(path, spec.get("output_root"), folders)
+            other = claimed.get(key) or mine.get(key)
+            if other is not None and clash is None:
+                clash = f"frame {f} writes {path}, which {other} also writes"
+            mine.setdefault(key, f"frame {f} of this job")
+        files_of[f] = files
+    if clash is None:
+        for files in files_of.values():
+            for path in files.values():
+                claimed[file_key(path, folders)] = spec["label"]
+    return files_of, clash
+
+
+def file_key(path: str, folders: dict | None = None) -> str:
+    """The file ``path`` names, as a clash check compares it: its folder's real
+    path (``folders`` caches them) and its name (a symbolic link there is replaced,
+    not written through)."""
+    folder, name = os.path.split(path)
+    real = folders.get(folder) if folders is not None else None
+    if real is None:
+        real = os.path.realpath(folder or ".")
+        if folders is not None:
+            folders[folder] = real
+    return os.path.join(real, name)
+
+
+def _check_inside(path: str, root: str | None, folders: dict | None = None) -> None:
+    """Refuse a file whose folder (its symbolic links resolved) is not inside ``root``."""
+    if root is None:
+        return
+    from ..io.files import confined_root, outside_root
+
+    real, folder = confined_root(root), os.path.dirname(file_key(path, folders))
+    if folder != real and not folder.startswith(real.rstrip(os.sep) + os.sep):
+        raise outside_root("output", path, real)
 
 
 # -------------------------------------------------------------------------------------
@@ -567,16 +863,19 @@ class _WorkerState(threading.local):
         self.renderers: OrderedDict = OrderedDict()
         self.scenes: OrderedDict = OrderedDict()
 
-    def renderer(self, width, height, samples, backend, srgb):
+    def renderer(self, width, height, samples, backend, srgb, budgets=None):
         from .offscreen import OffscreenRenderer
+        from .sizes import check_size
 
+        if budgets is not None:  # before a cached renderer is found: the budget is this task's
+            check_size(width, height, samples, None, budgets.max_pixel_samples)
         key = (width, height, samples, backend, srgb)
         r = self.renderers.pop(key, None)
         if r is None:
             while len(self.renderers) >= self.MAX_RENDERERS:
                 _, old = self.renderers.popitem(last=False)
                 old.close()
-            r = OffscreenRenderer(width, height, samples=samples, backend=backend, srgb=srgb)
+            r = OffscreenRenderer(width, height, samples=samples, backend=backend, srgb=srgb, budgets=budgets)
             global _MADE
             with _MADE_LOCK:
                 _MADE += 1
@@ -584,11 +883,13 @@ class _WorkerState(threading.local):
         return r
 
     def scene(self, task):
+        confinement = (bool(task.get("sandbox")), tuple(task.get("asset_roots") or ()),
+                       json.dumps(task.get("budgets"), sort_keys=True))
         if task["scene_kind"] == "file":
             path = task["scene"]
             try:
                 st = os.stat(path)
-                key = ("file", path, task["lenient"], st.st_mtime_ns, st.st_size)
+                key = ("file", path, task["lenient"], st.st_mtime_ns, st.st_size, confinement)
             except OSError:
                 key = None  # let the loader say what is wrong
         else:
@@ -619,11 +920,23 @@ def renderers_made() -> int:
     return _MADE
 
 
+def task_budgets(task):
+    """The :class:`~renderer.scene.budgets.Budgets` a task carries (as a dict), or the defaults."""
+    from ..scene.budgets import DEFAULT_BUDGETS, Budgets
+
+    given = task.get("budgets")
+    return Budgets(**given) if given else DEFAULT_BUDGETS
+
+
 def _load_scene(task):
     if task["scene_kind"] == "file":
         from ..loaders.scene_file import load_scene
 
-        return load_scene(task["scene"], lenient=task["lenient"])
+        return load_scene(task["scene"], lenient=task["lenient"], sandbox=bool(task.get("sandbox")),
+                          asset_roots=task.get("asset_roots") or (), budgets=task_budgets(task))
+    if task.get("sandbox"):
+        raise JobError(f"scene {task['scene']!r} names a Python scene factory, which runs code: under --sandbox "
+                       "only scene files are accepted")
     import importlib
 
     from ..scene.graph import Scene
@@ -654,7 +967,7 @@ def run_task(task: dict) -> FrameResult:
     try:
         scene = _STATE.scene(task)
         width, height = task["size"] or getattr(scene, "size", None) or DEFAULT_SIZE
-        r = _STATE.renderer(width, height, task["samples"], task["backend"], task["srgb"])
+        r = _STATE.renderer(width, height, task["samples"], task["backend"], task["srgb"], task_budgets(task))
         if task["path"] is not None:
             camera = path_from_dict(task["path"]).camera(task["frame"], scene, width / height)
         elif task["camera"] is not None:
@@ -669,7 +982,9 @@ def run_task(task: dict) -> FrameResult:
         else:
             encoded = {o: OUTPUTS[o].encode(a, task) for o, a in arrays.items()}
             for o, data in encoded.items():
+                _check_inside(files[o], task.get("output_root"))  # before a folder is made through a link
                 Path(files[o]).parent.mkdir(parents=True, exist_ok=True)
+                _check_inside(files[o], task.get("output_root"))
                 OUTPUTS[o].write(files[o], data)
             result.files = dict(files)
         result.status = "done"
@@ -677,10 +992,8 @@ def run_task(task: dict) -> FrameResult:
         if _TERMINATING:  # a worker told to stop: the atomic write has cleaned up; go
             os._exit(128 + signal.SIGTERM)
         raise
-    except RendererError as exc:
-        result.error = str(exc)
     except Exception as exc:  # a scene factory's own error, a disk full ...: reported, not fatal
-        result.error = f"{type(exc).__name__}: {exc}"
+        result.error = job_error(exc)
     result.seconds = time.perf_counter() - start
     return result
 
@@ -736,7 +1049,8 @@ def llvmpipe_threads(workers: int) -> int:
 
 def render_many(jobs, executor: cf.Executor | None = None, *, workers: int | None = None, overwrite: bool = False,
                 base_dir=None, progress=None, on_result: Callable | None = None,
-                max_in_flight: int | None = None) -> BatchResult:
+                max_in_flight: int | None = None, sandbox: bool = False, asset_roots=(),
+                budgets=None) -> BatchResult:
     """Render ``jobs`` (dicts as described in this module, ``(label, dict)`` pairs,
     or the path of a JSON Lines jobs file, whose folder relative paths are then
     taken from) and return a :class:`BatchResult`, in job order.
@@ -755,6 +1069,14 @@ def render_many(jobs, executor: cf.Executor | None = None, *, workers: int | Non
     otherwise), ``"bar"``, ``"log"``, an object with ``update(n)``, ``write(text)``
     and ``close()``, or a function of ``(total, initial)`` making one.
     ``on_result(FrameResult)`` is called, in this thread, as each frame finishes.
+
+    ``sandbox=True`` (``--sandbox``) takes scene files only (a ``module:function``
+    factory runs code: each such job fails) and confines every file each scene
+    names to the scene's folder and ``asset_roots``; with ``base_dir`` (a jobs
+    file's folder) the scene files must lie inside it (or ``asset_roots``) and the
+    outputs inside it. ``budgets`` (:class:`~renderer.scene.budgets.Budgets`) bound
+    each scene, image and job (``max_frames``). Without a sandbox a jobs file is code:
+    its factories are imported and called.
     """
     from .progress import make_progress
 
@@ -762,7 +1084,13 @@ def render_many(jobs, executor: cf.Executor | None = None, *, workers: int | Non
         base_dir = Path(jobs).parent if base_dir is None else base_dir
         jobs = read_jobs(jobs)
     start = time.perf_counter()
-    p = plan(list(jobs), base_dir=base_dir, overwrite=overwrite)
+    if budgets is not None and not isinstance(budgets, Budgets):
+        raise ArgumentError(f"budgets must be a renderer.Budgets or None, got {type(budgets).__name__}")
+    box = None
+    if sandbox:
+        box = Sandbox(tuple(os.path.abspath(os.fsdecode(os.fspath(r))) for r in asset_roots),
+                      None if base_dir is None else os.path.abspath(os.fsdecode(os.fspath(base_dir))))
+    p = plan(list(jobs), base_dir=base_dir, overwrite=overwrite, sandbox=box, budgets=budgets)
     results: dict[tuple[int, int], FrameResult] = {}
     own_pool = executor is None
     if own_pool:
@@ -917,7 +1245,10 @@ class DaskUnavailableError(RendererError):
 
 def connect_scheduler(address: str, timeout: float = 30.0):
     """A ``dask.distributed.Client`` connected to the scheduler at ``address``
-    (imported only here: Dask is the optional extra ``cse167-renderer[dask]``)."""
+    (imported only here: Dask is the optional extra ``cse167-renderer[dask]``).
+    ``address`` must be ``tcp://HOST:PORT`` (a name, an IPv4 address or a
+    bracketed IPv6 one, and a port 1-65535), checked before anything connects."""
+    check_scheduler_address(address)
     try:
         from distributed import Client
     except ImportError:
@@ -925,5 +1256,25 @@ def connect_scheduler(address: str, timeout: float = 30.0):
             from None
     try:
         return Client(address, timeout=timeout)
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
         raise RendererError(f"cannot connect to the Dask scheduler at {address}: {exc}") from None
+
+
+_ADDRESS = re.compile(r"tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9.-]{0,252}[A-Za-z0-9])?):([0-9]{1,5})")
+
+
+def check_scheduler_address(address) -> str:
+    """``address`` if it is ``tcp://HOST:PORT``, else :class:`ArgumentError`."""
+    import ipaddress
+
+    m = _ADDRESS.fullmatch(address) if isinstance(address, str) else None
+    ok = m is not None and 1 <= int(m.group(2)) <= 65535
+    if ok and m.group(1).startswith("["):
+        try:
+            ipaddress.IPv6Address(m.group(1)[1:-1])
+        except ValueError:
+            ok = False
+    if not ok:
+        raise ArgumentError(f"--scheduler must be a Dask scheduler's address tcp://HOST:PORT (e.g. "
+                            f"tcp://127.0.0.1:8786), got {_short(address)}")
+    return address

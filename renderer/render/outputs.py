@@ -8,6 +8,7 @@ on the command line.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -196,27 +197,33 @@ class RenderResult:
         record["outputs"] = list(self.outputs)
         return record
 
-    def save(self, image_path) -> dict:
+    def save(self, image_path, root=None) -> dict:
         """Write every output beside ``image_path`` (see :func:`output_paths`): colour
         as PNG (RGB), depth, distance and normals as float32 ``.npy``, instance and
         segmentation as int32 ``.npy``, and the camera as JSON
         (:meth:`camera_record`), after checking every path; all of them or none
         (:func:`renderer.io.files.write_outputs`). The colour image's format follows
-        its extension. Returns ``{name: path}``."""
-        from ..io.files import OutputTarget, check_output, write_outputs
+        its extension; every file inside the folder ``root``, where given. Returns
+        ``{name: path}``."""
+        from ..io.files import OutputTarget, check_output, confined_root, write_outputs
         from ..io.images import check_output_paths, image_encoder
         from ..io.sidecar import json_text, npy_bytes
 
+        if not isinstance(image_path, (str, os.PathLike)):
+            raise ArgumentTypeError(f"save() takes the colour image's path (a str or a path), "
+                                    f"got {type(image_path).__name__}")
         paths = output_paths(image_path, self.outputs)
-        check_output_paths(paths.values())
+        check_output_paths(paths.values(), root)
+        real_root = confined_root(root)
         items = []
         for name in self.outputs:
             if name == "color":
-                target = check_output(paths[name], "colour output")
+                target = check_output(paths[name], "colour output", root=root)
                 items.append((target, image_encoder(target, self.color[:, :, :3])))
             else:
-                items.append((OutputTarget(paths[name], "npy", name), _writer(npy_bytes(getattr(self, name)))))
-        items.append((OutputTarget(paths["camera"], "json", "camera"),
+                items.append((OutputTarget(paths[name], "npy", name, real_root),
+                              _writer(npy_bytes(getattr(self, name)))))
+        items.append((OutputTarget(paths["camera"], "json", "camera", real_root),
                       _writer(json_text(self.camera_record()).encode("utf-8"))))
         write_outputs(items)
         return paths

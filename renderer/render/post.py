@@ -171,6 +171,14 @@ class UserPass:
         if not resolved.is_file():
             raise ArgumentError(f"post pass shader: file not found: {os.fspath(self.path)}")
         object.__setattr__(self, "path", str(resolved))
+        # read once, now, with its includes (bounded as a Program's files are); the GL
+        # layer compiles this text and reads nothing of the user's
+        from ..scene.budgets import DEFAULT_BUDGETS, raise_hint
+        from ..scene.glsl import own_include, read_glsl
+
+        object.__setattr__(self, "_source", read_glsl(
+            resolved, what="post pass shader", search=(own_include(),), max_bytes=DEFAULT_BUDGETS.max_shader_bytes,
+            hint=raise_hint("max_shader_bytes")))
         object.__setattr__(self, "uniforms", {k: uniform_value(k, v) for k, v in dict(self.uniforms).items()})
         if any(not isinstance(v, (int, float, tuple)) for v in self.uniforms.values()):
             raise ArgumentTypeError("a post pass's uniforms are numbers, vectors or matrices (no textures)")
@@ -179,7 +187,7 @@ class UserPass:
         return hash((self.path, tuple(self.uniforms)))
 
     def steps(self) -> list[Step]:
-        return [Step((("vertex", FULL_SCREEN), ("fragment", self.path)), (), tuple(self.uniforms.items()))]
+        return [Step((("vertex", FULL_SCREEN), ("fragment", self._source)), (), tuple(self.uniforms.items()))]
 
 
 EFFECTS = (ToneMap, FXAA, Outline, Blur, UserPass)
@@ -228,10 +236,16 @@ def parse_chain(spec: str) -> list:
 
 
 def _float(text: str, what: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise ArgumentError(f"post: {what} must be a number, got {text!r}") from None
+    """A finite number as the scene files write them (ASCII decimal and exponent
+    forms: no ``1_0``, ``inf`` or ``nan``)."""
+    from ..loaders.scene_file.tokens import parse_number
+
+    value = parse_number(text.strip(" \t"))
+    if value is None:
+        raise ArgumentError(f"post: {what} must be a number, got {text!r}")
+    if not math.isfinite(value):
+        raise ArgumentError(f"post: {what} must be a finite number, got {text!r}")
+    return value
 
 
 def _int(text: str, what: str) -> int:

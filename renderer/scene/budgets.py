@@ -31,6 +31,7 @@ FLAGS = {
     "max_asset_bytes": "--max-asset-bytes",
     "max_node_depth": "--max-node-depth",
     "max_shader_bytes": "--max-shader-bytes",
+    "max_frames": "--max-frames",
 }
 
 
@@ -45,7 +46,8 @@ class Budgets:
     ``max_asset_bytes``: the size of a texture or mesh file. ``max_node_depth``: how
     deep a mesh file's node hierarchy (glTF) may nest. ``max_shader_bytes``: the
     size of one stage of a user's program with its includes expanded (and so of
-    each of its files)."""
+    each of its files). ``max_frames``: the frames one job (a turntable, a
+    dataset, a line of a jobs file) renders, before they are planned."""
 
     max_pixel_samples: int = 1 << 27
     max_texture_bytes: int = 256 * MiB
@@ -55,6 +57,7 @@ class Budgets:
     max_asset_bytes: int = 512 * MiB
     max_node_depth: int = 256
     max_shader_bytes: int = 1 * MiB
+    max_frames: int = 100_000
 
     def __post_init__(self):
         for f in fields(self):

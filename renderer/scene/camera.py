@@ -234,8 +234,15 @@ class Camera:
 
     def set_view(self, view) -> "Camera":
         """Use an arbitrary world-to-eye matrix."""
-        self.view = matrix4(view, "view")
-        self.eye = np.linalg.inv(self.view)[:3, 3]
+        view = matrix4(view, "view")
+        try:
+            inverse = np.linalg.inv(view)
+        except np.linalg.LinAlgError:
+            inverse = None
+        if inverse is None or not np.all(np.isfinite(inverse)):
+            raise ArgumentError("view must be an invertible world-to-eye matrix (this one is singular)")
+        self.view = view
+        self.eye = inverse[:3, 3]
         self.center = self.up = None
         return self
 

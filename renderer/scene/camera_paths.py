@@ -37,6 +37,7 @@ from .graph import Scene
 PATH_KINDS = ("orbit", "keyframes", "random")
 DEFAULT_FOVY = 45.0
 DEFAULT_MARGIN = 1.1
+MAX_TURNS = 1e6  # beyond this a frame's azimuth loses its precision (and 1e308 turns overflow)
 
 
 # -------------------------------------------------------------------------------------
@@ -255,6 +256,8 @@ class Orbit(CameraPath):
         self.elevation = _opt_number(elevation, "elevation", -90.0, 90.0, "a number of degrees in (-90, 90)")
         self.azimuth = _opt_number(azimuth, "azimuth")
         self.turns = number(turns, "turns")
+        if abs(self.turns) > MAX_TURNS:
+            raise ArgumentError(f"turns must be a number from -{MAX_TURNS:g} to {MAX_TURNS:g}, got {turns!r}")
         self.center, self.up = _center_and_up(center, up)
         self.fovy, self.radius, self.margin, self.near, self.far = _common(fovy, radius, margin, near, far)
 
@@ -443,10 +446,19 @@ class RandomViews(CameraPath):
     def __len__(self) -> int:
         return self.views
 
-    def angles(self) -> np.ndarray:
+    def angles(self, indices=None) -> np.ndarray:
         """(views, 2): each view's azimuth and elevation in degrees (uniform in area:
-        the sine of the elevation is uniform)."""
-        u = np.random.default_rng(self.seed).random((self.views, 2))
+        the sine of the elevation is uniform); with ``indices``, those views' only
+        (each drawn where it lies in the seeded stream, so the work is the views
+        asked for, not the views declared)."""
+        if indices is None:
+            u = np.random.default_rng(self.seed).random((self.views, 2))
+        else:
+            u = np.empty((len(indices), 2))
+            for row, i in enumerate(indices):
+                stream = np.random.PCG64(self.seed)  # what default_rng(seed) draws from
+                stream.advance(2 * self._check_index(i))  # two doubles a view, one 64-bit draw each
+                u[row] = np.random.Generator(stream).random(2)
         lo, hi = (math.sin(math.radians(a)) for a in self._range)
         elevation = np.degrees(np.arcsin(np.clip(lo + (hi - lo) * u[:, 0], -1.0, 1.0)))
         return np.stack([360.0 * u[:, 1], elevation], axis=1)
@@ -457,10 +469,9 @@ class RandomViews(CameraPath):
         fovy = self.fovy if self.fovy is not None else f.fovy
         center = self.center if self.center is not None else f.center
         radius = self.radius if self.radius is not None else f.fit_radius(fovy, aspect, self.margin)
-        angles = self.angles()
+        wanted = list(range(self.views) if indices is None else indices)
         out = []
-        for i in (range(self.views) if indices is None else indices):
-            az, el = angles[self._check_index(i)]
+        for az, el in self.angles(None if indices is None else wanted):
             out.append(_look_at(center + radius * direction(az, el, up), center, up, fovy, self.near, self.far))
         return out
 

@@ -39,6 +39,7 @@ from .state import HW2_FAR, HW2_NEAR, TRIANGLES, State
 from .tokens import (Line, colour, colour_alpha, coordinates, count, fmt, index_list, indices, name_and_numbers,
                      no_arguments, numbers, parse_number, rest_of_line, split_words, unquote, word)
 
+ENVIRONMENT_FACTOR = 8  # bytes an environment's prefiltering holds per decoded byte (float64 RGB)
 _LAST_WORD = re.compile(r"(.+?)[ \t]+([^ \t]+)")  # a path (spaces allowed), then a last word
 # The scene file's filter words and the Texture filters they stand for.
 TEXTURE_FILTERS = {"nearest": "nearest", "linear": "linear", "mipmap": "nearest-mipmap", "trilinear": "trilinear",
@@ -66,7 +67,12 @@ def output(state: State, line: Line, name: str):
     state.origins["output"] = (line.path, line.number)
 
 
+MAX_MAXDEPTH = 256  # reflections a ray tracer follows per pixel: each is a traversal of the whole scene
+
+
 def maxdepth(state: State, line: Line, depth: int):
+    if depth > MAX_MAXDEPTH:
+        raise line.error(f"maxdepth: at most {MAX_MAXDEPTH} reflections are followed, got {depth}")
     state.maxdepth = depth
 
 
@@ -118,10 +124,20 @@ def environment(state: State, line: Line, rest: str):
     if not name:
         raise line.expect_error(0)
     resolved = state.resolve(name)
-    state.check_readable(line, resolved, "environment image")
+    budgets = state.budgets
+
+    def decode():
+        # read once (confined, bounded) and counted against the texture budget before it
+        # is decoded: as the float64 RGB it is prefiltered from, 8 bytes per decoded byte
+        return read_image(resolved, "environment image", max_file_bytes=budgets.max_asset_bytes,
+                          policy=state.policy, hint=raise_hint("max_asset_bytes"),
+                          reserve=lambda n: state.reserve_texture_bytes(
+                              line, ENVIRONMENT_FACTOR * n, f"{name} (as the floats an environment is made from)"))[0]
+
     try:
+        image = state.cached(("environment-image", str(resolved)), decode)
         state.environment = state.cached(("environment", str(resolved), intensity),
-                                         lambda: Environment(resolved, intensity=intensity))
+                                         lambda: Environment(image, intensity=intensity, name=resolved.name))
     except TextureError as exc:
         raise line.error(f"environment: {exc}") from None
 

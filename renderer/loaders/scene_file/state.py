@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ...errors import FileAccessError, SceneError
-from ...io.files import ReadPolicy, read_bytes
+from ...errors import SceneError
+from ...io.files import ReadPolicy
 from ...math.matrix_stack import MatrixStack
 from ...scene.budgets import DEFAULT_BUDGETS, Budgets, raise_hint
 from ...scene.camera import Camera
@@ -183,18 +183,6 @@ class State:
         if not resolved.is_absolute():
             resolved = self.base_dir / resolved
         return Path(os.path.abspath(resolved))
-
-    def check_readable(self, line: Line, path: Path, what: str) -> None:
-        """Refuse, at ``line``, a file that the read policy or the asset budget does
-        not allow, or that is not a regular file (for readers that open files
-        themselves: environment images). A missing file is left to the
-        reader's own message, unless reads are confined."""
-        if not self.policy.sandboxed and not os.path.lexists(path):
-            return
-        try:
-            read_bytes(path, what, self.budgets.max_asset_bytes, self.policy, raise_hint("max_asset_bytes"))
-        except FileAccessError as exc:
-            raise line.error(f"{line.cmd}: {exc}") from None
 
     # budgets --------------------------------------------------------------------------
     def reserve_texture_bytes(self, line: Line, nbytes: int, name: str):

@@ -1,0 +1,263 @@
+"""Running on untrusted input, second round (issue 27): the surface added since the
+first hardening (tests/test_untrusted.py) — model files, jobs files, datasets and
+turntables, user shaders, patches. Each test reproduces an attack of the hostile
+pass and was checked to fail without its fix. Every test is bounded in time and
+memory (declared sizes and small budgets, never the bomb itself) and touches only
+tmp_path."""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import re
+import signal
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from renderer import Budgets, Program
+from renderer.errors import FileAccessError, OutputError, RendererError, SceneBudgetError, SceneError
+from renderer.io.files import ReadPolicy, check_output, read_bytes, write_outputs
+from renderer.loaders.scene_file import load_scene, parse_scene
+
+from conftest import REPO
+
+CAM = "camera 0 0 5 0 0 0 0 1 0 45\n"
+SCENE = "size 32 24\n" + CAM + "point 0 0 5 1 1 1\ndiffuse 1 0 0\nsphere 0 0 0 1\n"
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), str(REPO / "tests"), os.environ.get("PYTHONPATH", "")])}
+
+
+def cli(*args, cwd=None, timeout=120, env=None):
+    return subprocess.run([sys.executable, "-m", "renderer", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd, env={**ENV, **(env or {})}, timeout=timeout)
+
+
+def one_error_line(res) -> str:
+    assert res.returncode != 0, res.stdout
+    assert "Traceback" not in res.stderr, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("renderer") and "error" in lines[0], res.stderr
+    return lines[0]
+
+
+def no_traceback(res):
+    assert "Traceback" not in res.stderr and "Traceback" not in res.stdout, res.stderr
+    return res
+
+
+def write_jobs(path: Path, jobs) -> Path:
+    path.write_text("".join((j if isinstance(j, str) else json.dumps(j)) + "\n" for j in jobs))
+    return path
+
+
+@pytest.fixture
+def no_hang():
+    """Fail (instead of blocking the suite) if the test takes more than 30 s."""
+    def expire(signum, frame):
+        raise TimeoutError("blocked")
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.alarm(30)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, previous)
+
+
+@pytest.fixture
+def sandbox(tmp_path):
+    """scenes/ (the scene's folder, with s.txt), private/ (outside, with a secret)."""
+    for d in ("scenes/sub", "private"):
+        (tmp_path / d).mkdir(parents=True)
+    (tmp_path / "scenes" / "s.txt").write_text(SCENE)
+    Image.fromarray(np.full((4, 4, 3), 200, np.uint8)).save(tmp_path / "private" / "secret.png")
+    return tmp_path
+
+
+# ------------------------------------------------------------------------------------
+# escapes
+
+
+def test_a_sandboxed_read_is_of_the_file_checked_while_a_link_flips(tmp_path):
+    """Time of check to time of use: another process flips scenes/link between a
+    folder inside and one outside; each read opens the file once and checks the file
+    it opened (its real path), so nothing outside is ever read (without: about one
+    read in six returned the outside file)."""
+    for d in ("scenes/good", "private"):
+        (tmp_path / d).mkdir(parents=True)
+    (tmp_path / "scenes" / "good" / "t.png").write_bytes(b"inside")
+    (tmp_path / "private" / "t.png").write_bytes(b"SECRET")
+    link = tmp_path / "scenes" / "link"
+    os.symlink("good", link)
+    flipper = subprocess.Popen([sys.executable, "-c", (
+        "import os, sys\nlink, outside = sys.argv[1], sys.argv[2]\ntmp = link + '.tmp'\ni = 0\n"
+        "while True:\n    i += 1\n    os.symlink(('good', outside)[i % 2], tmp)\n    os.replace(tmp, link)\n"),
+        str(link), str(tmp_path / "private")])
+    policy = ReadPolicy.confined([tmp_path / "scenes"])
+    seen = {"inside": 0, "refused": 0, "secret": 0}
+    try:
+        time.sleep(0.2)  # flipping
+        deadline = time.monotonic() + 3.0
+        while time.monotonic() < deadline and sum(seen.values()) < 3000:
+            try:
+                data = read_bytes(link / "t.png", "texture image", 1000, policy)
+            except FileAccessError as exc:
+                assert "is outside the folders" in str(exc)
+                seen["refused"] += 1
+                continue
+            seen["secret" if data == b"SECRET" else "inside"] += 1
+    finally:
+        flipper.kill()
+        flipper.wait()
+    print(f"reads while a link flips: {seen}")
+    assert seen["secret"] == 0 and seen["inside"] > 0
+
+
+def test_a_scene_output_through_a_link_in_the_out_dir_is_refused(gl_available, tmp_path):
+    """``output ln/pwn.png`` under ``--out-dir out`` with out/ln a link to another
+    folder: refused before anything is rendered (the check was lexical)."""
+    (tmp_path / "out").mkdir()
+    (tmp_path / "elsewhere").mkdir()
+    os.symlink(tmp_path / "elsewhere", tmp_path / "out" / "ln")
+    (tmp_path / "s.txt").write_text(SCENE + "output ln/pwn.png\n")
+    for extra in ([], ["--sandbox"], ["--outputs", "color,depth"]):
+        line = one_error_line(cli("render", tmp_path / "s.txt", "--out-dir", tmp_path / "out", *extra))
+        assert "outside the output folder" in line, line
+        assert os.listdir(tmp_path / "elsewhere") == []
+    (tmp_path / "out" / "sub").mkdir()
+    (tmp_path / "s.txt").write_text(SCENE + "output sub/ok.png\n")  # a real folder inside is fine
+    assert cli("render", tmp_path / "s.txt", "--out-dir", tmp_path / "out").returncode == 0
+    assert (tmp_path / "out" / "sub" / "ok.png").is_file()
+
+
+def test_an_output_folder_swapped_for_a_link_after_the_check_is_not_written_through(tmp_path):
+    """The folder is opened once to write, and the opened folder is checked: a folder
+    replaced by a link to another one after the check receives nothing."""
+    (tmp_path / "out" / "sub").mkdir(parents=True)
+    (tmp_path / "elsewhere").mkdir()
+    target = check_output(tmp_path / "out" / "sub" / "x.png", root=tmp_path / "out")
+    os.rename(tmp_path / "out" / "sub", tmp_path / "out" / "old")
+    os.symlink(tmp_path / "elsewhere", tmp_path / "out" / "sub")
+    with pytest.raises(OutputError, match="outside the output folder"):
+        write_outputs([(target, lambda f: f.write(b"data"))])
+    assert os.listdir(tmp_path / "elsewhere") == [] and os.listdir(tmp_path / "out" / "old") == []
+
+
+def test_sandboxed_shader_includes_say_nothing_of_the_files_outside(gl_available, sandbox):
+    """A sandboxed scene's shader that includes an absolute path, ../outside or
+    /etc/hostname is refused by name: the same words whether the file exists, and
+    nothing of its content (the host name) in the message."""
+    root = sandbox
+    (root / "private" / "secret.glsl").write_text("// TOP-SECRET\nfloat x() { return 1.0; }\n")
+    hostname = Path("/etc/hostname").read_text().strip() if Path("/etc/hostname").is_file() else None
+    lines = {}
+    for name in ("/etc/hostname", str(root / "private" / "secret.glsl"), "../private/secret.glsl",
+                 "../private/none.glsl", "/etc/no-such-file"):
+        (root / "scenes" / "mine.frag").write_text('#version 330 core\n#include "surface_in.glsl"\n'
+                                                   f'#include "{name}"\nout vec4 c;\nvoid main() {{ c = vec4(1); }}\n')
+        (root / "scenes" / "s.txt").write_text(SCENE + "shader mine.frag\ncube 1\n")
+        line = one_error_line(cli("render", root / "scenes" / "s.txt", "-o", root / "o.png", "--sandbox"))
+        assert "is outside the folders this scene may read" in line, line
+        assert "TOP-SECRET" not in line and (not hostname or hostname not in line.split(name)[-1])
+        lines[name] = re.sub(r"include file \S+ is", "include file X is", line)
+    assert len(set(lines.values())) == 1, lines  # existence is not told
+    assert not (root / "o.png").exists()
+
+
+def test_a_scene_shader_is_read_once_when_the_scene_is_read(gl_available, make_renderer, sandbox):
+    """The shader a sandboxed scene names is read (and checked) when the scene is
+    read; editing the file afterwards to include a file outside changes nothing the
+    renderer draws (it compiles the text read then, and reads no file)."""
+    root = sandbox
+    frag = root / "scenes" / "mine.frag"
+    frag.write_text('#version 330 core\n#include "surface_in.glsl"\nout vec4 c;\nvoid main() { c = vec4(0, 1, 0, 1); }\n')
+    (root / "private" / "red.glsl").write_text("vec4 colour() { return vec4(1, 0, 0, 1); }\n")
+    scene = parse_scene(SCENE + "shader mine.frag\ncube 2\n", path=str(root / "scenes" / "s.txt"),
+                        policy=ReadPolicy.confined([root / "scenes"]))
+    frag.write_text(f'#version 330 core\n#include "surface_in.glsl"\n#include "{root / "private" / "red.glsl"}"\n'
+                    "out vec4 c;\nvoid main() { c = colour(); }\n")
+    image = make_renderer(32, 24, samples=1).render(scene)
+    centre = image[12, 16, :3]
+    assert tuple(centre) == (0, 255, 0), centre
+
+
+def test_sandboxed_jobs_take_scene_files_only_and_keep_to_their_folder(gl_available, tmp_path):
+    """A jobs file is code: ``"scene": "os:system"`` would run a command. Under
+    --sandbox (batch, turntable, dataset) factories are refused, each job by itself;
+    a jobs file's scene files and outputs must be inside its folder."""
+    (tmp_path / "jobs").mkdir()
+    (tmp_path / "jobs" / "s.txt").write_text(SCENE)
+    pwned = tmp_path / "PWNED"
+    jobs = write_jobs(tmp_path / "jobs" / "jobs.jsonl", [
+        {"scene": "os:system", "scene_args": {"command": f"touch {pwned}"}, "output": "out/a.png"},
+        {"scene": "s.txt", "output": "out/ok.png"},
+        {"scene": "/etc/passwd", "output": "out/c.png"},
+        {"scene": "../outside.txt", "output": "out/d.png"},
+        {"scene": "s.txt", "output": str(tmp_path / "abs.png")},
+        {"scene": "s.txt", "output": "../up.png"},
+    ])
+    (tmp_path / "outside.txt").write_text(SCENE)
+    for env in ({}, {"RENDERER_SANDBOX": "1"}):
+        res = no_traceback(cli("batch", jobs, "--workers", "1", *([] if env else ["--sandbox"]), "--overwrite",
+                               env=env))
+        assert res.returncode == 1 and not pwned.exists(), res.stderr
+        errors = sorted(line for line in res.stderr.splitlines() if line.startswith("renderer: jobs.jsonl:"))
+        assert len(errors) == 5, res.stderr
+        assert "jobs.jsonl:1: scene 'os:system' names a Python scene factory, which runs code" in errors[0]
+        assert "/etc/passwd is outside the folders" in errors[1] and "outside.txt is outside" in errors[2]
+        assert "must be relative" in errors[3] and "must not contain '..'" in errors[4]
+        assert "1 done" in res.stdout and (tmp_path / "jobs" / "out" / "ok.png").is_file()
+    assert sorted(os.listdir(tmp_path)) == ["jobs", "outside.txt"]
+    for command in (["turntable", "os:system", "--frames", "2"], ["dataset", "os:system", "--views", "2", "--out",
+                                                                  tmp_path / "ds"]):
+        line = one_error_line(cli(*command, "--sandbox", cwd=tmp_path))
+        assert "names a Python scene factory, which runs code" in line, line
+    assert sorted(os.listdir(tmp_path)) == ["jobs", "outside.txt"]
+
+
+def test_a_sandboxed_batch_output_through_a_link_is_refused(gl_available, tmp_path):
+    (tmp_path / "jobs").mkdir()
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "jobs" / "s.txt").write_text(SCENE)
+    os.symlink(tmp_path / "elsewhere", tmp_path / "jobs" / "ln")
+    jobs = write_jobs(tmp_path / "jobs" / "jobs.jsonl", [{"scene": "s.txt", "output": "ln/sub/pwn.png"}])
+    res = no_traceback(cli("batch", jobs, "--workers", "1", "--sandbox"))
+    assert res.returncode == 1 and "outside the output folder" in res.stderr, res.stderr
+    assert os.listdir(tmp_path / "elsewhere") == []
+
+
+# ------------------------------------------------------------------------------------
+# hangs
+
+
+def test_a_fifo_at_an_output_path_does_not_block_the_resume_check(gl_available, tmp_path):
+    """A FIFO (or a link to one) where a frame's PNG or .npy would go: the resume
+    check opens nothing that is not a regular file, and the job fails by name (the
+    batch blocked forever; here it runs in a child with a time limit)."""
+    (tmp_path / "s.txt").write_text(SCENE)
+    os.mkfifo(tmp_path / "fifo")
+    os.mkfifo(tmp_path / "a.png")
+    os.symlink(tmp_path / "fifo", tmp_path / "b.png")
+    os.mkfifo(tmp_path / "c.normals.npy")
+    jobs = write_jobs(tmp_path / "jobs.jsonl", [
+        {"scene": "s.txt", "output": "a.png"}, {"scene": "s.txt", "output": "b.png"},
+        {"scene": "s.txt", "outputs": ["color", "normals"], "output": "c.png"}])
+    try:
+        res = no_traceback(cli("batch", jobs, "--workers", "1", timeout=60))
+    except subprocess.TimeoutExpired:
+        pytest.fail("the batch blocked on a FIFO")
+    errors = [line for line in res.stderr.splitlines() if line.startswith("renderer: jobs.jsonl:")]
+    assert res.returncode == 1 and len(errors) == 3 and all("FIFO" in e for e in errors), res.stderr
+
+
+def test_a_fifo_or_a_device_as_the_jobs_file_is_refused_at_once(tmp_path, no_hang):
+    os.mkfifo(tmp_path / "jobs.jsonl")
+    line = one_error_line(cli("batch", tmp_path / "jobs.jsonl", timeout=30))
+    assert "is a FIFO (named pipe), not a regular file" in line, line
+    line = one_error_line(cli("batch", "/dev/zero", timeout=30))
+    assert "is a character device" in line, line
