@@ -261,3 +261,164 @@ def test_a_fifo_or_a_device_as_the_jobs_file_is_refused_at_once(tmp_path, no_han
     assert "is a FIFO (named pipe), not a regular file" in line, line
     line = one_error_line(cli("batch", "/dev/zero", timeout=30))
     assert "is a character device" in line, line
+
+
+# ------------------------------------------------------------------------------------
+# bombs: budgets count before the work
+
+POS = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
+POS_URI = "data:application/octet-stream;base64," + base64.b64encode(POS).decode()
+
+
+def gltf(path: Path, **members) -> Path:
+    """A one-triangle glTF file with ``members`` replaced."""
+    doc = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+           "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+           "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"}],
+           "bufferViews": [{"buffer": 0, "byteLength": 36}], "buffers": [{"byteLength": 36, "uri": POS_URI}]}
+    doc.update(members)
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def peak_kb() -> int:
+    return int([line.split()[1] for line in open("/proc/self/status") if line.startswith("VmHWM")][0])
+
+
+def test_gltf_accessors_are_counted_from_their_declared_sizes_before_they_are_read(tmp_path):
+    """An accessor with no buffer and a count of 10^8 (5.5 GB from 232 bytes), with
+    a sparse part too, is refused from its declared count before anything is made."""
+    import renderer
+
+    sparse = {"count": 1, "indices": {"bufferView": 0, "componentType": 5125}, "values": {"bufferView": 0}}
+    for name, accessor in (("zeros", {"componentType": 5126, "count": 10 ** 8, "type": "VEC3"}),
+                           ("sparse", {"componentType": 5126, "count": 10 ** 8, "type": "VEC3", "sparse": sparse})):
+        before = peak_kb()
+        t0 = time.perf_counter()
+        with pytest.raises(RendererError, match="declares 33333333 triangles.*--max-triangles"):
+            renderer.load(gltf(tmp_path / f"{name}.gltf", accessors=[accessor]))
+        assert time.perf_counter() - t0 < 1 and peak_kb() - before < 50_000
+    # an attribute declared longer than the positions is refused before it is read
+    doc = gltf(tmp_path / "long.gltf", meshes=[{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}}]}],
+               accessors=[{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"},
+                          {"componentType": 5126, "count": 10 ** 9, "type": "VEC3"}])
+    with pytest.raises(SceneError, match="NORMAL has 1000000000 entries for 3 positions"):
+        renderer.load(doc)
+    # through a scene file, at the mesh line, by the scene's budget
+    with pytest.raises(SceneBudgetError, match="s.txt:2: mesh: the model file declares 33333333 triangles"):
+        parse_scene(CAM + "mesh zeros.gltf\n", path=str(tmp_path / "s.txt"))
+
+
+def test_a_gltf_node_listed_twice_is_refused_and_a_shared_mesh_is_read_once(tmp_path):
+    """Each node lists the next twice, 24 deep (1 KB; 2^24 copies, minutes and
+    gigabytes, and --max-triangles did not stop it): refused, glTF's nodes form
+    trees. One mesh drawn by 20,000 nodes is read once and counted once per node,
+    before it is read."""
+    import renderer
+
+    nodes = [{"children": [i + 1, i + 1]} for i in range(24)] + [{"mesh": 0}]
+    t0 = time.perf_counter()
+    with pytest.raises(SceneError, match="node 1 is listed as a child of node 0 and of node 0"):
+        renderer.load(gltf(tmp_path / "dag.gltf", nodes=nodes))
+    assert time.perf_counter() - t0 < 1
+    shared = gltf(tmp_path / "shared.gltf", nodes=[{"children": list(range(1, 20001))}] + [{"mesh": 0}] * 20000)
+    t0 = time.perf_counter()
+    with pytest.raises(SceneBudgetError, match="s.txt:2: mesh: the model file declares 20000 triangles"):
+        parse_scene(CAM + "mesh shared.gltf\n", path=str(tmp_path / "s.txt"), budgets=Budgets(max_triangles=1000))
+    node = renderer.load(shared)
+    print(f"a mesh of 20,000 nodes refused in {time.perf_counter() - t0:.2f} s and read")
+    drawn = node.children[0].children
+    assert len(drawn) == 20000 and len({id(n.mesh) for n in drawn}) == 1  # one mesh, read once
+    assert time.perf_counter() - t0 < 10
+
+
+def test_a_100k_node_chain_is_refused_for_its_depth_at_once(tmp_path):
+    nodes = [{"children": [i + 1]} for i in range(99_999)] + [{"mesh": 0}]
+    path = gltf(tmp_path / "chain.gltf", nodes=nodes)
+    t0 = time.perf_counter()
+    with pytest.raises(SceneBudgetError, match="nest more than 256 deep"):
+        parse_scene(CAM + "mesh chain.gltf\n", path=str(tmp_path / "s.txt"))
+    elapsed = time.perf_counter() - t0
+    print(f"a 100,000-node chain refused in {elapsed:.2f} s (it took 26 s)")
+    assert elapsed < 5
+
+
+def test_patches_teapots_and_geometry_stages_are_counted_as_they_are_drawn(tmp_path):
+    """``patch`` lines were not counted at all (4M triangles under a budget of
+    1000); a teapot the GPU tessellates at level 64 counted as 170 triangles, drawn
+    as 262,144; a geometry stage that emits many triangles per triangle was not
+    counted."""
+    vertices = "".join(f"vertex {i % 4} {i // 4} 0\n" for i in range(16))
+    patch = "patch " + " ".join(map(str, range(16))) + "\n"
+    with pytest.raises(SceneBudgetError, match=r"p.txt:\d+: patch: the scene would have 1200 triangles"):
+        parse_scene(CAM + vertices + patch * 6, path="p.txt", budgets=Budgets(max_triangles=1000))  # 200 each
+    with pytest.raises(SceneBudgetError, match=r"p.txt:19: patch: the scene would have 8192 triangles"):
+        parse_scene(CAM + vertices + "tessellation 64\n" + patch, path="p.txt", budgets=Budgets(max_triangles=1000))
+    with pytest.raises(SceneBudgetError, match="t.txt:3: teapot: the scene would have 262144 triangles"):
+        parse_scene(CAM + "tessellation 64\nteapot 1\n", path="t.txt", budgets=Budgets(max_triangles=100_000))
+    assert parse_scene(CAM + "tessellation 2\nteapot 1\n", path="t.txt", budgets=Budgets(max_triangles=256))
+    (tmp_path / "many.geom").write_text(
+        "#version 330 core\nlayout(triangles) in;\nlayout(triangle_strip, max_vertices = 256) out;\n"
+        "void main() { for (int i = 0; i < 256; ++i) { gl_Position = gl_in[i % 3].gl_Position; EmitVertex(); } }\n")
+    scene = CAM + "shader many.geom\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n" + "tri 0 1 2\n" * 4
+    with pytest.raises(SceneBudgetError, match=r"s.txt:7: tri: the scene would have 508 triangles"):
+        parse_scene(scene, path=str(tmp_path / "s.txt"), budgets=Budgets(max_triangles=500))  # 254 a triangle
+    assert Program.from_files(tmp_path / "many.geom").amplification == 254
+
+
+def test_environment_and_obj_images_count_against_the_texture_budget(tmp_path):
+    """An environment image and an OBJ's map_Kd image (4-5 GB from 420 KB PNGs) are
+    counted from their headers before they are decoded."""
+    from test_untrusted import png_of_zeros
+
+    png_of_zeros(tmp_path / "big.png", 4000, 2000, colour_type=2)  # 24 MB decoded
+    with pytest.raises(SceneBudgetError, match=r"s.txt:2: environment: big.png \(as the floats an environment is "
+                                               r"made from\) decodes to 192000000 bytes"):
+        parse_scene(CAM + "environment big.png\nsphere 0 0 0 1\n", path=str(tmp_path / "s.txt"),
+                    budgets=Budgets(max_texture_bytes=64 << 20))
+    (tmp_path / "m.mtl").write_text("newmtl m\nKd 1 1 1\nmap_Kd big.png\n")
+    (tmp_path / "m.obj").write_text("mtllib m.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                    "f 1/1 2/2 3/3\n")
+    with pytest.raises(SceneBudgetError, match=r"s.txt:2: mesh: m.obj decodes to 24000000 bytes"):
+        parse_scene(CAM + "mesh m.obj\n", path=str(tmp_path / "s.txt"), budgets=Budgets(max_texture_bytes=16 << 20))
+
+
+def test_an_include_of_a_huge_file_is_refused_by_its_size_unread(tmp_path):
+    (tmp_path / "huge.glsl").touch()
+    os.truncate(tmp_path / "huge.glsl", 3 << 30)  # 3 GB, sparse: nothing on disk
+    (tmp_path / "a.frag").write_text('#version 330 core\n#include "huge.glsl"\nout vec4 c;\nvoid main() { c = vec4(1); }\n')
+    before, t0 = peak_kb(), time.perf_counter()
+    with pytest.raises(FileAccessError, match="huge.glsl is 3221225472 bytes or more, over the limit of 1048576"):
+        Program.from_files(tmp_path / "a.frag")
+    assert time.perf_counter() - t0 < 1 and peak_kb() - before < 10_000
+
+
+def test_frame_patterns_and_frame_counts_are_bounded_before_anything_is_made(tmp_path):
+    """``{frame:1000000000d}`` made a 4 GB name (and a 1 GB line on stderr);
+    ``--frames``/``--views 100000000`` took 5.8 GB and a MemoryError before any
+    frame; random views were drawn for all the declared views, not the frames asked."""
+    from renderer.render.batch import plan
+    from renderer.scene.camera_paths import RandomViews
+
+    (tmp_path / "s.txt").write_text(SCENE)
+    job = {"scene": str(tmp_path / "s.txt"), "output": str(tmp_path / "{frame:1000000000d}.png")}
+    p = plan([job])
+    assert len(p.finished[0].error) < 300 and "at most 32" in p.finished[0].error
+    for pattern, words in (("{frame.__class__}.png", "cannot fill in"), ("{frame:{job}d}.png", "not a format"),
+                           ("{nope}.png", "cannot fill in")):
+        p = plan([{**job, "output": str(tmp_path / pattern)}])
+        assert words in p.finished[0].error, p.finished[0].error
+    before = peak_kb()
+    p = plan([{**job, "output": str(tmp_path / "{frame}.png"), "path": {"kind": "orbit", "frames": 10 ** 8}}])
+    assert "the job has 100000000 frames, over the budget of 100000 frames per job" in p.finished[0].error
+    views = {"kind": "random", "views": 10 ** 8}
+    p = plan([{**job, "output": str(tmp_path / "{frame}.png"), "path": views, "frames": [0, 99_999_999]}])
+    assert len(p.tasks) == 2
+    cameras = RandomViews(10 ** 8).cameras(None, 1.0, [0, 99_999_999])
+    np.testing.assert_allclose(cameras[0].view, RandomViews(3).cameras(None, 1.0, [0])[0].view)
+    assert peak_kb() - before < 50_000  # the 10^8 views are never drawn
+    for command in (["turntable", tmp_path / "s.txt", "--frames", "100000000"],
+                    ["dataset", tmp_path / "s.txt", "--views", "100000000", "--out", tmp_path / "ds"]):
+        line = one_error_line(cli(*command))
+        assert "100000000 frames is over the budget of 100000 frames per job; raise it with --max-frames" in line
+    assert sorted(os.listdir(tmp_path)) == ["s.txt"]

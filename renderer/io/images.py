@@ -6,6 +6,7 @@ leaves a truncated file."""
 from __future__ import annotations
 
 import io
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -153,6 +154,31 @@ def decoded_bytes(width: int, height: int, mode: str, info: dict) -> int:
 _INTEGER_GREY = ("I;16", "I;16B", "I;16L", "I")
 
 
+class _no_bomb_warning:
+    """Inside ``warnings.catch_warnings()``: no DecompressionBombWarning (the
+    texture budget decides, from the header, what is too large to decode)."""
+
+    def __enter__(self):
+        warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+
+    def __exit__(self, *exc):
+        return False
+
+
+def image_header_bytes(data: bytes, what: str = "image") -> int:
+    """The bytes :func:`read_image` would decode ``data`` (an image file's content)
+    to, from its header alone; :class:`TextureError` if it is not an image."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(io.BytesIO(data)) as img:
+                return decoded_bytes(img.width, img.height, img.mode, dict(img.info))
+    except Image.DecompressionBombError as exc:
+        raise TextureError(f"{what} is too large to decode safely ({exc})") from None
+    except (OSError, ValueError, SyntaxError) as exc:
+        raise TextureError(f"cannot read {what}: {exc}") from None
+
+
 def read_image(path: Path, what: str = "image", data: bytes | None = None, max_file_bytes: int | None = None,
                policy=None, reserve=None, hint: str = ""):
     """Decode an image file into an array, top row first: 8-bit images as uint8
@@ -173,7 +199,7 @@ def read_image(path: Path, what: str = "image", data: bytes | None = None, max_f
         except FileAccessError as exc:
             raise TextureError(str(exc)) from None
     try:
-        with Image.open(io.BytesIO(data)) as img:
+        with warnings.catch_warnings(), _no_bomb_warning(), Image.open(io.BytesIO(data)) as img:
             info = dict(img.info)
             mode = img.mode
             if reserve is not None:

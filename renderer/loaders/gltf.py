@@ -3,10 +3,20 @@ subtree: one :class:`~renderer.Node` per glTF node (its name, its matrix or
 translation/rotation/scale, its children), one :class:`~renderer.Mesh` and
 :class:`~renderer.PbrMaterial` per primitive.
 
-The document is read by pygltflib (JSON and GLB containers, typed objects with
-the specification's defaults); the binary data (accessors, strides, normalized
-integers, sparse accessors, embedded and external images) is decoded here with
-numpy. trimesh's glTF reader is not used because it drops what a faithful render
+The document is read here (the JSON and GLB containers, as plain views of the
+JSON: pygltflib took 25 s to type a document of 100,000 nodes); the binary data
+(accessors, strides, normalized integers, sparse accessors, embedded and external
+images) is decoded here with numpy.
+
+Before anything is decoded the document is checked as a whole from what it
+declares, each check linear in its size: the node graph is a set of trees (a node
+listed twice, by one parent or two, is refused: it would be expanded as a tree of
+copies), nested at most ``max_depth`` deep; and the triangles of every instance
+(a mesh drawn by many nodes counts once per node, and is read once) and the
+vertices of every mesh read, from the accessors' declared counts, are within the
+triangle budget. Accessors are read within their buffer views (a stride from the
+element's size to 252 bytes, never negative), so no declared count allocates more
+than its file holds. trimesh's glTF reader is not used because it drops what a faithful render
 needs: samplers (wrap and filter modes), the second texture-coordinate set and
 each texture's ``texCoord``, the file's tangents, the normal map's scale, the
 occlusion strength and ``KHR_materials_emissive_strength``.
@@ -19,11 +29,11 @@ read: animations, skins and morph targets (the file's rest pose is drawn),
 from __future__ import annotations
 
 import base64
+import json
 import math
 import os
 import struct
 import urllib.parse
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +46,7 @@ from ..scene.budgets import DEFAULT_BUDGETS, raise_hint
 from ..scene.camera import Camera
 from ..scene.graph import Node
 from ..scene.light import DirectionalLight, PointLight, SpotLight
-from ..scene.mesh import Mesh, triangles_from
+from ..scene.mesh import Mesh, drawn_triangles, triangles_from
 from ..scene.pbr_material import PbrMaterial, TextureInput
 from ..scene.tangents import generate_tangents
 from ..scene.texture import Texture
@@ -61,7 +71,8 @@ class _Error(Exception):
     """A problem with the file, said in words; :func:`load_gltf` adds the path."""
 
 
-def load_gltf(path, data: bytes | None = None, read=None, max_depth: int | None = None, reserve=None) -> Node:
+def load_gltf(path, data: bytes | None = None, read=None, max_depth: int | None = None, reserve=None,
+              check_triangles=None, max_triangles: int | None = None) -> Node:
     """The default scene of a glTF file (else its first, else every root node)
     as a Node named after the file, whose children are the scene's root nodes.
     Any problem with the file, its buffers or its images raises
@@ -72,26 +83,65 @@ def load_gltf(path, data: bytes | None = None, read=None, max_depth: int | None 
     ``max_depth`` deep (:class:`~renderer.errors.BudgetError`); ``reserve(nbytes)``
     is called with each image's decoded size before it is decoded (and may raise a
     BudgetError); the refusals of ``read`` (:class:`~renderer.errors.FileAccessError`)
-    pass through."""
+    pass through. The triangles of every instance, from the declared sizes, must be
+    at most ``max_triangles`` (default: the budget's), and ``check_triangles(n)``
+    is told them before anything is decoded (it may raise to refuse them)."""
     path = Path(path)
     try:
         depth = DEFAULT_BUDGETS.max_node_depth if max_depth is None else max_depth
-        return _Reader(path, data, read, depth, reserve).scene()
+        limit = DEFAULT_BUDGETS.max_triangles if max_triangles is None else max_triangles
+        return _Reader(path, data, read, depth, reserve, check_triangles, limit).scene()
     except _Error as exc:
         raise SceneError(str(exc), str(path)) from None
     except (SceneError, BudgetError, FileAccessError):
         raise
     except RendererError as exc:
         raise SceneError(str(exc), str(path)) from None
+    except RecursionError:
+        raise SceneError("not a readable glTF 2.0 file: its JSON nests too deeply", str(path)) from None
     except (ValueError, TypeError, KeyError, IndexError, AttributeError, OSError, UnicodeError, struct.error) as exc:
         raise SceneError(f"not a readable glTF 2.0 file ({type(exc).__name__}: {exc})", str(path)) from None
 
 
-class _Reader:
-    def __init__(self, path: Path, data: bytes | None, read, max_depth: int, reserve=None):
-        import pygltflib
+class _View:
+    """A JSON object of the document, its members as attributes (a missing one is
+    None): what the reader reads the document through. ``extensions`` and
+    ``extras`` stay plain dicts."""
 
+    __slots__ = ("_members",)
+
+    def __init__(self, members: dict):
+        self._members = members
+
+    def __getattr__(self, name: str):
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return self._members.get(name)
+
+
+def _document(value):
+    """The parsed JSON with every object (but extensions' and extras') a
+    :class:`_View`, converted without recursion (the JSON may nest as deep as the
+    parser allowed)."""
+    holder = [value]
+    stack = [(holder, 0)]
+    while stack:
+        container, key = stack.pop()
+        item = container[key]
+        if isinstance(item, dict):
+            container[key] = _View(item)
+            stack.extend((item, k) for k in item if k not in ("extensions", "extras"))
+        elif isinstance(item, list):
+            stack.extend((item, i) for i in range(len(item)))
+    return holder[0]
+
+
+class _Reader:
+    def __init__(self, path: Path, data: bytes | None, read, max_depth: int, reserve=None, check_triangles=None,
+                 max_triangles: int = DEFAULT_BUDGETS.max_triangles):
         self.reserve = reserve
+        self.check_triangles = check_triangles
+        self.max_triangles = max_triangles
         self.path = path
         self.folder = path.parent
         self.read = read or (lambda file, what: read_bytes(file, what))
@@ -99,20 +149,24 @@ class _Reader:
         self._open: set[int] = set()  # the nodes being read: the current node's ancestors
         if data is None:
             data = self.read(path, "file")
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # pygltflib warns (and goes on) where we raise below
-            if data[:4] == b"glTF":
-                text, self.blob = _glb_chunks(data)
-            else:
-                text, self.blob = data, None
-            try:
-                text = text.decode("utf-8-sig")
-            except UnicodeDecodeError:
-                raise _Error("not a glTF file (neither JSON nor the binary GLB container)") from None
-            if not text.strip():
-                raise _Error("the file is empty")
-            doc = pygltflib.GLTF2.from_json(text, infer_missing=True)
-        if doc is None or doc.asset is None:
+        if data[:4] == b"glTF":
+            text, self.blob = _glb_chunks(data)
+        else:
+            text, self.blob = data, None
+        try:
+            text = text.decode("utf-8-sig")
+        except UnicodeDecodeError:
+            raise _Error("not a glTF file (neither JSON nor the binary GLB container)") from None
+        if not text.strip():
+            raise _Error("the file is empty")
+        try:
+            raw = json.loads(text)
+        except RecursionError:
+            raise _Error("not a glTF file: its JSON nests too deeply") from None
+        except ValueError as exc:
+            raise _Error(f"not a glTF file (not JSON: {str(exc)[:200]})") from None
+        doc = _document(raw) if isinstance(raw, dict) else None
+        if doc is None or not isinstance(doc.asset, _View):
             raise _Error("not a glTF file (no JSON chunk or no asset)")
         version = str(getattr(doc.asset, "version", "") or "")
         if not version.startswith("2."):
@@ -122,6 +176,7 @@ class _Reader:
             raise _Error(f"the file requires glTF extension{'s' * (len(unsupported) > 1)} {', '.join(unsupported)}, "
                          f"which this renderer does not read (it reads {', '.join(sorted(SUPPORTED_EXTENSIONS))})")
         self.doc = doc
+        self._meshes: dict[int, list] = {}  # each mesh read once, whatever nodes draw it
         self._buffers: dict[int, bytes] = {}
         self._images: dict[int, tuple] = {}
         self._textures: dict[tuple, Texture] = {}
@@ -132,16 +187,102 @@ class _Reader:
     def scene(self) -> Node:
         doc = self.doc
         nodes = doc.nodes or []
+        parents = self.parents(nodes)
         if doc.scenes:
             index = doc.scene if doc.scene is not None else 0
             roots = list(_item(doc.scenes, index, "scene").nodes or [])
+            for i in roots:
+                _item(nodes, i, "node")
+                if parents[i] is not None:
+                    raise _Error(f"scene {index} lists node {i}, which is a child of node {parents[i]} "
+                                 "(a scene lists root nodes)")
+            if len(set(roots)) != len(roots):
+                raise _Error(f"scene {index} lists a node twice")
         else:
-            children = {c for n in nodes for c in (n.children or [])}
-            roots = [i for i in range(len(nodes)) if i not in children]
+            roots = [i for i in range(len(nodes)) if parents[i] is None]
+        self.check_declared(self.instances(nodes, roots))
         root = Node(name=self.path.stem)
         for i in roots:
             root.add(self.node(i, ()))
         return root
+
+    # the document as a whole, before anything is decoded ----------------------------
+    @staticmethod
+    def parents(nodes) -> list:
+        """Each node's parent (None for a root), refusing a node listed as a child
+        twice (by one node or two): glTF's nodes form trees, and a child listed twice
+        would be read as a tree of copies, exponential in the depth."""
+        parents: list = [None] * len(nodes)
+        for i, n in enumerate(nodes):
+            if not isinstance(n, _View):
+                raise _Error(f"node {i} is not a JSON object")
+            for child in n.children or []:
+                _item(nodes, child, "node")
+                if child == i:
+                    raise _Error(f"node {i} is its own ancestor (the node hierarchy has a cycle)")
+                if parents[child] is not None:
+                    raise _Error(f"node {child} is listed as a child of node {parents[child]} and of node {i} "
+                                 "(glTF's nodes form trees: a node has at most one parent)")
+                parents[child] = i
+        state = [0] * len(nodes)  # 0: not seen, 1: on the chain being followed, 2: leads to a root
+        for start in range(len(nodes)):
+            chain, i = [], start
+            while i is not None and state[i] == 0:
+                state[i] = 1
+                chain.append(i)
+                i = parents[i]
+            if i is not None and state[i] == 1:
+                raise _Error(f"node {i} is its own ancestor (the node hierarchy has a cycle)")
+            for j in chain:
+                state[j] = 2
+        return parents
+
+    def instances(self, nodes, roots) -> dict[int, int]:
+        """How many nodes below ``roots`` draw each mesh; refuses nodes nested deeper
+        than ``max_depth`` (one pass, linear in the nodes)."""
+        counts: dict[int, int] = {}
+        stack = [(i, 0) for i in roots]
+        while stack:
+            i, depth = stack.pop()
+            if depth >= self.max_depth:
+                raise BudgetError(f"the model file's nodes nest more than {self.max_depth} deep (the budget); "
+                                  + raise_hint("max_node_depth"))
+            n = nodes[i]
+            if n.mesh is not None:
+                _item(self.doc.meshes, n.mesh, "mesh")
+                counts[n.mesh] = counts.get(n.mesh, 0) + 1
+            stack.extend((c, depth + 1) for c in n.children or [])
+        return counts
+
+    def check_declared(self, instances: dict[int, int]) -> None:
+        """The triangles of every instance and the vertices of every mesh, from the
+        accessors' declared counts, within the triangle budget (vertices: three per
+        triangle it allows), before any accessor is read."""
+        triangles = vertices = 0
+        for index, count in instances.items():
+            m = _item(self.doc.meshes, index, "mesh")
+            for k, prim in enumerate(m.primitives or []):
+                where = f"mesh {index} primitive {k}"
+                a = prim.attributes
+                position = getattr(a, "POSITION", None) if isinstance(a, _View) else None
+                if position is None:
+                    raise _Error(f"{where} has no POSITION attribute")
+                n = _declared_count(self.doc, position, where)
+                mode = _MODES.get(4 if prim.mode is None else prim.mode)
+                if mode is None:
+                    raise _Error(f"{where}: unknown primitive mode {prim.mode}")
+                elements = _declared_count(self.doc, prim.indices, where) if prim.indices is not None else n
+                vertices += n
+                triangles += count * drawn_triangles("triangles" if mode == "triangles" else mode, elements)
+        limit = self.max_triangles
+        if triangles > limit:
+            raise BudgetError(f"the model file declares {triangles} triangles (every instance), over the budget of "
+                              f"{limit}; " + raise_hint("max_triangles"))
+        if vertices > 3 * limit:
+            raise BudgetError(f"the model file declares {vertices} vertices, over the {3 * limit} that the budget of "
+                              f"{limit} triangles allows; " + raise_hint("max_triangles"))
+        if self.check_triangles is not None:
+            self.check_triangles(triangles)
 
     def node(self, index: int, ancestors: tuple) -> Node:
         if index in self._open:
@@ -211,6 +352,9 @@ class _Reader:
 
     # meshes ----------------------------------------------------------------------------
     def mesh(self, index: int) -> list:
+        cached = self._meshes.get(index)
+        if cached is not None:  # another node draws it: the same meshes, read once
+            return cached
         m = _item(self.doc.meshes, index, "mesh")
         name = m.name if m.name is not None else f"mesh {index}"
         parts = []
@@ -220,6 +364,7 @@ class _Reader:
             if mesh is not None:
                 material = self.material(prim.material) if prim.material is not None else self.default_material()
                 parts.append((mesh, material))
+        self._meshes[index] = parts
         return parts
 
     def primitive(self, prim, where: str, name: str):
@@ -238,6 +383,9 @@ class _Reader:
             index = getattr(a, key, None)
             if index is None:
                 return None
+            declared = _declared_count(self.doc, index, f"{where} {key}")
+            if declared != n:  # before it is read
+                raise _Error(f"{where}: {key} has {declared} entries for {n} positions")
             values = self.accessor(index, f"{where} {key}", types)
             if len(values) != n:
                 raise _Error(f"{where}: {key} has {len(values)} entries for {n} positions")
@@ -416,8 +564,8 @@ class _Reader:
     def buffer_view(self, index: int, what: str) -> bytes:
         v = _item(self.doc.bufferViews, index, "bufferView")
         data = self.buffer(v.buffer)
-        start = v.byteOffset or 0
-        end = start + (v.byteLength or 0)
+        start = _offset(v.byteOffset, what)
+        end = start + _offset(v.byteLength, what)
         if end > len(data):
             raise _Error(f"{what}: bufferView {index} runs past the end of buffer {v.buffer}")
         return data[start:end]
@@ -429,20 +577,27 @@ class _Reader:
         dtype = _COMPONENTS.get(acc.componentType)
         if dtype is None:
             raise _Error(f"{what}: accessor {index} has unknown componentType {acc.componentType}")
-        width, count = _WIDTH[acc.type], int(acc.count or 0)
+        width, count = _WIDTH[acc.type], _declared_count(self.doc, index, what)
         if acc.bufferView is None:
-            values = np.zeros((count, width), dtype)
+            values = np.zeros((count, width), dtype)  # bounded: counted against the budget before any read
         else:
-            values = self._strided(acc.bufferView, acc.byteOffset or 0, dtype, width, count, what)
+            values = self._strided(acc.bufferView, _offset(acc.byteOffset, what), dtype, width, count, what)
         if acc.sparse is not None and acc.sparse.count:
             s = acc.sparse
-            idx_type = _COMPONENTS.get(s.indices.componentType)
-            where = self._strided(s.indices.bufferView, s.indices.byteOffset or 0, idx_type, 1, s.count, what)
+            if not _whole(s.count) or not 0 < s.count <= count:
+                raise _Error(f"{what}: accessor {index} has a sparse count of {s.count!r} for {count} elements")
+            idx_type = _SPARSE_INDICES.get(getattr(s.indices, "componentType", None))
+            if idx_type is None:
+                raise _Error(f"{what}: accessor {index}'s sparse indices have componentType "
+                             f"{getattr(s.indices, 'componentType', None)!r} (5121, 5123 or 5125: unsigned integers)")
+            where = self._strided(s.indices.bufferView, _offset(s.indices.byteOffset, what), idx_type, 1, s.count,
+                                  what)
             where = where.reshape(-1).astype(np.int64)
             if where.size and (where.min() < 0 or where.max() >= count):
                 raise _Error(f"{what}: a sparse index of accessor {index} is out of range")
             values = values.copy()
-            values[where] = self._strided(s.values.bufferView, s.values.byteOffset or 0, dtype, width, s.count, what)
+            values[where] = self._strided(s.values.bufferView, _offset(s.values.byteOffset, what), dtype, width,
+                                          s.count, what)
         out = values.astype(np.float64)
         if acc.normalized and dtype != np.float32:
             out = np.maximum(out / float(np.iinfo(dtype).max), -1.0)
@@ -454,7 +609,10 @@ class _Reader:
         view = _item(self.doc.bufferViews, view_index, "bufferView")
         data = self.buffer_view(view_index, what)
         item = np.dtype(dtype).itemsize * width
-        stride = view.byteStride or item
+        stride = item if view.byteStride is None else view.byteStride
+        if not _whole(stride) or not item <= stride <= 252:  # a negative one read before the buffer
+            raise _Error(f"{what}: bufferView {view_index} has byteStride {stride!r}; it must be from the element's "
+                         f"size, {item} bytes, to 252")
         need = offset + stride * (count - 1) + item if count else 0
         if need > len(data):
             raise _Error(f"{what}: the accessor runs past the end of bufferView {view_index}")
@@ -463,6 +621,31 @@ class _Reader:
             return raw.view(np.dtype(dtype).newbyteorder("<")).reshape(count, width)
         rows = np.lib.stride_tricks.as_strided(raw, shape=(count, item), strides=(stride, 1))
         return np.ascontiguousarray(rows).view(np.dtype(dtype).newbyteorder("<")).reshape(count, width)
+
+
+_SPARSE_INDICES = {5121: np.uint8, 5123: np.uint16, 5125: np.uint32}
+
+
+def _whole(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _offset(value, what: str) -> int:
+    """A byte offset or length: a whole number, not negative (default 0)."""
+    if value is None:
+        return 0
+    if not _whole(value) or value < 0:
+        raise _Error(f"{what}: a byte offset or length of {value!r} (it must be a whole number, not negative)")
+    return value
+
+
+def _declared_count(doc, index, what: str) -> int:
+    """The ``count`` accessor ``index`` declares (a whole number, not negative)."""
+    acc = _item(doc.accessors, index, "accessor")
+    count = acc.count if acc.count is not None else 0
+    if not _whole(count) or count < 0:
+        raise _Error(f"{what}: accessor {index} has a count of {count!r}")
+    return count
 
 
 def _glb_chunks(data: bytes) -> tuple[bytes, bytes | None]:

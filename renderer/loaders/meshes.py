@@ -38,7 +38,8 @@ GLTF_SUFFIXES = (".gltf", ".glb")
 
 
 def load(path, material: Material | PbrMaterial | None = None, *, policy: ReadPolicy | None = None,
-         max_bytes: int | None = None, max_depth: int | None = None, reserve_image=None) -> Node:
+         max_bytes: int | None = None, max_depth: int | None = None, reserve_image=None,
+         check_triangles=None, max_triangles: int | None = None) -> Node:
     """A model file as a Node (named after the file) whose subtree holds one Node
     per node of the file (its name and matrix) and one Mesh + material per part
     (per glTF primitive). Parts that bring no material of their own (STL, OBJ
@@ -48,8 +49,12 @@ def load(path, material: Material | PbrMaterial | None = None, *, policy: ReadPo
     refuse raises :class:`~renderer.errors.FileAccessError`, nodes nested deeper
     than ``max_depth`` a :class:`~renderer.errors.BudgetError`. ``reserve_image(nbytes)``
     is told each glTF image's decoded size before it is decoded (it may raise to
-    refuse it); trimesh decodes the images of other formats itself, within Pillow's
-    own limit."""
+    refuse it; an OBJ's ``map_Kd`` images too, from their headers, before trimesh
+    decodes them). A glTF file's triangles (every instance) and vertices are
+    counted from its declared sizes before anything is decoded: at most
+    ``max_triangles`` (default: the budget's) triangles, and ``check_triangles(n)``
+    is told the count and may raise to refuse it; other formats are counted by the
+    caller once read (their size is bounded by ``max_bytes``)."""
     path = Path(os.path.abspath(path))
     policy = policy or ReadPolicy()
     max_bytes = DEFAULT_BUDGETS.max_asset_bytes if max_bytes is None else max_bytes
@@ -65,34 +70,62 @@ def load(path, material: Material | PbrMaterial | None = None, *, policy: ReadPo
             "a directory, not a regular file", "a directory, not a model file")
         raise SceneError(problem, str(path)) from None
     if path.suffix.lower() in GLTF_SUFFIXES:
-        node = load_gltf(path, data=data, read=read, max_depth=max_depth, reserve=reserve_image)
+        node = load_gltf(path, data=data, read=read, max_depth=max_depth, reserve=reserve_image,
+                         check_triangles=check_triangles, max_triangles=max_triangles)
     else:
-        node = _load_trimesh(path, data, material, read, max_depth)
+        node = _load_trimesh(path, data, material, read, max_depth, reserve_image)
     if not any(True for _ in _meshes(node)):
         raise SceneError("the file has no triangles", str(path))
     return node
 
 
-def _check_obj_references(path: Path, data: bytes, read) -> None:
-    """An OBJ's material libraries and their ``map_Kd`` images must exist and be
-    readable (trimesh would drop them with only a log line)."""
+def _obj_libraries(path: Path, data: bytes, read, reserve_image=None) -> bytes | None:
+    """An OBJ's material libraries, every ``mtllib`` line's (one or more names a
+    line; a name with spaces where that file exists), read (confined, bounded) and
+    joined into one library for trimesh, which reads only the first line's. Each
+    library and its ``map_Kd`` images must exist and be readable (trimesh would
+    drop them with only a log line); each image is counted with ``reserve_image``
+    from its header, before trimesh decodes it. None without a library."""
+    from ..io.images import image_header_bytes
+
+    libraries = []
     for line in data.decode("utf-8", errors="replace").splitlines():
         words = line.split(None, 1)
         if len(words) != 2 or words[0] != "mtllib":
             continue
-        library = path.parent / words[1].strip()
-        try:
-            text = read(library, "material library").decode("utf-8", errors="replace")
-        except FileAccessError as exc:
-            raise SceneError(str(exc), str(path)) from None
-        for entry in text.splitlines():
-            parts = entry.split()
-            if len(parts) >= 2 and parts[0].lower() == "map_kd":
-                image = library.parent / parts[-1]
-                try:
-                    read(image, "texture image")
-                except FileAccessError as exc:
-                    raise SceneError(f"{exc} (map_Kd in {library.name})", str(path)) from None
+        whole = words[1].strip()
+        names = [whole] if os.path.isfile(path.parent / whole) else whole.split()
+        for name in names:
+            library = path.parent / name
+            try:
+                text = read(library, "material library")
+            except FileAccessError as exc:
+                raise SceneError(str(exc), str(path)) from None
+            libraries.append(text)
+            for entry in text.decode("utf-8", errors="replace").splitlines():
+                parts = entry.split()
+                if len(parts) >= 2 and parts[0].lower() == "map_kd":
+                    image = library.parent / parts[-1]
+                    try:
+                        pixels = read(image, "texture image")
+                    except FileAccessError as exc:
+                        raise SceneError(f"{exc} (map_Kd in {library.name})", str(path)) from None
+                    if reserve_image is not None:
+                        reserve_image(image_header_bytes(pixels, f"texture image {image}"))
+    return b"\n".join(libraries) if libraries else None
+
+
+def _check_stl(path: Path, data: bytes) -> None:
+    """A binary STL must hold the triangles its header declares (trimesh would take
+    a file whose count lies for ASCII text, and fail on that)."""
+    if data[:5].lower() == b"solid" and b"facet" in data[:4096]:
+        return  # ASCII
+    if len(data) < 84:
+        raise SceneError(f"not an STL file: {len(data)} bytes, shorter than a binary STL's header", str(path))
+    count = int.from_bytes(data[80:84], "little")
+    if len(data) != 84 + 50 * count:
+        raise SceneError(f"a binary STL whose header declares {count} triangles ({84 + 50 * count} bytes) but "
+                         f"which holds {len(data)} bytes: truncated or corrupt", str(path))
 
 
 _quiet_lock = threading.Lock()
@@ -119,9 +152,9 @@ def _quiet_trimesh():
                 log.setLevel(_quiet_level)
 
 
-def _resolver(folder: Path, read):
+def _resolver(folder: Path, read, files: dict | None = None):
     """A trimesh resolver that reads the files a model file names with ``read``
-    (confined and bounded)."""
+    (confined and bounded); ``files`` holds contents read already, by name."""
     import trimesh.resolvers
 
     class ConfinedResolver(trimesh.resolvers.Resolver):
@@ -129,7 +162,10 @@ def _resolver(folder: Path, read):
             self.root = root
 
         def get(self, name: str) -> bytes:
-            return read(self.root / unquote(str(name).strip()), "file named by the model file")
+            key = str(name).strip()
+            if files and self.root == folder and key in files:
+                return files[key]
+            return read(self.root / unquote(key), "file named by the model file")
 
         def write(self, name, data):
             raise PermissionError("this resolver only reads")
@@ -143,15 +179,22 @@ def _resolver(folder: Path, read):
     return ConfinedResolver(folder)
 
 
-def _load_trimesh(path: Path, data: bytes, material, read, max_depth: int) -> Node:
+def _load_trimesh(path: Path, data: bytes, material, read, max_depth: int, reserve_image=None) -> Node:
     import trimesh
 
+    files = {}
     if path.suffix.lower() == ".obj":
-        _check_obj_references(path, data, read)
+        library = _obj_libraries(path, data, read, reserve_image)
+        first = next((line.split(None, 1)[1].strip() for line in data.decode("utf-8", errors="replace").splitlines()
+                      if line.startswith("mtllib") and len(line.split(None, 1)) == 2), None)
+        if library is not None and first is not None:
+            files[first] = library  # trimesh reads the first mtllib line's name: all of them
+    if path.suffix.lower() == ".stl":
+        _check_stl(path, data)
     try:
         with _quiet_trimesh():  # trimesh logs tracebacks where it falls back
             loaded = trimesh.load(trimesh.util.wrap_as_stream(data), file_type=path.suffix.lower().lstrip("."),
-                                  resolver=_resolver(path.parent, read))
+                                  resolver=_resolver(path.parent, read, files))
             if isinstance(loaded, trimesh.Scene):
                 check_depth(loaded.graph.transforms.edge_data, loaded.graph.base_frame, max_depth)
             node = Node.from_trimesh(loaded, material)
@@ -159,6 +202,9 @@ def _load_trimesh(path: Path, data: bytes, material, read, max_depth: int) -> No
         raise
     except RendererError as exc:
         raise SceneError(str(exc), str(path)) from None
+    except ImportError as exc:
+        raise SceneError(f"cannot read it: reading it needs the Python package {exc.name or exc}", str(path)) \
+            from None
     except Exception as exc:
         raise SceneError(f"cannot read it: {type(exc).__name__}: {exc}", str(path)) from None
     if node.name is None:

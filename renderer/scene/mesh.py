@@ -165,6 +165,11 @@ class Mesh:
         """How many vertices a draw call processes (indices if indexed)."""
         return len(self.indices) if self.indices is not None else len(self.positions)
 
+    def drawn_triangles(self, program=None) -> int:
+        """The triangles a draw of this mesh makes, for the triangle budget
+        (:func:`drawn_triangles`); ``program``: the user's program it is drawn with."""
+        return drawn_triangles(self.mode, self.element_count, self.tessellation, program)
+
     def triangles(self) -> np.ndarray:
         """The mesh as a (T, 3) array of vertex indices (triangle modes only), with
         strips and fans unrolled in OpenGL's order."""
@@ -257,6 +262,40 @@ def _signed_volume(positions: np.ndarray, triangles: np.ndarray, chunk: int = 1 
         p = positions[triangles[start:start + chunk]].astype(np.float64)  # (C, 3, 3)
         total += float(np.einsum("ij,ij->", p[:, 0], np.cross(p[:, 1], p[:, 2])))
     return total / 6.0
+
+
+#: Triangles a patch makes when the CPU tessellates it (``grid`` 10: 10 x 10 quads).
+CPU_PATCH_TRIANGLES = 200
+
+
+def patch_triangles(tessellation, program=None) -> int:
+    """Triangles one bicubic patch is drawn as: at a GPU level L, 2 L^2 (an L x L
+    grid of quads); ``"auto"``, or a user's program with tessellation stages (whose
+    levels are its own), at the most, :data:`MAX_TESSELLATION`; on the CPU
+    (``"cpu"``, ``None``) :data:`CPU_PATCH_TRIANGLES`."""
+    if program is not None and getattr(program, "tessellates", False):
+        tessellation = "auto"
+    if tessellation in (None, "cpu", "off"):
+        return CPU_PATCH_TRIANGLES
+    level = MAX_TESSELLATION if tessellation in ("auto", "gpu") else int(tessellation)
+    return 2 * level * level
+
+
+def drawn_triangles(mode: str, elements: int, tessellation=None, program=None) -> int:
+    """The triangles a draw of ``elements`` vertices (or indices) in ``mode`` makes,
+    as the triangle budget counts them before anything is built: a list a third of
+    them, a strip or fan all but two, patches (16 control points each) at the level
+    they are drawn at (:func:`patch_triangles`); points and lines one per three
+    vertices. A user's ``program`` with a geometry stage multiplies them by what
+    that stage may emit per primitive (:attr:`Program.amplification`)."""
+    elements = max(int(elements), 0)
+    if mode == "patches":
+        count = elements // PATCH_SIZE * patch_triangles(tessellation, program)
+    elif mode in ("triangle_strip", "triangle_fan"):
+        count = max(elements - 2, 0)
+    else:
+        count = elements // 3
+    return count * int(getattr(program, "amplification", 1) or 1)
 
 
 def triangles_from(order: np.ndarray, mode: str) -> np.ndarray:

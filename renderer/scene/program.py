@@ -100,6 +100,8 @@ class Program:
             n for n in frozenset().union(*(declared_uniforms(s.text) for s in self.sources.values()))
             if n not in RESERVED_UNIFORMS and not n.startswith("gl_"))
         self._key = (tuple(self.sources.items()), tuple(sorted(self.defines.items())))
+        self.amplification = amplification(self.sources["geometry"].text) if "geometry" in self.sources else 1
+        self.tessellates = "tess_evaluation" in self.sources or "tess_control" in self.sources
         self.uniforms: dict[str, object] = {}
         self.set(**(uniforms or {}))
 
@@ -162,6 +164,7 @@ class Program:
         clone = Program.__new__(Program)
         clone.stages, clone.defines, clone.name = dict(self.stages), dict(self.defines), self.name
         clone.sources, clone.declared, clone._key = dict(self.sources), self.declared, self._key
+        clone.amplification, clone.tessellates = self.amplification, self.tessellates
         clone.uniforms = dict(self.uniforms)
         clone.set(**uniforms)
         return clone
@@ -213,6 +216,29 @@ def uniform_value(key: str, value):
         return tuple(float(x) for x in a)
     raise ArgumentError(f"uniform {key!r} must be a number, 2 to 4 numbers or a 3x3 or 4x4 matrix, "
                         f"got {a.size} numbers")
+
+
+_LAYOUT = re.compile(r"\blayout\s*\(([^)]*)\)\s*(in|out)\b")
+_QUALIFIER = re.compile(r"\b(max_vertices|invocations)\s*=\s*([0-9]+)")
+MAX_GEOMETRY_OUTPUT = 1024  # GL_MAX_GEOMETRY_OUTPUT_VERTICES of the drivers we run on (at least 256)
+MAX_INVOCATIONS = 32  # GL_MAX_GEOMETRY_SHADER_INVOCATIONS (GL 4.0 guarantees 32)
+
+
+def amplification(text: str) -> int:
+    """How many triangles a geometry stage may emit per primitive it takes, from its
+    layout qualifiers (``layout(triangle_strip, max_vertices = N) out;``,
+    ``layout(invocations = K) in;``): ``K * (N - 2)`` (a strip of N vertices), at
+    least 1; a stage that declares no ``max_vertices`` counts at the most the GL
+    allows. The triangle budget counts what is drawn, so an amplifying stage
+    is counted before it draws."""
+    text = _COMMENT.sub(" ", text)
+    qualifiers = {}
+    for m in _LAYOUT.finditer(text):
+        for q in _QUALIFIER.finditer(m.group(1)):
+            qualifiers[q.group(1)] = int(q.group(2))
+    vertices = min(qualifiers.get("max_vertices", MAX_GEOMETRY_OUTPUT), MAX_GEOMETRY_OUTPUT)
+    invocations = min(max(qualifiers.get("invocations", 1), 1), MAX_INVOCATIONS)
+    return invocations * max(vertices - 2, 1)
 
 
 def declared_uniforms(text: str) -> set[str]:

@@ -27,11 +27,11 @@ from ...math import transforms
 from ...scene import shapes
 from ...scene.camera import Camera
 from ...scene.environment import Environment
-from ...scene.light import DirectionalLight, PointLight, SpotLight
+from ...scene.light import MAX_LIGHTS, DirectionalLight, PointLight, SpotLight
 from ...scene.budgets import raise_hint
 from ...scene.graph import Node
 from ...scene.material import ILLUMINATIONS, SHADINGS, Material
-from ...scene.mesh import MAX_TESSELLATION
+from ...scene.mesh import MAX_TESSELLATION, drawn_triangles
 from ...scene.program import Program
 from ...scene.texture import Texture
 from ..meshes import load
@@ -385,17 +385,19 @@ def attenuation(state: State, line: Line, k):
 
 
 # shapes and meshes --------------------------------------------------------------------
-_SHAPE_TRIANGLES: dict[tuple, int] = {}  # triangles of each shape, whatever its size
+_SHAPE_ELEMENTS: dict[tuple, tuple] = {}  # (mode, elements, tessellation) of each shape, whatever its size
 
 
 def _shape(state: State, line: Line, key: tuple, build):
     """A built-in shape (made once per key), counted against the triangle budget
-    before it is built."""
+    before it is built, as it is drawn (a teapot the GPU tessellates at its level,
+    a user's geometry stage's amplification)."""
     kind = (key[0], *key[2:])  # the shape and its tessellation, whatever its size
-    count = _SHAPE_TRIANGLES.get(kind)
-    if count is None:
-        count = _SHAPE_TRIANGLES[kind] = state.cached(key, build).element_count // 3
-    state.reserve_triangles(line, count)
+    shape = _SHAPE_ELEMENTS.get(kind)
+    if shape is None:
+        mesh = state.cached(key, build)
+        shape = _SHAPE_ELEMENTS[kind] = (mesh.mode, mesh.element_count, mesh.tessellation)
+    state.reserve_triangles(line, drawn_triangles(*shape, state.mat["shader"]))
     return state.cached(key, build)
 
 
@@ -442,7 +444,9 @@ def mesh(state: State, line: Line, name: str):
         loaded = state.cached(("mesh", str(resolved)),
                               lambda: load(resolved, _NO_MATERIAL, policy=state.policy,
                                            max_bytes=budgets.max_asset_bytes, max_depth=budgets.max_node_depth,
-                                           reserve_image=lambda n: state.reserve_texture_bytes(line, n, name)))
+                                           reserve_image=lambda n: state.reserve_texture_bytes(line, n, name),
+                                           check_triangles=lambda n: state.check_triangles(line, n),
+                                           max_triangles=budgets.max_triangles))
     except SceneBudgetError:  # already at this line (its images' bytes)
         raise
     except BudgetError as exc:
@@ -453,17 +457,34 @@ def mesh(state: State, line: Line, name: str):
         raise line.error(f"mesh: {exc.message}: {resolved}") from None
     except Exception as exc:
         raise line.error(f"mesh: cannot read {resolved}: {type(exc).__name__}: {exc}") from None
-    state.reserve_triangles(line, _triangles(loaded))
+    state.reserve_triangles(line, _triangles(loaded, state.mat["shader"]))
+    lights = _lights(loaded)
+    if lights and state.nlights + lights > MAX_LIGHTS:
+        raise line.error(f"mesh: too many lights: the file brings {lights}, which would make {state.nlights + lights}"
+                         f" with the scene's; at most {MAX_LIGHTS} are supported")
+    state.nlights += lights
     state.add_node(_instance(loaded, state), state.stack.top)
 
 
-def _triangles(node: Node) -> int:
-    """The triangles of a loaded subtree (every part), for the triangle budget."""
+def _lights(node: Node) -> int:
+    """The lights of a loaded subtree (glTF's KHR_lights_punctual nodes)."""
+    count, stack = 0, [node]
+    while stack:
+        n = stack.pop()
+        count += n.light is not None
+        stack.extend(n.children)
+    return count
+
+
+def _triangles(node: Node, program=None) -> int:
+    """The triangles of a loaded subtree (every part, every instance), as drawn
+    (parts without a material of their own with the current ``program``), for the
+    triangle budget."""
     count, stack = 0, [node]
     while stack:
         n = stack.pop()
         if n.mesh is not None:
-            count += n.mesh.element_count // 3
+            count += n.mesh.drawn_triangles(program if n.material is _NO_MATERIAL else None)
         stack.extend(n.children)
     return count
 
@@ -484,7 +505,8 @@ def _instance(node: Node, state: State) -> Node:
         keys = ("ambient", "shading", "illumination", "roughness") if isinstance(m, Material) else ("ambient",)
         lighting = {k: state.mat[k] for k in keys}
         m = state.cached(("mesh-material", id(m), *lighting.values()), lambda: dataclasses.replace(m, **lighting))
-    copy = Node(mesh=node.mesh, material=m, matrix=node.matrix, name=node.name)
+    copy = Node(mesh=node.mesh, material=m, matrix=node.matrix, name=node.name, light=node.light,
+                camera=node.camera)  # a model file's lights and cameras are the scene's too
     for child in node.children:
         copy.add(_instance(child, state))
     return copy

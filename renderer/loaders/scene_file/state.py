@@ -26,7 +26,7 @@ from ...scene.camera import Camera
 from ...scene.graph import Node, Scene
 from ...scene.light import MAX_LIGHTS
 from ...scene.material import Material
-from ...scene.mesh import Mesh
+from ...scene.mesh import PATCH_SIZE, Mesh, drawn_triangles
 from ..meshes import unit_rows
 from .tokens import F32_MAX, Line
 
@@ -195,12 +195,19 @@ class State:
         self.texture_bytes += nbytes
 
     def reserve_triangles(self, line: Line, count: int):
-        """Count triangles against ``max_triangles``, before they are built."""
-        limit = self.budgets.max_triangles
+        """Count triangles (as they are drawn: :func:`~renderer.scene.mesh.drawn_triangles`)
+        against ``max_triangles``, before they are built."""
+        self.check_triangles(line, count)
         self.triangles += count
-        if self.triangles > limit:
-            raise line.budget_error(f"the scene would have {self.triangles} triangles with this line's, over the "
-                                    f"budget of {limit}; " + raise_hint("max_triangles"))
+
+    def check_triangles(self, line: Line, count: int):
+        """Refuse ``count`` more triangles over ``max_triangles`` (counting nothing):
+        for readers that know a count before they build (a model file's declared
+        sizes)."""
+        limit = self.budgets.max_triangles
+        if self.triangles + count > limit:
+            raise line.budget_error(f"the scene would have {self.triangles + count} triangles with this line's, "
+                                    f"over the budget of {limit}; " + raise_hint("max_triangles"))
 
     # nodes ----------------------------------------------------------------------------
     def add_mesh(self, mesh: Mesh, matrix: np.ndarray, material: Material | None = None, line: Line | None = None):
@@ -234,12 +241,15 @@ class State:
         if batch is None or batch.key != key:
             self.flush()
             batch = self.batch = Batch(key, line.number, self.stack.top, self.material())
-        self.reserve_triangles(line, 1)
+        self.reserve_triangles(line, drawn_triangles("triangles", 3, None, self.mat["shader"]))
         return batch
 
     def patch_batch_for(self, line: Line) -> "PatchBatch":
         """The batch of patches a ``patch`` line joins: the current one if the
-        transform, the material and the tessellation are unchanged, else a new one."""
+        transform, the material and the tessellation are unchanged, else a new one.
+        The patch is counted against the triangle budget at the level it is drawn
+        at (:func:`~renderer.scene.mesh.patch_triangles`), before it is built."""
+        self.reserve_triangles(line, drawn_triangles("patches", PATCH_SIZE, self.tessellation, self.mat["shader"]))
         key = (self.tver, self.mver, self.tessellation)
         batch = self.patches
         if batch is None or batch.key != key:
