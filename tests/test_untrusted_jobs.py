@@ -422,3 +422,262 @@ def test_frame_patterns_and_frame_counts_are_bounded_before_anything_is_made(tmp
         line = one_error_line(cli(*command))
         assert "100000000 frames is over the budget of 100000 frames per job; raise it with --max-frames" in line
     assert sorted(os.listdir(tmp_path)) == ["s.txt"]
+
+
+# ------------------------------------------------------------------------------------
+# crashes and wrong results
+
+
+def test_a_negative_or_small_byte_stride_is_refused(tmp_path):
+    """A negative byteStride made as_strided read before the buffer (a segfault from
+    463 bytes), a small one overlapping elements (heap bytes as vertex colours); a
+    sparse index of componentType 9999 was read as float64."""
+    import renderer
+
+    for stride in (-100_000, -12, 4, 256):
+        path = gltf(tmp_path / f"s{stride}.gltf", bufferViews=[{"buffer": 0, "byteLength": 36, "byteStride": stride}])
+        code = f"import renderer\ntry:\n    renderer.load({str(path)!r})\nexcept renderer.RendererError as e:\n    print(e)\n"
+        res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV, timeout=60)
+        assert res.returncode == 0 and f"byteStride {stride}; it must be from the element's size" in res.stdout, \
+            (res.returncode, res.stdout, res.stderr)
+    sparse = {"count": 1, "indices": {"bufferView": 0, "componentType": 9999}, "values": {"bufferView": 0}}
+    with pytest.raises(SceneError, match="sparse indices have componentType 9999"):
+        renderer.load(gltf(tmp_path / "sparse.gltf", accessors=[
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "sparse": sparse}]))
+    for bad in ({"byteOffset": -4}, {"count": -1}, {"count": 1.5}):
+        with pytest.raises(SceneError):
+            renderer.load(gltf(tmp_path / "bad.gltf", accessors=[
+                {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", **bad}]))
+
+
+def test_deep_json_is_one_error_everywhere(tmp_path):
+    """JSON nested 100,000 deep: RecursionError from renderer.load and
+    read_transforms, and in a jobs file it killed the whole batch."""
+    import renderer
+    from renderer.loaders.nerf import read_transforms
+
+    deep = "[" * 100_000 + "]" * 100_000
+    (tmp_path / "deep.gltf").write_text('{"asset": {"version": "2.0"}, "extras": ' + deep + "}")
+    with pytest.raises(SceneError, match="nests too deeply"):
+        renderer.load(tmp_path / "deep.gltf")
+    (tmp_path / "transforms.json").write_text('{"frames": ' + deep + "}")
+    with pytest.raises(RendererError, match="nests too deeply"):
+        read_transforms(tmp_path / "transforms.json")
+
+
+def test_a_bad_job_fails_that_job_only(gl_available, tmp_path):
+    """A singular camera view, a line nested 100,000 deep, a 5000-digit number,
+    /dev/zero as the scene or the output, each failed the whole batch with a
+    traceback; now each is its job's one-line error and the good job is rendered."""
+    (tmp_path / "s.txt").write_text(SCENE)
+    singular = [[0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 1]]
+    jobs = write_jobs(tmp_path / "jobs.jsonl", [
+        {"scene": "s.txt", "camera": {"view": singular}, "output": "a.png"},
+        '{"scene": "s.txt", "output": "b.png", "x": ' + "[" * 100_000 + "]" * 100_000 + "}",
+        '{"scene": "s.txt", "samples": ' + "9" * 5000 + ', "output": "c.png"}',
+        {"scene": "/dev/zero", "output": "d.png"},
+        {"scene": "s.txt", "output": "/dev/zero"},
+        {"scene": "s.txt", "output": "ok.png"},
+    ])
+    res = no_traceback(cli("batch", jobs, "--workers", "1"))
+    errors = {int(line.split(":")[2]): line for line in res.stderr.splitlines() if line.startswith("renderer: jobs.")}
+    assert res.returncode == 1 and sorted(errors) == [1, 2, 3, 4, 5], res.stderr
+    assert "invertible" in errors[1] and "nests too deeply" in errors[2] and "digits" in errors[3]
+    assert "character device" in errors[4] and ".png file name pattern" in errors[5]
+    assert "1 done" in res.stdout and (tmp_path / "ok.png").is_file()
+    assert all(len(line) < 400 for line in res.stderr.splitlines())
+
+
+def test_command_line_arguments_that_raised_tracebacks_are_one_line(gl_available, tmp_path):
+    (tmp_path / "s.txt").write_text(SCENE)
+    for spec in ("blur:inf", "blur:-inf", "blur:nan", "tonemap:1_0", "tonemap:nan", "outline:1e999"):
+        line = one_error_line(cli("render", tmp_path / "s.txt", "-o", tmp_path / "o.png", "--post", spec))
+        assert "post:" in line, line
+    (tmp_path / "deep.txt").write_text(SCENE + "maxdepth 2147483648\n")
+    line = one_error_line(cli("render", tmp_path / "deep.txt", "-o", tmp_path / "o.png"))
+    assert "deep.txt:6: maxdepth: at most 256" in line
+    for address in ("foo://bar", "tcp://[::1", "inproc://x", "ucx://host:1", "tcp://host:99999"):
+        res = cli("batch", tmp_path / "jobs.jsonl", "--scheduler", address)
+        assert res.returncode == 2 and "tcp://HOST:PORT" in res.stderr and "Traceback" not in res.stderr
+    line = one_error_line(cli("turntable", tmp_path / "s.txt", "--turns", "1e308", "--frames", "2"))
+    assert "turns must be a number from" in line and "math domain" not in line
+    assert sorted(os.listdir(tmp_path)) == ["deep.txt", "s.txt"]
+
+
+def test_dataset_and_turntable_targets_are_checked_before_rendering(gl_available, tmp_path):
+    (tmp_path / "s.txt").write_text(SCENE)
+    (tmp_path / "file").write_text("x")
+    line = one_error_line(cli("dataset", tmp_path / "s.txt", "--views", "2", "--out", tmp_path / "file"))
+    assert "is not a folder" in line
+    (tmp_path / "ds" / "transforms.json").mkdir(parents=True)
+    line = one_error_line(cli("dataset", tmp_path / "s.txt", "--views", "2", "--out", tmp_path / "ds"))
+    assert "transforms.json" in line and "is a directory" in line
+    assert not (tmp_path / "ds" / "images").exists()
+    (tmp_path / "v.gif").mkdir()
+    for video, fps, words in ((tmp_path / "v.gif", 30, "is a directory"), (tmp_path / "t.gif", 1e-300, "fps must be"),
+                              (tmp_path / "t.mp4", 1e308, "fps must be"), (tmp_path / "no" / "t.gif", 30,
+                                                                            "does not exist")):
+        line = one_error_line(cli("turntable", tmp_path / "s.txt", "--frames", "2", "--video", video, "--fps", fps,
+                                  "--out-dir", tmp_path / "frames"))
+        assert words in line, line
+    assert not (tmp_path / "frames").exists()
+
+
+def test_the_video_encoder_leaves_no_temporary_file(tmp_path):
+    """SIGTERM while a video is encoded removed nothing (the named temporary file
+    stayed, and no later run removed it); a killed run's file is removed by the
+    next video written to the folder; an encoder that writes nothing is an error."""
+    from renderer.cli.safety import Terminated, terminations_raise
+    from renderer.io.files import TEMP_PREFIX
+    from renderer.io.video import VideoError, VideoWriter
+
+    frame = np.zeros((24, 32, 3), np.uint8)
+    with pytest.raises(Terminated), terminations_raise():
+        with VideoWriter(tmp_path / "v.gif", fps=10) as video:
+            video.write(frame)
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)  # the handler raises here
+    assert os.listdir(tmp_path) == []
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    (tmp_path / f"{TEMP_PREFIX}{int(dead.stdout)}-0123abcd").write_bytes(b"left by a SIGKILL")
+    with VideoWriter(tmp_path / "v.gif", fps=10) as video:
+        video.write(frame)
+    assert os.listdir(tmp_path) == ["v.gif"]
+    with pytest.raises(RendererError, match="fps must be from"):
+        VideoWriter(tmp_path / "w.gif", fps=1e-300)
+    with pytest.raises(RendererError, match="fps must be from"):
+        VideoWriter(tmp_path / "w.mp4", fps=1e308)
+
+
+def test_a_timeout_while_a_model_loads_exits_124(tmp_path):
+    """The time limit's exception was caught by the readers on the way (a model
+    file's, a scene line's) and reported as a scene error, exit 2."""
+    from renderer.cli import main
+
+    # 100,000 nodes that draw one triangle: seconds of Python (the alarm is handled there)
+    gltf(tmp_path / "many.gltf", nodes=[{"children": list(range(1, 100_001))}] + [{"mesh": 0}] * 100_000)
+    (tmp_path / "s.txt").write_text(SCENE + "mesh many.gltf\n")
+    t0 = time.perf_counter()
+    code = main(["render", str(tmp_path / "s.txt"), "-o", str(tmp_path / "o.png"), "--timeout", "0.5"])
+    assert code == 124 and time.perf_counter() - t0 < 1.5
+    assert not (tmp_path / "o.png").exists()
+
+
+def _rerun(tmp_path, command, *args):
+    res = no_traceback(cli(*command, *args, "--workers", "1", "--size", "32x24", "--samples", "1"))
+    assert res.returncode == 0, res.stderr
+    return res.stdout
+
+
+def test_a_rerun_with_other_views_renders_them_and_one_with_more_views_extends(gl_available, tmp_path):
+    """A dataset rerun with another --seed kept the old images and wrote new poses
+    (6-16 levels off them); a turntable rerun with more frames kept the old frames.
+    The frames' PNGs carry their camera's key: another one is rendered again, the
+    same one (view i whatever --views says; frame 0 of any orbit) is kept."""
+    from renderer.loaders.nerf import read_transforms
+
+    (tmp_path / "s.txt").write_text(SCENE.replace("size 32 24\n", ""))
+    ds = ["dataset", tmp_path / "s.txt", "--out", tmp_path / "ds"]
+    assert "2 done, 0 skipped" in _rerun(tmp_path, ds, "--views", "2", "--seed", "0")
+    first = np.asarray(Image.open(tmp_path / "ds" / "images" / "0001.png"))
+    assert "2 done, 0 skipped" in _rerun(tmp_path, ds, "--views", "2", "--seed", "1")
+    again = np.asarray(Image.open(tmp_path / "ds" / "images" / "0001.png"))
+    assert "2 skipped" in _rerun(tmp_path, ds, "--views", "2", "--seed", "1")
+    assert "1 done, 2 skipped" in _rerun(tmp_path, ds, "--views", "3", "--seed", "1")  # extended
+    assert not np.array_equal(first, again)
+    assert len(read_transforms(tmp_path / "ds" / "transforms.json")) == 3
+    tt = ["turntable", tmp_path / "s.txt", "--out-dir", tmp_path / "tt"]
+    assert "2 done, 0 skipped" in _rerun(tmp_path, tt, "--frames", "2")
+    assert "3 done, 1 skipped" in _rerun(tmp_path, tt, "--frames", "4")  # frame 0 is the same camera
+
+
+def test_a_failed_dataset_rerun_leaves_transforms_json_as_it_was(gl_available, tmp_path):
+    (tmp_path / "s.txt").write_text(SCENE)
+    ds = ["dataset", tmp_path / "s.txt", "--out", tmp_path / "ds", "--views", "2", "--workers", "1"]
+    assert cli(*ds).returncode == 0
+    before = (tmp_path / "ds" / "transforms.json").read_bytes()
+    (tmp_path / "ds" / "images" / "0001.png").unlink()
+    (tmp_path / "ds" / "images" / "0001.png").mkdir()  # that view cannot be written
+    res = no_traceback(cli(*ds, "--overwrite"))
+    assert res.returncode == 1 and "transforms.json not written: 1 of 2 views failed" in res.stderr, res.stderr
+    assert (tmp_path / "ds" / "transforms.json").read_bytes() == before
+
+
+def test_the_resume_check_inflates_the_image_data_and_the_clash_check_resolves_names(tmp_path):
+    """A PNG whose chunks and checksums are whole but whose IDAT does not inflate
+    counted as done; ``sub/../a.png`` and ``a.png`` were two files to the clash check."""
+    import zlib
+
+    from renderer.render.batch import plan, png_complete
+
+    Image.new("RGB", (32, 24)).save(tmp_path / "good.png")
+    assert png_complete(tmp_path / "good.png", (32, 24))
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+    ihdr = struct.pack(">IIBBBBB", 32, 24, 8, 2, 0, 0, 0)
+    for name, idat in (("garbage", b"\x78\x9c" + b"not deflate data at all"),
+                       ("short", zlib.compress(b"\0" * 100)), ("long", zlib.compress(b"\0" * 10_000))):
+        (tmp_path / f"{name}.png").write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat)
+                                               + chunk(b"IEND", b""))
+        assert not png_complete(tmp_path / f"{name}.png"), name
+    (tmp_path / "s.txt").write_text(SCENE)
+    (tmp_path / "sub").mkdir()
+    p = plan([{"scene": str(tmp_path / "s.txt"), "output": str(tmp_path / "a.png")},
+              {"scene": str(tmp_path / "s.txt"), "output": str(tmp_path / "sub" / ".." / "a.png")}])
+    assert [r.status for r in p.finished] == ["failed"] and "also writes" in p.finished[0].error
+
+
+def test_a_scene_file_mesh_keeps_its_lights_and_mtllib_names_several_libraries(tmp_path):
+    doc = gltf(tmp_path / "lit.gltf", nodes=[{"mesh": 0}, {"extensions": {"KHR_lights_punctual": {"light": 0}}}],
+               scenes=[{"nodes": [0, 1]}], extensions={"KHR_lights_punctual": {"lights": [{"type": "point"}]}})
+    scene = parse_scene(CAM + f"mesh {doc.name}\n", path=str(tmp_path / "s.txt"))
+    assert len(scene.collect()[1]) == 1  # the file's light (was dropped)
+    (tmp_path / "a.mtl").write_text("newmtl a\nKd 1 0 0\n")
+    (tmp_path / "b.mtl").write_text("newmtl b\nKd 0 1 0\n")
+    (tmp_path / "m.obj").write_text("mtllib a.mtl b.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n"
+                                    "usemtl b\nf 1 3 2\n")
+    scene = parse_scene(CAM + "mesh m.obj\n", path=str(tmp_path / "s.txt"))  # was refused
+    colours = sorted(tuple(np.round(d.material.diffuse, 3)) for d in scene.collect()[0])
+    assert colours == [(0.0, 1.0, 0.0), (1.0, 0.0, 0.0)], colours
+
+
+def test_api_errors_are_renderer_errors(tmp_path):
+    """RenderResult.save(5), Camera.set_view(singular), read_transforms naming
+    /etc/passwd: each a RendererError (TypeError, LinAlgError, a file opened
+    anywhere)."""
+    from renderer import Camera
+    from renderer.errors import ArgumentError, ArgumentTypeError
+    from renderer.loaders.nerf import read_transforms
+    from renderer.render.outputs import RenderResult
+
+    with pytest.raises(ArgumentError, match="invertible"):
+        Camera.perspective(45).set_view(np.zeros((4, 4)))
+    result = RenderResult.__new__(RenderResult)
+    result.outputs = ("color",)
+    with pytest.raises(ArgumentTypeError, match="save\\(\\) takes the colour image's path"):
+        result.save(5)
+    (tmp_path / "transforms.json").write_text(json.dumps({"camera_angle_x": 0.7, "frames": [
+        {"file_path": "/etc/passwd", "transform_matrix": np.eye(4).tolist()}]}))
+    with pytest.raises(RendererError, match="frame 0: image /etc/passwd is outside the folders"):
+        read_transforms(tmp_path / "transforms.json")
+
+
+def test_a_binary_stl_with_a_lying_count_is_one_clear_error(tmp_path):
+    import renderer
+
+    data = b"\0" * 80 + struct.pack("<I", 1000) + b"\0" * 50  # declares 1000 triangles, holds 1
+    (tmp_path / "lie.stl").write_bytes(data)
+    with pytest.raises(SceneError, match="declares 1000 triangles .* but which holds 134 bytes"):
+        renderer.load(tmp_path / "lie.stl")
+
+
+def test_a_big_gltf_image_gives_no_pillow_warning(tmp_path, recwarn):
+    from renderer.io.images import read_image
+    from test_untrusted import png_of_zeros
+
+    png_of_zeros(tmp_path / "big.png", 10_000, 10_000, colour_type=0)  # over Pillow's warning threshold
+    with pytest.raises(RendererError, match="refused"):
+        read_image(tmp_path / "big.png", reserve=lambda n: (_ for _ in ()).throw(RendererError("refused")))
+    assert not [w for w in recwarn if "DecompressionBomb" in type(w.message).__name__]

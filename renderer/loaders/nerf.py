@@ -135,51 +135,79 @@ class NerfFrame:
     depth_file_path: str | None = None
 
 
-def read_transforms(path, near: float = 0.1, far: float | None = None) -> list[NerfFrame]:
+def read_transforms(path, near: float = 0.1, far: float | None = None, max_bytes: int | None = None) -> list[NerfFrame]:
     """The frames of a ``transforms.json`` as our cameras: a
     :meth:`Camera.from_intrinsics` frustum (the half-pixel shift undone) placed by
     ``inverse(transform_matrix)``. ``near`` is the frustum's own near plane; ``far``
     of ``None`` is fitted to the scene when rendering. Files with only
     ``camera_angle_x`` (the original NeRF's) take a centred principal point and
-    square pixels; ``w``/``h`` are then needed, or the size of the first image."""
+    square pixels; ``w``/``h`` are then needed, or the size of the first image.
+
+    The file is read as every file a scene names is (a regular file of at most
+    ``max_bytes``, default the ``max_scene_bytes`` budget); an image it names (for
+    its size, from its header only) must lie in the file's own folder tree, so a
+    ``transforms.json`` cannot make this open ``/etc/passwd``. Any problem is one
+    :class:`~renderer.errors.RendererError` naming the file and the frame."""
+    from ..errors import FileAccessError
+    from ..io.files import ReadPolicy, open_file, read_bytes
+    from ..scene.budgets import DEFAULT_BUDGETS, raise_hint
+
     path = Path(path)
+    limit = DEFAULT_BUDGETS.max_scene_bytes if max_bytes is None else max_bytes
     try:
-        meta = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise RendererError(f"not found: {path}") from None
-    except (OSError, ValueError) as exc:
-        raise RendererError(f"cannot read {path}: {exc}") from None
+        meta = json.loads(read_bytes(path, "transforms.json", limit, hint=raise_hint("max_scene_bytes")).decode("utf-8"))
+    except FileAccessError as exc:
+        raise RendererError(str(exc)) from None
+    except RecursionError:
+        raise RendererError(f"cannot read {path}: its JSON nests too deeply") from None
+    except (UnicodeDecodeError, ValueError) as exc:
+        raise RendererError(f"cannot read {path}: {str(exc)[:200]}") from None
     if not isinstance(meta, dict) or not isinstance(meta.get("frames"), list):
         raise RendererError(f"{path}: not a transforms.json (no frames list)")
+    folder = ReadPolicy.confined([path.parent])
     out = []
     for i, frame in enumerate(meta["frames"]):
-        k = {**meta, **frame}
         try:
+            if not isinstance(frame, dict):
+                raise ValueError(f"a frame must be an object, got {type(frame).__name__}")
+            k = {**meta, **frame}
             c2w = np.array(frame["transform_matrix"], dtype=np.float64)
             file_path = str(frame["file_path"])
-        except (KeyError, TypeError, ValueError) as exc:
-            raise RendererError(f"{path}: frame {i}: {exc}") from None
-        if c2w.shape != (4, 4):
-            raise RendererError(f"{path}: frame {i}: transform_matrix must be 4x4, got shape {c2w.shape}")
-        w, h = k.get("w"), k.get("h")
-        if w is None or h is None:
-            from PIL import Image
+            if c2w.shape != (4, 4) or not np.all(np.isfinite(c2w)):
+                raise ValueError(f"transform_matrix must be 4x4 finite numbers, got shape {c2w.shape}")
+            w, h = k.get("w"), k.get("h")
+            if w is None or h is None:
+                from PIL import Image
 
-            with Image.open(path.parent / file_path) as im:
-                w, h = im.size
-        w, h = int(w), int(h)
-        if "fl_x" in k:
-            fx = float(k["fl_x"])
-            fy = float(k.get("fl_y", fx))
-        elif "camera_angle_x" in k:
-            fx = w / (2.0 * math.tan(float(k["camera_angle_x"]) / 2.0))
-            fy = h / (2.0 * math.tan(float(k["camera_angle_y"]) / 2.0)) if "camera_angle_y" in k else fx
-        else:
-            raise RendererError(f"{path}: frame {i} has no intrinsics (fl_x or camera_angle_x)")
-        cx, cy = float(k.get("cx", w / 2.0)), float(k.get("cy", h / 2.0))
-        cam = Camera.from_intrinsics(fx, fy, cx - 0.5, cy - 0.5, w, h, near=near, far=100.0 if far is None else far)
-        cam.far = far
-        cam.set_view(np.linalg.inv(c2w))
+                try:
+                    with open_file(path.parent / file_path, "image", policy=folder) as f, Image.open(f) as im:
+                        w, h = im.size
+                except FileAccessError as exc:
+                    raise ValueError(str(exc)) from None
+                except (OSError, SyntaxError) as exc:
+                    raise ValueError(f"cannot read the size of {file_path}: {exc}") from None
+            w, h = int(w), int(h)
+            if "fl_x" in k:
+                fx = float(k["fl_x"])
+                fy = float(k.get("fl_y", fx))
+            elif "camera_angle_x" in k:
+                fx = w / (2.0 * math.tan(float(k["camera_angle_x"]) / 2.0))
+                fy = h / (2.0 * math.tan(float(k["camera_angle_y"]) / 2.0)) if "camera_angle_y" in k else fx
+            else:
+                raise RendererError(f"{path}: frame {i} has no intrinsics (fl_x or camera_angle_x)")
+            cx, cy = float(k.get("cx", w / 2.0)), float(k.get("cy", h / 2.0))
+            cam = Camera.from_intrinsics(fx, fy, cx - 0.5, cy - 0.5, w, h, near=near,
+                                         far=100.0 if far is None else far)
+            cam.far = far
+            cam.set_view(np.linalg.inv(c2w))
+        except RendererError as exc:
+            message = str(exc)
+            raise RendererError(message if message.startswith(str(path)) else f"{path}: frame {i}: {message}") \
+                from None
+        except KeyError as exc:
+            raise RendererError(f"{path}: frame {i}: no {exc}") from None
+        except (TypeError, ValueError, OverflowError, ZeroDivisionError, np.linalg.LinAlgError) as exc:
+            raise RendererError(f"{path}: frame {i}: {exc}") from None
         depth = frame.get("depth_file_path", frame.get("depth_path"))
         out.append(NerfFrame(cam, file_path, w, h, None if depth is None else str(depth)))
     return out
