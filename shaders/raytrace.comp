@@ -7,7 +7,12 @@
 // P + offset R, up to max_depth reflections (0: none), and misses black. The colour
 // is clamped and truncated to 8 bits (the grader's int(255 c)). Lights come in the
 // rasterizer's Lights block, in world space; the illumination model is the
-// material's. One invocation per pixel of the current tile (tile_origin).
+// material's. A glTF material (MATERIAL_PBR) is lit as pbr.frag lights it:
+//   I = ambient base + emissive + sum_i V_i att_i L_i pbr_brdf(N, V, L_i) max(N.L_i, 0)
+// (brdf.glsl's pbr_brdf, base the base colour times any vertex colour), and casts
+// no mirror ray: its specular reflection is the BRDF's rough lobe, which a perfect
+// mirror ray does not sample (the rasterizer has no mirror either). One invocation
+// per pixel of the current tile (tile_origin).
 layout(local_size_x = 8, local_size_y = 8) in;
 
 #define HAS_SPOT 1
@@ -16,9 +21,6 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "output.glsl"
 #include "intersect.glsl"
 
-// 4 vec4 per material: ambient + shininess, diffuse + roughness, specular +
-// illumination model, emission.
-layout(std430, binding = 3) readonly buffer Materials { vec4 materials[]; };
 // One RGBA8 word per pixel, top row first.
 layout(std430, binding = 4) writeonly buffer Pixels { uint pixels[]; };
 
@@ -47,16 +49,20 @@ void camera_ray(vec2 pixel, out vec3 origin, out vec3 dir) {
     dir = normalize(mat3(eye_to_world) * d);
 }
 
-vec3 shade(Hit h, vec3 P, vec3 V, out vec3 mirror_weight) {
-    int m = 4 * h.material;
+// Whether the light of light i reaches P (toward it along L): the shadow ray.
+bool lit(int i, vec3 P, vec3 L) {
+    vec4 lp = lights[i].position;
+    float reach = lp.w == 0.0 ? INFINITY : length(lp.xyz - P) - ray_offset;
+    return !occluded(P + ray_offset * L, L, reach);
+}
+
+// The course's lighting equation at a hit of a course material (MATERIAL_COURSE).
+vec3 shade_course(Hit h, int m, vec3 P, vec3 V, out vec3 mirror_weight) {
     vec3 ambient = materials[m].rgb;
     float shininess = materials[m].a;
     vec3 diffuse = materials[m + 1].rgb;
-    if (primitives[h.primitive].meta.z == 1) {  // vertex colours
-        int k = 3 * h.primitive;
-        diffuse = ((1.0 - h.uv.x - h.uv.y) * vertex_colors[k] + h.uv.x * vertex_colors[k + 1]
-                   + h.uv.y * vertex_colors[k + 2]).rgb;
-    }
+    vec4 vc;
+    if (vertex_color(h.primitive, h.uv, vc)) diffuse = vc.rgb;  // replaces the diffuse colour
     float alpha = materials[m + 1].a * materials[m + 1].a;
     vec3 specular = materials[m + 2].rgb;
     int model = int(materials[m + 2].a);
@@ -69,12 +75,42 @@ vec3 shade(Hit h, vec3 P, vec3 V, out vec3 mirror_weight) {
         vec3 term = radiance
                   * (diffuse * n_dot_l + specular_term(model, h.normal, L, V, specular, shininess, alpha, n_dot_l));
         if (max(term.r, max(term.g, term.b)) <= 0.0) continue;  // nothing to shadow
-        vec4 lp = lights[i].position;
-        float reach = lp.w == 0.0 ? INFINITY : length(lp.xyz - P) - ray_offset;
-        if (!occluded(P + ray_offset * L, L, reach)) color += term;
+        if (lit(i, P, L)) color += term;
     }
     mirror_weight = specular;
     return color;
+}
+
+// glTF's metallic-roughness material at a hit (MATERIAL_PBR), as pbr.frag evaluates it
+// without maps: no mirror ray (see the top of this file).
+vec3 shade_pbr(Hit h, int m, vec3 P, vec3 V, out vec3 mirror_weight) {
+    vec3 base = materials[m + 1].rgb;
+    vec4 vc;
+    if (vertex_color(h.primitive, h.uv, vc)) base *= vc.rgb;  // multiplies the base colour
+    float metallic = materials[m + 3].a;
+    float roughness = materials[m + 1].a;
+    float alpha = max(roughness * roughness, 1e-3);  // GGX is a delta at alpha 0 (as pbr.frag)
+    vec3 color = vec3(0.0);
+    for (int i = 0; i < num_lights; ++i) {
+        vec3 L, radiance;
+        if (!light_incidence(i, P, L, radiance)) continue;
+        float n_dot_l = dot(h.normal, L);
+        if (n_dot_l <= 0.0) continue;
+        vec3 term = radiance * pbr_brdf(h.normal, V, L, base, metallic, alpha) * n_dot_l;
+        if (max(term.r, max(term.g, term.b)) <= 0.0) continue;
+        if (lit(i, P, L)) color += term;
+    }
+    color += materials[m].rgb * base;  // ambient, scaled by the base colour
+    color += materials[m + 3].rgb;     // emissive
+    mirror_weight = vec3(0.0);
+    return color;
+}
+
+vec3 shade(Hit h, vec3 P, vec3 V, out vec3 mirror_weight) {
+    int m = MATERIAL_ROWS * h.material;
+    int kind = int(materials[m + 4].x);
+    if (kind == MATERIAL_PBR) return shade_pbr(h, m, P, V, mirror_weight);
+    return shade_course(h, m, P, V, mirror_weight);
 }
 
 void main() {

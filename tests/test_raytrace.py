@@ -372,3 +372,112 @@ def test_the_rasterizer_s_options_rasterize_under_auto_and_refuse_raytrace(make_
         r.render(hw3, method="raytrace", outputs="depth")
     result = r.render(hw3, method="auto", outputs="color,depth")  # rasterized, with its outputs
     assert np.isfinite(result.depth[6, 8]) and result.color[6, 8, 0] > 0
+
+
+# --------------------------------------------------------------------------------------
+# glTF materials: the rasterizer's BRDF, evaluated at the ray's hit.
+
+def pixel_rays(camera, width, height):
+    """World-space rays through every pixel centre (top row first), from the
+    camera's matrices by hand: the inverse of projection x view at the near and
+    far planes."""
+    inverse = np.linalg.inv(camera.projection_matrix(width / height) @ camera.view)
+    cols, rows = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
+    ndc = np.stack([2.0 * cols / width - 1.0, 1.0 - 2.0 * rows / height], axis=-1)
+    ends = []
+    for z in (-1.0, 1.0):
+        p = np.concatenate([ndc, np.full(ndc.shape[:2] + (1,), z), np.ones(ndc.shape[:2] + (1,))], axis=-1) @ inverse.T
+        ends.append(p[..., :3] / p[..., 3:])
+    d = ends[1] - ends[0]
+    return ends[0], d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def unit_sphere_hits(origins, directions):
+    """The nearer hit of each ray on the unit sphere at the origin: points and a
+    mask of the rays that hit."""
+    b = np.sum(origins * directions, axis=-1)
+    c = np.sum(origins * origins, axis=-1) - 1.0
+    disc = b * b - c
+    t = -b - np.sqrt(np.maximum(disc, 0.0))
+    return origins + t[..., None] * directions, disc > 0
+
+
+def gltf_color(p, n, eye, light, base, metallic, roughness, ambient, emissive):
+    """pbr_material.py's equation by hand, for one point light of colour 1 without
+    falloff: ambient b + emissive + pi f max(N.L, 0), f glTF's BRDF (appendix B)."""
+    v = eye - p
+    v /= np.linalg.norm(v, axis=-1, keepdims=True)
+    l = light - p
+    l /= np.linalg.norm(l, axis=-1, keepdims=True)
+    h = (v + l) / np.linalg.norm(v + l, axis=-1, keepdims=True)
+    nl = np.sum(n * l, axis=-1, keepdims=True)
+    nv = np.maximum(np.sum(n * v, axis=-1, keepdims=True), 1e-4)
+    nh = np.maximum(np.sum(n * h, axis=-1, keepdims=True), 0.0)
+    x = np.clip(1.0 - np.sum(v * h, axis=-1, keepdims=True), 0.0, 1.0) ** 5
+    a2 = max(roughness ** 2, 1e-3) ** 2
+    d = a2 / (np.pi * (nh * nh * (a2 - 1.0) + 1.0) ** 2)
+    nl0 = np.maximum(nl, 0.0)
+    g = nl0 * np.sqrt(nv * nv * (1 - a2) + a2) + nv * np.sqrt(nl0 * nl0 * (1 - a2) + a2)
+    vis = np.where(g > 0, 0.5 / np.where(g > 0, g, 1.0), 0.0)
+    f_d = 0.04 + 0.96 * x
+    f_m = base + (1.0 - base) * x
+    f = (1 - metallic) * ((1 - f_d) * base / np.pi + f_d * d * vis) + metallic * f_m * d * vis
+    return ambient * base + emissive + np.pi * f * nl0
+
+
+PBR_EYE = np.array([0.6, 0.8, 3.2])
+PBR_LIGHT = np.array([2.0, 3.0, 2.5])
+
+
+@pytest.mark.parametrize("case", ["dielectric", "metal", "vertex colours"])
+def test_a_pbr_sphere_is_ray_traced_with_the_rasterizer_s_brdf(make_renderer, case):
+    """A glTF sphere under one point light: at every pixel inside its outline the
+    ray tracer gives pbr_material.py's equation at the exact sphere (in numpy:
+    glTF's BRDF, ambient times the base colour, emissive; vertex colours
+    multiply the base colour) and so does the rasterizer. Rules out the old
+    approximation (torrance-sparrow with the base colour's non-metal share as the
+    diffuse colour: 26 levels off on the dielectric, more with its mirror ray), vertex
+    colours replacing the base colour instead of multiplying it, a missing
+    ambient or emissive term, and a mirror ray weighted by F0 (the floor below
+    reflected in the sphere)."""
+    from renderer import PbrMaterial
+
+    base = np.array([0.8, 0.45, 0.2])
+    kwargs = dict(dielectric=dict(metallic=0.0, roughness=0.5), metal=dict(metallic=1.0, roughness=0.4),
+                  **{"vertex colours": dict(metallic=0.2, roughness=0.7)})[case]
+    material = PbrMaterial(base_color=(*base, 1.0), ambient=(0.1, 0.1, 0.1), emissive=(0.05, 0.0, 0.02), **kwargs)
+    ball = shapes.sphere(1.0, 160, 80)
+    if case == "vertex colours":  # a colour per vertex from its normal: (0.5 + 0.5 n) on r and b, g = 1
+        colors = np.column_stack([0.5 + 0.5 * ball.normals[:, 0], np.ones(len(ball.normals)),
+                                  0.5 + 0.5 * ball.normals[:, 2]])
+        ball = Mesh(ball.positions, ball.normals, colors=colors, indices=ball.indices, closed=True,
+                    analytic=ball.analytic)
+    scene = Scene(background=(0, 0, 0))
+    scene.add(ball, material=material)
+    # a bright floor below, out of the light's way: a mirror ray off the sphere would see it
+    floor = Mesh([(-4, -1.5, -4), (-4, -1.5, 4), (4, -1.5, 4), (4, -1.5, -4)], indices=[0, 1, 2, 0, 2, 3])
+    scene.add(floor, material=Material(ambient=(0, 0, 0), emission=(0.0, 0.9, 0.0)))
+    scene.add(PointLight(position=tuple(PBR_LIGHT), color=(1, 1, 1)))
+    camera = Camera.perspective(40, near=0.5, far=20).look_at(tuple(PBR_EYE), (0, 0, 0), (0, 1, 0))
+    size = 96
+    r = make_renderer(size, size)
+    raster = r.render(scene, camera).astype(int)
+    traced = r.render(scene, camera, method="raytrace").astype(int)
+    assert r.last_method == "raytrace"
+    origins, directions = pixel_rays(camera, size, size)
+    p, hit = unit_sphere_hits(origins, directions)
+    inner = hit.copy()  # away from the outline, where pixel centres may fall either side of the triangles
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            inner &= np.roll(np.roll(hit, dy, 0), dx, 1)
+    n = p  # the unit sphere's normal
+    b = base * (np.stack([0.5 + 0.5 * n[..., 0], np.ones(n.shape[:2]), 0.5 + 0.5 * n[..., 2]], -1)
+                if case == "vertex colours" else 1.0)
+    expected = np.clip(gltf_color(p, n, PBR_EYE, PBR_LIGHT, b, kwargs["metallic"], kwargs["roughness"],
+                                  0.1, np.array([0.05, 0.0, 0.02])), 0.0, 1.0) * 255.0
+    # the ray tracer truncates (as the grader), the rasterizer rounds; float32 and the
+    # rasterizer's interpolated normals on 160 x 80 quads: within 2 levels
+    assert inner.sum() > 2000
+    assert np.abs(traced[inner, :3] - np.floor(expected[inner])).max() <= 2, case
+    assert np.abs(raster[inner, :3] - np.round(expected[inner])).max() <= 2, case
+    assert np.abs(traced - raster)[inner, :3].max() <= 2, case

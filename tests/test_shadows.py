@@ -222,13 +222,10 @@ def test_objects_outside_the_view_still_cast_shadows_into_it(make_renderer):
     assert (np.abs(mapped - traced)[:, :, :3].max(axis=2) <= 3).mean() >= 0.97
 
 
-@pytest.mark.xfail(strict=True, raises=ArgumentError,
-                   reason="the ray tracer refuses PbrMaterial until it evaluates glTF's BRDF as brdf.glsl does")
 def test_gltf_materials_are_shadowed_and_ray_traced_like_the_course_s(make_renderer):
     """A PbrMaterial floor under a sphere: the shadow maps darken it where the ray
-    tracer's shadow rays do (the ray tracer takes it as torrance-sparrow with its
-    base colour and F0; the rasterizer uses the glTF BRDF, so only the shadow's
-    place is compared)."""
+    tracer's shadow rays do (both evaluate glTF's BRDF, brdf.glsl's pbr_brdf;
+    test_raytrace.py compares their colours, this test the shadow's place)."""
     from renderer import PbrMaterial
 
     scene = stage(DirectionalLight(direction=(-1.0, 0.6, 0.6), color=(1, 1, 1)))

@@ -230,13 +230,10 @@ class PbrKind(MaterialKind):
 
     def untraced(self, m: PbrMaterial, mesh) -> list[str]:
         out = _common_untraced(m, mesh)
-        out.append("PbrMaterial (the ray tracer approximates glTF's BRDF)")
         if m.textures():
             out.append("PbrMaterial textures")
         if m.alpha_mode != "opaque":
             out.append(f"alpha_mode {m.alpha_mode!r}")
-        if mesh.colors is not None:
-            out.append("vertex colours on a PbrMaterial")
         return out
 
 

@@ -1,7 +1,10 @@
 // What both material kinds share: the lights arriving at a point (direction and
 // attenuated colour, OpenGL's attenuation and spot factor), and the microfacet
 // terms of the course's torrance-sparrow illumination and of glTF's
-// metallic-roughness BRDF (its appendix B): GGX, height-correlated Smith.
+// metallic-roughness BRDF (its appendix B): GGX, height-correlated Smith, and that
+// BRDF itself (pbr_brdf), which pbr.frag and the ray tracer (raytrace.comp) both use.
+#ifndef BRDF_GLSL
+#define BRDF_GLSL
 #include "lights.glsl"
 
 const float PI = 3.14159265358979;
@@ -55,3 +58,20 @@ bool light_incidence(int i, vec3 position, out vec3 L, out vec3 radiance) {
     radiance = attenuation * lights[i].color.rgb;
     return true;
 }
+
+// glTF's BRDF times pi (the course's light convention: a white light head-on on a
+// white Lambertian surface gives 1), for one light.
+vec3 pbr_brdf(vec3 N, vec3 V, vec3 L, vec3 base, float metallic, float alpha) {
+    vec3 H = normalize(L + V);
+    float n_dot_l = max(dot(N, L), 0.0);
+    float n_dot_v = max(dot(N, V), 1e-4);
+    float n_dot_h = max(dot(N, H), 0.0);
+    float x = pow(clamp(1.0 - dot(V, H), 0.0, 1.0), 5.0);  // clamped: V = L (a headlight) may round 1 - V.H below 0, and pow of it is NaN
+    float specular = ggx_distribution(n_dot_h, alpha) * smith_visibility(n_dot_l, n_dot_v, alpha);
+    float f_dielectric = 0.04 + 0.96 * x;
+    vec3 f_metal = base + (vec3(1.0) - base) * x;
+    vec3 dielectric = (1.0 - f_dielectric) * base / PI + vec3(f_dielectric * specular);
+    vec3 metal = f_metal * specular;
+    return PI * mix(dielectric, metal, metallic);
+}
+#endif  // BRDF_GLSL

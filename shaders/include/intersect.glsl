@@ -7,8 +7,13 @@
 //              with the world-space centre in w (x_unit = A (x - centre)),
 //              (kind 1, material, -, -)
 // Normals: three vec4s per primitive, a triangle's world-space vertex normals.
-// Colours: three vec4s per primitive, a triangle's vertex colours where meta.z = 1
-// (they replace the material's diffuse colour, as in the rasterizer).
+// Colours: three vec4s per primitive, a triangle's vertex colours (RGBA) where
+// meta.z = 1 (they replace a course material's diffuse colour and multiply a glTF
+// material's base colour, as in the rasterizer).
+// Materials: MATERIAL_ROWS vec4s each (renderer/render/raytrace/buffers.py,
+// material_block): ambient + shininess, diffuse (or base colour) + roughness,
+// specular + illumination model, emission + metallic, (kind, alpha mode, alpha
+// cutoff, base colour alpha), reserved.
 // Nodes: two vec4s, (lo.xyz, first child or first primitive), (hi.xyz, count);
 // count 0 marks an inner node, whose children are nodes `first` and `first + 1`.
 // A hit needs t > 0; normals are turned to face the ray's origin.
@@ -27,6 +32,23 @@ layout(std430, binding = 0) readonly buffer Primitives { Primitive primitives[];
 layout(std430, binding = 1) readonly buffer Normals { vec4 vertex_normals[]; };
 layout(std430, binding = 2) readonly buffer Nodes { vec4 nodes[]; };
 layout(std430, binding = 5) readonly buffer Colors { vec4 vertex_colors[]; };
+layout(std430, binding = 3) readonly buffer Materials { vec4 materials[]; };
+
+#define MATERIAL_ROWS 6
+#define MATERIAL_COURSE 0
+#define MATERIAL_UNLIT 1
+#define MATERIAL_PBR 2
+
+// The vertex colour of primitive k at barycentrics uv (of v1 and v2), where it has them.
+bool vertex_color(int k, vec2 uv, out vec4 color) {
+    if (primitives[k].meta.z != 1) {
+        color = vec4(1.0);
+        return false;
+    }
+    color = (1.0 - uv.x - uv.y) * vertex_colors[3 * k] + uv.x * vertex_colors[3 * k + 1]
+          + uv.y * vertex_colors[3 * k + 2];
+    return true;
+}
 
 struct Hit {
     float t;

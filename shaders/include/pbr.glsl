@@ -52,21 +52,7 @@ uniform vec4 pbr_data[9];
 #define pbr_occlusion_strength (pbr_data[3].y)
 #define pbr_alpha_cutoff (pbr_data[3].z)
 
-// glTF's BRDF times pi (the course's light convention: a white light head-on on a
-// white Lambertian surface gives 1), for one light.
-vec3 pbr_brdf(vec3 N, vec3 V, vec3 L, vec3 base, float metallic, float alpha) {
-    vec3 H = normalize(L + V);
-    float n_dot_l = max(dot(N, L), 0.0);
-    float n_dot_v = max(dot(N, V), 1e-4);
-    float n_dot_h = max(dot(N, H), 0.0);
-    float x = pow(clamp(1.0 - dot(V, H), 0.0, 1.0), 5.0);  // clamped: V = L (a headlight) may round 1 - V.H below 0, and pow of it is NaN
-    float specular = ggx_distribution(n_dot_h, alpha) * smith_visibility(n_dot_l, n_dot_v, alpha);
-    float f_dielectric = 0.04 + 0.96 * x;
-    vec3 f_metal = base + (vec3(1.0) - base) * x;
-    vec3 dielectric = (1.0 - f_dielectric) * base / PI + vec3(f_dielectric * specular);
-    vec3 metal = f_metal * specular;
-    return PI * mix(dielectric, metal, metallic);
-}
+// pbr_brdf, glTF's BRDF for one light, is brdf.glsl's (shared with the ray tracer).
 
 #if HAS_ENVIRONMENT
 #include "environment.glsl"

@@ -1,20 +1,24 @@
 """The ray tracer's GPU buffers, made from a frame in numpy (no GL here): the
 primitives (triangles and ellipsoids) in world space, in the leaf order of a BVH
-(:mod:`renderer.scene.bvh`), their vertex normals, the BVH's nodes, the
-materials and the lights. The layouts are those of ``shaders/include/intersect.glsl``
-and ``shaders/raytrace.comp``.
+(:mod:`renderer.scene.bvh`), their vertex normals and colours, the BVH's nodes and
+the materials. The layouts are those of ``shaders/include/intersect.glsl`` and
+``shaders/raytrace.comp``.
 
 What the ray tracer takes from each drawable: a mesh with an analytic shape
 (:attr:`Mesh.analytic`, e.g. HW3's ``sphere``) is that shape under the node's
-world matrix (an ellipsoid); any other mesh of a triangle mode is its triangles,
+world matrix (an ellipsoid), unless the mesh has vertex colours, which only its
+triangles carry; any other mesh of a triangle mode is its triangles,
 transformed by the world matrix, with its vertex normals (transformed by the
-inverse transpose) interpolated across each one; points and lines are not
-traced. A material's ambient, diffuse, specular, emission, shininess, roughness
-and illumination model are used as the rasterizer uses them (a glTF
-``PbrMaterial`` as the torrance-sparrow material of its colours, see
-:func:`_pbr_row`); vertex colours
-replace the diffuse colour, as in the rasterizer; textures are not sampled (the
-material's own colours are used).
+inverse transpose) and colours interpolated across each one; points and lines
+are not traced.
+
+Materials (:func:`material_block`): a course :class:`~renderer.scene.material.Material`
+gives its ambient, diffuse, specular, emission, shininess, roughness and
+illumination model, as the rasterizer uses them, vertex colours replacing the
+diffuse colour; a glTF :class:`~renderer.scene.pbr_material.PbrMaterial` its base
+colour (vertex colours multiply it, as in ``pbr.frag``), metallic, roughness,
+ambient and emissive, lit by the same ``pbr_brdf`` the rasterizer evaluates.
+Textures are not sampled (the kinds refuse materials that have them).
 """
 
 from __future__ import annotations
@@ -27,10 +31,16 @@ import numpy as np
 from ...scene.analytic import Sphere
 from ...scene.bvh import Bvh, build_bvh
 from ...scene.material import ILLUMINATIONS
-from ...scene.pbr_material import PbrMaterial
+from ...scene.pbr_material import ALPHA_MODES
 from ...scene.mesh import TRIANGLE_MODES
+from ..material_kinds import kind_of
 
 TRIANGLE, ELLIPSOID = 0, 1
+#: A material's kind in its row 4 (raytrace.comp's MATERIAL_*): the course's lit
+#: material, the course's unlit one, glTF's metallic-roughness material.
+MATERIAL_COURSE, MATERIAL_UNLIT, MATERIAL_PBR = 0, 1, 2
+#: vec4 rows per material in the Materials buffer (intersect.glsl).
+MATERIAL_ROWS = 6
 #: The offset of shadow and mirror rays along their direction (the course's 0.001).
 RAY_OFFSET = 1e-3
 #: HW3's default recursion depth, where a scene gives none.
@@ -46,7 +56,7 @@ class RayTraceBuffers:
     normals: np.ndarray     # (N, 3, 4) float32
     colors: np.ndarray      # (N, 3, 4) float32 vertex colours (flagged in row 3's z), or (1, 3, 4) if none
     nodes: np.ndarray       # (M, 2, 4) float32 (w holds int32 bits)
-    materials: np.ndarray   # (K, 4, 4) float32
+    materials: np.ndarray   # (K, MATERIAL_ROWS, 4) float32
     triangle_count: int
     ellipsoid_count: int
     bvh: Bvh
@@ -65,7 +75,8 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
     materials, material_index = [], {}
     for d in drawables:
         mesh, world = d.mesh, np.asarray(d.world, dtype=np.float64)
-        if isinstance(mesh.analytic, Sphere) or mesh.mode in TRIANGLE_MODES:
+        analytic = isinstance(mesh.analytic, Sphere) and mesh.colors is None  # colours: the triangles carry them
+        if analytic or mesh.mode in TRIANGLE_MODES:
             key = id(d.material)
             if key not in material_index:
                 material_index[key] = len(materials)
@@ -73,7 +84,7 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
             m = material_index[key]
         else:
             continue
-        if isinstance(mesh.analytic, Sphere):
+        if analytic:
             s = mesh.analytic
             placed = world.copy()
             placed[:3, 3] = world[:3, :3] @ np.asarray(s.center) + world[:3, 3]
@@ -155,31 +166,30 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
 
 
 def material_block(materials, illumination: str | None = None) -> np.ndarray:
-    """(K, 4, 4) float32: ambient + shininess, diffuse + roughness, specular +
-    illumination model (its index in ILLUMINATIONS, the shaders' ILLUMINATION_*;
-    ``illumination`` replaces every material's), emission."""
-    out = np.zeros((max(len(materials), 1), 4, 4), np.float32)
+    """(K, MATERIAL_ROWS, 4) float32, one record per material (intersect.glsl):
+
+    0. ambient, shininess
+    1. diffuse (a PbrMaterial: its base colour), roughness
+    2. specular, illumination model (its index in ILLUMINATIONS, the shaders'
+       ILLUMINATION_*; ``illumination`` replaces every course material's)
+    3. emission (a PbrMaterial: emissive), metallic
+    4. kind (MATERIAL_*), alpha mode (its index in ALPHA_MODES), alpha cutoff,
+       base colour alpha
+    5. reserved (zeros)
+    """
+    out = np.zeros((max(len(materials), 1), MATERIAL_ROWS, 4), np.float32)
+    out[:, 4, 3] = 1.0
     for k, m in enumerate(materials):
-        if isinstance(m, PbrMaterial):
-            out[k] = _pbr_row(m)
+        if kind_of(m).name == "pbr":
+            out[k, 0] = [*m.ambient, 0.0]
+            out[k, 1] = [*m.base_color[:3], m.roughness]
+            out[k, 3] = [*m.emissive, m.metallic]
+            out[k, 4] = [MATERIAL_PBR, ALPHA_MODES.index(m.alpha_mode), m.alpha_cutoff, m.base_color[3]]
             continue
         model = ILLUMINATIONS.index(illumination or m.illumination)
-        out[k] = [[*m.ambient, m.shininess], [*m.diffuse, m.roughness], [*m.specular, model], [*m.emission, 0.0]]
+        out[k, :4] = [[*m.ambient, m.shininess], [*m.diffuse, m.roughness], [*m.specular, model], [*m.emission, 0.0]]
+        out[k, 4, 0] = MATERIAL_COURSE
     return out
-
-
-def _pbr_row(m: PbrMaterial) -> list:
-    """A glTF metallic-roughness material as the course's: its ambient, the base
-    colour's non-metal share as the diffuse colour, the Fresnel reflectance at
-    normal incidence (0.04 for dielectrics, the base colour for metals) as the
-    specular colour (which also weighs the mirror ray), torrance-sparrow with its
-    roughness (the same GGX / Smith / Schlick lobe as glTF's), its emissive colour.
-    Textures are not sampled."""
-    base = np.asarray(m.base_color[:3])
-    diffuse = base * (1.0 - m.metallic)
-    f0 = 0.04 * (1.0 - m.metallic) + base * m.metallic
-    model = ILLUMINATIONS.index("torrance-sparrow")
-    return [[*m.ambient, 0.0], [*diffuse, max(m.roughness, 1e-3)], [*f0, model], [*m.emissive, 0.0]]
 
 
 @dataclass(frozen=True)
