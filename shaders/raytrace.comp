@@ -11,9 +11,15 @@
 //   I = ambient base + emissive + sum_i V_i att_i L_i pbr_brdf(N, V, L_i) max(N.L_i, 0)
 // (brdf.glsl's pbr_brdf, base the base colour times any vertex colour), and casts
 // no mirror ray: its specular reflection is the BRDF's rough lobe, which a perfect
-// mirror ray does not sample (the rasterizer has no mirror either). One invocation
-// per pixel of the current tile (tile_origin).
+// mirror ray does not sample (the rasterizer has no mirror either). glTF's alpha
+// modes (intersect.glsl): a MASK surface's cut-outs are not there for any ray; a BLEND
+// surface of alpha a gives a of its colour and passes 1 - a of what is behind it
+// (main, radiance) and of the light to shadow rays. One invocation per pixel of the
+// current tile (tile_origin).
 layout(local_size_x = 8, local_size_y = 8) in;
+
+// BLEND surfaces one ray goes through at most (the next surface is taken as opaque).
+#define MAX_LAYERS 16
 
 #define HAS_SPOT 1
 #include "material.glsl"
@@ -49,11 +55,11 @@ void camera_ray(vec2 pixel, out vec3 origin, out vec3 dir) {
     dir = normalize(mat3(eye_to_world) * d);
 }
 
-// Whether the light of light i reaches P (toward it along L): the shadow ray.
-bool lit(int i, vec3 P, vec3 L) {
+// How much of light i reaches P (toward it along L): the shadow ray's transmittance.
+float lit(int i, vec3 P, vec3 L) {
     vec4 lp = lights[i].position;
     float reach = lp.w == 0.0 ? INFINITY : length(lp.xyz - P) - ray_offset;
-    return !occluded(P + ray_offset * L, L, reach);
+    return transmittance(P + ray_offset * L, L, reach);
 }
 
 // The course's lighting equation at a hit of a course material (MATERIAL_COURSE).
@@ -75,7 +81,7 @@ vec3 shade_course(Hit h, int m, vec3 P, vec3 V, out vec3 mirror_weight) {
         vec3 term = radiance
                   * (diffuse * n_dot_l + specular_term(model, h.normal, L, V, specular, shininess, alpha, n_dot_l));
         if (max(term.r, max(term.g, term.b)) <= 0.0) continue;  // nothing to shadow
-        if (lit(i, P, L)) color += term;
+        color += lit(i, P, L) * term;
     }
     mirror_weight = specular;
     return color;
@@ -98,7 +104,7 @@ vec3 shade_pbr(Hit h, int m, vec3 P, vec3 V, out vec3 mirror_weight) {
         if (n_dot_l <= 0.0) continue;
         vec3 term = radiance * pbr_brdf(h.normal, V, L, base, metallic, alpha) * n_dot_l;
         if (max(term.r, max(term.g, term.b)) <= 0.0) continue;
-        if (lit(i, P, L)) color += term;
+        color += lit(i, P, L) * term;
     }
     color += materials[m].rgb * base;  // ambient, scaled by the base colour
     color += materials[m + 3].rgb;     // emissive
@@ -113,32 +119,77 @@ vec3 shade(Hit h, vec3 P, vec3 V, out vec3 mirror_weight) {
     return shade_course(h, m, P, V, mirror_weight);
 }
 
+// The light coming back along the ray (origin, dir): its nearest hit shaded, plus
+// the mirror ray's light weighted by the material's mirror weight, for at most
+// `reflections` reflections (a miss is black); a BLEND surface gives alpha of its
+// colour and the ray goes on through it for the rest. Linear, unclamped.
+vec3 radiance(vec3 origin, vec3 dir, int reflections) {
+    vec3 color = vec3(0.0);
+    vec3 weight = vec3(1.0);
+    for (int step = 0; step <= reflections + MAX_LAYERS; ++step) {
+        Hit h;
+        if (!nearest_hit(origin, dir, h)) break;
+        vec3 P = origin + h.t * dir;
+        vec3 mirror_weight;
+        vec3 c = shade(h, P, -dir, mirror_weight);
+        float a = blend_alpha(h);
+        if (a < 1.0) {
+            color += weight * a * c;
+            weight *= 1.0 - a;
+            origin = P + ray_offset * dir;
+            continue;
+        }
+        color += weight * c;
+        weight *= mirror_weight;
+        if (reflections <= 0 || max(weight.r, max(weight.g, weight.b)) <= 0.0) break;
+        --reflections;
+        dir = reflect(dir, h.normal);
+        origin = P + ray_offset * dir;
+    }
+    return color;
+}
+
+// A pixel: the primary ray's surfaces front to back, each blended over what is
+// behind it as the rasterizer blends (premultiplied, each colour encoded first:
+// coverage accumulates in alpha) until an opaque one, whose colour holds its mirror
+// rays' light (max_depth reflections), or the background.
 void main() {
     ivec2 pixel = tile_origin + ivec2(gl_GlobalInvocationID.xy);
     if (pixel.x >= image_size.x || pixel.y >= image_size.y) return;
     vec3 origin, dir;
     camera_ray(vec2(pixel) + 0.5, origin, dir);
-    vec3 color = vec3(0.0);
-    vec3 weight = vec3(1.0);
-    float alpha = 1.0;
-    for (int depth = 0; depth <= max_depth; ++depth) {
+    vec3 color = vec3(0.0);   // premultiplied
+    float coverage = 0.0;
+    float remaining = 1.0;
+    for (int layer = 0; layer <= MAX_LAYERS; ++layer) {
         Hit h;
         if (!nearest_hit(origin, dir, h)) {
-            if (depth == 0) {
-                color = background;
-                alpha = background_alpha;
-            }
+            color += remaining * background_alpha * encode_output(background);
+            coverage += remaining * background_alpha;
             break;
         }
         vec3 P = origin + h.t * dir;
         vec3 mirror_weight;
-        color += weight * shade(h, P, -dir, mirror_weight);
-        weight *= mirror_weight;
-        if (max(weight.r, max(weight.g, weight.b)) <= 0.0) break;
-        dir = reflect(dir, h.normal);
-        origin = P + ray_offset * dir;
+        vec3 c = shade(h, P, -dir, mirror_weight);
+        float a = layer < MAX_LAYERS ? blend_alpha(h) : 1.0;
+        if (a < 1.0) {
+            color += remaining * a * encode_output(c);
+            coverage += remaining * a;
+            remaining *= 1.0 - a;
+            origin = P + ray_offset * dir;
+            continue;
+        }
+        if (max_depth > 0 && max(mirror_weight.r, max(mirror_weight.g, mirror_weight.b)) > 0.0) {
+            vec3 R = reflect(dir, h.normal);
+            c += mirror_weight * radiance(P + ray_offset * R, R, max_depth - 1);
+        }
+        color += remaining * encode_output(c);
+        coverage += remaining;
+        break;
     }
-    uvec3 c = uvec3(encode_output(color) * 255.0);  // truncated, as the course's grader
-    uint a = uint(round(clamp(alpha, 0.0, 1.0) * 255.0));
+    // straight colour, as the rasterizer's read-back gives it under a transparent background
+    vec3 straight = coverage > 0.0 ? min(color / coverage, vec3(1.0)) : encode_output(background);
+    uvec3 c = uvec3(straight * 255.0);  // truncated, as the course's grader
+    uint a = uint(round(clamp(coverage, 0.0, 1.0) * 255.0));
     pixels[pixel.y * image_size.x + pixel.x] = c.r | (c.g << 8) | (c.b << 16) | (a << 24);
 }

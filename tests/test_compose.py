@@ -95,7 +95,7 @@ CASES = {
     "pbr base map": (_quad, lambda: PbrMaterial(base_color_texture=_half_alpha_texture(), metallic=0.0),
                      "PbrMaterial"),
     "alpha mask": (_quad, lambda: PbrMaterial(base_color_texture=_half_alpha_texture(), metallic=0.0,
-                                              alpha_mode="mask"), "alpha_mode"),
+                                              alpha_mode="mask"), "PbrMaterial textures"),
     "alpha blend": (_quad, lambda: PbrMaterial(base_color=(0.2, 0.9, 0.2, 0.5), metallic=0.0, alpha_mode="blend"),
                     "alpha_mode"),
     "vertex alpha mask": (lambda: _quad([(1, 1, 1, 1), (1, 1, 1, 0), (1, 1, 1, 0), (1, 1, 1, 1)]),

@@ -481,3 +481,154 @@ def test_a_pbr_sphere_is_ray_traced_with_the_rasterizer_s_brdf(make_renderer, ca
     assert np.abs(traced[inner, :3] - np.floor(expected[inner])).max() <= 2, case
     assert np.abs(raster[inner, :3] - np.round(expected[inner])).max() <= 2, case
     assert np.abs(traced - raster)[inner, :3].max() <= 2, case
+
+
+# --------------------------------------------------------------------------------------
+# glTF's alpha modes: cut-outs that no ray hits, blended surfaces that rays go through.
+
+def plane_crossing(origins, directions, z):
+    """Where each ray crosses the plane at height z (x, y), and whether ahead of it."""
+    t = (z - origins[..., 2]) / directions[..., 2]
+    return origins[..., :2] + t[..., None] * directions[..., :2], t > 0
+
+
+ALPHA_CAMERA = Camera.perspective(60, near=0.5, far=20).look_at((0, 0, 3), (0, 0, 0), (0, 1, 0))
+TOWARD_LIGHT = np.array([-0.6, 0.0, 1.0])  # the directional light: shadows fall 0.6 to +x per unit of depth
+
+
+def _alpha_quad(material, colors=None):
+    return Mesh([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], indices=[0, 1, 2, 0, 2, 3], colors=colors), material
+
+
+def _wall(scene, material):
+    wall = np.eye(4)
+    wall[2, 3] = -1.0
+    scene.add(shapes.plane(8.0, 8.0), material=material, matrix=wall, name="wall")
+
+
+def _labels(size, classify):
+    """classify(quad-plane point, wall point) at the pixel centre and at 0.7 px off
+    it on either axis: the label, and where all five agree (away from every edge)."""
+    from renderer import transforms  # noqa: F401 (the camera's matrices are transforms')
+
+    labels = []
+    for dx, dy in ((0, 0), (0.7, 0), (-0.7, 0), (0, 0.7), (0, -0.7)):
+        inverse = np.linalg.inv(ALPHA_CAMERA.projection_matrix(1.0) @ ALPHA_CAMERA.view)
+        cols, rows = np.meshgrid(np.arange(size) + 0.5 + dx, np.arange(size) + 0.5 + dy)
+        ndc = np.stack([2.0 * cols / size - 1.0, 1.0 - 2.0 * rows / size, np.ones((size, size)),
+                        np.ones((size, size))], -1)
+        far = ndc @ inverse.T
+        d = far[..., :3] / far[..., 3:] - np.array([0.0, 0.0, 3.0])
+        o = np.broadcast_to(np.array([0.0, 0.0, 3.0]), d.shape)
+        (q, _), (w, _) = plane_crossing(o, d, 0.0), plane_crossing(o, d, -1.0)
+        labels.append(classify(q, w))
+    same = np.all([l == labels[0] for l in labels], axis=0)
+    return labels[0], same
+
+
+def test_an_alpha_mask_cut_out_is_not_there_for_any_ray(make_renderer):
+    """A glTF MASK quad at z = 0 whose alpha (vertex alpha, 1 at x = -1, 0 at
+    x = 1: (1 - x) / 2) falls below its cutoff 0.3 for x > 0.4, in front of a
+    red wall lit by a directional light from the front left. Where the camera
+    ray crosses the quad at x <= 0.4 the quad (emissive green) is seen; through
+    the cut-out the wall; and the wall is dark exactly where its shadow ray toward
+    the light crosses the quad's opaque part (a cut-out lets the light through).
+    Expected per pixel from the two plane crossings in numpy. Rules out a mask
+    that is ignored (the whole quad seen and casting its shadow) and a cut-out
+    that primary rays pass but shadow rays do not."""
+    from renderer import PbrMaterial
+
+    alpha = [(1, 1, 1, 1), (1, 1, 1, 0), (1, 1, 1, 0), (1, 1, 1, 1)]
+    leaf = PbrMaterial(base_color=(0, 0, 0, 1), emissive=(0, 1, 0), metallic=0.0, roughness=1.0,
+                       alpha_mode="mask", alpha_cutoff=0.3)
+    scene = Scene(background=(0, 0, 0))
+    mesh, material = _alpha_quad(leaf, alpha)
+    scene.add(mesh, material=material, name="leaf")
+    _wall(scene, Material(diffuse=(1, 0, 0), ambient=(0, 0, 0)))
+    scene.add(DirectionalLight(direction=tuple(TOWARD_LIGHT), color=(1, 1, 1)))
+    size = 96
+    r = make_renderer(size, size)
+    traced = r.render(scene, ALPHA_CAMERA, method="raytrace").astype(int)
+
+    def solid(p):  # the quad is there: inside it, and alpha (1 - x) / 2 >= 0.3
+        return (np.abs(p[..., 0]) <= 1) & (np.abs(p[..., 1]) <= 1) & ((1 - p[..., 0]) / 2 >= 0.3)
+
+    def classify(q, w):  # 0: the quad, 1: the lit wall, 2: the wall in the quad's shadow
+        toward = w + TOWARD_LIGHT[:2] / TOWARD_LIGHT[2]  # the shadow ray's crossing of z = 0
+        return np.where(solid(q), 0, np.where(solid(toward), 2, 1))
+
+    label, clear = _labels(size, classify)
+    assert all(((label == k) & clear).sum() > 100 for k in (0, 1, 2))
+    lit = int(255 * 1 / np.linalg.norm(TOWARD_LIGHT))  # diffuse red, N.L, truncated
+    red, green = traced[:, :, 0], traced[:, :, 1]
+    quad = (label == 0) & clear
+    assert (green[quad] == 255).all() and (red[quad] <= 4).all()  # emissive, plus a 2-level Fresnel lobe
+    wall = (label == 1) & clear
+    assert (np.abs(red[wall] - lit) <= 1).all() and (green[wall] == 0).all()
+    shadow = (label == 2) & clear
+    assert (red[shadow] == 0).all() and (green[shadow] == 0).all()
+    # through the cut-out the light falls on the wall behind (lit, seen beside the quad's opaque part)
+    behind_cut = wall & (np.abs(_labels(size, lambda q, w: q)[0][..., 0] - 0.7) < 0.25)
+    assert behind_cut.sum() > 20
+
+
+def test_a_blended_surface_mixes_its_colour_with_what_is_behind(make_renderer):
+    """A glTF BLEND quad of alpha 0.5 (emissive E, base black) before a wall of
+    diffuse red under a directional light, and the background: a pixel is
+    0.5 E + 0.5 (what is behind), and the wall gets 0.5 of the light where the
+    shadow ray passes the quad. Expected per pixel in numpy; the rasterizer
+    (no shadows) agrees where no shadow is seen. Over a transparent background
+    the colour is E with alpha 0.5. Rules out a blended surface drawn opaque,
+    one that shadows fully or not at all, and alpha ignored by the coverage."""
+    from renderer import PbrMaterial
+
+    a, emissive = 0.5, np.array([0.2, 0.9, 0.4])
+    glass = PbrMaterial(base_color=(0, 0, 0, a), emissive=tuple(emissive), metallic=1.0, roughness=1.0,
+                        alpha_mode="blend")
+    background = np.array([0.1, 0.2, 0.6])
+    diffuse = 0.8
+    for transparent in (False, True):
+        scene = Scene(background=(*background, 0.0) if transparent else tuple(background))
+        mesh, material = _alpha_quad(glass)
+        scene.add(mesh, material=material, name="glass", matrix=np.diag([0.45, 0.45, 1.0, 1.0]))
+        wall = np.diag([0.9, 0.9, 1.0, 1.0])  # a wall smaller than the view: background around it
+        wall[2, 3] = -1.0
+        scene.add(shapes.plane(2.0, 2.0), material=Material(diffuse=(diffuse, 0, 0), ambient=(0, 0, 0)), matrix=wall)
+        scene.add(DirectionalLight(direction=tuple(TOWARD_LIGHT), color=(1, 1, 1)))
+        size = 96
+        r = make_renderer(size, size)
+        traced = r.render(scene, ALPHA_CAMERA, method="raytrace").astype(int)
+        raster = r.render(scene, ALPHA_CAMERA).astype(int)
+
+        def inside(p, half):
+            return (np.abs(p[..., 0]) <= half) & (np.abs(p[..., 1]) <= half)
+
+        def classify(q, w):  # bit 0: through the glass; bit 1: the wall is behind; bit 2: in the glass's shadow
+            toward = w + TOWARD_LIGHT[:2] / TOWARD_LIGHT[2]
+            return inside(q, 0.45) * 1 + inside(w, 0.9) * 2 + (inside(w, 0.9) & inside(toward, 0.45)) * 4
+
+        label, clear = _labels(size, classify)
+        n_dot_l = 1 / np.linalg.norm(TOWARD_LIGHT)
+        checked = 0
+        for k in np.unique(label):
+            mask = (label == k) & clear
+            if mask.sum() < 30:
+                continue
+            glass_seen, wall_seen, shaded = bool(k & 1), bool(k & 2), bool(k & 4)
+            if wall_seen:
+                behind, behind_alpha = np.array([diffuse * n_dot_l * (1 - a if shaded else 1.0), 0, 0]), 1.0
+            else:
+                behind, behind_alpha = background, 0.0 if transparent else 1.0
+            if glass_seen:
+                premultiplied = a * emissive + (1 - a) * behind_alpha * behind
+                coverage = a + (1 - a) * behind_alpha
+            else:
+                premultiplied, coverage = behind_alpha * behind, behind_alpha
+            colour = premultiplied / coverage if coverage > 0 else background
+            expected = np.floor(colour * 255.0)
+            assert np.abs(traced[mask, :3] - expected).max() <= 1, (transparent, k, traced[mask, :3][0], expected)
+            assert np.abs(traced[mask, 3] - round(coverage * 255)).max() <= 1, (transparent, k)
+            if not shaded:  # the rasterizer draws no shadows here
+                assert np.abs(raster[mask, :3] - np.round(colour * 255.0)).max() <= 2, (transparent, k)
+            checked += 1
+        assert checked >= 5

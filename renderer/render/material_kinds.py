@@ -232,8 +232,6 @@ class PbrKind(MaterialKind):
         out = _common_untraced(m, mesh)
         if m.textures():
             out.append("PbrMaterial textures")
-        if m.alpha_mode != "opaque":
-            out.append(f"alpha_mode {m.alpha_mode!r}")
         return out
 
 

@@ -2,10 +2,12 @@
 // the CPU (renderer/scene/bvh.py; buffers from renderer/render/raytrace/buffers.py).
 //
 // A primitive is four vec4s in world space, in leaf order:
-//   triangle: v0, e1 = v1 - v0, e2 = v2 - v0, (kind 0, material, -, -)
+//   triangle: v0, e1 = v1 - v0, e2 = v2 - v0, (kind 0, material, colours, alpha mode)
 //   ellipsoid: the rows of the linear map A from world space to its unit sphere
 //              with the world-space centre in w (x_unit = A (x - centre)),
-//              (kind 1, material, -, -)
+//              (kind 1, material, 0, alpha mode)
+// (the alpha mode is the material's, ALPHA_*, kept here so that the traversal
+// reads the material only for the hits it must test).
 // Normals: three vec4s per primitive, a triangle's world-space vertex normals.
 // Colours: three vec4s per primitive, a triangle's vertex colours (RGBA) where
 // meta.z = 1 (they replace a course material's diffuse colour and multiply a glTF
@@ -16,7 +18,12 @@
 // cutoff, base colour alpha), reserved.
 // Nodes: two vec4s, (lo.xyz, first child or first primitive), (hi.xyz, count);
 // count 0 marks an inner node, whose children are nodes `first` and `first + 1`.
-// A hit needs t > 0; normals are turned to face the ray's origin.
+// A hit needs t > 0; normals are turned to face the ray's origin. Coverage (glTF's
+// alpha modes, as pbr.frag and coverage.glsl have them): alpha is the base colour's
+// alpha times the vertex colour's; a MASK primitive where alpha is below the cutoff,
+// and a BLEND one where it shows less than half a level, is not there for any ray;
+// a shadow ray passes through the rest of a BLEND primitive, keeping 1 - alpha of the
+// light (transmittance()).
 
 #define INFINITY 1.0e30
 #define STACK_SIZE 32
@@ -38,6 +45,9 @@ layout(std430, binding = 3) readonly buffer Materials { vec4 materials[]; };
 #define MATERIAL_COURSE 0
 #define MATERIAL_UNLIT 1
 #define MATERIAL_PBR 2
+#define ALPHA_OPAQUE 0
+#define ALPHA_MASK 1
+#define ALPHA_BLEND 2
 
 // The vertex colour of primitive k at barycentrics uv (of v1 and v2), where it has them.
 bool vertex_color(int k, vec2 uv, out vec4 color) {
@@ -57,6 +67,29 @@ struct Hit {
     vec3 normal;
     vec2 uv;  // a triangle's barycentrics of v1 and v2
 };
+
+// The alpha of primitive k at barycentrics uv: its material's base colour alpha times
+// the vertex colour's.
+float alpha_at(int k, vec2 uv) {
+    float a = materials[MATERIAL_ROWS * primitives[k].meta.y + 4].w;
+    vec4 c;
+    if (vertex_color(k, uv, c)) a *= c.a;
+    return a;
+}
+
+// Whether a hit on primitive k at uv is there at all (its coverage), and its alpha.
+bool covers(int k, vec2 uv, out float alpha) {
+    alpha = 1.0;
+    int mode = primitives[k].meta.w;
+    if (mode == ALPHA_OPAQUE) return true;
+    alpha = alpha_at(k, uv);
+    if (mode == ALPHA_MASK) {
+        bool kept = alpha >= materials[MATERIAL_ROWS * primitives[k].meta.y + 4].z;
+        alpha = 1.0;  // what is kept is opaque
+        return kept;
+    }
+    return alpha >= 0.5 / 255.0;
+}
 
 // Moller-Trumbore; t, or INFINITY for a miss. uv: barycentrics of v1 and v2.
 float hit_triangle(Primitive p, vec3 o, vec3 d, out vec2 uv) {
@@ -127,14 +160,16 @@ vec3 safe_inverse(vec3 d) {
     return 1.0 / mix(d, s, lessThan(abs(d), vec3(1e-30)));
 }
 
-// The nearest primitive hit before t_max (or, with any_hit, the first one found):
-// its index, or -1. The nearer child is visited first; the farther waits on the
+// The nearest primitive hit before t_max (or, with any_hit, the first opaque one
+// found, the blended ones before t_max multiplying `transmission` by 1 - alpha):
+// its index, or -1. Hits that do not cover (covers()) are passed over. The nearer child is visited first; the farther waits on the
 // stack with its entry distance, and is skipped when a hit nearer than that has
 // been found by the time it comes off. Inner nodes and leaves are handled in
 // loops of their own ("while-while"), so that on a SIMD machine (a CPU GL runs 8
 // invocations in lock step) the lanes descending and the lanes testing primitives
 // do not take turns every step.
-int traverse(vec3 o, vec3 d, float t_max, bool any_hit, out float t_hit, out vec2 uv_hit) {
+int traverse(vec3 o, vec3 d, float t_max, bool any_hit, out float t_hit, out vec2 uv_hit,
+             inout float transmission) {
     vec3 inv_d = safe_inverse(d);
     int stack_node[STACK_SIZE];
     float stack_t[STACK_SIZE];
@@ -177,6 +212,12 @@ int traverse(vec3 o, vec3 d, float t_max, bool any_hit, out float t_hit, out vec
             vec2 uv;
             float t = hit_primitive(k, o, d, uv);
             if (t < t_hit) {
+                float alpha;
+                if (!covers(k, uv, alpha)) continue;
+                if (any_hit && alpha < 1.0) {  // a blended surface: some of the light gets through
+                    transmission *= 1.0 - alpha;
+                    continue;
+                }
                 t_hit = t;
                 uv_hit = uv;
                 found = k;
@@ -198,7 +239,8 @@ int traverse(vec3 o, vec3 d, float t_max, bool any_hit, out float t_hit, out vec
 bool nearest_hit(vec3 o, vec3 d, out Hit h) {
     float t;
     vec2 uv;
-    int k = traverse(o, d, INFINITY, false, t, uv);
+    float unused = 1.0;
+    int k = traverse(o, d, INFINITY, false, t, uv, unused);
     h.t = t;
     h.primitive = k;
     h.uv = uv;
@@ -222,8 +264,18 @@ bool nearest_hit(vec3 o, vec3 d, out Hit h) {
     return true;
 }
 
-bool occluded(vec3 o, vec3 d, float t_max) {
+// How much light gets from o along d as far as t_max: 0 where an opaque surface
+// is in the way, else the product of 1 - alpha of the blended ones.
+float transmittance(vec3 o, vec3 d, float t_max) {
     float t;
     vec2 uv;
-    return traverse(o, d, t_max, true, t, uv) >= 0;
+    float transmission = 1.0;
+    if (traverse(o, d, t_max, true, t, uv, transmission) >= 0) return 0.0;
+    return transmission;
+}
+
+// The alpha a hit blends with (1 unless its material is BLEND).
+float blend_alpha(Hit h) {
+    if (primitives[h.primitive].meta.w != ALPHA_BLEND) return 1.0;
+    return alpha_at(h.primitive, h.uv);
 }

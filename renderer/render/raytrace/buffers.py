@@ -17,7 +17,9 @@ gives its ambient, diffuse, specular, emission, shininess, roughness and
 illumination model, as the rasterizer uses them, vertex colours replacing the
 diffuse colour; a glTF :class:`~renderer.scene.pbr_material.PbrMaterial` its base
 colour (vertex colours multiply it, as in ``pbr.frag``), metallic, roughness,
-ambient and emissive, lit by the same ``pbr_brdf`` the rasterizer evaluates.
+ambient and emissive, lit by the same ``pbr_brdf`` the rasterizer evaluates, and
+its alpha mode, cutoff and alpha (each primitive carries its material's alpha mode,
+which the traversal tests: glTF's MASK and BLEND, see ``intersect.glsl``).
 Textures are not sampled (the kinds refuse materials that have them).
 """
 
@@ -150,6 +152,9 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
         prim[nt:, 3, :2] = _int_bits(np.stack([np.full(ne, ELLIPSOID), np.array(ell_m)], axis=1))
         lo[nt:] = ell_lo
         hi[nt:] = ell_hi
+    block = material_block(materials, illumination)
+    # meta.w: the alpha mode of the primitive's material, which the traversal tests without reading it
+    prim[:, 3, 3] = _int_bits(block[prim[:, 3, 1].view(np.int32), 4, 1].astype(np.int32))
     start = time.perf_counter()
     bvh = build_bvh(lo, hi, leaf_size)
     seconds = time.perf_counter() - start
@@ -161,8 +166,7 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
     nodes[:, 1, :3] = bvh.hi
     nodes[:, 0, 3] = _int_bits(np.where(bvh.count > 0, bvh.first, bvh.left))
     nodes[:, 1, 3] = _int_bits(bvh.count)
-    return RayTraceBuffers(prim, normals, colors, nodes, material_block(materials, illumination), nt, ne, bvh,
-                           seconds)
+    return RayTraceBuffers(prim, normals, colors, nodes, block, nt, ne, bvh, seconds)
 
 
 def material_block(materials, illumination: str | None = None) -> np.ndarray:
