@@ -632,3 +632,98 @@ def test_a_blended_surface_mixes_its_colour_with_what_is_behind(make_renderer):
                 assert np.abs(raster[mask, :3] - np.round(colour * 255.0)).max() <= 2, (transparent, k)
             checked += 1
         assert checked >= 5
+
+
+# --------------------------------------------------------------------------------------
+# Bezier patches: the triangles the GPU tessellates them into.
+
+DOME_CORNERS = (-1.5, -0.5, 0.5, 1.5)
+
+
+def _dome_heights():
+    """A bump: the four inner control points high, the corners at 0, the rest half way."""
+    z = np.full((4, 4), 0.5)
+    z[1:3, 1:3] = 1.6
+    z[0, 0] = z[0, 3] = z[3, 0] = z[3, 3] = 0.0
+    return z
+
+
+def _dome_file(tessellation="16"):
+    lines = ["size 160 120", "camera 0 -3.5 3.5 0 0 0.3 0 0 1 45", "point 1 -1 5 1 1 1", "ambient 0.1 0.1 0.1",
+             "diffuse 0.8 0.6 0.3", "specular 0.3 0.3 0.3", "shininess 20"]
+    z = _dome_heights()
+    lines += [f"vertex {x} {y} {z[j, i]}" for j, y in enumerate(DOME_CORNERS) for i, x in enumerate(DOME_CORNERS)]
+    lines += [f"tessellation {tessellation}", "patch " + " ".join(str(k) for k in range(16))]
+    return "\n".join(lines) + "\n"
+
+
+def test_a_bezier_patch_is_ray_traced_as_the_gpu_tessellates_it(make_renderer):
+    """A scene file's ``vertex`` lines, ``tessellation 16`` and a ``patch``: the ray
+    tracer covers the pixels the rasterizer covers (>= 99 %; measured 100 %) and
+    lights them alike (within 2 levels inside; the rasterizer rounds, the ray
+    tracer truncates), and at the patch's centre S(1/2, 1/2), evaluated here with
+    the Bernstein weights (1, 3, 3, 1) / 8, both give the lighting equation with
+    the normal dS/du x dS/dv. Rules out patches traced at another level than the
+    rasterizer's (level 4: coverage 99.35 % alike, 18 levels off inside), the
+    control net traced as if it were the surface (92.9 %, 87 levels) and averaged
+    facet normals instead of bezier.tese's derivatives (7 levels)."""
+    from renderer import transforms
+
+    scene = parse_scene(_dome_file())
+    r = make_renderer(160, 120)
+    raster = r.render(scene, shadows=False).astype(int)
+    traced = r.render(scene, method="raytrace").astype(int)
+    assert r.last_method == "raytrace"
+    covered_r, covered_t = raster[..., :3].max(-1) > 0, traced[..., :3].max(-1) > 0  # ambient: never black
+    assert covered_r.sum() > 3000
+    assert (covered_r == covered_t).mean() >= 0.99
+    inner = covered_r & covered_t
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            inner &= np.roll(np.roll(covered_r & covered_t, dy, 0), dx, 1)
+    assert np.abs(raster - traced)[inner, :3].max() <= 2
+    # the centre of the patch, by hand
+    xs = np.array(DOME_CORNERS)
+    control = np.stack(np.broadcast_arrays(xs[None, :], xs[:, None], _dome_heights()), -1)  # [v-row, u-col]
+    w, dw = np.array([1, 3, 3, 1]) / 8.0, np.array([-3, -3, 3, 3]) / 4.0  # B(1/2) and B'(1/2)
+    centre = np.einsum("i,j,ijc->c", w, w, control)
+    normal = np.cross(np.einsum("i,j,ijc->c", w, dw, control), np.einsum("i,j,ijc->c", dw, w, control))
+    normal /= np.linalg.norm(normal)
+    eye, light = np.array([0.0, -3.5, 3.5]), np.array([1.0, -1.0, 5.0])
+    to_light = (light - centre) / np.linalg.norm(light - centre)
+    to_eye = (eye - centre) / np.linalg.norm(eye - centre)
+    half = (to_light + to_eye) / np.linalg.norm(to_light + to_eye)
+    colour = (0.1 + np.array([0.8, 0.6, 0.3]) * max(normal @ to_light, 0.0)
+              + 0.3 * max(normal @ half, 0.0) ** 20)
+    window = transforms.project(centre, np.eye(4), scene.camera.view, scene.camera.projection_matrix(160 / 120, 0.1, 100.0),
+                                (0, 0, 160, 120)).window
+    col, row = int(window[0]), 120 - 1 - int(window[1])
+    assert inner[row, col]
+    assert np.abs(traced[row, col, :3] - np.floor(np.clip(colour, 0, 1) * 255)).max() <= 2, (traced[row, col], colour)
+    assert np.abs(raster[row, col, :3] - np.round(np.clip(colour, 0, 1) * 255)).max() <= 2, (raster[row, col], colour)
+
+
+def test_auto_patches_are_traced_at_the_finest_level():
+    from renderer.render.raytrace.buffers import scene_buffers
+    from renderer.scene.mesh import MAX_TESSELLATION
+
+    for level, expected in (("16", 16), ("auto", MAX_TESSELLATION)):
+        b = scene_buffers(parse_scene(_dome_file(level)).collect()[0])
+        assert b.triangle_count == 2 * expected * expected
+
+
+def test_collapsed_patch_edges_get_their_limit_normal_as_on_the_gpu():
+    """The teapot's lid knob and bottom close on the z axis (Newell's frame) with
+    patch edges collapsed to a point, where dS/du x dS/dv vanishes: there the
+    normal is taken a little inside the patch (bezier.tese), which on the axis of
+    a surface of revolution is the axis itself. Rules out leaving the zero (or NaN)
+    cross product there."""
+    from renderer.scene.teapot import teapot_patches, tessellate_as_gpu
+
+    positions, normals, texcoords, triangles = tessellate_as_gpu(teapot_patches(), 8)
+    assert np.isfinite(normals).all() and np.allclose(np.linalg.norm(normals, axis=1), 1.0)
+    on_axis = np.linalg.norm(positions[:, :2], axis=1) < 1e-9
+    top, bottom = on_axis & (positions[:, 2] > 3.1), on_axis & (positions[:, 2] < 1e-9)
+    assert top.sum() >= 4 and bottom.sum() >= 4
+    assert np.allclose(np.abs(normals[top | bottom, 2]), 1.0, atol=1e-3)
+    assert texcoords.shape == (len(positions), 2) and triangles.max() < len(positions)

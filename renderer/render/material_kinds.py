@@ -107,9 +107,7 @@ def _common_untraced(m, mesh) -> list[str]:
     """What neither kind's material draws under the ray tracer, on any mesh (a
     scene :class:`~renderer.scene.mesh.Mesh`)."""
     out = []
-    if mesh.mode == "patches":
-        out.append("patch meshes")
-    elif mesh.mode == "points":
+    if mesh.mode == "points":
         out.append("point meshes")
     elif mesh.mode in ("lines", "line_strip", "line_loop"):
         out.append("line meshes")

@@ -30,7 +30,8 @@ import numpy as np
 
 from ..errors import ArgumentError
 
-__all__ = ["teapot_patches", "tessellate_teapot", "tessellate_patches", "patch_surface", "newell_to_glut", "TEAPOT_VERTICES", "TEAPOT_PATCH_INDICES"]
+__all__ = ["teapot_patches", "tessellate_teapot", "tessellate_patches", "patch_surface", "tessellate_as_gpu",
+           "newell_to_glut", "TEAPOT_VERTICES", "TEAPOT_PATCH_INDICES"]
 
 # fmt: off
 # The 306 control vertices of Newell's teapot (x, y, z), four per line.
@@ -286,6 +287,51 @@ def tessellate_patches(cp: np.ndarray, grid: int = 10, axis_poles: bool = False)
         tris.append(quad_tris[area2 > 1e-12] + p * per_patch)
     indices = np.concatenate(tris).astype(np.uint32)
     return pos.reshape(-1, 3), nrm.reshape(-1, 3), np.ascontiguousarray(texcoords, dtype=np.float32), indices
+
+
+def tessellate_as_gpu(cp: np.ndarray, level: int):
+    """Bicubic patches ``cp`` (P, 4, 4, 3) (``[patch, v-row, u-column]``) as the GPU
+    tessellates them at a fixed ``level`` (``shaders/bezier.tesc`` and ``.tese``:
+    GL's quad domain with equal spacing, a (level + 1)^2 lattice of (u, v) = (i /
+    level, j / level)), with positions and normals computed as ``bezier.tese``
+    computes them: the normal dP/du x dP/dv, taken at (u +- h, v +- h) toward the
+    patch's inside, h = 1e-3, where it is shorter than 1e-4 |dP/du| |dP/dv| or one
+    derivative is below 1e-5 of the other (collapsed edges). Returns ``(positions,
+    normals, texcoords, triangles)``: (N, 3) float64, unit (N, 3) float64, (N, 2)
+    the (u, v) of each point, (M, 3) indices, two triangles a lattice quad wound as
+    du x dv (zero-area ones at collapsed edges dropped); the diagonal of each quad
+    is one of the two GL may choose."""
+    cp = np.asarray(cp, dtype=np.float64)
+    level = int(level)
+    if level < 1:
+        raise ArgumentError(f"level must be >= 1, got {level!r}")
+    n = level + 1
+    t = np.arange(n) / level
+    b, db = _bernstein(t)
+    pos = np.einsum("ai,bj,pijc->pabc", b, b, cp)  # [patch, v, u]
+    du = np.einsum("ai,bj,pijc->pabc", b, db, cp)
+    dv = np.einsum("ai,bj,pijc->pabc", db, b, cp)
+    nrm = np.cross(du, dv)
+    ldu, ldv = np.linalg.norm(du, axis=-1), np.linalg.norm(dv, axis=-1)
+    bad = (np.linalg.norm(nrm, axis=-1) <= 1e-4 * ldu * ldv) | (np.minimum(ldu, ldv) <= 1e-5 * np.maximum(ldu, ldv))
+    if np.any(bad):
+        p_idx, a_idx, b_idx = np.nonzero(bad)
+        h = 1e-3
+        uu, vv = t[b_idx], t[a_idx]
+        du2, dv2 = _eval_derivs(cp[p_idx], np.where(uu < 0.5, uu + h, uu - h), np.where(vv < 0.5, vv + h, vv - h))
+        nrm[p_idx, a_idx, b_idx] = np.cross(du2, dv2)
+    length = np.linalg.norm(nrm, axis=-1, keepdims=True)
+    nrm = nrm / np.where(length > 0, length, 1.0)
+    count, per_patch = len(cp), n * n
+    uu, vv = np.meshgrid(t, t, indexing="xy")
+    texcoords = np.broadcast_to(np.stack([uu, vv], -1).reshape(1, per_patch, 2), (count, per_patch, 2)).reshape(-1, 2)
+    a, c = np.meshgrid(np.arange(level), np.arange(level), indexing="ij")
+    v00 = (a * n + c).ravel()
+    quad = np.concatenate([np.stack([v00, v00 + 1, v00 + n + 1], -1), np.stack([v00, v00 + n + 1, v00 + n], -1)])
+    tris = (quad[None] + (np.arange(count) * per_patch)[:, None, None]).reshape(-1, 3)
+    flat = pos.reshape(-1, 3)
+    area2 = np.linalg.norm(np.cross(flat[tris[:, 1]] - flat[tris[:, 0]], flat[tris[:, 2]] - flat[tris[:, 0]]), axis=-1)
+    return flat, nrm.reshape(-1, 3), np.ascontiguousarray(texcoords), tris[area2 > 0]
 
 
 def newell_to_glut(points: np.ndarray, size: float) -> np.ndarray:

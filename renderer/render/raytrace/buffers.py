@@ -9,8 +9,9 @@ What the ray tracer takes from each drawable: a mesh with an analytic shape
 world matrix (an ellipsoid), unless the mesh has vertex colours, which only its
 triangles carry; any other mesh of a triangle mode is its triangles,
 transformed by the world matrix, with its vertex normals (transformed by the
-inverse transpose) and colours interpolated across each one; points and lines
-are not traced.
+inverse transpose) and colours interpolated across each one; a patch mesh is the
+triangles the GPU tessellates it into (:func:`surface`, at :func:`patch_level`:
+its fixed level, or the finest for ``"auto"``); points and lines are not traced.
 
 Materials (:func:`material_block`): a course :class:`~renderer.scene.material.Material`
 gives its ambient, diffuse, specular, emission, shininess, roughness and
@@ -34,7 +35,8 @@ from ...scene.analytic import Sphere
 from ...scene.bvh import Bvh, build_bvh
 from ...scene.material import ILLUMINATIONS
 from ...scene.pbr_material import ALPHA_MODES
-from ...scene.mesh import TRIANGLE_MODES
+from ...scene.mesh import MAX_TESSELLATION, TRIANGLE_MODES
+from ...scene.teapot import tessellate_as_gpu
 from ..material_kinds import kind_of
 
 TRIANGLE, ELLIPSOID = 0, 1
@@ -78,7 +80,7 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
     for d in drawables:
         mesh, world = d.mesh, np.asarray(d.world, dtype=np.float64)
         analytic = isinstance(mesh.analytic, Sphere) and mesh.colors is None  # colours: the triangles carry them
-        if analytic or mesh.mode in TRIANGLE_MODES:
+        if analytic or mesh.mode in TRIANGLE_MODES or mesh.mode == "patches":
             key = id(d.material)
             if key not in material_index:
                 material_index[key] = len(materials)
@@ -103,22 +105,22 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
             ell_hi.append(placed[:3, 3] + half)
             ell_m.append(m)
             continue
-        tris = mesh.triangles()
+        positions, normals, colors, tris = surface(mesh)
         if len(tris) == 0:
             continue
-        p = mesh.positions.astype(np.float64) @ world[:3, :3].T + world[:3, 3]
+        p = positions.astype(np.float64) @ world[:3, :3].T + world[:3, 3]
         upper = world[:3, :3]
         try:
             normal_matrix = np.linalg.inv(upper).T
         except np.linalg.LinAlgError:
             normal_matrix = np.linalg.pinv(upper).T
-        n = mesh.normals.astype(np.float64) @ normal_matrix.T
+        n = normals.astype(np.float64) @ normal_matrix.T
         length = np.linalg.norm(n, axis=1, keepdims=True)
         n = np.where(length > 0, n / np.where(length > 0, length, 1.0), 0.0)
         tri_v.append(p[tris])
         tri_n.append(n[tris])
         tri_m.append(np.full(len(tris), m))
-        tri_c.append(None if mesh.colors is None else mesh.colors[tris])
+        tri_c.append(None if colors is None else colors[tris])
     if not tri_v and not ell_rows:  # nothing to hit: one degenerate triangle, which no ray hits
         tri_v, tri_n, tri_m, tri_c = [np.zeros((1, 3, 3))], [np.zeros((1, 3, 3))], [np.zeros(1, np.int64)], [None]
     nt = sum(len(t) for t in tri_v)
@@ -167,6 +169,29 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
     nodes[:, 0, 3] = _int_bits(np.where(bvh.count > 0, bvh.first, bvh.left))
     nodes[:, 1, 3] = _int_bits(bvh.count)
     return RayTraceBuffers(prim, normals, colors, nodes, block, nt, ne, bvh, seconds)
+
+
+def patch_level(mesh) -> int:
+    """The level the ray tracer tessellates a patch mesh at: its own where fixed
+    (the rasterizer's too, so both draw the same triangles); for ``"auto"``
+    :data:`~renderer.scene.mesh.MAX_TESSELLATION`, the finest level the rasterizer
+    ever gives an edge (its ``auto`` level follows each edge's length on screen,
+    which mirror and shadow rays do not see from the camera)."""
+    return MAX_TESSELLATION if mesh.tessellation == "auto" else int(mesh.tessellation)
+
+
+def surface(mesh):
+    """A triangle or patch mesh as ``(positions, normals, colors, triangles)`` in
+    its own space: a triangle mode's arrays and triangles; a patch mesh tessellated
+    as the GPU does (:func:`~renderer.scene.teapot.tessellate_as_gpu` at
+    :func:`patch_level`), without vertex colours (``bezier.tese`` hands on the
+    material's diffuse colour)."""
+    if mesh.mode == "patches":
+        order = mesh.indices.astype(np.int64) if mesh.indices is not None else np.arange(len(mesh.positions))
+        control = mesh.positions.astype(np.float64)[order].reshape(-1, 4, 4, 3)
+        positions, normals, _, tris = tessellate_as_gpu(control, patch_level(mesh))
+        return positions, normals, None, tris
+    return mesh.positions, mesh.normals, mesh.colors, mesh.triangles()
 
 
 def material_block(materials, illumination: str | None = None) -> np.ndarray:
