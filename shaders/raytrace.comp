@@ -11,7 +11,8 @@
 //   I = ambient base + emissive + sum_i V_i att_i L_i pbr_brdf(N, V, L_i) max(N.L_i, 0)
 // (brdf.glsl's pbr_brdf, base the base colour times any vertex colour), and casts
 // no mirror ray: its specular reflection is the BRDF's rough lobe, which a perfect
-// mirror ray does not sample (the rasterizer has no mirror either). glTF's alpha
+// mirror ray does not sample (the rasterizer has no mirror either). An unlit course
+// material (MATERIAL_UNLIT) is its vertex or diffuse colour, unlit. glTF's alpha
 // modes (intersect.glsl): a MASK surface's cut-outs are not there for any ray; a BLEND
 // surface of alpha a gives a of its colour and passes 1 - a of what is behind it
 // (main, radiance) and of the light to shadow rays. One invocation per pixel of the
@@ -112,10 +113,21 @@ vec3 shade_pbr(Hit h, int m, vec3 P, vec3 V, out vec3 mirror_weight) {
     return color;
 }
 
+// An unlit course material (MATERIAL_UNLIT): its vertex colour, else its diffuse
+// colour, clamped as mesh.vert hands it on; no lights, no shadow rays, no mirror.
+vec3 shade_unlit(Hit h, int m, out vec3 mirror_weight) {
+    vec3 color = materials[m + 1].rgb;
+    vec4 vc;
+    if (vertex_color(h.primitive, h.uv, vc)) color = vc.rgb;
+    mirror_weight = vec3(0.0);
+    return clamp(color, 0.0, 1.0);
+}
+
 vec3 shade(Hit h, vec3 P, vec3 V, out vec3 mirror_weight) {
     int m = MATERIAL_ROWS * h.material;
     int kind = int(materials[m + 4].x);
     if (kind == MATERIAL_PBR) return shade_pbr(h, m, P, V, mirror_weight);
+    if (kind == MATERIAL_UNLIT) return shade_unlit(h, m, mirror_weight);
     return shade_course(h, m, P, V, mirror_weight);
 }
 

@@ -727,3 +727,56 @@ def test_collapsed_patch_edges_get_their_limit_normal_as_on_the_gpu():
     assert top.sum() >= 4 and bottom.sum() >= 4
     assert np.allclose(np.abs(normals[top | bottom, 2]), 1.0, atol=1e-3)
     assert texcoords.shape == (len(positions), 2) and triangles.max() < len(positions)
+
+
+# --------------------------------------------------------------------------------------
+# Unlit course materials: their colour, whatever the lights, shadows and mirrors.
+
+def test_unlit_materials_are_their_colour_under_lights_shadows_and_mirrors(make_renderer):
+    """Two unlit quads at z = 0, one with vertex colours linear in x and y (so the
+    interpolation over any triangulation is that linear function), one with a
+    diffuse colour above 1 (clamped, as mesh.vert does), both with ambient,
+    emission and specular that an unlit material ignores, under a directional
+    light that a wall off to the side keeps from them, and an emissive ceiling
+    behind the camera that a mirror ray would see. Each pixel is its colour,
+    worked out from the camera ray's crossing of z = 0 in numpy. Rules out unlit
+    materials lit (the lighting equation, or ambient and emission added), shadowed,
+    or reflecting, and vertex colours ignored."""
+    unlit = dict(unlit=True, ambient=(0.3, 0.3, 0.3), emission=(0.2, 0.2, 0.2), specular=(0.5, 0.5, 0.5),
+                 shininess=10)
+
+    def quad(x0, x1, colors=None):
+        return Mesh([(x0, -0.8, 0), (x1, -0.8, 0), (x1, 0.8, 0), (x0, 0.8, 0)], indices=[0, 1, 2, 0, 2, 3],
+                    colors=colors)
+
+    def ramp(x, y):  # the vertex colours' linear function
+        return np.stack([0.5 + 0.25 * x, 0.5 + 0.5 * y, np.full(np.shape(x), 0.3)], -1)
+
+    corners = np.array([(-1.8, -0.8), (-0.2, -0.8), (-0.2, 0.8), (-1.8, 0.8)])
+    scene = Scene(background=(0, 0, 0))
+    scene.add(quad(-1.8, -0.2, ramp(corners[:, 0], corners[:, 1])), material=Material(diffuse=(1, 1, 1), **unlit))
+    scene.add(quad(0.2, 1.8), material=Material(diffuse=(1.5, 0.3, 0.6), **unlit))
+    wall = Mesh([(2.5, -3, 0), (2.5, 3, 0), (2.5, 3, 2.5), (2.5, -3, 2.5)], indices=[0, 1, 2, 0, 2, 3])
+    scene.add(wall, material=Material(diffuse=(1, 1, 1)))
+    ceiling = Mesh([(-9, -9, 5), (9, -9, 5), (9, 9, 5), (-9, 9, 5)], indices=[0, 1, 2, 0, 2, 3])
+    scene.add(ceiling, material=Material(ambient=(0, 0, 0), emission=(0.5, 0.5, 0.5)))
+    scene.add(DirectionalLight(direction=(1.0, 0.0, 0.3), color=(1, 1, 1)))
+    scene.add(PointLight(position=(0, 0, 2), color=(1, 1, 1)))  # unshadowed, and still no effect
+    size = 96
+    r = make_renderer(size, size)
+    traced = r.render(scene, ALPHA_CAMERA, method="raytrace").astype(int)
+    raster = r.render(scene, ALPHA_CAMERA).astype(int)
+
+    def classify(q, w):
+        x, y = q[..., 0], q[..., 1]
+        return np.where(np.abs(y) <= 0.8, np.where((x >= -1.8) & (x <= -0.2), 1, np.where((x >= 0.2) & (x <= 1.8), 2, 0)), 0)
+
+    label, clear = _labels(size, classify)
+    origins, directions = pixel_rays(ALPHA_CAMERA, size, size)
+    (q, _) = plane_crossing(origins, directions, 0.0)
+    expected = np.where((label == 1)[..., None], ramp(q[..., 0], q[..., 1]), np.array([1.0, 0.3, 0.6]))
+    for k in (1, 2):
+        mask = (label == k) & clear
+        assert mask.sum() > 300
+        assert np.abs(traced[mask, :3] - np.floor(expected[mask] * 255)).max() <= 1, k
+        assert np.abs(raster[mask, :3] - np.round(expected[mask] * 255)).max() <= 1, k

@@ -173,8 +173,6 @@ class CourseKind(MaterialKind):
             out.append("material edges")
         if m.face_normals:
             out.append("material face_normals")
-        if m.unlit:
-            out.append("unlit material")
         if m.shading != "phong":
             out.append(f"material shading {m.shading!r} (the ray tracer shades per pixel)")
         return out

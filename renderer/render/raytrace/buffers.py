@@ -16,7 +16,7 @@ its fixed level, or the finest for ``"auto"``); points and lines are not traced.
 Materials (:func:`material_block`): a course :class:`~renderer.scene.material.Material`
 gives its ambient, diffuse, specular, emission, shininess, roughness and
 illumination model, as the rasterizer uses them, vertex colours replacing the
-diffuse colour; a glTF :class:`~renderer.scene.pbr_material.PbrMaterial` its base
+diffuse colour (an ``unlit`` one only its vertex or diffuse colour); a glTF :class:`~renderer.scene.pbr_material.PbrMaterial` its base
 colour (vertex colours multiply it, as in ``pbr.frag``), metallic, roughness,
 ambient and emissive, lit by the same ``pbr_brdf`` the rasterizer evaluates, and
 its alpha mode, cutoff and alpha (each primitive carries its material's alpha mode,
@@ -217,7 +217,7 @@ def material_block(materials, illumination: str | None = None) -> np.ndarray:
             continue
         model = ILLUMINATIONS.index(illumination or m.illumination)
         out[k, :4] = [[*m.ambient, m.shininess], [*m.diffuse, m.roughness], [*m.specular, model], [*m.emission, 0.0]]
-        out[k, 4, 0] = MATERIAL_COURSE
+        out[k, 4, 0] = MATERIAL_UNLIT if m.unlit else MATERIAL_COURSE
     return out
 
 
