@@ -780,3 +780,45 @@ def test_unlit_materials_are_their_colour_under_lights_shadows_and_mirrors(make_
         assert mask.sum() > 300
         assert np.abs(traced[mask, :3] - np.floor(expected[mask] * 255)).max() <= 1, k
         assert np.abs(raster[mask, :3] - np.round(expected[mask] * 255)).max() <= 1, k
+
+
+# --------------------------------------------------------------------------------------
+# The scene buffers' cache.
+
+def test_a_mesh_replaced_by_one_at_the_same_address_is_traced_anew(make_renderer):
+    """Eight frames in a row, each replacing the node's mesh by a new one (on
+    alternate sides of the view) made after the old one is gone, so that CPython
+    may give it the old one's address: each frame shows the new quad where its
+    corners project, and nothing where the old one was. Rules out scene buffers
+    keyed by id(mesh) alone (the old mesh freed, the new one took its address
+    in every frame and the old geometry was traced again: 8 stale frames of 8)."""
+    from renderer import transforms
+
+    scene = Scene(background=(0, 0, 0))
+    positions, indices = _quad_arrays(-1.0)
+    node = scene.add(Mesh(positions, indices=indices), material=Material(ambient=(0, 0, 0), emission=(1, 1, 1)),
+                     name="quad")
+    camera = ALPHA_CAMERA
+    size = 64
+    r = make_renderer(size, size)
+    r.render(scene, camera, method="raytrace")
+
+    def pixel(x):  # the image pixel of the world point (x, 0, 0)
+        w = transforms.project(np.array([x, 0.0, 0.0]), np.eye(4), camera.view, camera.projection_matrix(1.0),
+                               (0, 0, size, size)).window
+        return size - 1 - int(w[1]), int(w[0])
+
+    for frame in range(8):
+        side = 1.0 if frame % 2 == 0 else -1.0
+        positions, indices = _quad_arrays(side)  # made first: the Mesh is the next object of its size
+        node.mesh = None  # the old mesh is freed here (nothing else holds it) ...
+        node.mesh = Mesh(positions, indices=indices)  # ... and its memory is free for this one
+        image = r.render(scene, camera, method="raytrace")
+        assert tuple(image[pixel(side)][:3]) == (255, 255, 255), frame
+        assert tuple(image[pixel(-side)][:3]) == (0, 0, 0), frame
+
+
+def _quad_arrays(x):
+    """A 0.8-wide quad centred on (x, 0, 0), facing +z: positions and indices."""
+    return (np.array([(x - 0.4, -0.4, 0), (x + 0.4, -0.4, 0), (x + 0.4, 0.4, 0), (x - 0.4, 0.4, 0)], np.float32),
+            np.array([0, 1, 2, 0, 2, 3]))

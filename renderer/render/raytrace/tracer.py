@@ -8,6 +8,7 @@ import numpy as np
 
 from ...gl.compute import REQUIRED_GL, ComputeRayTracer
 from ...scene.graph import Drawable
+from ..material_kinds import kind_of
 from ..methods import check_method, choose_method
 from .capabilities import unsupported
 from .buffers import DEFAULT_MAXDEPTH, RAY_OFFSET, RayTraceBuffers, ray_camera, scene_buffers
@@ -40,20 +41,29 @@ def resolve_method(method: str, scene, gl_version: int | None = None, drawables:
 class RayTracer:
     """Ray-traces frames in one context (call with it current). The buffers of the
     last scene state are kept: tracing the same scene again (same meshes,
-    materials and matrices) uploads nothing."""
+    materials and matrices) uploads nothing.
+
+    The scene state is keyed by the identities of its meshes, materials and their
+    textures (and the materials' ``key()`` and the world matrices), and the tracer
+    holds those objects for as long as it keeps the key: an object it keyed cannot
+    be freed, so its address cannot be taken by a new one that the key would
+    mistake for it (a mesh replaced by another one made at the same address)."""
 
     def __init__(self, ctx, programs):
         self.gpu = ComputeRayTracer(ctx, programs)
         self._key = None
+        self._held: tuple = ()  # what the key's ids name, kept alive while the key is
         self._buffers: RayTraceBuffers | None = None
 
     def buffers(self, drawables, illumination: str | None = None) -> RayTraceBuffers:
-        key = (illumination, tuple((id(d.mesh), id(d.material), d.material.key(), d.world.tobytes())
-                                   for d in drawables))
+        held = tuple((d.mesh, d.material, tuple(kind_of(d.material).textures(d.material))) for d in drawables)
+        key = (illumination, tuple((id(mesh), id(material), tuple(map(id, textures)), material.key(),
+                                    d.world.tobytes()) for (mesh, material, textures), d in zip(held, drawables)))
         if key != self._key or self._buffers is None:
-            self._buffers = None
+            self._buffers = self._key = None
+            self._held = ()
             self._buffers = scene_buffers(drawables, illumination=illumination)
-            self._key = key
+            self._key, self._held = key, held
         return self._buffers
 
     def render(self, frame, scene, width: int, height: int, *, object_transform=None, illumination=None,
@@ -77,3 +87,4 @@ class RayTracer:
         self.gpu.release()
         self._buffers = None
         self._key = None
+        self._held = ()
