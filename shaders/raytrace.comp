@@ -4,7 +4,8 @@
 // (intersect.glsl, through the BVH), then at every hit
 //   I = A + E + sum_i V_i att_i L_i (D max(N.L, 0) + specular_i)  +  S I_R
 // with V_i a shadow ray toward light i from P + offset L, I_R the mirror ray from
-// P + offset R, up to max_depth reflections (0: none), and misses black. The colour
+// P + offset R, up to max_depth reflections (0: none), and misses black (but see the
+// environment below). The colour
 // is clamped and truncated to 8 bits (the grader's int(255 c)). Lights come in the
 // rasterizer's Lights block, in world space; the illumination model is the
 // material's. A glTF material (MATERIAL_PBR) is lit as pbr.frag lights it:
@@ -15,8 +16,10 @@
 // material (MATERIAL_UNLIT) is its vertex or diffuse colour, unlit. glTF's alpha
 // modes (intersect.glsl): a MASK surface's cut-outs are not there for any ray; a BLEND
 // surface of alpha a gives a of its colour and passes 1 - a of what is behind it
-// (main, radiance) and of the light to shadow rays. One invocation per pixel of the
-// current tile (tile_origin).
+// (main, radiance) and of the light to shadow rays. With the scene's environment
+// (HAS_ENVIRONMENT) rays that escape see its image (the primary ones where it is the
+// background, mirror rays always) and glTF surfaces get its image-based light as in
+// pbr.frag. One invocation per pixel of the current tile (tile_origin).
 layout(local_size_x = 8, local_size_y = 8) in;
 
 // BLEND surfaces one ray goes through at most (the next surface is taken as opaque).
@@ -25,6 +28,8 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #define HAS_SPOT 1
 #include "material.glsl"
 #include "lighting.glsl"
+// pbr.glsl: with HAS_ENVIRONMENT, its environment_light
+#include "pbr.glsl"
 #include "output.glsl"
 #include "intersect.glsl"
 
@@ -33,7 +38,7 @@ layout(std430, binding = 4) writeonly buffer Pixels { uint pixels[]; };
 
 uniform ivec2 image_size;
 uniform ivec2 tile_origin;
-uniform mat4 eye_to_world;       // the inverse of the view matrix
+uniform mat4 camera_to_world;    // the inverse of the view matrix
 uniform vec4 lens;               // perspective: 1/P00, 1/P11, P02, P12; orthographic: 1/P00, 1/P11, P03, P13
 uniform int orthographic;
 uniform int max_depth;           // reflections after the primary ray
@@ -52,9 +57,37 @@ void camera_ray(vec2 pixel, out vec3 origin, out vec3 dir) {
         o = vec3(0.0);
         d = vec3((ndc + lens.zw) * lens.xy, -1.0);
     }
-    origin = (eye_to_world * vec4(o, 1.0)).xyz;
-    dir = normalize(mat3(eye_to_world) * d);
+    origin = (camera_to_world * vec4(o, 1.0)).xyz;
+    dir = normalize(mat3(camera_to_world) * d);
 }
+
+#if HAS_ENVIRONMENT
+// The scene's environment (renderer/scene/environment.py): its image, seen by the rays
+// that escape, and (pbr.glsl) its prefiltered chain and irradiance lighting glTF
+// surfaces; pbr.glsl's eye_to_world is the identity here (the ray tracer works in
+// world space).
+uniform sampler2D background_map;
+uniform int environment_background;  // whether the image is the background (else the colour is)
+
+// What a ray that escapes sees: the image in its direction at level of detail `lod`.
+vec3 environment_seen(vec3 dir, float lod) {
+    return environment_intensity * textureLod(background_map, equirectangular(dir), lod).rgb;
+}
+
+// The image behind a pixel, as background.frag draws it: its level of detail from the
+// change of the unwrapped coordinates to the next pixel across and down (the
+// rasterizer's derivatives), without the seam's jump in u.
+vec3 environment_background_at(vec2 pixel, vec3 dir) {
+    vec3 o, dx_dir, dy_dir;
+    camera_ray(pixel + vec2(1.0, 0.0), o, dx_dir);
+    camera_ray(pixel + vec2(0.0, 1.0), o, dy_dir);
+    vec2 uv = equirectangular(dir);
+    vec2 dx = equirectangular(dx_dir) - uv, dy = equirectangular(dy_dir) - uv;
+    dx.x -= round(dx.x);
+    dy.x -= round(dy.x);
+    return environment_intensity * textureGrad(background_map, uv, dx, dy).rgb;
+}
+#endif
 
 // How much of light i reaches P (toward it along L): the shadow ray's transmittance.
 float lit(int i, vec3 P, vec3 L) {
@@ -108,6 +141,9 @@ vec3 shade_pbr(Hit h, int m, vec3 P, vec3 V, out vec3 mirror_weight) {
         color += lit(i, P, L) * term;
     }
     color += materials[m].rgb * base;  // ambient, scaled by the base colour
+#if HAS_ENVIRONMENT
+    color += environment_light(h.normal, V, base, metallic, roughness);  // image-based, as pbr.frag
+#endif
     color += materials[m + 3].rgb;     // emissive
     mirror_weight = vec3(0.0);
     return color;
@@ -140,7 +176,12 @@ vec3 radiance(vec3 origin, vec3 dir, int reflections) {
     vec3 weight = vec3(1.0);
     for (int step = 0; step <= reflections + MAX_LAYERS; ++step) {
         Hit h;
-        if (!nearest_hit(origin, dir, h)) break;
+        if (!nearest_hit(origin, dir, h)) {
+#if HAS_ENVIRONMENT
+            color += weight * environment_seen(dir, 0.0);  // level 0: a mirror ray has no footprint here
+#endif
+            break;
+        }
         vec3 P = origin + h.t * dir;
         vec3 mirror_weight;
         vec3 c = shade(h, P, -dir, mirror_weight);
@@ -176,6 +217,13 @@ void main() {
     for (int layer = 0; layer <= MAX_LAYERS; ++layer) {
         Hit h;
         if (!nearest_hit(origin, dir, h)) {
+#if HAS_ENVIRONMENT
+            if (environment_background == 1) {  // drawn opaque, as background.frag
+                color += remaining * encode_output(environment_background_at(vec2(pixel) + 0.5, dir));
+                coverage += remaining;
+                break;
+            }
+#endif
             color += remaining * background_alpha * encode_output(background);
             coverage += remaining * background_alpha;
             break;

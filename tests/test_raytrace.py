@@ -822,3 +822,83 @@ def _quad_arrays(x):
     """A 0.8-wide quad centred on (x, 0, 0), facing +z: positions and indices."""
     return (np.array([(x - 0.4, -0.4, 0), (x + 0.4, -0.4, 0), (x + 0.4, 0.4, 0), (x - 0.4, 0.4, 0)], np.float32),
             np.array([0, 1, 2, 0, 2, 3]))
+
+
+# --------------------------------------------------------------------------------------
+# The scene's environment: what escaping rays see, and glTF's image-based light.
+
+def _sky(d):
+    """The environment's radiance in direction d: smooth, so that sampling it
+    anywhere between texels gives the function (0.1 of a level at 64 x 32)."""
+    return np.stack([0.5 + 0.4 * d[..., 0], 0.5 + 0.4 * d[..., 1], 0.5 + 0.4 * d[..., 2]], -1)
+
+
+def test_escaping_rays_see_the_environment_and_gltf_surfaces_its_light(make_renderer):
+    """An environment made from a known function of direction (intensity 0.9),
+    a glTF sphere and a mirror sphere (course specular 1, nothing else), no
+    lights. Background pixels are 0.9 f(d) of their ray (scene/environment.py's
+    direction convention, in numpy), ray-traced and rasterized; the mirror
+    sphere shows 0.9 f(r) of the reflected ray r (numpy: the hit on the exact
+    sphere); the glTF sphere, lit by the environment alone, is the rasterizer's
+    (pbr.glsl's environment_light, shared). Rules out escaping rays that see the
+    background colour (or black) and a mirrored or transposed direction
+    convention, and glTF surfaces without the image-based term. An environment
+    that is not the background is seen in the mirror only."""
+    from renderer import Environment, PbrMaterial
+    from renderer.scene.environment import directions
+
+    d, _ = directions(32, 64)
+    scene = Scene(background=(0.0, 0.0, 0.0))
+    scene.environment = Environment(_sky(d).astype(np.float32), intensity=0.9)
+    glossy = PbrMaterial(base_color=(0.8, 0.6, 0.4), metallic=0.5, roughness=0.5)
+    scene.add(shapes.sphere(0.6, 160, 80), material=glossy, matrix=_translate(-0.8, 0, 0))
+    mirror = Material(ambient=(0, 0, 0), diffuse=(0, 0, 0), specular=(1, 1, 1))
+    scene.add(shapes.sphere(0.6, 24, 12), material=mirror, matrix=_translate(0.8, 0, 0))
+    camera = Camera.perspective(70, near=0.5, far=20).look_at((0.3, 0.6, 2.5), (0, 0, 0), (0, 1, 0))
+    size = 96
+    r = make_renderer(size, size)
+    traced = r.render(scene, camera, method="raytrace").astype(int)
+    raster = r.render(scene, camera).astype(int)
+    origins, rays = pixel_rays(camera, size, size)
+    centres = {"glossy": np.array([-0.8, 0, 0]), "mirror": np.array([0.8, 0, 0])}
+    hits = {}
+    for name, c in centres.items():
+        p, hit = unit_sphere_hits((origins - c) / 0.6, rays)
+        hits[name] = (p * 0.6 + c, p, hit)
+
+    def inner(mask):
+        out = mask.copy()
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                out &= np.roll(np.roll(mask, dy, 0), dx, 1)
+        return out
+
+    sky = inner(~hits["glossy"][2] & ~hits["mirror"][2])
+    assert sky.sum() > 3000
+    expected = np.clip(0.9 * _sky(rays), 0, 1) * 255
+    assert np.abs(traced[sky, :3] - np.floor(expected[sky])).max() <= 2
+    assert np.abs(raster[sky, :3] - np.round(expected[sky])).max() <= 2
+    point, n, on_mirror = hits["mirror"]
+    reflected = rays - 2 * np.sum(rays * n, axis=-1, keepdims=True) * n
+    # leave out the reflected rays that hit the glossy sphere
+    _, sees_glossy = unit_sphere_hits((point - centres["glossy"]) / 0.6, reflected)
+    ahead = np.sum((centres["glossy"] - point) * reflected, axis=-1) > 0
+    seen = inner(on_mirror & ~(sees_glossy & ahead))
+    assert seen.sum() > 300
+    expected = np.clip(0.9 * _sky(reflected), 0, 1) * 255
+    assert np.abs(traced[seen, :3] - np.floor(expected[seen])).max() <= 3
+    glossy_inner = inner(hits["glossy"][2])
+    assert glossy_inner.sum() > 300
+    assert np.abs(traced[glossy_inner, :3] - raster[glossy_inner, :3]).max() <= 2
+    assert traced[glossy_inner, :3].min() > 20, "lit by the environment alone (black without it)"
+    # an environment that is not the background: the background colour behind, the image in the mirror
+    scene.environment = Environment(_sky(d).astype(np.float32), intensity=0.9, background=False)
+    again = r.render(scene, camera, method="raytrace").astype(int)
+    assert (again[sky, :3] == 0).all()
+    assert np.array_equal(again[seen], traced[seen])
+
+
+def _translate(x, y, z):
+    m = np.eye(4)
+    m[:3, 3] = (x, y, z)
+    return m

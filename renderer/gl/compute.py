@@ -5,7 +5,9 @@ The GL layer knows the buffers only by their attributes (``primitives``,
 ``normals``, ``nodes``, ``materials``, ``colors``: float32 arrays, see
 :mod:`renderer.render.raytrace.buffers`) and the camera by ``eye_to_world``,
 ``lens`` and ``orthographic``. The lights are the rasterizer's Lights uniform
-block (:func:`renderer.gl.draw.light_block`) in world space.
+block (:func:`renderer.gl.draw.light_block`) in world space. A scene's
+environment (``image``, ``texture``, ``sh``, ``intensity``, ``background``) is
+bound from the rasterizer's texture cache, as ``draw.py`` binds it.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ STAGES = {"compute": "raytrace.comp"}
 LOCAL_SIZE = 8  # raytrace.comp's local_size_x and _y
 LIGHTS_BINDING = 0
 REQUIRED_GL = 430
+BACKGROUND_UNIT, ENVIRONMENT_UNIT = 0, 1  # texture units of the environment's image and prefiltered chain
 
 
 class ComputeRayTracer:
@@ -29,12 +32,13 @@ class ComputeRayTracer:
     buffers of the last scene traced (kept while the same buffers object is traced
     again) and the pixel buffer."""
 
-    def __init__(self, ctx: moderngl.Context, programs: ProgramLibrary):
+    def __init__(self, ctx: moderngl.Context, programs: ProgramLibrary, textures=None):
         if ctx.version_code < REQUIRED_GL:
             raise GLUnavailableError(f"ray tracing needs OpenGL 4.3 compute shaders; this context has "
                                      f"{ctx.version_code // 100}.{ctx.version_code % 100 // 10}")
         self.ctx = ctx
         self.programs = programs
+        self.textures = textures  # the drawer's GPU texture cache (gl/resource_cache.py), for the environment
         self._scene = None  # the buffers object uploaded
         self._gpu: list[moderngl.Buffer] = []
         self._pixels: moderngl.Buffer | None = None
@@ -52,13 +56,17 @@ class ComputeRayTracer:
 
     def trace(self, buffers, camera, lights, width: int, height: int, *, max_depth: int, ray_offset: float,
               background=(0.0, 0.0, 0.0), background_alpha: float = 1.0, srgb: bool = False, tile: int = 64,
-              progress=None) -> np.ndarray:
+              environment=None, progress=None) -> np.ndarray:
         """The image, (H, W, 4) uint8, top row first. ``lights`` are placed lights
-        (world space); ``progress(done, total)`` is called after every tile, each
-        of which is finished before the next is dispatched (so a KeyboardInterrupt
-        stops the trace between tiles)."""
+        (world space); ``environment``: the scene's Environment, or None;
+        ``progress(done, total)`` is called after every tile, each of which is
+        finished before the next is dispatched (so a KeyboardInterrupt stops the
+        trace between tiles)."""
         ctx = self.ctx
-        prog = self.programs.program(STAGES, {"MAX_LIGHTS": MAX_LIGHTS, "OUTPUT_SRGB": int(bool(srgb))})
+        if environment is not None and self.textures is None:
+            raise GLUnavailableError("this ray tracer has no texture cache to bind the environment from")
+        prog = self.programs.program(STAGES, {"MAX_LIGHTS": MAX_LIGHTS, "OUTPUT_SRGB": int(bool(srgb)),
+                                              "HAS_ENVIRONMENT": int(environment is not None)})
         self._upload(buffers)
         for binding, b in zip((0, 1, 2, 3, 5), self._gpu):
             b.bind_to_storage_buffer(binding)
@@ -76,13 +84,24 @@ class ComputeRayTracer:
         _set(prog, "Lights", binding=LIGHTS_BINDING)
         _set(prog, "num_lights", len(lights))
         _set(prog, "image_size", (width, height))
-        _set(prog, "eye_to_world", tuple(np.asarray(camera.eye_to_world, np.float32).T.reshape(-1)))
+        _set(prog, "camera_to_world", tuple(np.asarray(camera.eye_to_world, np.float32).T.reshape(-1)))
         _set(prog, "lens", tuple(float(v) for v in camera.lens))
         _set(prog, "orthographic", int(camera.orthographic))
         _set(prog, "max_depth", int(max_depth))
         _set(prog, "ray_offset", float(ray_offset))
         _set(prog, "background", tuple(float(v) for v in background))
         _set(prog, "background_alpha", float(background_alpha))
+        if environment is not None:
+            self.textures.collect()
+            self.textures.get(environment.image).use(BACKGROUND_UNIT)
+            self.textures.get(environment.texture).use(ENVIRONMENT_UNIT)
+            _set(prog, "background_map", BACKGROUND_UNIT)
+            _set(prog, "environment_map", ENVIRONMENT_UNIT)
+            _write(prog, "environment_sh", np.asarray(environment.sh, np.float32).tobytes())
+            _set(prog, "environment_levels", float(len(environment.texture.levels)))
+            _set(prog, "environment_intensity", float(environment.intensity))
+            _set(prog, "eye_to_world", (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0))  # world space already
+            _set(prog, "environment_background", int(bool(environment.background)))
         tiles = [(x, y) for y in range(0, height, tile) for x in range(0, width, tile)]
         groups = -(-tile // LOCAL_SIZE)
         for k, (x, y) in enumerate(tiles):
@@ -115,3 +134,11 @@ def _set(prog, name: str, value=None, *, binding: int | None = None) -> None:
         member.binding = binding
     else:
         member.value = value
+
+
+def _write(prog, name: str, data: bytes) -> None:
+    try:
+        member = prog[name]
+    except KeyError:
+        return  # optimized out
+    member.write(data)

@@ -318,7 +318,7 @@ class OffscreenRenderer:
 
     def _tracer(self) -> RayTracer:
         if self._raytracer is None:
-            self._raytracer = RayTracer(self._context().ctx, self._frames.drawer.programs)
+            self._raytracer = RayTracer(self._context().ctx, self._frames.drawer.programs, self._frames.drawer.textures)
         return self._raytracer
 
     def render_depth(self, scene: Scene, camera: Camera | None = None, object_transform=None) -> np.ndarray:

@@ -45,9 +45,11 @@ layout(std430, binding = 3) readonly buffer Materials { vec4 materials[]; };
 #define MATERIAL_COURSE 0
 #define MATERIAL_UNLIT 1
 #define MATERIAL_PBR 2
+#ifndef ALPHA_OPAQUE  // pbr.glsl's
 #define ALPHA_OPAQUE 0
 #define ALPHA_MASK 1
 #define ALPHA_BLEND 2
+#endif
 
 // The vertex colour of primitive k at barycentrics uv (of v1 and v2), where it has them.
 bool vertex_color(int k, vec2 uv, out vec4 color) {

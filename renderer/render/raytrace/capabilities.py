@@ -31,8 +31,6 @@ def unsupported(drawables, scene=None, options=()) -> list[Unsupported]:
     ``scene`` (its fields) and ``options`` (names of :data:`RASTER_OPTIONS` that the
     render asks for)."""
     out = [Unsupported(RASTER_OPTIONS[name], "render option") for name in options]
-    if scene is not None and getattr(scene, "environment", None) is not None:
-        out.append(Unsupported("environment", "the scene"))
     for k, d in enumerate(drawables):
         for feature in kind_of(d.material).untraced(d.material, d.mesh):
             out.append(Unsupported(feature, node_label(d, k)))

@@ -49,8 +49,8 @@ class RayTracer:
     be freed, so its address cannot be taken by a new one that the key would
     mistake for it (a mesh replaced by another one made at the same address)."""
 
-    def __init__(self, ctx, programs):
-        self.gpu = ComputeRayTracer(ctx, programs)
+    def __init__(self, ctx, programs, textures=None):
+        self.gpu = ComputeRayTracer(ctx, programs, textures)
         self._key = None
         self._held: tuple = ()  # what the key's ids name, kept alive while the key is
         self._buffers: RayTraceBuffers | None = None
@@ -81,7 +81,7 @@ class RayTracer:
         return self.gpu.trace(buffers, ray_camera(frame.view, frame.projection), frame.lights, width, height,
                               max_depth=depth, ray_offset=RAY_OFFSET, background=frame.background,
                               background_alpha=getattr(frame, "background_alpha", 1.0), srgb=srgb,
-                              tile=TILE, progress=progress)
+                              tile=TILE, environment=getattr(frame, "environment", None), progress=progress)
 
     def release(self) -> None:
         self.gpu.release()
