@@ -13,7 +13,8 @@
 // (brdf.glsl's pbr_brdf, base the base colour times any vertex colour), and casts
 // no mirror ray: its specular reflection is the BRDF's rough lobe, which a perfect
 // mirror ray does not sample (the rasterizer has no mirror either). An unlit course
-// material (MATERIAL_UNLIT) is its vertex or diffuse colour, unlit. glTF's alpha
+// material (MATERIAL_UNLIT) is its vertex or diffuse colour, unlit; a course
+// material's texture multiplies all but the specular light (course_texel). glTF's alpha
 // modes (intersect.glsl): a MASK surface's cut-outs are not there for any ray; a BLEND
 // surface of alpha a gives a of its colour and passes 1 - a of what is behind it
 // (main, radiance) and of the light to shadow rays. With the scene's environment
@@ -89,6 +90,31 @@ vec3 environment_background_at(vec2 pixel, vec3 dir) {
 }
 #endif
 
+// Course materials' textures: one sampler per slot (renderer/render/raytrace/buffers.py,
+// material_block), each picked by a loop over the slots so that every sampler index
+// is dynamically uniform, as GLSL 4.30 wants of sampler arrays.
+#ifndef MAX_TRACED_TEXTURES
+#error MAX_TRACED_TEXTURES is set by renderer/gl/compute.py
+#endif
+uniform sampler2D material_textures[MAX_TRACED_TEXTURES];
+
+// The texel that modulates a course material at a hit (texturing.glsl's, at level 0
+// with the texture's magnification filter; mirrored repeat folded here on a
+// clamp-to-edge texture), or white where it has no texture or the mesh no
+// texture coordinates.
+vec3 course_texel(Hit h, int m) {
+    int slot = int(materials[m + 5].z);
+    vec2 st;
+    if (slot < 0 || !vertex_texcoord(h.primitive, h.uv, st)) return vec3(1.0);
+    st *= materials[m + 5].xy;
+    if (materials[m + 5].w > 0.5) st = vec2(1.0) - abs(mod(st, vec2(2.0)) - vec2(1.0));
+    vec3 texel = vec3(1.0);
+    for (int s = 0; s < MAX_TRACED_TEXTURES; ++s) {
+        if (s == slot) texel = textureLod(material_textures[s], st, 0.0).rgb;
+    }
+    return texel;
+}
+
 // How much of light i reaches P (toward it along L): the shadow ray's transmittance.
 float lit(int i, vec3 P, vec3 L) {
     vec4 lp = lights[i].position;
@@ -107,18 +133,21 @@ vec3 shade_course(Hit h, int m, vec3 P, vec3 V, out vec3 mirror_weight) {
     vec3 specular = materials[m + 2].rgb;
     int model = int(materials[m + 2].a);
     vec3 emission = materials[m + 3].rgb;
-    vec3 color = ambient + emission;
+    vec3 primary = ambient + emission;  // the texture modulates these and the diffuse light
+    vec3 secondary = vec3(0.0);         // and not the specular (GL_SEPARATE_SPECULAR_COLOR)
     for (int i = 0; i < num_lights; ++i) {
         vec3 L, radiance;
         if (!light_incidence(i, P, L, radiance)) continue;
         float n_dot_l = max(dot(h.normal, L), 0.0);
-        vec3 term = radiance
-                  * (diffuse * n_dot_l + specular_term(model, h.normal, L, V, specular, shininess, alpha, n_dot_l));
-        if (max(term.r, max(term.g, term.b)) <= 0.0) continue;  // nothing to shadow
-        color += lit(i, P, L) * term;
+        vec3 d = radiance * diffuse * n_dot_l;
+        vec3 s = radiance * specular_term(model, h.normal, L, V, specular, shininess, alpha, n_dot_l);
+        if (max(max(d.r, d.g), max(max(d.b, s.r), max(s.g, s.b))) <= 0.0) continue;  // nothing to shadow
+        float visible = lit(i, P, L);
+        primary += visible * d;
+        secondary += visible * s;
     }
     mirror_weight = specular;
-    return color;
+    return primary * course_texel(h, m) + secondary;
 }
 
 // glTF's metallic-roughness material at a hit (MATERIAL_PBR), as pbr.frag evaluates it
@@ -156,7 +185,7 @@ vec3 shade_unlit(Hit h, int m, out vec3 mirror_weight) {
     vec4 vc;
     if (vertex_color(h.primitive, h.uv, vc)) color = vc.rgb;
     mirror_weight = vec3(0.0);
-    return clamp(color, 0.0, 1.0);
+    return clamp(color, 0.0, 1.0) * course_texel(h, m);
 }
 
 vec3 shade(Hit h, vec3 P, vec3 V, out vec3 mirror_weight) {

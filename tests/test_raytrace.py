@@ -279,12 +279,12 @@ def test_method_is_checked_and_auto_follows_the_dialect(make_renderer):
     # a GL without compute shaders (before 4.3) rasterizes what auto would ray-trace
     assert resolve_method("auto", hw3, gl_version=410) == "raster"
     assert resolve_method("raytrace", hw3, gl_version=410) == "raytrace"  # and says so when asked
-    # the ray tracer samples no textures: auto rasterizes an HW3 scene that has one, and keeps it;
-    # asked for by name, the ray tracer refuses it, naming the feature and the node
+    # the ray tracer draws no face normals: auto rasterizes an HW3 scene that has them, and keeps
+    # it; asked for by name, the ray tracer refuses it, naming the feature and the node
     ball = hw3.collect()[0][0]
-    ball.node.material = replace(ball.material, texture=Texture(checkerboard(8, 2)))
+    ball.node.material = replace(ball.material, face_normals=True)
     assert resolve_method("auto", hw3) == "raster"
-    with pytest.raises(ArgumentError, match=r"material texture \(node #0\)"):
+    with pytest.raises(ArgumentError, match=r"material face_normals \(node #0\)"):
         resolve_method("raytrace", hw3)
     with pytest.raises(ArgumentError, match="method"):
         make_renderer(8, 8).render(hw3, method="pathtrace")
@@ -902,3 +902,108 @@ def _translate(x, y, z):
     m = np.eye(4)
     m[:3, 3] = (x, y, z)
     return m
+
+
+# --------------------------------------------------------------------------------------
+# Course materials' textures.
+
+def _bilinear_clamped(image, s, t):
+    """GL's bilinear filter of an image (top row first) at (s, t) in [0, 1] with
+    clamp-to-edge addressing; v = 0 is the image's bottom row."""
+    h, w = image.shape[:2]
+    rows = image[::-1].astype(np.float64) / 255.0
+    x, y = s * w - 0.5, t * h - 0.5
+    i0, j0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    a, b = (x - i0)[..., None], (y - j0)[..., None]
+    i0c, i1c = np.clip(i0, 0, w - 1), np.clip(i0 + 1, 0, w - 1)
+    j0c, j1c = np.clip(j0, 0, h - 1), np.clip(j0 + 1, 0, h - 1)
+    return ((1 - a) * (1 - b) * rows[j0c, i0c] + a * (1 - b) * rows[j0c, i1c]
+            + (1 - a) * b * rows[j1c, i0c] + a * b * rows[j1c, i1c])
+
+
+def test_course_textures_are_sampled_at_the_hit_s_coordinates(make_renderer):
+    """Two textured quads: a lit one (nearest filter, repeat, uv_scale (2, 1.5);
+    the texture modulates ambient + emission + diffuse and not the specular) and
+    an unlit one (bilinear, mirrored repeat, uv_scale (1.5, 2)). Each pixel's
+    texel comes from the camera ray's crossing of the quad, its texture
+    coordinates and the wrap and filter formulas in numpy (v = 0 the image's
+    bottom row); the rasterizer, which magnifies here (level 0 too), agrees.
+    Rules out textures ignored, uv_scale ignored, the image upside down, the
+    specular modulated, and mirrored repeat taken as repeat."""
+    rng = np.random.default_rng(5)
+    image = rng.integers(0, 256, (4, 4, 3), dtype=np.uint8)
+    lit = Material(ambient=(0.1, 0.1, 0.1), emission=(0.05, 0.0, 0.0), diffuse=(0.8, 0.8, 0.8),
+                   specular=(0.3, 0.3, 0.3), shininess=8, texture=Texture(image, filter="nearest"), uv_scale=(2, 1.5))
+    unlit = Material(unlit=True, diffuse=(0.9, 0.8, 0.7), uv_scale=(1.5, 2),
+                     texture=Texture(image, filter="linear", wrap="mirrored-repeat"))
+
+    def quad(x0, x1):
+        return Mesh([(x0, -0.7, 0), (x1, -0.7, 0), (x1, 0.7, 0), (x0, 0.7, 0)], indices=[0, 1, 2, 0, 2, 3],
+                    texcoords=[(0, 0), (1, 0), (1, 1), (0, 1)])
+
+    scene = Scene(background=(0, 0, 0))
+    scene.add(quad(-1.7, -0.3), material=lit)
+    scene.add(quad(0.3, 1.7), material=unlit)
+    toward_light = np.array([0.3, 0.4, 1.0]) / np.linalg.norm([0.3, 0.4, 1.0])
+    scene.add(DirectionalLight(direction=tuple(toward_light), color=(1, 1, 1)))
+    size = 96
+    r = make_renderer(size, size)
+    traced = r.render(scene, ALPHA_CAMERA, method="raytrace").astype(int)
+    raster = r.render(scene, ALPHA_CAMERA).astype(int)
+    eye = np.array([0.0, 0.0, 3.0])
+
+    def texel_of(q):  # (quad, texel column, texel row) of the nearest-filtered quad; -1 elsewhere
+        u, v = (q[..., 0] + 1.7) / 1.4, (q[..., 1] + 0.7) / 1.4
+        inside = (u >= 0) & (u <= 1) & (v >= 0) & (v <= 1)
+        s, t = np.mod(u * 2, 1.0), np.mod(v * 1.5, 1.0)
+        return np.where(inside, np.floor(s * 4) + 4 * np.floor(t * 4), -1)
+
+    label, clear = _labels(size, lambda q, w: texel_of(q))
+    origins, rays = pixel_rays(ALPHA_CAMERA, size, size)
+    q, _ = plane_crossing(origins, rays, 0.0)
+    # the lit quad, nearest, repeat
+    mask = (label >= 0) & clear
+    assert mask.sum() > 500
+    index = np.maximum(label, 0).astype(int)
+    col, row_up = index % 4, index // 4
+    texel = image[3 - row_up, col] / 255.0  # v = 0: the bottom row
+    point = np.concatenate([q, np.zeros(q.shape[:2] + (1,))], -1)
+    view = eye - point
+    view /= np.linalg.norm(view, axis=-1, keepdims=True)
+    half = view + toward_light
+    half /= np.linalg.norm(half, axis=-1, keepdims=True)
+    specular = 0.3 * np.maximum(half[..., 2], 0.0)[..., None] ** 8
+    expected = (np.array([0.15, 0.1, 0.1]) + 0.8 * toward_light[2]) * texel + specular
+    expected = np.clip(expected, 0, 1) * 255
+    assert np.abs(traced[mask, :3] - np.floor(expected[mask])).max() <= 1
+    assert np.abs(raster[mask, :3] - np.round(expected[mask])).max() <= 1
+    # the unlit quad, bilinear, mirrored repeat
+    u, v = (q[..., 0] - 0.3) / 1.4, (q[..., 1] + 0.7) / 1.4
+    inside = (u > 0.01) & (u < 0.99) & (v > 0.01) & (v < 0.99)
+    fold = lambda x: 1.0 - np.abs(np.mod(x, 2.0) - 1.0)  # noqa: E731
+    expected = np.clip(np.array([0.9, 0.8, 0.7]) * _bilinear_clamped(image, fold(u * 1.5), fold(v * 2)), 0, 1) * 255
+    assert inside.sum() > 500
+    # GL's bilinear weights have 8 bits: within 2 levels
+    assert np.abs(traced[inside, :3] - np.floor(expected[inside])).max() <= 2
+    assert np.abs(raster[inside, :3] - np.round(expected[inside])).max() <= 2
+
+
+def test_what_the_ray_tracer_cannot_texture_is_refused_by_name(make_renderer):
+    """More distinct material textures than a trace binds, and a render texture
+    (drawn before the frames that show it, by the rasterizer only), are refused
+    naming the feature and where: never drawn untextured."""
+    from renderer import RenderTexture
+    from renderer.gl.compute import MAX_TRACED_TEXTURES
+
+    scene = Scene(background=(0, 0, 0))
+    for k in range(MAX_TRACED_TEXTURES + 1):
+        scene.add(shapes.plane(0.2, 0.2), material=Material(texture=Texture(checkerboard(4, 2))),
+                  matrix=_translate(0.25 * k - 1.0, 0, 0))
+    r = make_renderer(16, 16)
+    with pytest.raises(ArgumentError, match=rf"more than {MAX_TRACED_TEXTURES} material textures \(9\) \(the scene\)"):
+        r.render(scene, ALPHA_CAMERA, method="raytrace")
+    scene = Scene(background=(0, 0, 0))
+    monitor = RenderTexture(ALPHA_CAMERA, 8, 8, scene=Scene(background=(1, 0, 0)))
+    scene.add(shapes.plane(1.0, 1.0), material=Material(texture=monitor), name="monitor")
+    with pytest.raises(ArgumentError, match=r"render texture.*\(node 'monitor'\)"):
+        r.render(scene, ALPHA_CAMERA, method="raytrace")

@@ -25,6 +25,10 @@ LOCAL_SIZE = 8  # raytrace.comp's local_size_x and _y
 LIGHTS_BINDING = 0
 REQUIRED_GL = 430
 BACKGROUND_UNIT, ENVIRONMENT_UNIT = 0, 1  # texture units of the environment's image and prefiltered chain
+FIRST_MATERIAL_UNIT = 2  # then the course materials' textures, MAX_TRACED_TEXTURES at most
+#: Distinct material textures a trace binds at most (raytrace.comp's, defined from here):
+#: with the environment's two, within the 16 units every GL 4.3 gives a compute shader.
+MAX_TRACED_TEXTURES = 8
 
 
 class ComputeRayTracer:
@@ -49,9 +53,10 @@ class ComputeRayTracer:
             return
         for b in self._gpu:
             b.release()
-        # storage-buffer bindings 0-3 and 5 (raytrace.comp, intersect.glsl); 4 holds the pixels
+        # storage-buffer bindings 0-3, 5 and 6 (raytrace.comp, intersect.glsl); 4 holds the pixels
         self._gpu = [self.ctx.buffer(np.ascontiguousarray(a, dtype=np.float32).tobytes())
-                     for a in (buffers.primitives, buffers.normals, buffers.nodes, buffers.materials, buffers.colors)]
+                     for a in (buffers.primitives, buffers.normals, buffers.nodes, buffers.materials, buffers.colors,
+                               buffers.texcoords)]
         self._scene = buffers
 
     def trace(self, buffers, camera, lights, width: int, height: int, *, max_depth: int, ray_offset: float,
@@ -63,12 +68,17 @@ class ComputeRayTracer:
         finished before the next is dispatched (so a KeyboardInterrupt stops the
         trace between tiles)."""
         ctx = self.ctx
-        if environment is not None and self.textures is None:
-            raise GLUnavailableError("this ray tracer has no texture cache to bind the environment from")
+        textures = tuple(getattr(buffers, "textures", ()))
+        if (environment is not None or textures) and self.textures is None:
+            raise GLUnavailableError("this ray tracer has no texture cache to bind textures from")
+        if len(textures) > MAX_TRACED_TEXTURES:
+            raise GLUnavailableError(f"the ray tracer binds at most {MAX_TRACED_TEXTURES} material textures, "
+                                     f"got {len(textures)}")
         prog = self.programs.program(STAGES, {"MAX_LIGHTS": MAX_LIGHTS, "OUTPUT_SRGB": int(bool(srgb)),
-                                              "HAS_ENVIRONMENT": int(environment is not None)})
+                                              "HAS_ENVIRONMENT": int(environment is not None),
+                                              "MAX_TRACED_TEXTURES": MAX_TRACED_TEXTURES})
         self._upload(buffers)
-        for binding, b in zip((0, 1, 2, 3, 5), self._gpu):
+        for binding, b in zip((0, 1, 2, 3, 5, 6), self._gpu):
             b.bind_to_storage_buffer(binding)
         size = width * height * 4
         if self._pixels is None or self._pixels.size != size:
@@ -91,6 +101,13 @@ class ComputeRayTracer:
         _set(prog, "ray_offset", float(ray_offset))
         _set(prog, "background", tuple(float(v) for v in background))
         _set(prog, "background_alpha", float(background_alpha))
+        if textures:
+            self.textures.collect()
+            for k, texture in enumerate(textures):
+                self.textures.get(texture).use(FIRST_MATERIAL_UNIT + k)
+            units = [FIRST_MATERIAL_UNIT + k for k in range(len(textures))]
+            units += [units[0]] * (MAX_TRACED_TEXTURES - len(units))  # unused slots: a texture, never sampled
+            _set(prog, "material_textures", units)
         if environment is not None:
             self.textures.collect()
             self.textures.get(environment.image).use(BACKGROUND_UNIT)

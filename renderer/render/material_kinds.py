@@ -36,6 +36,7 @@ import numpy as np
 from ..errors import ArgumentTypeError
 from ..scene.material import Material
 from ..scene.pbr_material import PbrMaterial
+from ..scene.render_texture import RenderTexture
 from .variants import LIGHT_BUCKETS, MeshVariant, OutputFeatures, PbrVariant
 
 _F4 = np.float32
@@ -165,8 +166,8 @@ class CourseKind(MaterialKind):
 
     def untraced(self, m: Material, mesh) -> list[str]:
         out = _common_untraced(m, mesh)
-        if m.texture is not None:
-            out.append("material texture")
+        if isinstance(m.texture, RenderTexture):
+            out.append("material texture (a render texture: the ray tracer does not draw it first)")
         if m.shader is not None:
             out.append("material shader (a user's GLSL program)")
         if m.edges is not None:

@@ -159,8 +159,8 @@ class OffscreenRenderer:
         ray per pixel centre, colours truncated to 8 bits as the course's grader
         does) or ``"auto"``: ray-trace scene files that use an HW3-only command when
         the ray tracer can draw everything in the frame, rasterize the rest. What the
-        ray tracer cannot draw (points, lines, patches, textures, user shaders,
-        glTF materials, an environment ... :mod:`renderer.render.raytrace.capabilities`)
+        ray tracer cannot draw (points, lines, glTF materials' maps, user shaders,
+        render textures ... :mod:`renderer.render.raytrace.capabilities`)
         makes ``"raytrace"`` an ``ArgumentError`` naming each feature and node, before
         anything is drawn. ``last_method`` then says which method drew the frame
         (``RenderResult.method`` too). ``progress(done, total)`` is called after each

@@ -2,7 +2,7 @@
 // the CPU (renderer/scene/bvh.py; buffers from renderer/render/raytrace/buffers.py).
 //
 // A primitive is four vec4s in world space, in leaf order:
-//   triangle: v0, e1 = v1 - v0, e2 = v2 - v0, (kind 0, material, colours, alpha mode)
+//   triangle: v0, e1 = v1 - v0, e2 = v2 - v0, (kind 0, material, vertex data bits, alpha mode)
 //   ellipsoid: the rows of the linear map A from world space to its unit sphere
 //              with the world-space centre in w (x_unit = A (x - centre)),
 //              (kind 1, material, 0, alpha mode)
@@ -10,12 +10,13 @@
 // reads the material only for the hits it must test).
 // Normals: three vec4s per primitive, a triangle's world-space vertex normals.
 // Colours: three vec4s per primitive, a triangle's vertex colours (RGBA) where
-// meta.z = 1 (they replace a course material's diffuse colour and multiply a glTF
-// material's base colour, as in the rasterizer).
+// meta.z has bit 1 (they replace a course material's diffuse colour and multiply a
+// glTF material's base colour, as in the rasterizer). Texture coordinates: two vec4s
+// per primitive, (uv0, uv1), (uv2, -, -), where meta.z has bit 2.
 // Materials: MATERIAL_ROWS vec4s each (renderer/render/raytrace/buffers.py,
 // material_block): ambient + shininess, diffuse (or base colour) + roughness,
 // specular + illumination model, emission + metallic, (kind, alpha mode, alpha
-// cutoff, base colour alpha), reserved.
+// cutoff, base colour alpha), (uv scale, texture slot or -1, mirrored repeat).
 // Nodes: two vec4s, (lo.xyz, first child or first primitive), (hi.xyz, count);
 // count 0 marks an inner node, whose children are nodes `first` and `first + 1`.
 // A hit needs t > 0; normals are turned to face the ray's origin. Coverage (glTF's
@@ -40,6 +41,7 @@ layout(std430, binding = 1) readonly buffer Normals { vec4 vertex_normals[]; };
 layout(std430, binding = 2) readonly buffer Nodes { vec4 nodes[]; };
 layout(std430, binding = 5) readonly buffer Colors { vec4 vertex_colors[]; };
 layout(std430, binding = 3) readonly buffer Materials { vec4 materials[]; };
+layout(std430, binding = 6) readonly buffer TexCoords { vec4 vertex_texcoords[]; };
 
 #define MATERIAL_ROWS 6
 #define MATERIAL_COURSE 0
@@ -53,7 +55,7 @@ layout(std430, binding = 3) readonly buffer Materials { vec4 materials[]; };
 
 // The vertex colour of primitive k at barycentrics uv (of v1 and v2), where it has them.
 bool vertex_color(int k, vec2 uv, out vec4 color) {
-    if (primitives[k].meta.z != 1) {
+    if ((primitives[k].meta.z & 1) == 0) {
         color = vec4(1.0);
         return false;
     }
@@ -77,6 +79,15 @@ float alpha_at(int k, vec2 uv) {
     vec4 c;
     if (vertex_color(k, uv, c)) a *= c.a;
     return a;
+}
+
+// The texture coordinates of primitive k at barycentrics uv, where it has them.
+bool vertex_texcoord(int k, vec2 uv, out vec2 st) {
+    st = vec2(0.0);
+    if ((primitives[k].meta.z & 2) == 0) return false;
+    vec4 a = vertex_texcoords[2 * k], b = vertex_texcoords[2 * k + 1];
+    st = (1.0 - uv.x - uv.y) * a.xy + uv.x * a.zw + uv.y * b.xy;
+    return true;
 }
 
 // Whether a hit on primitive k at uv is there at all (its coverage), and its alpha.

@@ -21,7 +21,11 @@ colour (vertex colours multiply it, as in ``pbr.frag``), metallic, roughness,
 ambient and emissive, lit by the same ``pbr_brdf`` the rasterizer evaluates, and
 its alpha mode, cutoff and alpha (each primitive carries its material's alpha mode,
 which the traversal tests: glTF's MASK and BLEND, see ``intersect.glsl``).
-Textures are not sampled (the kinds refuse materials that have them).
+A course material's texture is sampled at the hit's interpolated texture
+coordinates times its ``uv_scale``, at level 0 with the texture's magnification
+filter (nearest or bilinear) and wrap mode: where the rasterizer minifies it
+(mipmaps) the two differ. glTF materials' maps are not sampled (the kind refuses
+them).
 """
 
 from __future__ import annotations
@@ -45,6 +49,8 @@ TRIANGLE, ELLIPSOID = 0, 1
 MATERIAL_COURSE, MATERIAL_UNLIT, MATERIAL_PBR = 0, 1, 2
 #: vec4 rows per material in the Materials buffer (intersect.glsl).
 MATERIAL_ROWS = 6
+#: Bits of a triangle's meta.z: it has vertex colours, it has texture coordinates.
+HAS_COLORS, HAS_TEXCOORDS = 1, 2
 #: The offset of shadow and mirror rays along their direction (the course's 0.001).
 RAY_OFFSET = 1e-3
 #: HW3's default recursion depth, where a scene gives none.
@@ -59,12 +65,14 @@ class RayTraceBuffers:
     primitives: np.ndarray  # (N, 4, 4) float32 (row 3 holds int32 bits)
     normals: np.ndarray     # (N, 3, 4) float32
     colors: np.ndarray      # (N, 3, 4) float32 vertex colours (flagged in row 3's z), or (1, 3, 4) if none
+    texcoords: np.ndarray   # (N, 2, 4) float32: (uv0, uv1), (uv2, -) (flagged in row 3's z), or (1, 2, 4)
     nodes: np.ndarray       # (M, 2, 4) float32 (w holds int32 bits)
     materials: np.ndarray   # (K, MATERIAL_ROWS, 4) float32
     triangle_count: int
     ellipsoid_count: int
     bvh: Bvh
     bvh_seconds: float
+    textures: tuple = ()    # the Textures of material_block's slots, in order
 
 
 def _int_bits(values) -> np.ndarray:
@@ -74,12 +82,14 @@ def _int_bits(values) -> np.ndarray:
 def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None) -> RayTraceBuffers:
     """The buffers of a frame's drawables (:class:`~renderer.scene.graph.Drawable`);
     ``illumination`` replaces every material's model."""
-    tri_v, tri_n, tri_m, tri_c = [], [], [], []
+    tri_v, tri_n, tri_m, tri_c, tri_t = [], [], [], [], []
     ell_rows, ell_lo, ell_hi, ell_m = [], [], [], []
     materials, material_index = [], {}
     for d in drawables:
         mesh, world = d.mesh, np.asarray(d.world, dtype=np.float64)
-        analytic = isinstance(mesh.analytic, Sphere) and mesh.colors is None  # colours: the triangles carry them
+        # vertex colours, and the texture coordinates a texture is sampled at, are the triangles'
+        sampled = sampled_by(d.material) and mesh.texcoords is not None
+        analytic = isinstance(mesh.analytic, Sphere) and mesh.colors is None and not sampled
         if analytic or mesh.mode in TRIANGLE_MODES or mesh.mode == "patches":
             key = id(d.material)
             if key not in material_index:
@@ -105,7 +115,7 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
             ell_hi.append(placed[:3, 3] + half)
             ell_m.append(m)
             continue
-        positions, normals, colors, tris = surface(mesh)
+        positions, normals, colors, texcoords, tris = surface(mesh)
         if len(tris) == 0:
             continue
         p = positions.astype(np.float64) @ world[:3, :3].T + world[:3, 3]
@@ -121,15 +131,17 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
         tri_n.append(n[tris])
         tri_m.append(np.full(len(tris), m))
         tri_c.append(None if colors is None else colors[tris])
+        tri_t.append(texcoords[tris] if texcoords is not None and sampled_by(d.material) else None)
     if not tri_v and not ell_rows:  # nothing to hit: one degenerate triangle, which no ray hits
-        tri_v, tri_n, tri_m, tri_c = [np.zeros((1, 3, 3))], [np.zeros((1, 3, 3))], [np.zeros(1, np.int64)], [None]
+        tri_v, tri_n, tri_m, tri_c, tri_t = ([np.zeros((1, 3, 3))], [np.zeros((1, 3, 3))], [np.zeros(1, np.int64)],
+                                             [None], [None])
     nt = sum(len(t) for t in tri_v)
     ne = len(ell_rows)
     prim = np.zeros((nt + ne, 4, 4), np.float32)
     normals = np.zeros((nt + ne, 3, 4), np.float32)
     lo = np.empty((nt + ne, 3))
     hi = np.empty((nt + ne, 3))
-    colors = None
+    colors = texcoords = None
     if nt:
         v = np.concatenate(tri_v)  # (T, 3, 3)
         prim[:nt, 0, :3] = v[:, 0]
@@ -137,16 +149,22 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
         prim[:nt, 2, :3] = v[:, 2] - v[:, 0]
         prim[:nt, 3, :2] = _int_bits(np.stack([np.full(nt, TRIANGLE), np.concatenate(tri_m)], axis=1))
         normals[:nt, :, :3] = np.concatenate(tri_n)
+        flags = np.zeros(nt + ne, np.int32)
         if any(c is not None for c in tri_c):
             colors = np.zeros((nt + ne, 3, 4), np.float32)
-            flags = np.zeros(nt + ne, np.int32)
-            at = 0
-            for v_k, c_k in zip(tri_v, tri_c):
-                if c_k is not None:
-                    colors[at:at + len(v_k)] = c_k
-                    flags[at:at + len(v_k)] = 1
-                at += len(v_k)
-            prim[:, 3, 2] = _int_bits(flags)
+        if any(c is not None for c in tri_t):
+            texcoords = np.zeros((nt + ne, 2, 4), np.float32)
+        at = 0
+        for v_k, c_k, t_k in zip(tri_v, tri_c, tri_t):
+            if c_k is not None:
+                colors[at:at + len(v_k)] = c_k
+                flags[at:at + len(v_k)] |= HAS_COLORS
+            if t_k is not None:
+                texcoords[at:at + len(v_k), 0] = t_k[:, :2].reshape(-1, 4)
+                texcoords[at:at + len(v_k), 1, :2] = t_k[:, 2]
+                flags[at:at + len(v_k)] |= HAS_TEXCOORDS
+            at += len(v_k)
+        prim[:, 3, 2] = _int_bits(flags)
         lo[:nt] = v.min(axis=1)
         hi[:nt] = v.max(axis=1)
     if ne:
@@ -154,7 +172,7 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
         prim[nt:, 3, :2] = _int_bits(np.stack([np.full(ne, ELLIPSOID), np.array(ell_m)], axis=1))
         lo[nt:] = ell_lo
         hi[nt:] = ell_hi
-    block = material_block(materials, illumination)
+    block, textures = material_block(materials, illumination)
     # meta.w: the alpha mode of the primitive's material, which the traversal tests without reading it
     prim[:, 3, 3] = _int_bits(block[prim[:, 3, 1].view(np.int32), 4, 1].astype(np.int32))
     start = time.perf_counter()
@@ -163,12 +181,18 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
     prim = prim[bvh.order]
     normals = normals[bvh.order]
     colors = colors[bvh.order] if colors is not None else np.zeros((1, 3, 4), np.float32)
+    texcoords = texcoords[bvh.order] if texcoords is not None else np.zeros((1, 2, 4), np.float32)
     nodes = np.zeros((bvh.node_count, 2, 4), np.float32)
     nodes[:, 0, :3] = bvh.lo
     nodes[:, 1, :3] = bvh.hi
     nodes[:, 0, 3] = _int_bits(np.where(bvh.count > 0, bvh.first, bvh.left))
     nodes[:, 1, 3] = _int_bits(bvh.count)
-    return RayTraceBuffers(prim, normals, colors, nodes, block, nt, ne, bvh, seconds)
+    return RayTraceBuffers(prim, normals, colors, texcoords, nodes, block, nt, ne, bvh, seconds, tuple(textures))
+
+
+def sampled_by(material) -> bool:
+    """Whether the ray tracer samples a texture of this material (a course one's)."""
+    return kind_of(material).name == "course" and material.texture is not None
 
 
 def patch_level(mesh) -> int:
@@ -181,21 +205,22 @@ def patch_level(mesh) -> int:
 
 
 def surface(mesh):
-    """A triangle or patch mesh as ``(positions, normals, colors, triangles)`` in
-    its own space: a triangle mode's arrays and triangles; a patch mesh tessellated
-    as the GPU does (:func:`~renderer.scene.teapot.tessellate_as_gpu` at
-    :func:`patch_level`), without vertex colours (``bezier.tese`` hands on the
-    material's diffuse colour)."""
+    """A triangle or patch mesh as ``(positions, normals, colors, texcoords,
+    triangles)`` in its own space: a triangle mode's arrays and triangles; a patch
+    mesh tessellated as the GPU does (:func:`~renderer.scene.teapot.tessellate_as_gpu`
+    at :func:`patch_level`), with texture coordinates (u, v) and without vertex
+    colours (``bezier.tese`` hands on the material's diffuse colour)."""
     if mesh.mode == "patches":
         order = mesh.indices.astype(np.int64) if mesh.indices is not None else np.arange(len(mesh.positions))
         control = mesh.positions.astype(np.float64)[order].reshape(-1, 4, 4, 3)
-        positions, normals, _, tris = tessellate_as_gpu(control, patch_level(mesh))
-        return positions, normals, None, tris
-    return mesh.positions, mesh.normals, mesh.colors, mesh.triangles()
+        positions, normals, uv, tris = tessellate_as_gpu(control, patch_level(mesh))
+        return positions, normals, None, uv, tris
+    return mesh.positions, mesh.normals, mesh.colors, mesh.texcoords, mesh.triangles()
 
 
-def material_block(materials, illumination: str | None = None) -> np.ndarray:
-    """(K, MATERIAL_ROWS, 4) float32, one record per material (intersect.glsl):
+def material_block(materials, illumination: str | None = None) -> tuple[np.ndarray, list]:
+    """(K, MATERIAL_ROWS, 4) float32, one record per material (intersect.glsl),
+    and the textures they sample, each once, in slot order:
 
     0. ambient, shininess
     1. diffuse (a PbrMaterial: its base colour), roughness
@@ -204,10 +229,14 @@ def material_block(materials, illumination: str | None = None) -> np.ndarray:
     3. emission (a PbrMaterial: emissive), metallic
     4. kind (MATERIAL_*), alpha mode (its index in ALPHA_MODES), alpha cutoff,
        base colour alpha
-    5. reserved (zeros)
+    5. a course material's texture: uv_scale, its slot (-1: none), 1 where it
+       repeats mirrored (folded in the shader on a clamp-to-edge texture, as
+       ``texturing.glsl`` does)
     """
     out = np.zeros((max(len(materials), 1), MATERIAL_ROWS, 4), np.float32)
     out[:, 4, 3] = 1.0
+    out[:, 5, 2] = -1.0
+    textures, slots = [], {}
     for k, m in enumerate(materials):
         if kind_of(m).name == "pbr":
             out[k, 0] = [*m.ambient, 0.0]
@@ -218,7 +247,12 @@ def material_block(materials, illumination: str | None = None) -> np.ndarray:
         model = ILLUMINATIONS.index(illumination or m.illumination)
         out[k, :4] = [[*m.ambient, m.shininess], [*m.diffuse, m.roughness], [*m.specular, model], [*m.emission, 0.0]]
         out[k, 4, 0] = MATERIAL_UNLIT if m.unlit else MATERIAL_COURSE
-    return out
+        if m.texture is not None:
+            if id(m.texture) not in slots:
+                slots[id(m.texture)] = len(textures)
+                textures.append(m.texture)
+            out[k, 5] = [*m.uv_scale, slots[id(m.texture)], m.texture.wrap == "mirrored-repeat"]
+    return out, textures
 
 
 @dataclass(frozen=True)

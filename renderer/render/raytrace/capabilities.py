@@ -4,14 +4,16 @@
 The list is made of the material kinds' own (:meth:`MaterialKind.untraced
 <renderer.render.material_kinds.MaterialKind.untraced>`, per node, for every object
 of the scene: those out of view are seen in mirrors and cast shadows), the scene's
-fields and the render options. Empty: the ray tracer draws the frame as the
+fields (more distinct material textures than a trace binds) and the render options. Empty: the ray tracer draws the frame as the
 rasterizer's reference says it should (up to what is the ray tracer's own: shadows,
 mirror reflections)."""
 
 from __future__ import annotations
 
+from ...gl.compute import MAX_TRACED_TEXTURES
 from ..material_kinds import kind_of
 from ..methods import Unsupported, node_label
+from .buffers import sampled_by
 
 #: Render options (``render()`` keywords) that only the rasterizer draws, with what
 #: each is called in messages.
@@ -31,6 +33,9 @@ def unsupported(drawables, scene=None, options=()) -> list[Unsupported]:
     ``scene`` (its fields) and ``options`` (names of :data:`RASTER_OPTIONS` that the
     render asks for)."""
     out = [Unsupported(RASTER_OPTIONS[name], "render option") for name in options]
+    textures = {id(d.material.texture) for d in drawables if sampled_by(d.material)}
+    if len(textures) > MAX_TRACED_TEXTURES:
+        out.append(Unsupported(f"more than {MAX_TRACED_TEXTURES} material textures ({len(textures)})", "the scene"))
     for k, d in enumerate(drawables):
         for feature in kind_of(d.material).untraced(d.material, d.mesh):
             out.append(Unsupported(feature, node_label(d, k)))
