@@ -87,7 +87,7 @@ class MeshVariant:
     """The lit colour program of ``shaders/mesh.{vert,frag}``; for patch meshes
     (``patches``) the vertex stage is ``bezier.{vert,tesc,tese}``; with ``edges`` or
     ``face_normals`` our geometry stage ``surface.geom`` sits before the fragment
-    stage; ``user`` gives (stage, file) pairs of a user's own program that replace
+    stage; ``user`` gives (stage, GlslSource) pairs of a user's own program that replace
     ours, compiled with ``user_defines`` on top and, where ``texcoords``, the
     mesh's texture coordinates handed on (``HAS_TEXCOORDS``). ``output`` is what
     the frame asks of every colour program. Programs with patches, our geometry
@@ -272,7 +272,7 @@ class _ShapeOnlyVariant:
     coverage_map: bool = False
     coverage_texcoord1: bool = False
     vertex_alpha: bool = False
-    user: tuple = ()  # a user program's vertex-processing stages (stage, file): they place the surface
+    user: tuple = ()  # a user program's vertex-processing stages (stage, GlslSource): they place the surface
     user_defines: tuple = ()
 
     SHADERS: ClassVar[str]
