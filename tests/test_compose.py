@@ -435,3 +435,78 @@ def test_a_pbr_patch_is_lit_as_the_same_surface_made_of_triangles(renderer_):
     covered = interior((patch[:, :, 3] > 0) & (quad[:, :, 3] > 0))
     assert covered.sum() > 100 and np.array_equal(patch[:, :, 3] > 0, quad[:, :, 3] > 0)
     assert np.abs(patch[covered, :3].astype(int) - quad[covered, :3].astype(int)).max() <= 2
+
+
+# ---------------------------------------------------------------------------------- the command line
+def _png(path) -> np.ndarray:
+    from PIL import Image
+
+    with Image.open(path) as im:
+        return np.asarray(im.convert("RGB")).astype(int)
+
+
+def test_renderer_render_draws_a_blended_gltf_over_the_scene_behind_it(gl_available, tmp_path):
+    """A scene file (HW3 commands: `point`, `vertex`, `tri`) with a red wall and, in
+    front of its left half, a glTF quad of alpha 0.4 BLEND green: by default (auto)
+    the glass is drawn over the wall, whichever method draws it: six tenths of the
+    wall's red shows through it (the glass has no red but its few per cent of
+    Fresnel reflection) and green is added. The light is off to the right, so the
+    glass's shadow falls to the left of what is seen through it."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from gltf_files import Gltf, quad
+    from renderer.cli import main
+
+    g = Gltf()
+    positions, normals, uvs, indices = quad(0.5)
+    glass = g.material(base_color=[0.0, 1.0, 0.0, 0.4], metallic=0.0, roughness=1.0, alphaMode="BLEND")
+    g.node(mesh=g.mesh([g.primitive(positions, normals, uvs, indices, material=glass)]), translation=(-0.5, 0, 0.5))
+    g.save(tmp_path / "glass.gltf")
+    wall = ("size 64 48\ncamera 0 0 3 0 0 0 0 1 0 45\npoint 3 0 3 1 1 1\nambient 0 0 0\n"
+            "diffuse 1 0 0\nvertex -2 -2 0\nvertex 2 -2 0\nvertex 2 2 0\nvertex -2 2 0\ntri 0 1 2\ntri 0 2 3\n")
+    (tmp_path / "scene.txt").write_text(wall + "mesh glass.gltf\n")
+    (tmp_path / "bare.txt").write_text(wall)
+    assert main(["render", str(tmp_path / "scene.txt"), "-o", str(tmp_path / "out.png")]) == 0
+    assert main(["render", str(tmp_path / "bare.txt"), "-o", str(tmp_path / "bare.png")]) == 0
+    image, bare = _png(tmp_path / "out.png"), _png(tmp_path / "bare.png")
+    at = (24, 26)  # the wall at x = -0.3, seen through the glass at x = -0.25; lit (its shadow is left of x = -0.6)
+    assert bare[at][0] > 100 and bare[at][1] < 5
+    seen = image[at]
+    assert abs(seen[0] - 0.6 * bare[at][0]) <= 10 and seen[1] > 20, (seen, bare[at])
+    # beside the glass the wall is as it was (within the methods' rounding: the bare wall is ray-traced)
+    assert np.abs(image[24, 50] - bare[24, 50]).max() <= 2
+
+
+def test_renderer_render_draws_a_patch_file_as_the_patch(gl_available, tmp_path):
+    """`vertex` lines (HW3), `tessellation 16` and a flat `patch` over [-1, 1]^2: by
+    default the patch is drawn (it was an empty image: the ray tracer dropped it)."""
+    from renderer.cli import main
+
+    grid = "".join(f"vertex {x} {y} 0\n" for y in (-1, -1 / 3, 1 / 3, 1) for x in (-1, -1 / 3, 1 / 3, 1))
+    (tmp_path / "patch.txt").write_text(
+        "size 64 64\ncamera 0 0 3 0 0 0 0 1 0 60\npoint 0 0 3 1 1 1\nambient 0 0 0\ndiffuse 0 0 1\n"
+        + grid + "tessellation 16\npatch " + " ".join(str(k) for k in range(16)) + "\n")
+    assert main(["render", str(tmp_path / "patch.txt"), "-o", str(tmp_path / "patch.png")]) == 0
+    image = _png(tmp_path / "patch.png")
+    covered = image[:, :, 2] > 100
+    # the patch spans x, y in [-1, 1] at distance 3 under a 60-degree field of view
+    half = 32 * 1 / (3 * np.tan(np.radians(30)))
+    assert abs(covered.sum() - (2 * half) ** 2) <= 4 * 2 * half + 8, covered.sum()
+    assert covered[32, 32] and not covered[2, 2]
+
+
+@pytest.mark.parametrize("alpha, shadowed", [(0.4, False), (0.8, True)])
+def test_a_blended_surface_casts_a_shadow_map_where_its_alpha_is_at_least_a_half(renderer_, alpha, shadowed):
+    scene = Scene(background=(0, 0, 0))
+    scene.add(_quad(), material=PbrMaterial(base_color=(0, 1, 0, alpha), metallic=0.0, alpha_mode="blend"),
+              matrix=np.diag([0.5, 0.5, 1.0, 1.0]))
+    wall = np.eye(4)
+    wall[2, 3] = -1.0
+    scene.add(shapes.plane(6.0), material=Material(diffuse=(1, 0, 0), ambient=(0, 0, 0)), matrix=wall)
+    scene.add(DirectionalLight(direction=(0, 0, 1), color=(1, 1, 1)))
+    below = Camera.perspective(50, near=0.5, far=10.0).look_at((0, -2.5, 3), (0, 0, -1), (0, 1, 0))
+    lit = renderer_.render(scene, below, shadows=False)
+    mapped = renderer_.render(scene, below, shadows=True)
+    darker = (mapped[:, :, 0].astype(int) < lit[:, :, 0].astype(int) - 60).sum()
+    assert (darker > 10) == shadowed, darker

@@ -107,6 +107,9 @@ class _UnlitPass:
     uses_materials = False
     instancing = True
     _VARIANTS: ClassVar[dict]
+    #: None: a blended surface covers wherever it shows; a number: where its alpha
+    #: reaches it (shadow maps hold no partial shadows)
+    BLEND_CUTOFF: ClassVar[float | None] = None
 
     def variant(self, material, mesh, any_spot: bool, light_count: int):
         if _patches(mesh):
@@ -120,12 +123,12 @@ class _UnlitPass:
         coverage = kind_of(material).coverage(material, mesh)
         if not coverage.tested:
             return plain
-        return replace(plain, coverage=coverage.mode, coverage_map=coverage.texture is not None,
+        mode = "mask" if coverage.mode == "blend" and self.BLEND_CUTOFF is not None else coverage.mode
+        return replace(plain, coverage=mode, coverage_map=coverage.texture is not None,
                        coverage_texcoord1=coverage.texture is not None and coverage.texture.texcoord == 1,
                        vertex_alpha=coverage.vertex_alpha)
 
-    @staticmethod
-    def packed(material, variant) -> PackedMaterial | None:
+    def packed(self, material, variant) -> PackedMaterial | None:
         """The coverage uniforms of an alpha-tested variant, the material of a user's
         vertex stages (which may read it); None for the others."""
         if getattr(variant, "user", ()):
@@ -133,6 +136,8 @@ class _UnlitPass:
         if getattr(variant, "coverage", "opaque") == "opaque":
             return None
         c = kind_of(material).coverage(material, _EVERY_SET)  # the variant says which of it the mesh has
+        if c.mode == "blend" and self.BLEND_CUTOFF is not None:
+            c = replace(c, mode="mask", cutoff=self.BLEND_CUTOFF)
         mirrored = (0.0, 0.0)
         samplers = ()
         if variant.coverage_map and c.texture is not None:
@@ -169,9 +174,12 @@ class ShadowPass(DepthPass):
     """A light's shadow map: the depth buffer seen from the light (the frame's
     view and projection are the light's; the depth program's colour output has no
     target), drawn with a slope-scaled depth offset so that a lit surface is not
-    found behind itself."""
+    found behind itself. A blended surface casts a shadow where its alpha is at
+    least a half (a map holds no partial shadow; the ray tracer attenuates its
+    shadow rays by the coverage instead)."""
 
     depth_bias = (2.0, 4.0)
+    BLEND_CUTOFF = 0.5
 
 
 @dataclass(frozen=True)
