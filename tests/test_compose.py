@@ -25,7 +25,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from renderer import (Camera, DirectionalLight, Material, Mesh, PbrMaterial, PointLight, Scene, Texture, shapes)
+from pathlib import Path
+
+from renderer import (Camera, DirectionalLight, Material, Mesh, PbrMaterial, PointLight, Program, Scene, Texture,
+                      shapes)
 from renderer.errors import ArgumentError
 from renderer.render.post import FXAA, ToneMap
 
@@ -55,6 +58,13 @@ def _quad(colors=None) -> Mesh:
 
 
 PLAIN = dict(diffuse=(0.7, 0.5, 0.3), ambient=(0.1, 0.1, 0.1))
+USER = Path(__file__).parent / "fixtures" / "user_shaders"
+TOON = Path(__file__).parent.parent / "shaders" / "examples" / "toon.frag"
+
+
+def _swollen() -> Material:
+    """A user's vertex stage that moves every vertex 0.3 out along its normal."""
+    return Material(**PLAIN, shader=Program.from_files(vertex=USER / "swell.vert", uniforms={"swell": 0.3}))
 
 #: name -> (mesh factory, material factory, the feature name the ray tracer must give if it refuses)
 CASES = {
@@ -76,6 +86,9 @@ CASES = {
     "material edges": (_quad, lambda: Material(**PLAIN, edges=(1, 1, 0)), "edges"),
     "face normals": (lambda: shapes.sphere(1.0, 12, 6), lambda: Material(**PLAIN, face_normals=True),
                      "face_normals"),
+    "user fragment shader": (lambda: shapes.sphere(1.0, 24, 12),
+                             lambda: Material(**PLAIN, shader=Program.from_files(fragment=TOON)), "shader"),
+    "user vertex shader": (lambda: shapes.sphere(0.6, 24, 12), _swollen, "shader"),
     "material wireframe": (_quad, lambda: Material(**PLAIN, wireframe=True), "wireframe"),
     "culled open quad": (_quad, lambda: Material(**PLAIN, double_sided=False), "double_sided"),
     "points": (lambda: Mesh(np.array([(x, y, 0.0) for x in (-0.5, 0, 0.5) for y in (-0.5, 0, 0.5)]),
@@ -84,6 +97,8 @@ CASES = {
     "lines": (lambda: Mesh([(-1, -1, 0), (1, 1, 0), (-1, 1, 0), (1, -1, 0)], mode="lines"),
               lambda: Material(diffuse=(0, 1, 0), unlit=True, line_width=2.0), "line"),
     "patch": (_patch_mesh, lambda: Material(**PLAIN), "patch"),
+    "pbr patch": (_patch_mesh, lambda: PbrMaterial(base_color=(0.8, 0.4, 0.2), metallic=0.0, roughness=0.6,
+                                                   ambient=(0.1, 0.1, 0.1)), "patch"),
     "pbr": (lambda: shapes.sphere(1.0, 24, 12),
             lambda: PbrMaterial(base_color=(0.8, 0.4, 0.2), metallic=0.0, roughness=0.6, ambient=(0.1, 0.1, 0.1)),
             "PbrMaterial"),
@@ -335,3 +350,163 @@ def test_a_render_texture_in_a_pbr_slot_is_drawn(renderer_):
     scene.add(_quad(), material=Material(diffuse=(0, 0, 1), ambient=(0, 0, 0)), matrix=np.diag([0.1, 0.1, 1, 1]))
     image = renderer_.render(scene, CAMERA)
     assert tuple(image[4 + SIZE // 4, SIZE // 2, :3]) == (255, 0, 0)
+
+
+def test_a_fitted_depth_range_holds_the_object_transform(renderer_):
+    """HW3 cameras fit near/far to the scene; an object_transform (the HW2 viewer's
+    translate) that moves the object 5 units back must be fitted as drawn: the
+    rasterizer shows the object where the ray tracer does."""
+    scene = scene_of("sphere")
+    fitted = Camera.perspective(50).look_at(EYE, (0, 0, 0), (0, 1, 0))  # near, far None: fitted
+    back = np.eye(4)
+    back[2, 3] = -5.0
+    raster = renderer_.render(scene, fitted, back, method="raster", shadows=False)
+    traced = renderer_.render(scene, fitted, back, method="raytrace")
+    covered = raster[:, :, 3] > 0
+    assert covered.sum() > 20
+    assert (covered != (traced[:, :, 3] > 0)).sum() <= 10  # the corners of a tessellated sphere's outline
+
+
+#: render() options of the rasterizer, each with every output: (keywords, changes coverage?)
+RASTER_WITH_OUTPUTS = {
+    "wireframe": dict(wireframe=True),
+    "edges": dict(edges=True),
+    "shading flat": dict(shading="flat"),
+    "illumination": dict(illumination="torrance-sparrow"),
+    "shadows": dict(shadows=True),
+    "tone map": dict(post=[ToneMap(curve="clamp")]),
+    "object_transform": dict(object_transform=np.diag([0.5, 1.0, 1.0, 1.0])),
+}
+
+
+@pytest.mark.parametrize("option", sorted(RASTER_WITH_OUTPUTS))
+@pytest.mark.parametrize("case", ["sphere", "alpha mask", "points", "patch", "pbr patch", "user vertex shader", "pbr"])
+def test_render_options_reach_every_output(renderer_, option, case):
+    """Each option with every output: the geometry outputs cover what the colour
+    covers (a wireframe's lines, a squeezed object, a cut-out), and options that
+    only colour (edges, illumination, shadows, a tone map) leave them as they are."""
+    scene = scene_of(case)
+    kwargs = dict(RASTER_WITH_OUTPUTS[option])
+    transform = kwargs.pop("object_transform", None)
+    result = renderer_.render(scene, CAMERA, transform, outputs=("color",) + GEOMETRY, classes={}, **kwargs)
+    assert result.method == "raster"
+    covered = result.color[:, :, 3] > 0
+    assert covered.sum() > 5
+    assert np.array_equal(np.isfinite(result.depth), covered)
+    assert np.array_equal(result.instance >= 0, covered)
+    assert np.array_equal(np.any(result.normals != 0, axis=2), covered)
+    if option in ("edges", "illumination", "shadows", "tone map"):
+        plain = renderer_.render(scene, CAMERA, outputs=GEOMETRY, classes={})
+        assert np.array_equal(plain.depth, result.depth) and np.array_equal(plain.instance, result.instance)
+
+
+def test_normal_lines_with_geometry_outputs_are_refused_by_name(renderer_):
+    """Normal lines are drawn over the colour only: with depth or ids they would cover
+    pixels no other output covers, so the call says so instead."""
+    scene = scene_of("sphere")
+    with pytest.raises(ArgumentError, match="normal_lines"):
+        renderer_.render(scene, CAMERA, outputs="color,depth", normal_lines="vertex")
+    assert renderer_.render(scene, CAMERA, outputs="color", normal_lines="vertex").color is not None
+
+
+def test_an_environment_changes_the_colour_only(renderer_):
+    from renderer import Environment
+
+    scene = scene_of("pbr", background=(0, 0, 0))
+    plain = renderer_.render(scene, CAMERA, outputs=("color",) + GEOMETRY, classes={})
+    scene.environment = Environment(np.full((4, 8, 3), 0.5, np.float32))
+    lit = renderer_.render(scene, CAMERA, outputs=("color",) + GEOMETRY, classes={})
+    assert (lit.color[0, 0, :3] > 0).all() and (plain.color[0, 0, :3] == 0).all()  # the background is it
+    for name in GEOMETRY:
+        assert np.array_equal(getattr(plain, name), getattr(lit, name), equal_nan=True), name
+
+
+def test_a_pbr_patch_is_lit_as_the_same_surface_made_of_triangles(renderer_):
+    """A flat Bezier patch and the quad it spans, under one PbrMaterial and one light:
+    the same colours (patch meshes were drawn as nothing with a PbrMaterial)."""
+    material = PbrMaterial(base_color=(0.8, 0.4, 0.2), metallic=0.3, roughness=0.5, ambient=(0.1, 0.1, 0.1))
+    images = []
+    for mesh in (_patch_mesh(), _quad()):
+        scene = Scene(background=CLEAR)
+        scene.add(mesh, material=material)
+        scene.add(PointLight(position=(1.0, 1.5, 4.0), color=(1, 1, 1)))
+        images.append(renderer_.render(scene, CAMERA))
+    patch, quad = images
+    covered = interior((patch[:, :, 3] > 0) & (quad[:, :, 3] > 0))
+    assert covered.sum() > 100 and np.array_equal(patch[:, :, 3] > 0, quad[:, :, 3] > 0)
+    assert np.abs(patch[covered, :3].astype(int) - quad[covered, :3].astype(int)).max() <= 2
+
+
+# ---------------------------------------------------------------------------------- the command line
+def _png(path) -> np.ndarray:
+    from PIL import Image
+
+    with Image.open(path) as im:
+        return np.asarray(im.convert("RGB")).astype(int)
+
+
+def test_renderer_render_draws_a_blended_gltf_over_the_scene_behind_it(gl_available, tmp_path):
+    """A scene file (HW3 commands: `point`, `vertex`, `tri`) with a red wall and, in
+    front of its left half, a glTF quad of alpha 0.4 BLEND green: by default (auto)
+    the glass is drawn over the wall, whichever method draws it: six tenths of the
+    wall's red shows through it (the glass has no red but its few per cent of
+    Fresnel reflection) and green is added. The light is off to the right, so the
+    glass's shadow falls to the left of what is seen through it."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from gltf_files import Gltf, quad
+    from renderer.cli import main
+
+    g = Gltf()
+    positions, normals, uvs, indices = quad(0.5)
+    glass = g.material(base_color=[0.0, 1.0, 0.0, 0.4], metallic=0.0, roughness=1.0, alphaMode="BLEND")
+    g.node(mesh=g.mesh([g.primitive(positions, normals, uvs, indices, material=glass)]), translation=(-0.5, 0, 0.5))
+    g.save(tmp_path / "glass.gltf")
+    wall = ("size 64 48\ncamera 0 0 3 0 0 0 0 1 0 45\npoint 3 0 3 1 1 1\nambient 0 0 0\n"
+            "diffuse 1 0 0\nvertex -2 -2 0\nvertex 2 -2 0\nvertex 2 2 0\nvertex -2 2 0\ntri 0 1 2\ntri 0 2 3\n")
+    (tmp_path / "scene.txt").write_text(wall + "mesh glass.gltf\n")
+    (tmp_path / "bare.txt").write_text(wall)
+    assert main(["render", str(tmp_path / "scene.txt"), "-o", str(tmp_path / "out.png")]) == 0
+    assert main(["render", str(tmp_path / "bare.txt"), "-o", str(tmp_path / "bare.png")]) == 0
+    image, bare = _png(tmp_path / "out.png"), _png(tmp_path / "bare.png")
+    at = (24, 26)  # the wall at x = -0.3, seen through the glass at x = -0.25; lit (its shadow is left of x = -0.6)
+    assert bare[at][0] > 100 and bare[at][1] < 5
+    seen = image[at]
+    assert abs(seen[0] - 0.6 * bare[at][0]) <= 10 and seen[1] > 20, (seen, bare[at])
+    # beside the glass the wall is as it was (within the methods' rounding: the bare wall is ray-traced)
+    assert np.abs(image[24, 50] - bare[24, 50]).max() <= 2
+
+
+def test_renderer_render_draws_a_patch_file_as_the_patch(gl_available, tmp_path):
+    """`vertex` lines (HW3), `tessellation 16` and a flat `patch` over [-1, 1]^2: by
+    default the patch is drawn (it was an empty image: the ray tracer dropped it)."""
+    from renderer.cli import main
+
+    grid = "".join(f"vertex {x} {y} 0\n" for y in (-1, -1 / 3, 1 / 3, 1) for x in (-1, -1 / 3, 1 / 3, 1))
+    (tmp_path / "patch.txt").write_text(
+        "size 64 64\ncamera 0 0 3 0 0 0 0 1 0 60\npoint 0 0 3 1 1 1\nambient 0 0 0\ndiffuse 0 0 1\n"
+        + grid + "tessellation 16\npatch " + " ".join(str(k) for k in range(16)) + "\n")
+    assert main(["render", str(tmp_path / "patch.txt"), "-o", str(tmp_path / "patch.png")]) == 0
+    image = _png(tmp_path / "patch.png")
+    covered = image[:, :, 2] > 100
+    # the patch spans x, y in [-1, 1] at distance 3 under a 60-degree field of view
+    half = 32 * 1 / (3 * np.tan(np.radians(30)))
+    assert abs(covered.sum() - (2 * half) ** 2) <= 4 * 2 * half + 8, covered.sum()
+    assert covered[32, 32] and not covered[2, 2]
+
+
+@pytest.mark.parametrize("alpha, shadowed", [(0.4, False), (0.8, True)])
+def test_a_blended_surface_casts_a_shadow_map_where_its_alpha_is_at_least_a_half(renderer_, alpha, shadowed):
+    scene = Scene(background=(0, 0, 0))
+    scene.add(_quad(), material=PbrMaterial(base_color=(0, 1, 0, alpha), metallic=0.0, alpha_mode="blend"),
+              matrix=np.diag([0.5, 0.5, 1.0, 1.0]))
+    wall = np.eye(4)
+    wall[2, 3] = -1.0
+    scene.add(shapes.plane(6.0), material=Material(diffuse=(1, 0, 0), ambient=(0, 0, 0)), matrix=wall)
+    scene.add(DirectionalLight(direction=(0, 0, 1), color=(1, 1, 1)))
+    below = Camera.perspective(50, near=0.5, far=10.0).look_at((0, -2.5, 3), (0, 0, -1), (0, 1, 0))
+    lit = renderer_.render(scene, below, shadows=False)
+    mapped = renderer_.render(scene, below, shadows=True)
+    darker = (mapped[:, :, 0].astype(int) < lit[:, :, 0].astype(int) - 60).sum()
+    assert (darker > 10) == shadowed, darker

@@ -103,9 +103,15 @@ def test_create_render_close_cycles_keep_memory_bounded(gl_available, request):
             if i in (0, cycles - 1):  # what a new renderer holds, before and after the cycles
                 with r.ctx:
                     counts = count_live_gl_objects(r.ctx)
+                # the programs its context keeps compiled (for this scene, after the first cycle)
+                assert counts.pop("Program") == len(r._frames.drawer.programs)
                 fresh = fresh or counts
                 assert counts == fresh
+            if i == 1:
+                compiled = r._frames.drawer.programs.compiles
             r.render(scene, camera)
+            if i == cycles - 1:
+                assert r._frames.drawer.programs.compiles == compiled  # the cycles compiled nothing again
         if i == 20:  # after warm-up
             gc.collect()
             first = rss_mb()
@@ -115,11 +121,14 @@ def test_create_render_close_cycles_keep_memory_bounded(gl_available, request):
     assert growth < 3.0
     assert pooled_context_count() <= POOL_SIZE * 2
     print(f"GL objects of a new renderer: {fresh}")
-    assert fresh["Framebuffer"] == 1 and fresh["Buffer"] == 0 and fresh["Program"] == 0
+    assert fresh["Framebuffer"] == 1 and fresh["Buffer"] == 0
 
 
 def test_many_frames_in_one_renderer_keep_memory_and_gl_objects_bounded(make_renderer, request):
+    from renderer.gl.context import release_pooled_contexts
+
     frames = 10_000 if request.config.getoption("--soak") else 1000
+    release_pooled_contexts()  # a new context: its library holds only what this scene compiles
     r = make_renderer(64, 64, backend="egl")
     scene, camera = scene_and_camera()
     for _ in range(50):
@@ -148,6 +157,7 @@ def test_dropped_meshes_release_their_gl_objects(make_renderer):
     _, camera = scene_and_camera()
     with r.ctx:
         before = count_live_gl_objects(r.ctx)
+    kept = len(r._frames.drawer.programs)  # compiled by earlier renderers on this (pooled) context
     for i in range(50):
         scene = Scene()
         scene.add(shapes.sphere(0.5, 8 + i % 5, 8), material=Material(diffuse=(1, 1, 1)))
@@ -160,7 +170,7 @@ def test_dropped_meshes_release_their_gl_objects(make_renderer):
     with r.ctx:
         after = count_live_gl_objects(r.ctx)
     # only the programs compiled on the first frame remain (a variant and its spot twin)
-    assert after == {**before, "Program": before["Program"] + len(r._frames.drawer.programs),
+    assert after == {**before, "Program": before["Program"] + len(r._frames.drawer.programs) - kept,
                      "Buffer": before["Buffer"] + 1}  # and the lights' uniform buffer
 
 
@@ -301,11 +311,24 @@ def test_the_same_scene_gives_identical_bytes_in_one_process_and_in_two(gl_avail
 
 # Runs the command line with OffscreenRenderer.render (or the PNG encoder) stopped
 # half-way, and says so on stdout: the test interrupts it exactly there, on any
-# machine however fast (a sleep before the interrupt would let a fast GPU finish).
+# machine however fast or slow (a sleep before the interrupt would let a fast GPU
+# finish; a pause of fixed length could end before a loaded machine's test sends
+# it). It stays there until the interrupt comes. Ctrl-C has its default action, as
+# in a terminal's foreground job, whatever this run inherits (a background job of a
+# non-interactive shell has SIGINT ignored, and Python then keeps it so).
 _PAUSED_RUN = """
-import sys, time
+import signal, sys, time
 import PIL.Image
 from renderer.render import offscreen
+
+signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+def pause():
+    print("paused", flush=True)
+    while True:  # until the interrupt
+        time.sleep(0.05)
+
 
 where = sys.argv.pop(1)
 if where == "render":
@@ -313,8 +336,7 @@ if where == "render":
 
     def render(self, *args, **kwargs):
         image = real_render(self, *args, **kwargs)  # the GL work is done, the call not returned
-        print("paused", flush=True)
-        time.sleep(120)
+        pause()
         return image
 
     offscreen.OffscreenRenderer.render = render
@@ -327,8 +349,7 @@ else:
         real_save(self, whole, *args, **kwargs)
         fp.write(whole.getvalue()[: len(whole.getvalue()) // 2])  # half the file written
         fp.flush()
-        print("paused", flush=True)
-        time.sleep(120)
+        pause()
 
     PIL.Image.Image.save = save
 from renderer.cli import main
@@ -346,7 +367,7 @@ def test_ctrl_c_during_a_render_leaves_no_file(gl_available, tmp_path, where):
         line = proc.stdout.readline()
         assert line.strip() == "paused", (line, proc.stderr.read() if proc.poll() is not None else "")
         proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=600)  # only against a hang: the run ends on the interrupt
     finally:
         if proc.poll() is None:
             proc.kill()

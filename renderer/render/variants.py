@@ -87,7 +87,7 @@ class MeshVariant:
     """The lit colour program of ``shaders/mesh.{vert,frag}``; for patch meshes
     (``patches``) the vertex stage is ``bezier.{vert,tesc,tese}``; with ``edges`` or
     ``face_normals`` our geometry stage ``surface.geom`` sits before the fragment
-    stage; ``user`` gives (stage, file) pairs of a user's own program that replace
+    stage; ``user`` gives (stage, GlslSource) pairs of a user's own program that replace
     ours, compiled with ``user_defines`` on top and, where ``texcoords``, the
     mesh's texture coordinates handed on (``HAS_TEXCOORDS``). ``output`` is what
     the frame asks of every colour program. Programs with patches, our geometry
@@ -186,6 +186,7 @@ class PbrVariant:
     environment: bool = False  # image-based ambient light
     edges: bool = False
     output: OutputFeatures = OutputFeatures()
+    patches: bool = False  # bezier.{vert,tesc,tese} hand pbr.frag the surface (Phong shading's outputs)
 
     instanceable: ClassVar[bool] = False
 
@@ -196,9 +197,11 @@ class PbrVariant:
 
     @property
     def stages(self) -> dict:
+        stages = dict(PATCH_STAGES) if self.patches else {"vertex": "pbr.vert"}
         if self.edges:
-            return {"vertex": "pbr.vert", "geometry": "pbr.geom", "fragment": "pbr.frag"}
-        return {"vertex": "pbr.vert", "fragment": "pbr.frag"}
+            stages["geometry"] = "pbr.geom"
+        stages["fragment"] = "pbr.frag"
+        return stages
 
     @classmethod
     def of(cls, material, mesh, output: OutputFeatures, environment: bool = False) -> "PbrVariant":
@@ -207,10 +210,11 @@ class PbrVariant:
         a map whose texture-coordinate set the mesh lacks is left out."""
         sets = (mesh.has_texcoords, getattr(mesh, "has_texcoords1", False))
         maps = frozenset(slot for slot, t in material.textures() if sets[t.texcoord])
-        edges = output.edges and getattr(mesh, "has_triangles", True)
+        patches = getattr(mesh, "patches", False)
+        edges = output.edges and (getattr(mesh, "has_triangles", True) or patches)
         return cls(maps, "normal_texture" in maps and getattr(mesh, "has_tangents", False),
                    any(getattr(material, s).texcoord == 1 for s in maps), mesh.has_colors,
-                   material.alpha_mode, environment, edges, output)
+                   material.alpha_mode, environment, edges, output, patches)
 
     def defines(self) -> dict:
         flags = {f"HAS_{slot.upper().replace('_TEXTURE', '_MAP')}": int(slot in self.maps)
@@ -224,6 +228,7 @@ class PbrVariant:
             "ALPHA_MODE": _symbol("ALPHA", self.alpha_mode),
             "HAS_ENVIRONMENT": int(self.environment),
             **({"HAS_EDGES": 1} if self.edges else {}),
+            **({"SHADING": "SHADING_PHONG", "HAS_TEXCOORDS": 1, "PBR_PATCHES": 1} if self.patches else {}),
         }
 
     def companions(self) -> tuple["PbrVariant", ...]:
@@ -267,6 +272,8 @@ class _ShapeOnlyVariant:
     coverage_map: bool = False
     coverage_texcoord1: bool = False
     vertex_alpha: bool = False
+    user: tuple = ()  # a user program's vertex-processing stages (stage, GlslSource): they place the surface
+    user_defines: tuple = ()
 
     SHADERS: ClassVar[str]
 
@@ -276,16 +283,20 @@ class _ShapeOnlyVariant:
     @property
     def stages(self) -> dict:
         fragment = f"{self.SHADERS}.frag"
-        if self.patches:
-            return {**PATCH_STAGES, "fragment": fragment}
-        return {"vertex": f"{self.SHADERS}.vert", "fragment": fragment}
+        stages = dict(PATCH_STAGES) if self.patches else {"vertex": f"{self.SHADERS}.vert"}
+        stages.update(dict(self.user))
+        stages["fragment"] = fragment
+        return stages
 
     @property
     def instanceable(self) -> bool:
-        return not (self.patches or self.coverage != "opaque")
+        return not (self.patches or self.coverage != "opaque" or self.user)
 
     def defines(self) -> dict:
         defines = {"ROUND_POINTS": int(self.round_points), "INSTANCED": int(self.instanced)}
+        if self.user:  # the user's stages hand on surface_out.glsl's Phong outputs
+            defines.update(SURFACE_INPUT=1, MAX_LIGHTS=LIGHT_BUCKETS[0], SHADING="SHADING_PHONG", USER_PROGRAM=1)
+            defines.update(dict(self.user_defines))
         if self.coverage != "opaque":
             defines.update(COVERAGE=_symbol("COVERAGE", self.coverage), HAS_COVERAGE_MAP=int(self.coverage_map),
                            COVERAGE_TEXCOORD1=int(self.coverage_texcoord1), HAS_VERTEX_ALPHA=int(self.vertex_alpha))
@@ -305,7 +316,7 @@ class DepthVariant(_ShapeOnlyVariant):
     SHADERS: ClassVar[str] = "depth"
 
     def defines(self) -> dict:
-        return {**super().defines(), **({"DEPTH_ONLY": 1} if self.patches else {})}
+        return {**super().defines(), **({"DEPTH_ONLY": 1} if self.patches and not self.user else {})}
 
 
 @dataclass(frozen=True)
@@ -317,7 +328,7 @@ class GeometryVariant(_ShapeOnlyVariant):
     SHADERS: ClassVar[str] = "gbuffer"
 
     def defines(self) -> dict:
-        if self.patches:  # bezier.tese with Phong shading's outputs and the object's id
+        if self.patches and not self.user:  # bezier.tese with Phong shading's outputs and the object's id
             return {**super().defines(), "MAX_LIGHTS": LIGHT_BUCKETS[0], "SHADING": "SHADING_PHONG", "OBJECT_ID": 1}
         return super().defines()
 
