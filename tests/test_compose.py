@@ -209,7 +209,7 @@ def test_a_neutral_file_is_rasterized_and_an_hw3_file_traced(renderer_):
     assert renderer_.last_method == "raster"
 
 
-def test_an_environment_is_refused_by_the_ray_tracer_by_name(renderer_):
+def test_an_environment_is_traced_or_refused_by_name(renderer_):
     from renderer import Environment
 
     scene = scene_of("sphere")
