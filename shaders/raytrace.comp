@@ -33,34 +33,17 @@ layout(local_size_x = 8, local_size_y = 8) in;
 #include "pbr.glsl"
 #include "output.glsl"
 #include "intersect.glsl"
+// camera_ray, course_texel: shared with the path tracer (pathtrace.comp)
+#include "trace.glsl"
 
 // One RGBA8 word per pixel, top row first.
 layout(std430, binding = 4) writeonly buffer Pixels { uint pixels[]; };
 
-uniform ivec2 image_size;
 uniform ivec2 tile_origin;
-uniform mat4 camera_to_world;    // the inverse of the view matrix
-uniform vec4 lens;               // perspective: 1/P00, 1/P11, P02, P12; orthographic: 1/P00, 1/P11, P03, P13
-uniform int orthographic;
 uniform int max_depth;           // reflections after the primary ray
 uniform float ray_offset;        // along the shadow or mirror ray (the course's 0.001)
 uniform vec3 background;         // what a primary ray that hits nothing sees
 uniform float background_alpha;  // and its alpha (a transparent background: alpha is coverage)
-
-void camera_ray(vec2 pixel, out vec3 origin, out vec3 dir) {
-    // pixel centre -> normalized device coordinates (y up), as the rasterizer samples it
-    vec2 ndc = vec2(2.0 * pixel.x / float(image_size.x) - 1.0, 1.0 - 2.0 * pixel.y / float(image_size.y));
-    vec3 o, d;
-    if (orthographic == 1) {
-        o = vec3((ndc - lens.zw) * lens.xy, 0.0);
-        d = vec3(0.0, 0.0, -1.0);
-    } else {
-        o = vec3(0.0);
-        d = vec3((ndc + lens.zw) * lens.xy, -1.0);
-    }
-    origin = (camera_to_world * vec4(o, 1.0)).xyz;
-    dir = normalize(mat3(camera_to_world) * d);
-}
 
 #if HAS_ENVIRONMENT
 // The scene's environment (renderer/scene/environment.py): its image, seen by the rays
@@ -89,31 +72,6 @@ vec3 environment_background_at(vec2 pixel, vec3 dir) {
     return environment_intensity * textureGrad(background_map, uv, dx, dy).rgb;
 }
 #endif
-
-// Course materials' textures: one sampler per slot (renderer/render/raytrace/buffers.py,
-// material_block), each picked by a loop over the slots so that every sampler index
-// is dynamically uniform, as GLSL 4.30 wants of sampler arrays.
-#ifndef MAX_TRACED_TEXTURES
-#error MAX_TRACED_TEXTURES is set by renderer/gl/compute.py
-#endif
-uniform sampler2D material_textures[MAX_TRACED_TEXTURES];
-
-// The texel that modulates a course material at a hit (texturing.glsl's, at level 0
-// with the texture's magnification filter; mirrored repeat folded here on a
-// clamp-to-edge texture), or white where it has no texture or the mesh no
-// texture coordinates.
-vec3 course_texel(Hit h, int m) {
-    int slot = int(materials[m + 5].z);
-    vec2 st;
-    if (slot < 0 || !vertex_texcoord(h.primitive, h.uv, st)) return vec3(1.0);
-    st *= materials[m + 5].xy;
-    if (materials[m + 5].w > 0.5) st = vec2(1.0) - abs(mod(st, vec2(2.0)) - vec2(1.0));
-    vec3 texel = vec3(1.0);
-    for (int s = 0; s < MAX_TRACED_TEXTURES; ++s) {
-        if (s == slot) texel = textureLod(material_textures[s], st, 0.0).rgb;
-    }
-    return texel;
-}
 
 // How much of light i reaches P (toward it along L): the shadow ray's transmittance.
 float lit(int i, vec3 P, vec3 L) {

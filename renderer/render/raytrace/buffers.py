@@ -73,6 +73,7 @@ class RayTraceBuffers:
     bvh: Bvh
     bvh_seconds: float
     textures: tuple = ()    # the Textures of material_block's slots, in order
+    sources: np.ndarray | None = None  # (N,) int64: the index in `drawables` each primitive came from (-1: none)
 
 
 def _int_bits(values) -> np.ndarray:
@@ -82,10 +83,10 @@ def _int_bits(values) -> np.ndarray:
 def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None) -> RayTraceBuffers:
     """The buffers of a frame's drawables (:class:`~renderer.scene.graph.Drawable`);
     ``illumination`` replaces every material's model."""
-    tri_v, tri_n, tri_m, tri_c, tri_t = [], [], [], [], []
-    ell_rows, ell_lo, ell_hi, ell_m = [], [], [], []
+    tri_v, tri_n, tri_m, tri_c, tri_t, tri_s = [], [], [], [], [], []
+    ell_rows, ell_lo, ell_hi, ell_m, ell_s = [], [], [], [], []
     materials, material_index = [], {}
-    for d in drawables:
+    for index, d in enumerate(drawables):
         mesh, world = d.mesh, np.asarray(d.world, dtype=np.float64)
         # vertex colours, and the texture coordinates a texture is sampled at, are the triangles'
         sampled = sampled_by(d.material) and mesh.texcoords is not None
@@ -114,6 +115,7 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
             ell_lo.append(placed[:3, 3] - half)
             ell_hi.append(placed[:3, 3] + half)
             ell_m.append(m)
+            ell_s.append(index)
             continue
         positions, normals, colors, texcoords, tris = surface(mesh)
         if len(tris) == 0:
@@ -130,11 +132,13 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
         tri_v.append(p[tris])
         tri_n.append(n[tris])
         tri_m.append(np.full(len(tris), m))
+        tri_s.append(np.full(len(tris), index))
         tri_c.append(None if colors is None else colors[tris])
         tri_t.append(texcoords[tris] if texcoords is not None and sampled_by(d.material) else None)
     if not tri_v and not ell_rows:  # nothing to hit: one degenerate triangle, which no ray hits
         tri_v, tri_n, tri_m, tri_c, tri_t = ([np.zeros((1, 3, 3))], [np.zeros((1, 3, 3))], [np.zeros(1, np.int64)],
                                              [None], [None])
+        tri_s = [np.full(1, -1)]
     nt = sum(len(t) for t in tri_v)
     ne = len(ell_rows)
     prim = np.zeros((nt + ne, 4, 4), np.float32)
@@ -178,6 +182,7 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
     start = time.perf_counter()
     bvh = build_bvh(lo, hi, leaf_size)
     seconds = time.perf_counter() - start
+    sources = np.concatenate([*tri_s, np.asarray(ell_s, np.int64)]).astype(np.int64)[bvh.order]
     prim = prim[bvh.order]
     normals = normals[bvh.order]
     colors = colors[bvh.order] if colors is not None else np.zeros((1, 3, 4), np.float32)
@@ -187,7 +192,8 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
     nodes[:, 1, :3] = bvh.hi
     nodes[:, 0, 3] = _int_bits(np.where(bvh.count > 0, bvh.first, bvh.left))
     nodes[:, 1, 3] = _int_bits(bvh.count)
-    return RayTraceBuffers(prim, normals, colors, texcoords, nodes, block, nt, ne, bvh, seconds, tuple(textures))
+    return RayTraceBuffers(prim, normals, colors, texcoords, nodes, block, nt, ne, bvh, seconds, tuple(textures),
+                           sources)
 
 
 def sampled_by(material) -> bool:
