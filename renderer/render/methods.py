@@ -1,6 +1,6 @@
 """Which method draws a frame, and what each method cannot draw.
 
-A method (``raster``, ``raytrace``) declares, for a frame, the features it cannot
+A method (``raster``, ``raytrace``, ``pathtrace``) declares, for a frame, the features it cannot
 draw, each with where it was met (a node, the scene, a render option): an
 :class:`Unsupported` list. :func:`choose_method` turns ``method="auto"`` into a
 method from that list, and refuses an explicit method whose list is not empty
@@ -9,7 +9,9 @@ any pixel is drawn. Nothing is dropped silently.
 
 The lists themselves are the methods' own: the rasterizer draws everything a scene
 can hold (it has no mirror reflections; ``maxdepth`` is the ray tracer's), the ray
-tracer's list is :func:`renderer.render.raytrace.capabilities.unsupported`, and a
+tracer's list is :func:`renderer.render.raytrace.capabilities.unsupported`, the path
+tracer's :func:`renderer.render.pathtrace.capabilities.unsupported` (``auto`` never
+chooses it: it is asked for by name), and a
 material kind says which of its features the ray tracer draws
 (:meth:`~renderer.render.material_kinds.MaterialKind.untraced`).
 """
@@ -20,7 +22,7 @@ from dataclasses import dataclass
 
 from ..errors import ArgumentError
 
-METHODS = ("raster", "raytrace", "auto")
+METHODS = ("raster", "raytrace", "pathtrace", "auto")
 
 
 @dataclass(frozen=True)
@@ -74,8 +76,13 @@ def prefers_raytrace(scene) -> bool:
     return "hw3" in commands
 
 
-def choose_method(method: str, scene, raytrace_unsupported, compute: bool = True) -> str:
-    """``raster`` or ``raytrace`` for a frame of ``scene``.
+def choose_method(method: str, scene, raytrace_unsupported, compute: bool = True,
+                  pathtrace_unsupported=None) -> str:
+    """``raster``, ``raytrace`` or ``pathtrace`` for a frame of ``scene``.
+
+    ``pathtrace`` is never chosen by ``auto``; asked for, its list
+    (``pathtrace_unsupported``, a callable) must be empty, else it is an
+    ArgumentError naming each feature and where it is.
 
     ``auto`` ray-traces where :func:`prefers_raytrace` and the ray tracer's
     ``raytrace_unsupported`` list (a callable giving it, so it is only worked out
@@ -85,6 +92,12 @@ def choose_method(method: str, scene, raytrace_unsupported, compute: bool = True
     check_method(method)
     if method == "raster":
         return "raster"
+    if method == "pathtrace":
+        missing = pathtrace_unsupported() if pathtrace_unsupported is not None else []
+        if missing:
+            raise ArgumentError(f"method 'pathtrace' cannot draw: {describe(missing)}; render with "
+                                "method='raster'")
+        return "pathtrace"
     if method == "auto":
         if not (compute and prefers_raytrace(scene)):
             return "raster"

@@ -17,11 +17,12 @@ from ..scene.graph import Scene
 from .frame_renderer import FrameRenderer
 from .grid import tile
 from .options import RenderOptions
-from .outputs import (GEOMETRY_OUTPUTS, NORMAL_SPACES, RenderResult, check_outputs, drawable_classes, instance_ids,
-                      normals_in, segmentation_image)
+from .outputs import (GEOMETRY_OUTPUTS, NORMAL_SPACES, PATH_OUTPUTS, RenderResult, check_outputs, drawable_classes,
+                      instance_ids, normals_in, segmentation_image)
 from .passes import DepthPass, GeometryPass, NormalsPass, SurfaceDataPass, normal_length_for
 from .post import check_chain, encode
 from .methods import check_method
+from .pathtrace.options import DEFAULT_MAX_BOUNCES, PathOptions
 from .raytrace.tracer import RayTracer, resolve_method
 from .shadows import DEFAULT_RESOLUTION as DEFAULT_SHADOW_RESOLUTION, check_resolution
 from .sizes import check_size
@@ -72,6 +73,7 @@ class OffscreenRenderer:
                 self._color = ColorTarget(self._gl.ctx, self.width, self.height, self.samples)
                 self._depth: DepthTarget | None = None
                 self._raytracer: RayTracer | None = None
+                self._pathtracer = None  # render.pathtrace.tracer.PathTracer, made on first use
                 self._geometry: GeometryTarget | None = None
                 self._hdr: ColorTarget | None = None  # float colour, for passes over the image
                 self._post = None  # gl.post.PostProcessor, made on first use
@@ -122,7 +124,9 @@ class OffscreenRenderer:
                shading: str | None = None, illumination: str | None = None, wireframe: bool = False,
                outputs=None, normal_space: str = "camera", classes: dict | None = None, edges: bool = False,
                normal_lines: str | None = None, normal_length: float | None = None, post=None,
-               method: str = "raster", progress=None, shadows: bool | None = None, channels: int = 4):
+               method: str = "raster", progress=None, shadows: bool | None = None, channels: int = 4,
+               spp: int | None = None, seed: int = 0, max_bounces: int = DEFAULT_MAX_BOUNCES,
+               time_limit: float | None = None, denoise: bool = False):
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
         multisampling. With a transparent background (``Scene(background=(r, g, b,
@@ -166,6 +170,20 @@ class OffscreenRenderer:
         (``RenderResult.method`` too). ``progress(done, total)`` is called after each
         tile of a ray trace.
 
+        ``method="pathtrace"`` path-traces the frame (``shaders/pathtrace.comp``:
+        physically based light transport, :mod:`renderer.render.pathtrace`; never
+        chosen by ``auto``): ``spp`` samples per pixel (default 64), each through a
+        random point of the pixel, with noise from ``seed`` (the same seed on the same
+        machine gives the same bytes), paths of at most ``max_bounces`` scattering
+        events (1: direct light only); ``time_limit`` (seconds) instead of, or as well
+        as, ``spp`` stops at the last whole pass that fits; ``progress(done, total)``
+        after every pass (``total`` None under a time limit alone); ``denoise=True``
+        runs Intel Open Image Denoise (the ``denoise`` extra, ``pyoidn``), fed the
+        albedo and normals. Its outputs: ``radiance`` and ``albedo`` (float32,
+        linear) besides the rasterizer's, whose geometry outputs (depth, distance,
+        normals, ids, classes) are the rasterizer's geometry pass at pixel centres;
+        ``color`` is the 8-bit image made from ``radiance``. The result says ``spp``.
+
         ``shadows`` (rasterizing): shadow maps for every light (``None``: the
         scene's ``shadows``, on for HW3 files); a light's maps are drawn again only
         when it or the geometry moved. ``channels=3`` returns (H, W, 3) RGB
@@ -192,6 +210,15 @@ class OffscreenRenderer:
                                     f"{', '.join(n for n in names if n in GEOMETRY_OUTPUTS)} do not; render the "
                                     "normal lines in a call of their own")
         check_method(method)
+        path = None
+        if method == "pathtrace":
+            path = PathOptions(spp, seed, max_bounces, time_limit, denoise)
+        elif (spp, seed, max_bounces, time_limit, denoise) != (None, 0, DEFAULT_MAX_BOUNCES, None, False):
+            raise ArgumentError("spp, seed, max_bounces, time_limit and denoise are the path tracer's; "
+                                "render with method='pathtrace'")
+        if names is not None and method != "pathtrace" and any(n in PATH_OUTPUTS for n in names):
+            raise ArgumentError(f"the {', '.join(n for n in names if n in PATH_OUTPUTS)} output is the path "
+                                "tracer's: render with method='pathtrace'")
         raster_options = [name for name, given in (("outputs", names is not None), ("post", bool(chain)),
                                                     ("edges", edges), ("normal_lines", normal_pass is not None),
                                                     ("wireframe", wireframe), ("shading", shading is not None),
@@ -204,6 +231,9 @@ class OffscreenRenderer:
                 # decided before any pixel is drawn: a method that cannot draw the frame is refused by name
                 method = resolve_method(method, scene, gl.ctx.version_code, frame.scene_drawables, raster_options)
                 self.last_method = method
+                if method == "pathtrace":
+                    return self._render_path(scene, frame, path, names, normal_space, classes, options, illumination,
+                                             progress, channels)
                 if method == "raytrace":
                     traced = self._tracer().render(frame, scene, self.width, self.height,
                                                    object_transform=frame.object_transform, illumination=illumination,
@@ -220,6 +250,40 @@ class OffscreenRenderer:
                 if any(n in GEOMETRY_OUTPUTS for n in names):
                     self._render_geometry(frame, names, options, classes, result)
                 return result
+
+    def _render_path(self, scene, frame, path: PathOptions, names, normal_space, classes, options, illumination,
+                     progress, channels):
+        """A path-traced frame (:meth:`render` with ``method="pathtrace"``): its
+        colour, or the RenderResult of ``names`` (the geometry outputs drawn by the
+        rasterizer's geometry pass)."""
+        from .pathtrace.tracer import PathTracer, encode_color
+
+        if self._pathtracer is None:
+            self._pathtracer = PathTracer(self._context().ctx, self._frames.drawer.programs,
+                                          self._frames.drawer.textures)
+        traced = self._pathtracer.render(frame, self.width, self.height, path, object_transform=frame.object_transform,
+                                         illumination=illumination, progress=progress)
+        radiance = traced.radiance
+        if path.denoise:
+            from .pathtrace.denoise import denoise
+
+            radiance = denoise(radiance, traced.albedo, traced.normals)
+        color = None
+        if names is None or "color" in names:
+            color = encode_color(radiance, traced.alpha, frame.background, self.srgb)
+            if channels == 3:
+                color = np.ascontiguousarray(color[:, :, :3])
+        if names is None:
+            return color
+        result = RenderResult(self.width, self.height, frame.camera, frame.near, frame.far, names, normal_space,
+                              color=color, method="pathtrace", spp=traced.spp, seconds=traced.seconds)
+        if "radiance" in names:
+            result.radiance = radiance
+        if "albedo" in names:
+            result.albedo = traced.albedo
+        if any(n in GEOMETRY_OUTPUTS for n in names):
+            self._render_geometry(frame, names, options, classes, result)
+        return result
 
     def _render_color(self, scene, frame, options, chain, normal_pass, shadow_resolution=None,
                       channels: int = 4) -> np.ndarray:
@@ -363,7 +427,7 @@ class OffscreenRenderer:
             with gl.ctx:
                 self._frames.release()
                 self._color.release()
-                for extra in (self._depth, self._geometry, self._hdr, self._post, self._raytracer):
+                for extra in (self._depth, self._geometry, self._hdr, self._post, self._raytracer, self._pathtracer):
                     if extra is not None:
                         extra.release()
         finally:

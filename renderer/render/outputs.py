@@ -16,8 +16,9 @@ import numpy as np
 from ..errors import ArgumentError, ArgumentTypeError
 from ..scene.camera import Camera
 
-OUTPUTS = ("color", "depth", "distance", "normals", "instance", "segmentation")
+OUTPUTS = ("color", "depth", "distance", "normals", "instance", "segmentation", "radiance", "albedo")
 GEOMETRY_OUTPUTS = ("depth", "distance", "normals", "instance", "segmentation")  # drawn by GeometryPass
+PATH_OUTPUTS = ("radiance", "albedo")  # the path tracer's own
 NORMAL_SPACES = ("camera", "world", "opencv")
 BACKGROUND_ID = -1
 
@@ -153,9 +154,15 @@ class RenderResult:
       nothing was drawn;
     * ``instance``: (H, W) int32 instance ids, -1 for the background;
     * ``segmentation``: (H, W) int32 classes, -1 for the background and for objects
-      without a class.
+      without a class;
+    * ``radiance`` (``method="pathtrace"`` only): (H, W, 3) float32 linear radiance,
+      unclamped, not tone mapped: the mean of ``spp`` samples over each pixel's area
+      (premultiplied by coverage over a transparent background; denoised with
+      ``denoise=True``); ``color`` is made from it;
+    * ``albedo`` (``method="pathtrace"`` only): (H, W, 3) float32, the first hit's base
+      colour, the mean over the same samples.
 
-    Everything but ``color`` is drawn single-sampled, so each pixel holds the value
+    Depth, distance, normals, ids and classes are drawn single-sampled, so each pixel holds the value
     of the nearest surface at its centre, and ids and classes are exact integers.
     ``instances`` maps each id to its node; ``camera``, ``near``, ``far`` are the
     camera the frame was seen through; :meth:`camera_record` is what a JSON sidecar
@@ -176,6 +183,10 @@ class RenderResult:
     segmentation: np.ndarray | None = None
     instances: dict = field(default_factory=dict)
     method: str = "raster"  # which method drew the frame
+    radiance: np.ndarray | None = None
+    albedo: np.ndarray | None = None
+    spp: int | None = None  # samples per pixel a path-traced frame took
+    seconds: float | None = None  # and the time its passes took
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name not in self.outputs:
@@ -235,6 +246,10 @@ class RenderResult:
                 pictures[name] = visualize.depth_picture(value)
             elif name == "normals":
                 pictures[name] = visualize.normals_picture(value)
+            elif name in PATH_OUTPUTS:
+                c = np.clip(value, 0.0, 1.0)
+                c = np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1 / 2.4) - 0.055)
+                pictures[name] = np.round(c * 255).astype(np.uint8)
             else:
                 pictures[name] = visualize.label_picture(value)
         return pictures

@@ -1,0 +1,162 @@
+"""Running the path tracer's compute program (``shaders/pathtrace.comp``, OpenGL
+4.3): one sample per pixel a pass, tile by tile, into float32 sums that stay on the
+GPU until they are read back.
+
+Like :mod:`renderer.gl.compute` (whose scene buffers' bindings and texture slots it
+shares) the GL layer knows the buffers by their attributes: the ray tracer's scene
+buffers (``primitives``, ``normals``, ``nodes``, ``materials``, ``colors``,
+``texcoords``, ``textures``), the light tables (``emitters``, ``emitter_count``,
+``primitive_lights``) and the environment's (``cdf``, ``total``, ``size``), see
+:mod:`renderer.render.pathtrace.lights`; the camera by ``eye_to_world``, ``lens``
+and ``orthographic``.
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from ..errors import GLUnavailableError
+from ..scene.light import MAX_LIGHTS
+from .compute import FIRST_MATERIAL_UNIT, LIGHTS_BINDING, LOCAL_SIZE, MAX_TRACED_TEXTURES, REQUIRED_GL, _set
+from .draw import light_block
+from .programs import ProgramLibrary
+
+STAGES = {"compute": "pathtrace.comp"}
+ENVIRONMENT_UNIT = 0
+ACCUM_BINDING, EMITTERS_BINDING, PRIMITIVE_LIGHTS_BINDING, ENVIRONMENT_BINDING = 4, 7, 8, 9
+#: vec4s per pixel in the sums: radiance and coverage, albedo, normal.
+ACCUM_ROWS = 3
+
+
+class ComputePathTracer:
+    """The path tracer of one context: its program, the buffers of the last scene
+    (kept while the same objects are traced again) and the sums of the frame being
+    traced (:meth:`begin`, :meth:`run_pass` per sample, :meth:`read`)."""
+
+    def __init__(self, ctx: moderngl.Context, programs: ProgramLibrary, textures=None):
+        if ctx.version_code < REQUIRED_GL:
+            raise GLUnavailableError(f"path tracing needs OpenGL 4.3 compute shaders; this context has "
+                                     f"{ctx.version_code // 100}.{ctx.version_code % 100 // 10}")
+        self.ctx = ctx
+        self.programs = programs
+        self.textures = textures
+        self._scene = None
+        self._gpu: list[moderngl.Buffer] = []
+        self._light_key = None
+        self._light_gpu: list[moderngl.Buffer] = []
+        self._accum: moderngl.Buffer | None = None
+        self._lights: moderngl.Buffer | None = None
+        self._prog = None
+        self._tiles: list = []
+        self._groups = 0
+        self._size = (0, 0)
+
+    def _buffer(self, array) -> moderngl.Buffer:
+        return self.ctx.buffer(np.ascontiguousarray(array, dtype=np.float32).tobytes())
+
+    def _upload(self, buffers, lights, environment) -> None:
+        if self._scene is not buffers:
+            for b in self._gpu:
+                b.release()
+            self._gpu = [self._buffer(a) for a in (buffers.primitives, buffers.normals, buffers.nodes,
+                                                   buffers.materials, buffers.colors, buffers.texcoords)]
+            self._scene = buffers
+        key = (id(lights), id(environment))
+        if self._light_key != key:
+            for b in self._light_gpu:
+                b.release()
+            cdf = environment.cdf if environment is not None else np.zeros(4, np.float32)
+            self._light_gpu = [self._buffer(lights.emitters), self._buffer(lights.primitive_lights),
+                               self._buffer(cdf)]
+            self._light_key = key
+            self._held = (lights, environment)
+
+    def begin(self, buffers, lights, camera, placed_lights, width: int, height: int, *, seed: int,
+              max_bounces: int, ray_epsilon: float, background=(0.0, 0.0, 0.0), background_alpha: float = 1.0,
+              environment=None, environment_tables=None, tile: int = 64) -> None:
+        """Set up a frame: upload what changed, bind everything, clear the sums.
+        ``environment``: the scene's Environment (its ``image`` and ``intensity``) with
+        its ``environment_tables``, or None."""
+        ctx = self.ctx
+        textures = tuple(getattr(buffers, "textures", ()))
+        if (environment is not None or textures) and self.textures is None:
+            raise GLUnavailableError("this path tracer has no texture cache to bind textures from")
+        if len(textures) > MAX_TRACED_TEXTURES:
+            raise GLUnavailableError(f"the path tracer binds at most {MAX_TRACED_TEXTURES} material textures, "
+                                     f"got {len(textures)}")
+        prog = self.programs.program(STAGES, {"MAX_LIGHTS": MAX_LIGHTS, "HAS_ENVIRONMENT": int(environment is not None),
+                                              "MAX_TRACED_TEXTURES": MAX_TRACED_TEXTURES})
+        self._upload(buffers, lights, environment_tables)
+        for binding, b in zip((0, 1, 2, 3, 5, 6), self._gpu):
+            b.bind_to_storage_buffer(binding)
+        for binding, b in zip((EMITTERS_BINDING, PRIMITIVE_LIGHTS_BINDING, ENVIRONMENT_BINDING), self._light_gpu):
+            b.bind_to_storage_buffer(binding)
+        size = width * height * ACCUM_ROWS * 16
+        if self._accum is None or self._accum.size != size:
+            if self._accum is not None:
+                self._accum.release()
+            self._accum = ctx.buffer(reserve=size)
+        self._accum.clear()
+        self._accum.bind_to_storage_buffer(ACCUM_BINDING)
+        _, block = light_block(np.eye(4), placed_lights)
+        if self._lights is None:
+            self._lights = ctx.buffer(reserve=len(block))
+        self._lights.write(block)
+        self._lights.bind_to_uniform_block(LIGHTS_BINDING)
+        _set(prog, "Lights", binding=LIGHTS_BINDING)
+        _set(prog, "num_lights", len(placed_lights))
+        _set(prog, "image_size", (width, height))
+        _set(prog, "camera_to_world", tuple(np.asarray(camera.eye_to_world, np.float32).T.reshape(-1)))
+        _set(prog, "lens", tuple(float(v) for v in camera.lens))
+        _set(prog, "orthographic", int(camera.orthographic))
+        _set(prog, "seed", int(seed) & 0xFFFFFFFF)
+        _set(prog, "max_bounces", int(max_bounces))
+        _set(prog, "ray_epsilon", float(ray_epsilon))
+        _set(prog, "background", tuple(float(v) for v in background))
+        _set(prog, "background_alpha", float(background_alpha))
+        _set(prog, "emitter_count", int(lights.emitter_count))
+        if textures:
+            self.textures.collect()
+            for k, texture in enumerate(textures):
+                self.textures.get(texture).use(FIRST_MATERIAL_UNIT + k)
+            units = [FIRST_MATERIAL_UNIT + k for k in range(len(textures))]
+            units += [units[0]] * (MAX_TRACED_TEXTURES - len(units))
+            _set(prog, "material_textures", units)
+        if environment is not None:
+            self.textures.collect()
+            self.textures.get(environment.image).use(ENVIRONMENT_UNIT)
+            _set(prog, "environment_image", ENVIRONMENT_UNIT)
+            _set(prog, "environment_intensity", float(environment.intensity))
+            _set(prog, "environment_background", int(bool(environment.background)))
+            _set(prog, "environment_size", tuple(int(v) for v in environment_tables.size))
+            _set(prog, "environment_total", float(environment_tables.total))
+        self._prog = prog
+        self._tiles = [(x, y) for y in range(0, height, tile) for x in range(0, width, tile)]
+        self._groups = -(-tile // LOCAL_SIZE)
+        self._size = (width, height)
+
+    def run_pass(self, sample_index: int) -> None:
+        """Add sample ``sample_index`` to every pixel, tile by tile, and wait for it."""
+        prog = self._prog
+        _set(prog, "sample_index", int(sample_index))
+        for x, y in self._tiles:
+            _set(prog, "tile_origin", (x, y))
+            prog.run(self._groups, self._groups, 1)
+        self.ctx.finish()
+
+    def read(self) -> np.ndarray:
+        """The sums, (H, W, ACCUM_ROWS, 4) float32, top row first."""
+        self.ctx.memory_barrier()
+        width, height = self._size
+        return np.frombuffer(self._accum.read(), dtype=np.float32).reshape(height, width, ACCUM_ROWS, 4).copy()
+
+    def release(self) -> None:
+        for b in self._gpu + self._light_gpu:
+            b.release()
+        self._gpu, self._light_gpu = [], []
+        self._scene = self._light_key = None
+        for b in (self._accum, self._lights):
+            if b is not None:
+                b.release()
+        self._accum = self._lights = None

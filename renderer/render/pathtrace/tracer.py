@@ -1,0 +1,121 @@
+"""Path-tracing a frame: the scene buffers (the ray tracer's, cached per scene
+state), the light tables, and the passes of the GL layer's compute program
+(:class:`renderer.gl.pathtrace.ComputePathTracer`), one sample per pixel each, with
+progress after every pass, a time limit between passes, and the means read back."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...gl.pathtrace import ComputePathTracer
+from ..raytrace.buffers import ray_camera
+from ..raytrace.tracer import SceneBufferCache, traced_drawables
+from .lights import environment_tables, light_tables
+from .options import PathOptions
+
+#: Pixels per side of a tile (one dispatch).
+TILE = 64
+
+
+@dataclass
+class PathImage:
+    """A path-traced frame, top row first: ``radiance`` (H, W, 3) float32 linear,
+    unclamped, the mean of the samples (premultiplied by coverage where the background
+    is transparent); ``alpha`` (H, W) the share of samples that hit something (or an
+    environment shown as background); ``albedo`` (H, W, 3), the mean base colour of
+    the first hits; ``normals`` (H, W, 3), the mean world-space shading normal there
+    (the denoiser's); ``spp`` the samples per pixel taken, in ``seconds``."""
+
+    radiance: np.ndarray
+    alpha: np.ndarray
+    albedo: np.ndarray
+    normals: np.ndarray
+    spp: int
+    seconds: float
+
+
+def ray_epsilon(buffers) -> float:
+    """How far new rays start from a surface: a ten-thousandth of the scene's size,
+    plus what float32 resolves at the scene's largest coordinate."""
+    lo, hi = buffers.nodes[0, 0, :3].astype(np.float64), buffers.nodes[0, 1, :3].astype(np.float64)
+    size = float(np.linalg.norm(hi - lo))
+    reach = float(max(np.abs(lo).max(), np.abs(hi).max()))
+    return 1e-4 * size + 8e-7 * reach + 1e-7
+
+
+class PathTracer:
+    """Path-traces frames in one context (call with it current)."""
+
+    def __init__(self, ctx, programs, textures=None):
+        self.gpu = ComputePathTracer(ctx, programs, textures)
+        self.cache = SceneBufferCache()
+        self._lights = None  # (buffers, tables)
+        self._environment = None  # (environment, tables)
+
+    def _light_tables(self, buffers, drawables):
+        if self._lights is None or self._lights[0] is not buffers:
+            self._lights = (buffers, light_tables(buffers, drawables))
+        return self._lights[1]
+
+    def _environment_tables(self, environment):
+        if environment is None:
+            return None
+        if self._environment is None or self._environment[0] is not environment:
+            self._environment = (environment, environment_tables(environment.image.image))
+        return self._environment[1]
+
+    def render(self, frame, width: int, height: int, options: PathOptions, *, object_transform=None,
+               illumination=None, progress=None) -> PathImage:
+        drawables = traced_drawables(frame, object_transform)
+        buffers = self.cache.buffers(drawables, illumination)
+        lights = self._light_tables(buffers, drawables)
+        environment = getattr(frame, "environment", None)
+        tables = self._environment_tables(environment)
+        self.gpu.begin(buffers, lights, ray_camera(frame.view, frame.projection), frame.lights, width, height,
+                       seed=options.seed, max_bounces=options.max_bounces, ray_epsilon=ray_epsilon(buffers),
+                       background=frame.background, background_alpha=getattr(frame, "background_alpha", 1.0),
+                       environment=environment, environment_tables=tables, tile=TILE)
+        total = options.passes
+        shown_total = options.spp if options.time_limit is None or options.spp is not None else None
+        start = time.perf_counter()
+        done = 0
+        while done < total:
+            self.gpu.run_pass(done)
+            done += 1
+            elapsed = time.perf_counter() - start
+            if progress is not None:
+                progress(done, shown_total if shown_total is not None else None)
+            # progressive: no pass is started that the time limit would cut (at the mean pass time)
+            if options.time_limit is not None and elapsed + elapsed / done > options.time_limit:
+                break
+        seconds = time.perf_counter() - start
+        sums = self.gpu.read().astype(np.float64) / done
+        return PathImage(sums[:, :, 0, :3].astype(np.float32), sums[:, :, 0, 3].astype(np.float32),
+                         sums[:, :, 1, :3].astype(np.float32), _unit(sums[:, :, 2, :3]), done, seconds)
+
+    def release(self) -> None:
+        self.gpu.release()
+        self.cache.clear()
+        self._lights = self._environment = None
+
+
+def _unit(n: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(n, axis=-1, keepdims=True)
+    return np.divide(n, length, out=np.zeros_like(n), where=length > 0).astype(np.float32)
+
+
+def encode_color(radiance: np.ndarray, alpha: np.ndarray, background, srgb: bool) -> np.ndarray:
+    """The 8-bit RGBA image of a path-traced frame: straight colour (radiance over
+    coverage where anything covers the pixel, else the background colour), clamped
+    to [0, 1], sRGB-encoded where ``srgb``, rounded; alpha the coverage."""
+    a = alpha.astype(np.float64)[:, :, None]
+    bg = np.broadcast_to(np.asarray(background, np.float64)[:3], radiance.shape)
+    straight = np.where(a > 0, radiance / np.where(a > 0, a, 1.0), bg)
+    c = np.clip(straight, 0.0, 1.0)
+    if srgb:
+        c = np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1 / 2.4) - 0.055)
+    rgba = np.concatenate([c, np.clip(a, 0.0, 1.0)], axis=2)
+    return np.round(rgba * 255.0).astype(np.uint8)
