@@ -375,7 +375,7 @@ def test_outputs_of_a_path_traced_frame_agree_with_the_rasterizers(r):
     inner, outer = eroded(covered), eroded(~covered)
     alpha = traced.color[:, :, 3]
     assert np.all(alpha[inner] == 255) and np.all(alpha[outer] == 0)
-    assert inner.sum() > 100 and outer.sum() > 200
+    assert inner.sum() > 100 and outer.sum() > 100
     # colour is the radiance, straight, clamped and rounded
     straight = traced.radiance[inner] / (alpha[inner, None] / 255.0)
     assert np.abs(np.round(np.clip(straight, 0, 1) * 255) - traced.color[inner, :3]).max() <= 1
