@@ -510,3 +510,84 @@ def test_a_blended_surface_casts_a_shadow_map_where_its_alpha_is_at_least_a_half
     mapped = renderer_.render(scene, below, shadows=True)
     darker = (mapped[:, :, 0].astype(int) < lit[:, :, 0].astype(int) - 60).sum()
     assert (darker > 10) == shadowed, darker
+
+
+# ---------------------------------------------------------------------------------- the path tracer (issue 23)
+def path_scene(case: str, specular: bool = True) -> Scene:
+    """The case as the path tracer's reference: ambient 0 (the path tracer computes
+    indirect light instead, and a lone convex object or quad under one light has
+    none), so that the rasterizer draws exactly the direct light; ``specular=False``
+    leaves a course material's specular out."""
+    mesh_of, material_of, _ = CASES[case]
+    material = material_of()
+    material.ambient = (0.0, 0.0, 0.0)
+    if not specular and hasattr(material, "specular"):
+        material.specular = (0.0, 0.0, 0.0)
+    scene = Scene(background=CLEAR, dialect="hw3", dialect_commands=("hw3",))
+    scene.add(mesh_of(), material=material, name=case.replace(" ", "-"), id=7)
+    scene.add(PointLight(position=(1.0, 1.5, 4.0), color=(1, 1, 1)))
+    return scene
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_every_case_is_path_traced_as_its_direct_light_or_refused_by_name(renderer_, case):
+    """``pathtrace`` draws the case as the rasterizer draws its direct light (one
+    light, no environment; the course's Blinn-Phong lobe is energy-normalised in the
+    path tracer, so for ``specular`` only the pixels its highlight leaves alone are
+    compared), with every output: the geometry outputs are the rasterizer's, exactly;
+    or it refuses with an ArgumentError naming the feature and the node."""
+    r = renderer_
+    names = ("color",) + GEOMETRY + ("radiance", "albedo")
+    classes = {case.replace(" ", "-"): 3}
+    try:
+        traced = r.render(path_scene(case), CAMERA, method="pathtrace", spp=32, outputs=names, classes=classes)
+    except ArgumentError as exc:
+        message = str(exc)
+        feature = CASES[case][2]
+        assert feature is not None, f"{case}: the path tracer refused what it must draw: {message}"
+        assert "pathtrace" in message and feature in message and repr(case.replace(" ", "-")) in message, message
+        return
+    assert r.last_method == "pathtrace" and traced.method == "pathtrace"
+    raster = r.render(path_scene(case), CAMERA, method="raster", shadows=False, outputs=("color",) + GEOMETRY,
+                      classes=classes)
+    for name in GEOMETRY:
+        assert np.array_equal(traced[name], raster[name], equal_nan=True), name
+    # the rasterizer covers pixel centres, the path tracer's samples the whole pixel: every pixel
+    # whose centre is covered has samples that hit, and those that hit only off-centre are next to one
+    covered_r, covered_t = raster.color[:, :, 3] > 0, traced.color[:, :, 3] > 0
+    assert (covered_r & ~covered_t).sum() <= 4, "the same pixels are covered"
+    assert (covered_t & interior(~covered_r)).sum() <= 4, "the same pixels are covered"
+    inner = interior(covered_r & covered_t)
+    if case == "specular":
+        diffuse_only = r.render(path_scene(case, specular=False), CAMERA, method="raster", shadows=False)
+        inner &= np.all(diffuse_only[:, :, :3] == raster.color[:, :, :3], axis=2)
+    assert inner.sum() > 20
+    difference = np.abs(raster.color[inner, :3].astype(int) - traced.color[inner, :3].astype(int))
+    # 4 levels: rounding, and the mean over a pixel against its centre; the metal's saturated
+    # highlight is clamped per sample by the rasterizer and after the mean by the path tracer, on
+    # 24 x 12 facets against the exact sphere (measured 5 levels; 2 elsewhere)
+    tolerance = 6 if case == "pbr metal" else 4
+    assert np.percentile(difference, 95) <= tolerance, f"{case}: path-traced colours differ from the direct light"
+
+
+@pytest.mark.parametrize("option", sorted(RASTER_OPTIONS))
+def test_raster_options_are_refused_by_the_path_tracer_by_name_but_outputs(renderer_, option):
+    scene = scene_of("sphere")
+    kwargs, word = RASTER_OPTIONS[option]
+    if option == "outputs":
+        result = renderer_.render(scene, CAMERA, method="pathtrace", spp=2, **kwargs)
+        assert result.method == "pathtrace" and np.isfinite(result.depth).sum() > 20
+        return
+    with pytest.raises(ArgumentError, match=word):
+        renderer_.render(scene, CAMERA, method="pathtrace", spp=2, **kwargs)
+
+
+def test_an_environment_is_seen_and_lights_under_the_path_tracer(renderer_):
+    from renderer import Environment
+
+    scene = path_scene("pbr")
+    scene.lights.clear() if hasattr(scene, "lights") else None
+    scene.environment = Environment(np.full((4, 8, 3), 0.5, np.float32))
+    traced = renderer_.render(scene, CAMERA, method="pathtrace", spp=8, outputs="radiance,depth")
+    assert np.allclose(traced.radiance[0, 0], 0.5), "rays that miss see the environment, not the background"
+    assert traced.radiance[np.isfinite(traced.depth)].mean() > 0.1, "and it lights the sphere"
