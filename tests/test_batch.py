@@ -53,7 +53,7 @@ def test_good_and_bad_jobs_then_a_rerun_skips_what_is_done_and_redoes_a_truncate
         {"scene": str(SCENES / "teapot_room.txt"), "size": [80, 60], "path": {"kind": "orbit", "frames": 4},
          "output": "out/teapot_{frame:02d}.png"},
         {"scene": "nowhere.txt", "output": "out/nowhere.png"},
-        {"scene": str(SCENES / "spheres.txt"), "outputs": ["albedo"], "output": "out/n.png"},
+        {"scene": str(SCENES / "spheres.txt"), "outputs": ["motion"], "output": "out/n.png"},
         "{this is not json",
         {"scene": str(SCENES / "spheres.txt"), "sampels": 4, "output": "out/typo.png"},
         {"scene": "batch_scenes:raises", "output": "out/raises.png"},
@@ -67,7 +67,7 @@ def test_good_and_bad_jobs_then_a_rerun_skips_what_is_done_and_redoes_a_truncate
     err = res.stderr
     assert "Traceback" not in err
     assert "jobs.jsonl:3: " in err and "nowhere.txt" in err and "not found" in err
-    assert "jobs.jsonl:4: unknown output 'albedo': this renderer writes color, depth, distance, normals, instance" \
+    assert "jobs.jsonl:4: unknown output 'motion': this renderer writes color, depth, distance, normals, instance" \
         in err
     assert "jobs.jsonl:5: not valid JSON" in err
     assert "jobs.jsonl:6: unknown field 'sampels'" in err

@@ -438,3 +438,55 @@ def test_denoise_needs_the_extra_or_denoises(r, monkeypatch):
     monkeypatch.setitem(sys.modules, "pyoidn", None)  # as if it were not installed
     with pytest.raises(Exception, match=r"cse167-renderer\[denoise\]"):
         r.render(scene, camera(), method="pathtrace", spp=2, denoise=True)
+
+
+# ---------------------------------------------------------------------------------- command line and jobs
+HW3 = ("size 24 16\ncamera 0 0 4 0 0 0 0 1 0 40\npoint 2 3 4 1 1 1\nambient 0 0 0\ndiffuse 0.8 0.4 0.2\n"
+       "sphere 0 0 0 1\n")
+
+
+def test_renderer_render_path_traces_with_its_flags_and_writes_radiance_and_albedo(gl_available, tmp_path):
+    from renderer.cli import main
+
+    (tmp_path / "ball.txt").write_text(HW3)
+    out = tmp_path / "ball.png"
+    assert main(["render", str(tmp_path / "ball.txt"), "-o", str(out), "--method", "pathtrace", "--spp", "4",
+                 "--seed", "3", "--max-bounces", "2", "--outputs", "depth"]) == 0
+    radiance = np.load(tmp_path / "ball.radiance.npy")
+    albedo = np.load(tmp_path / "ball.albedo.npy")
+    depth = np.load(tmp_path / "ball.depth.npy")
+    assert radiance.shape == (16, 24, 3) and radiance.dtype == np.float32
+    assert np.allclose(albedo[8, 12], (0.8, 0.4, 0.2), atol=1e-5) and np.isfinite(depth[8, 12])
+    from PIL import Image
+
+    with Image.open(out) as im:
+        image = np.asarray(im.convert("RGB")).astype(int)
+    assert np.abs(image[8, 12] - np.round(np.clip(radiance[8, 12], 0, 1) * 255)).max() <= 1
+    # the same seed, the same bytes, through the command line too
+    again = tmp_path / "again.png"
+    assert main(["render", str(tmp_path / "ball.txt"), "-o", str(again), "--method", "pathtrace", "--spp", "4",
+                 "--seed", "3", "--max-bounces", "2"]) == 0
+    assert np.load(tmp_path / "again.radiance.npy").tobytes() == radiance.tobytes()
+    # the path tracer's flags without the method: an error before anything is written
+    assert main(["render", str(tmp_path / "ball.txt"), "-o", str(tmp_path / "no.png"), "--spp", "4"]) != 0
+    assert not (tmp_path / "no.png").exists()
+
+
+def test_jobs_path_trace_with_the_same_options(gl_available, tmp_path):
+    from renderer.render.batch import JobError, normalize_job as check_job, render_many
+
+    (tmp_path / "ball.txt").write_text(HW3)
+    job = {"scene": str(tmp_path / "ball.txt"), "method": "pathtrace", "spp": 4, "seed": 3, "max_bounces": 2,
+           "outputs": ["color", "radiance", "albedo", "instance"], "output": str(tmp_path / "f.png")}
+    results = render_many([job], workers=1)
+    assert all(not getattr(res, "error", None) for res in results), results
+    radiance = np.load(tmp_path / "f.radiance.npy")
+    with pytest.raises(JobError, match="spp"):
+        check_job({"scene": str(tmp_path / "ball.txt"), "spp": 4}, 0)
+    with pytest.raises(JobError, match="radiance"):
+        check_job({"scene": str(tmp_path / "ball.txt"), "outputs": ["radiance"]}, 0)
+    from renderer.cli import main
+
+    assert main(["render", str(tmp_path / "ball.txt"), "-o", str(tmp_path / "one.png"), "--method", "pathtrace",
+                 "--spp", "4", "--seed", "3", "--max-bounces", "2"]) == 0
+    assert np.load(tmp_path / "one.radiance.npy").tobytes() == radiance.tobytes(), "a job renders as the CLI does"

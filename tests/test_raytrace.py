@@ -327,7 +327,7 @@ def test_render_cli_ray_traces_hw3_files_by_default(gl_available, tmp_path, caps
     for key in (("raytrace", 0), ("raster", 0)):
         assert (images[key][:, :, 0] < unshadowed - 50).sum() > 20, key
     with pytest.raises(SystemExit):
-        main(["render", str(path), "--method", "pathtrace"])
+        main(["render", str(path), "--method", "photon"])
 
 
 def test_a_scene_with_nothing_to_hit_is_its_background(make_renderer):

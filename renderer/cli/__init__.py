@@ -11,7 +11,8 @@ from ..render.options import DEFAULT_SIZE
 from ..render.outputs import NORMAL_SPACES, OUTPUTS, output_paths
 from ..scene.material import ILLUMINATIONS, SHADINGS
 from ..viewer.keys import keys_help
-from .arguments import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, add_stereo_arguments, positive_int, size
+from .arguments import (EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, METHOD_CHOICES, METHOD_HELP, add_path_arguments,
+                        add_stereo_arguments, path_options, positive_int, size)
 from .batch import add_many_parsers, many_commands
 from .replay import add_replay_parser, cmd_replay
 from .safety import (Terminated, add_untrusted_arguments, budgets_from, guarded, located, scene_output,
@@ -60,10 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="passes over the image, in order, comma-separated: tonemap[:EXPOSURE[:CURVE]], fxaa, "
                              "outline[:DEPTH[:DEGREES]], blur[:RADIUS[:SIGMA]] or a .frag file")
     render.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend (default: RENDERER_GL, else egl then osmesa)")
-    render.add_argument("--method", choices=("raster", "raytrace", "auto"), default="auto",
-                        help="raster: OpenGL's pipeline; raytrace: the course's HW3 ray tracer (shadows, mirrors, "
-                             "maxdepth; a compute shader; refuses, by name, what it cannot draw); auto (default): "
-                             "ray-trace files with HW3-only commands that the ray tracer draws whole, rasterize the rest")
+    render.add_argument("--method", choices=METHOD_CHOICES, default="auto", help=METHOD_HELP)
+    add_path_arguments(render)
     render.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=None,
                         help="shadow maps when rasterizing (default: the scene's `shadows` line; on for HW3 files)")
     render.add_argument("--shadow-resolution", type=positive_int, default=1024, metavar="N",
@@ -71,7 +70,9 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--outputs", metavar="LIST",
                         help="comma-separated outputs of " + ", ".join(CLI_OUTPUTS) + ": colour as OUT.png, the others "
                              "as OUT.NAME.npy (float32 depth, distance and normals, int32 instance ids, -1 = "
-                             "background), plus the camera as OUT.camera.json")
+                             "background; radiance and albedo float32, the path tracer's), plus the camera as "
+                             "OUT.camera.json; --method pathtrace always writes OUT.radiance.npy and "
+                             "OUT.albedo.npy too")
     render.add_argument("--normal-space", choices=NORMAL_SPACES, default="camera",
                         help="axes of the normals output: camera (OpenGL eye: x right, y up, z back; default), "
                              "opencv (x right, y down, z forward) or world")
@@ -128,6 +129,8 @@ def _output_names(args) -> tuple[str, ...] | None:
 def _describe(result, name: str, samples: int) -> str:
     if name == "camera":
         return "camera: K, poses, near/far, size; instance ids"
+    if name == "color" and result.method == "pathtrace":
+        return f"{result.width}x{result.height}, path traced, {result.spp} spp in {result.seconds:.2f} s"
     if name == "color":
         return f"{result.width}x{result.height}, samples={samples}"
     value = result[name]
@@ -144,6 +147,9 @@ def cmd_render(args) -> int:
     from ..render.post import parse_chain
 
     names = _output_names(args)
+    path = path_options(args)  # before the scene: a bad combination costs no loading
+    if args.method == "pathtrace":  # the radiance and albedo beside the image, always
+        names = tuple(dict.fromkeys(("color", *(names or ()), "radiance", "albedo")))
     post = parse_chain(args.post) if args.post else None  # before the scene: a bad spec costs no loading
     budgets = budgets_from(args)
     scene = load_scene(args.scene, lenient=args.lenient, sandbox=args.sandbox, asset_roots=args.asset_root,
@@ -182,7 +188,8 @@ def cmd_render(args) -> int:
                                   shading=args.shading, illumination=args.illumination, method=args.method,
                                   shadows=args.shadows)
         elif names:
-            result = r.render(scene, outputs=names, normal_space=args.normal_space, method=args.method, **options)
+            result = r.render(scene, outputs=names, normal_space=args.normal_space, method=args.method,
+                              progress=_progress_bar() if args.method == "pathtrace" else None, **path, **options)
             image = result.color
         else:
             image = r.render(scene, method=args.method, progress=_progress_printer(), channels=4 if transparent else 3,
@@ -193,8 +200,8 @@ def cmd_render(args) -> int:
     depth_png = depth_to_uint16(depth, args.depth_scale) if depth is not None else None
     with terminations_raise():  # temporary files exist from here on: SIGTERM removes them
         if result is not None:
-            for name, path in result.save(out).items():
-                print(f"wrote {path} ({_describe(result, name, args.samples)})")
+            for name, written in result.save(out).items():
+                print(f"wrote {written} ({_describe(result, name, args.samples)})")
         colour = None if result is not None else (image if transparent else image[:, :, :3])
         outputs.write({"colour": colour, "depth": depth_png})
     if result is None and stereo:
@@ -208,6 +215,25 @@ def cmd_render(args) -> int:
     if depth_png is not None:
         print(f"wrote {args.depth} (16-bit depth, {args.depth_scale:g} per unit)")
     return EXIT_OK
+
+
+def _progress_bar():
+    """A path trace's passes as a tqdm bar on stderr, when it is a terminal."""
+    if not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+
+    bar = None
+
+    def show(done: int, total) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = tqdm(total=total, unit="spp", desc="renderer: path tracing", file=sys.stderr, leave=True)
+        bar.update(done - bar.n)
+        if total is not None and done >= total:
+            bar.close()
+
+    return show
 
 
 def _progress_printer():

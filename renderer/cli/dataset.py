@@ -33,7 +33,7 @@ def add_dataset_parser(subparsers):
                    help="comma-separated per-pixel outputs (default: color, and depth with --depth)")
     from .many import add_render_arguments, add_worker_arguments
 
-    add_render_arguments(p)
+    add_render_arguments(p, seed_flag="--path-seed")
     add_worker_arguments(p)
     return p
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..render.options import DEFAULT_SIZE
 from ..scene.material import ILLUMINATIONS, SHADINGS
-from .arguments import positive_int, size
+from .arguments import METHOD_CHOICES, add_path_arguments, path_options, positive_int, size
 
 
 def add_worker_arguments(p: argparse.ArgumentParser) -> None:
@@ -24,8 +24,9 @@ def add_worker_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress; only errors and the summary line")
 
 
-def add_render_arguments(p: argparse.ArgumentParser) -> None:
-    """The frame options of ``renderer render`` that a whole run shares."""
+def add_render_arguments(p: argparse.ArgumentParser, seed_flag: str = "--seed") -> None:
+    """The frame options of ``renderer render`` that a whole run shares (the path
+    tracer's seed as ``seed_flag``)."""
     p.add_argument("--size", type=size, metavar="WxH", help="image size (default: the scene's `size`, else 640x480)")
     p.add_argument("--samples", type=positive_int, default=4, metavar="N", help="multisample count (default 4)")
     p.add_argument("--shading", choices=SHADINGS, help="where lighting is evaluated, for every object")
@@ -33,15 +34,18 @@ def add_render_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--srgb", action="store_true", help="encode colours with the sRGB transfer function")
     p.add_argument("--lenient", action="store_true", help="warn about and skip unknown scene-file commands")
     p.add_argument("--backend", choices=("egl", "osmesa"), help="OpenGL backend")
-    p.add_argument("--method", choices=("raster", "raytrace", "auto"), default="auto",
-                   help="raster, raytrace (the course's HW3 ray tracer), or auto (default: ray-trace HW3 files)")
+    p.add_argument("--method", choices=METHOD_CHOICES, default="auto",
+                   help="raster, raytrace (the course's HW3 ray tracer), pathtrace (the path tracer: --spp ...), or "
+                        "auto (default: ray-trace HW3 files)")
+    add_path_arguments(p, seed_flag)
     p.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=None,
                    help="shadow maps when rasterizing (default: the scene's `shadows` line; on for HW3 files)")
 
 
 def render_options(args) -> dict:
     """The job fields of :func:`add_render_arguments`' options."""
-    job = {"samples": args.samples, "srgb": args.srgb, "lenient": args.lenient, "method": args.method}
+    job = {"samples": args.samples, "srgb": args.srgb, "lenient": args.lenient, "method": args.method,
+           **path_options(args)}
     for name in ("size", "shading", "illumination", "backend", "shadows"):
         if getattr(args, name) is not None:
             job[name] = list(args.size) if name == "size" else getattr(args, name)

@@ -15,7 +15,11 @@ A **job** is plain data (one line of a JSON Lines file, or a dict)::
 - ``size`` (``[w, h]`` or ``"WxH"``; default the scene's, else 640x480),
   ``samples`` (default 4), ``shading``, ``illumination``, ``srgb``, ``lenient``,
   ``backend``, ``method`` (default ``"auto"``: HW3 files ray-traced), ``shadows``:
-  as ``renderer render``'s options; ``depth_scale`` (default 1000).
+  as ``renderer render``'s options; ``depth_scale`` (default 1000). With
+  ``"method": "pathtrace"``: ``spp``, ``seed``, ``max_bounces``, ``time_limit``
+  and ``denoise``, as :meth:`OffscreenRenderer.render` has them (every frame of a
+  path with the same seed), and the outputs ``"radiance"`` and ``"albedo"``
+  (float32 ``.npy``).
 - ``outputs``: the per-pixel outputs to write, a list of names from
   :data:`OUTPUTS` (default ``["color"]``): ``"color"`` (PNG), ``"depth"`` (16-bit
   PNG, as ``renderer render --depth``), and the geometry outputs ``"distance"``,
@@ -62,9 +66,12 @@ from ..scene.material import ILLUMINATIONS, SHADINGS
 from .methods import METHODS
 from .options import DEFAULT_SIZE
 
+#: The path tracer's job fields (render()'s keywords of the same names).
+PATH_FIELDS = ("spp", "seed", "max_bounces", "time_limit", "denoise")
+
 JOB_FIELDS = ("scene", "scene_args", "camera", "path", "frames", "size", "samples", "outputs", "output",
               "depth_scale", "normal_space", "shading", "illumination", "srgb", "lenient", "backend", "method", "shadows",
-              "name")
+              "name", *PATH_FIELDS)
 _FACTORY = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
 _PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"
 
@@ -118,9 +125,16 @@ def png_complete(path, size=None) -> bool:
         return False
 
 
+def path_options(task) -> dict:
+    """The path tracer's keywords of a task (none unless it path-traces)."""
+    if task.get("method") != "pathtrace":
+        return {}
+    return {k: task[k] for k in PATH_FIELDS if task.get(k) is not None}
+
+
 def _render_color(r, scene, camera, task):
     return r.render(scene, camera, shading=task.get("shading"), illumination=task.get("illumination"),
-                    method=task.get("method", "auto"), shadows=task.get("shadows"))
+                    method=task.get("method", "auto"), shadows=task.get("shadows"), **path_options(task))
 
 
 def _encode_color(image, task):
@@ -186,6 +200,23 @@ OUTPUTS: dict[str, OutputKind] = {
 }
 
 
+def _path_output(name):
+    """An output of the path tracer (radiance, albedo): float32 ``.npy``."""
+
+    def render(r, scene, camera, task):
+        return r.render(scene, camera, outputs=[name], method="pathtrace", **path_options(task))[name]
+
+    def write(path, data):
+        from ..io.sidecar import save_npy
+
+        save_npy(path, data)
+
+    return OutputKind(name, render, lambda a, task: a, write, npy_complete, ".npy", result=name)
+
+
+OUTPUTS.update({n: _path_output(n) for n in ("radiance", "albedo")})
+
+
 def render_outputs(r, scene, camera, task, todo) -> dict:
     """Every output of a task that ``todo`` names, drawn once: the outputs that are
     a :class:`RenderResult`'s (colour, depth and the geometry outputs) in one
@@ -196,6 +227,13 @@ def render_outputs(r, scene, camera, task, todo) -> dict:
 
     together = [o for o in todo if OUTPUTS[o].result is not None]
     arrays = {}
+    if task.get("method") == "pathtrace" and together:  # every output of one path-traced frame
+        result = r.render(scene, camera, outputs=[OUTPUTS[o].result for o in together],
+                          normal_space=task.get("normal_space", "camera"), shading=task.get("shading"),
+                          illumination=task.get("illumination"), shadows=task.get("shadows"), method="pathtrace",
+                          **path_options(task))
+        arrays.update({o: result[OUTPUTS[o].result] for o in together})
+        together = []
     if "color" in together:
         options = tuple(name for name, given in (("shading", task.get("shading") is not None),
                                                  ("shadows_off", task.get("shadows") is False)) if given)
@@ -322,6 +360,19 @@ def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = 
             raise JobError(f"{name} must be true or false, got {job[name]!r}")
     if job.get("method", "auto") not in METHODS:
         raise JobError(f"method must be one of {', '.join(METHODS)}, got {job['method']!r}")
+    given = [k for k in PATH_FIELDS if job.get(k) is not None]
+    if given and job.get("method") != "pathtrace":
+        raise JobError(f"{given[0]} is the path tracer's: it goes with \"method\": \"pathtrace\"")
+    if job.get("method") == "pathtrace":
+        from .pathtrace.options import PathOptions
+
+        try:
+            PathOptions(**{k: job[k] for k in given})
+        except (ArgumentError, TypeError) as exc:
+            raise JobError(str(exc)) from None
+    for o in outputs:
+        if o in ("radiance", "albedo") and job.get("method") != "pathtrace":
+            raise JobError(f"the {o} output is the path tracer's: it goes with \"method\": \"pathtrace\"")
     if job.get("normal_space", "camera") not in ("camera", "world", "opencv"):
         raise JobError(f"normal_space must be camera, world or opencv, got {job['normal_space']!r}")
     if job.get("shadows") is not None and not isinstance(job["shadows"], bool):
@@ -363,7 +414,7 @@ def normalize_job(job: dict, index: int = 0, base_dir=None, label: str | None = 
         "illumination": job.get("illumination"), "srgb": job.get("srgb", False), "lenient": job.get("lenient", False),
         "backend": job.get("backend"), "method": job.get("method", "auto"), "shadows": job.get("shadows"),
         "normal_space": job.get("normal_space", "camera"),
-        "name": scene_name,
+        "name": scene_name, **{k: job[k] for k in PATH_FIELDS if job.get(k) is not None},
     }
     out["patterns"] = _patterns(job.get("output"), outputs, base)
     if out["patterns"] is not None:
