@@ -110,7 +110,7 @@ def pbr_spheres() -> dict:
                ((1.25, -0.4, 0), 0.6, {"base": (0.9, 0.9, 0.9), "metallic": 1.0, "roughness": 0.7})]
     return {"name": "pbr", "eye": (0, 0.6, 4.2), "target": (0, -0.4, 0), "up": (0, 1, 0), "fovy": 35.0,
             "meshes": [("floor", *floor, {"diffuse": (0.5, 0.5, 0.5)})], "spheres": spheres,
-            "point_lights": [((2.0, 3.0, 2.5), (2.0, 2.0, 2.0))], "sky": sky_image()}
+            "point_lights": [((2.0, 3.0, 2.5), (4.0, 4.0, 4.0))], "sky": sky_image()}
 
 
 # ------------------------------------------------------------------------------ ours
@@ -131,8 +131,8 @@ def ours(desc: dict):
         matrix[:3, 3] = centre
         scene.add(shapes.sphere(radius, 64, 32), material=PbrMaterial(base_color=m["base"], metallic=m["metallic"],
                                                                       roughness=m["roughness"]), matrix=matrix)
-    for position, color in desc["point_lights"]:
-        scene.add(PointLight(position=position, color=color))
+    for position, color in desc["point_lights"]:  # falling off as 1/d^2, as Mitsuba's
+        scene.add(PointLight(position=position, color=color, attenuation=(0.0, 0.0, 1.0)))
     if desc["sky"] is not None:
         scene.environment = Environment(desc["sky"])
     camera = Camera.perspective(desc["fovy"], near=0.05, far=50.0).look_at(desc["eye"], desc["target"], desc["up"])
