@@ -69,7 +69,8 @@ class OrbitCamera:
         self.reset()
 
     @classmethod
-    def from_scene(cls, scene: Scene) -> "OrbitCamera":
+    def from_scene(cls, scene: Scene, camera: Camera | None = None) -> "OrbitCamera":
+        """Started from ``camera`` (default: the scene's own, as the class says)."""
         bounds = scene.bounds()
         if bounds is None:
             centre, radius = np.zeros(3), 1.0
@@ -77,7 +78,7 @@ class OrbitCamera:
             centre = bounds.mean(axis=0)
             radius = max(float(np.linalg.norm(bounds[1] - bounds[0])) / 2.0, 1e-6)
         try:
-            cam = scene_camera(scene)
+            cam = camera if camera is not None else scene_camera(scene)
         except RendererError:
             cam = None
         if cam is not None:

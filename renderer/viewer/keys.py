@@ -115,6 +115,22 @@ def action_for(key: str, controls: str) -> Binding | None:
     return _TABLES[controls].get(key)
 
 
+#: A browser's names for the keys named here (``KeyboardEvent.key``, as the page of
+#: ``renderer serve`` and jupyter_rfb send them); a single character is itself.
+DOM_KEYS = {"ArrowLeft": "left", "ArrowRight": "right", "ArrowUp": "up", "ArrowDown": "down",
+            "Escape": "escape", "Esc": "escape", "Home": "home",
+            **{f"F{i}": f"f{i}" for i in range(1, MAX_LIGHTS + 1)}}
+
+
+def key_name(dom_key: str) -> str | None:
+    """The name :func:`action_for` takes for a browser's ``KeyboardEvent.key``:
+    ``"ArrowLeft"`` is ``"left"``, ``"F1"`` is ``"f1"``, a character is itself;
+    None for keys with no binding by that name (``"Shift"``, ``"Tab"``...)."""
+    if len(dom_key) == 1:
+        return dom_key
+    return DOM_KEYS.get(dom_key)
+
+
 def keys_help(controls: str | None = None) -> str:
     """The keys, as ``renderer view --help`` and the ``h`` key list them."""
     sections = [(title, lines) for title, lines in HELP.items()

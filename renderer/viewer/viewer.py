@@ -4,9 +4,10 @@ The window's back buffer is drawn by the same passes as the offscreen images (th
 viewer only clears it, sets the viewport and chooses the camera), so a screenshot is
 exactly the image ``renderer render`` gives for the same view. The window reports
 its events (:class:`~renderer.gl.window.WindowEvents`) to the viewer's ``on_*``
-methods, which call :meth:`Viewer.press` and the :class:`OrbitCamera`, so a test (or
-a script) can drive the viewer without a person at the keyboard. What each key does
-is the table in :mod:`renderer.viewer.keys`.
+methods, which hand them to its :class:`~renderer.viewer.session.ViewSession` (the
+orbit camera or the course's keys, and the view state: what the browser's views hold
+too), so a test (or a script) can drive the viewer without a person at the keyboard.
+What each key does is the table in :mod:`renderer.viewer.keys`.
 
 Two sets of controls: ``"orbit"`` (a trackball about the scene's centre, pan, zoom)
 and ``"course"`` (the key bindings of the course's HW2 viewer, through
@@ -20,24 +21,19 @@ from pathlib import Path
 
 import numpy as np
 
-from ..controls.orbit import OrbitCamera
 from ..errors import ArgumentError, RendererError
 from ..gl.window import Window, WindowEvents
-from ..math import transforms
 from ..render.frame_renderer import FrameRenderer
 from ..render.options import DEFAULT_SIZE
-from ..render.grid import axis_cameras, grid_shape, grid_viewports
+from ..render.grid import grid_shape, grid_viewports
 
-from ..render.passes import NORMAL_LINES, NormalsPass, normal_length_for
+from ..render.passes import NormalsPass, normal_length_for
 from ..render.shadows import DEFAULT_RESOLUTION as DEFAULT_SHADOW_RESOLUTION, check_resolution
 from ..render.stereo import MODES as STEREO_MODES
 from ..scene.camera import Camera
 from ..scene.graph import Scene
-from ..scene.material import ILLUMINATIONS
-from .keys import action_for, keys_help
-from .state import ViewState
-
-CONTROLS = ("orbit", "course")
+from .keys import keys_help
+from .session import CONTROLS, FRONT_END_ACTIONS, ViewSession
 
 
 class Viewer(WindowEvents):
@@ -60,36 +56,21 @@ class Viewer(WindowEvents):
                  quad_buffer: bool = True, srgb: bool = False, title: str | None = None,
                  visible: bool = True, vsync: bool = True, screenshot_dir=".", name: str | None = None,
                  grid_cameras=None, shadow_resolution: int = DEFAULT_SHADOW_RESOLUTION):
-        if controls not in CONTROLS:
-            raise ArgumentError(f"controls must be one of {', '.join(CONTROLS)}, got {controls!r}")
         if stereo is not None and stereo not in STEREO_MODES:
             raise ArgumentError(f"stereo must be one of {', '.join(STEREO_MODES)}, got {stereo!r}")
         size = (width, height) if width and height else (scene.size or DEFAULT_SIZE)
         self.image_size = (int(size[0]), int(size[1]))
         self.scene = scene
         self.name = name or scene.name or "scene"
-        self.controls = controls
         self.stereo = stereo
         self.interocular = interocular
         self.convergence = convergence
-        self.state = ViewState(srgb=srgb, shadows=bool(getattr(scene, "shadows", False)))
         self.shadow_resolution = check_resolution(shadow_resolution)
-        # Multi-view: the interactive camera in the first cell, these in the others
-        # (default: front, top and side views); shown from the start when given.
-        self.grid_cameras = None if grid_cameras is None else list(grid_cameras)
-        if self.grid_cameras is not None and not all(isinstance(c, Camera) for c in self.grid_cameras):
-            raise ArgumentError("grid_cameras must be a sequence of renderer.Camera")
-        self.grid = bool(self.grid_cameras) and stereo is None
+        # What input does (the key table, the orbit camera or the course's keys, the
+        # view state, multi-view): the session the browser's views hold too.
+        self.session = ViewSession(scene, controls, srgb=srgb, grid_cameras=grid_cameras,
+                                   grid_allowed=stereo is None)
         self.screenshot_dir = Path(screenshot_dir)
-        self.orbit = OrbitCamera.from_scene(scene)
-        self.course = None
-        if controls == "course":
-            from ..controls.course import CourseControls
-
-            try:
-                self.course = CourseControls.from_scene(scene)
-            except ValueError as exc:
-                raise RendererError(f"--controls course: {exc}") from None
 
         w, h = self.image_size
         if stereo == "side-by-side":
@@ -98,8 +79,7 @@ class Viewer(WindowEvents):
         self.window = Window(w, h, self._title, samples=samples, stereo=bool(stereo) and quad_buffer,
                              visible=visible, vsync=vsync)
         self.quad_buffered = bool(stereo) and self.window.stereo
-        self._drag: str | None = None
-        self._cursor = self.window.cursor_pos()
+        self.session.cursor = self.window.cursor_pos()
         self._dirty = True
         self.frames = 0
         self.frame_ms = 0.0
@@ -114,6 +94,21 @@ class Viewer(WindowEvents):
             raise
         self.window.set_events(self)
 
+    # what the session holds ----------------------------------------------------------
+    controls = property(lambda self: self.session.controls)
+    state = property(lambda self: self.session.state)
+    orbit = property(lambda self: self.session.orbit)
+    course = property(lambda self: self.session.course)
+    grid_cameras = property(lambda self: self.session.grid_cameras)
+
+    @property
+    def grid(self) -> bool:
+        return self.session.grid
+
+    @grid.setter
+    def grid(self, on: bool) -> None:
+        self.session.grid = bool(on) and self.session.grid_allowed
+
     # window events ------------------------------------------------------------------
     def on_key(self, name: str) -> None:
         self.press(name)
@@ -122,32 +117,15 @@ class Viewer(WindowEvents):
         self.press(char)
 
     def on_mouse_button(self, button: str, pressed: bool, shift: bool) -> None:
-        if self.course is not None:
-            return  # the course's viewer has no mouse
-        if not pressed:
-            self._drag = None
-        elif button == "left" and not shift:
-            self._drag = "orbit"
-        else:
-            self._drag = "pan"
+        self.session.button(button, pressed, shift)
 
     def on_cursor_pos(self, x: float, y: float) -> None:
-        x0, y0 = self._cursor
-        self._cursor = (x, y)
-        if self._drag is None or (x0, y0) == self._cursor:
-            return
         ww, wh = self.window.window_size()
-        if ww <= 0 or wh <= 0:
-            return
-        if self._drag == "orbit":
-            self.orbit.drag(x0, y0, x, y, ww, wh)
-        else:
-            self.orbit.pan(x - x0, y - y0, wh)
-        self._dirty = True
+        if self.session.move(x, y, ww, wh):
+            self._dirty = True
 
     def on_scroll(self, dx: float, dy: float) -> None:
-        if self.course is None and dy:
-            self.orbit.zoom(dy)
+        if self.session.scroll(dy):
             self._dirty = True
 
     def on_framebuffer_size(self, width: int, height: int) -> None:
@@ -160,58 +138,16 @@ class Viewer(WindowEvents):
     def press(self, key: str) -> bool:
         """Apply one key by name (``"left"``, ``"escape"``, ``"f1"``, ...) or
         character; True if it did something."""
-        binding = action_for(key, self.controls)
+        binding = self.session.press(key)
         if binding is None:
             return False
-        getattr(self, "_do_" + binding.action)(key if binding.action == "course_key" else binding.argument)
+        if binding.action in FRONT_END_ACTIONS:
+            getattr(self, "_do_" + binding.action)(binding.argument)
         self._dirty = True
         return True
 
     def _do_quit(self, _) -> None:
         self.window.request_close()
-
-    def _do_course_key(self, key: str) -> None:
-        self.course.press(key)
-
-    def _do_orbit_turn(self, axis_degrees) -> None:
-        axis, degrees = axis_degrees
-        self.orbit.rotate(transforms.rotate(axis, degrees))
-
-    def _do_orbit_zoom(self, steps: int) -> None:
-        self.orbit.zoom(steps)
-
-    def _do_orbit_reset(self, _) -> None:
-        self.orbit.reset()
-
-    def _do_shading(self, shading: str | None) -> None:
-        self.state.shading = shading
-
-    def _do_next_illumination(self, _) -> None:
-        cycle = (*ILLUMINATIONS, None)
-        self.state.illumination = cycle[(cycle.index(self.state.illumination) + 1) % len(cycle)]
-
-    def _do_toggle_grid(self, _) -> None:
-        if self.stereo is None:
-            self.grid = not self.grid
-
-    def _do_toggle_wireframe(self, _) -> None:
-        self.state.wireframe = not self.state.wireframe
-
-    def _do_toggle_shadows(self, _) -> None:
-        self.state.shadows = not self.state.shadows
-
-    def _do_toggle_edges(self, _) -> None:
-        self.state.edges = not self.state.edges
-
-    def _do_next_normals(self, _) -> None:
-        cycle = (None, *NORMAL_LINES)
-        self.state.normal_lines = cycle[(cycle.index(self.state.normal_lines) + 1) % len(cycle)]
-
-    def _do_toggle_lights(self, _) -> None:
-        self.state.lights_on = not self.state.lights_on
-
-    def _do_toggle_light(self, index: int) -> None:
-        self.state.lights_off ^= {index}
 
     def _do_screenshot(self, _) -> None:
         print(f"wrote {self.screenshot()}")
@@ -222,21 +158,18 @@ class Viewer(WindowEvents):
     # what is drawn ------------------------------------------------------------------
     def camera(self) -> Camera:
         """The camera of the current view (the cyclopean eye, in stereo)."""
-        return self.course.camera() if self.course is not None else self.orbit.camera()
+        return self.session.camera()
 
     def cameras(self) -> list[Camera]:
         """The cameras of the multi-view layout (key m), one per cell, row-major from
         the top left: the interactive one, then ``grid_cameras`` (default: front,
         top and side orthographic views of the whole scene)."""
-        others = self.grid_cameras
-        if not others:
-            w, h = self.window.framebuffer_size()
-            rows, cols = grid_shape(4)
-            others = axis_cameras(self.scene, (w / cols) / max(h / rows, 1))
-        return [self.camera(), *others]
+        w, h = self.window.framebuffer_size()
+        rows, cols = grid_shape(4)
+        return self.session.cameras((w / cols) / max(h / rows, 1))
 
     def object_transform(self):
-        return self.course.object_transform() if self.course is not None else None
+        return self.session.object_transform()
 
     def stereo_camera(self):
         """The :class:`~renderer.render.stereo.StereoCamera` of the current view; the
