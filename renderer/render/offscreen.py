@@ -122,7 +122,8 @@ class OffscreenRenderer:
                shading: str | None = None, illumination: str | None = None, wireframe: bool = False,
                outputs=None, normal_space: str = "camera", classes: dict | None = None, edges: bool = False,
                normal_lines: str | None = None, normal_length: float | None = None, post=None,
-               method: str = "raster", progress=None, shadows: bool | None = None, channels: int = 4):
+               method: str = "raster", progress=None, shadows: bool | None = None, channels: int = 4,
+               lights=None):
         """Draw ``scene`` as seen by ``camera`` (default: the scene's own camera) and
         return the frame as an (H, W, 4) uint8 array, top row first, after resolving
         multisampling. With a transparent background (``Scene(background=(r, g, b,
@@ -170,7 +171,9 @@ class OffscreenRenderer:
         scene's ``shadows``, on for HW3 files); a light's maps are drawn again only
         when it or the geometry moved. ``channels=3`` returns (H, W, 3) RGB
         (read back as such where nothing needs the alpha: a quarter less to read),
-        the colour of a :class:`RenderResult` too. ``outputs``, ``post``, ``edges``,
+        the colour of a :class:`RenderResult` too. ``lights``: which of the
+        scene's lights shine, as indices in the scene's order (the viewer's F1,
+        F2 ...; None: all of them), for every method. ``outputs``, ``post``, ``edges``,
         ``normal_lines``, ``wireframe``, ``shading`` and ``shadows=False`` are the
         rasterizer's: with them ``"auto"`` rasterizes and ``"raytrace"`` is an error."""
         chain = check_chain(post)
@@ -192,6 +195,7 @@ class OffscreenRenderer:
                                     f"{', '.join(n for n in names if n in GEOMETRY_OUTPUTS)} do not; render the "
                                     "normal lines in a call of their own")
         check_method(method)
+        keep = None if lights is None else _light_indices(lights)
         raster_options = [name for name, given in (("outputs", names is not None), ("post", bool(chain)),
                                                     ("edges", edges), ("normal_lines", normal_pass is not None),
                                                     ("wireframe", wireframe), ("shading", shading is not None),
@@ -201,6 +205,8 @@ class OffscreenRenderer:
             gl = self._context()
             with gl.ctx:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
+                if keep is not None:
+                    frame.lights = [light for i, light in enumerate(frame.lights) if i in keep]
                 # decided before any pixel is drawn: a method that cannot draw the frame is refused by name
                 method = resolve_method(method, scene, gl.ctx.version_code, frame.scene_drawables, raster_options)
                 self.last_method = method
@@ -384,6 +390,16 @@ class OffscreenRenderer:
     def __repr__(self) -> str:
         state = "closed" if getattr(self, "_gl", None) is None else self._gl.backend
         return f"<OffscreenRenderer {self.width}x{self.height} samples={self.samples} {state}>"
+
+
+def _light_indices(lights) -> frozenset:
+    try:
+        keep = frozenset(lights)
+    except TypeError:
+        raise ArgumentTypeError(f"lights must be a collection of light indices or None, got {lights!r}") from None
+    if not all(isinstance(i, (int, np.integer)) and not isinstance(i, bool) for i in keep):
+        raise ArgumentTypeError(f"lights must be whole numbers (indices of the scene's lights), got {sorted(keep, key=str)}")
+    return keep
 
 
 def _steps(chain) -> list:
