@@ -4,7 +4,7 @@ The pure-math parts (``transforms``, ``MatrixStack``, meshes, shapes, materials,
 lights, cameras, the scene graph and the scene-file reader) need no OpenGL;
 :class:`OffscreenRenderer` is the one thing that creates a context. The layers
 (``math``, ``io``, ``scene``, ``loaders``, ``controls``, ``gl``, ``render``,
-``viewer``, ``cli``) are described in ``docs/architecture.md``.
+``viewer``, ``web``, ``cli``) are described in ``docs/architecture.md``.
 """
 
 from __future__ import annotations
@@ -57,6 +57,8 @@ _LAZY = {
     "KeyframePath": ("renderer.scene.camera_paths", "KeyframePath"),
     "RandomViews": ("renderer.scene.camera_paths", "RandomViews"),
     "VideoWriter": ("renderer.io.video", "VideoWriter"),
+    "Widget": ("renderer.web.widget", "Widget"),
+    "ViewServer": ("renderer.web.server", "ViewServer"),
 }
 
 __all__ = [

@@ -58,6 +58,16 @@ class BudgetError(ArgumentError):
     call would exceed; the message names the budget and how to raise it."""
 
 
+class MissingExtraError(RendererError, ImportError):
+    """An optional dependency that is not installed; the message names the extra
+    that installs it (``pip install 'cse167-renderer[web]'``)."""
+
+
+class EventError(ArgumentError):
+    """A malformed input event from a remote view (a browser tab, a notebook
+    widget): the server drops it with a log line."""
+
+
 class RenderTimeout(RendererError, TimeoutError):
     """A render that ran longer than its time limit (``--timeout``)."""
 

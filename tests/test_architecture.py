@@ -25,7 +25,8 @@ LAYERS = {
     "gl": 4,
     "render": 5,
     "viewer": 6,
-    "cli": 7,
+    "web": 7,
+    "cli": 8,
 }
 GL_MODULES = ("moderngl", "glcontext", "glfw", "ctypes", "OpenGL")
 

@@ -1,4 +1,4 @@
-"""The command line: ``renderer render``, ``info``, ``view`` and ``replay`` (also ``python -m renderer``)."""
+"""The command line: ``renderer render``, ``info``, ``view``, ``serve`` and ``replay`` (also ``python -m renderer``)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..errors import GLUnavailableError, RendererError, RenderTimeout, SceneError
+from ..errors import GLUnavailableError, MissingExtraError, RendererError, RenderTimeout, SceneError
 from ..render.options import DEFAULT_SIZE
 from ..render.outputs import NORMAL_SPACES, OUTPUTS, output_paths
 from ..scene.material import ILLUMINATIONS, SHADINGS
@@ -14,6 +14,7 @@ from ..viewer.keys import keys_help
 from .arguments import EXIT_BAD_INPUT, EXIT_FAILURE, EXIT_OK, add_stereo_arguments, positive_int, size
 from .batch import add_many_parsers, many_commands
 from .replay import add_replay_parser, cmd_replay
+from .serve import add_serve_parser, cmd_serve
 from .safety import (Terminated, add_untrusted_arguments, budgets_from, guarded, located, scene_output,
                      terminations_raise)
 
@@ -104,6 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="texels per side of each shadow map (key o; default 1024)")
     view.add_argument("--lenient", action="store_true",
                       help="warn about and skip unknown commands instead of failing, as the course's parser did")
+    add_serve_parser(sub)
     return parser
 
 
@@ -277,6 +279,8 @@ def _run(args) -> int:
             return cmd_view(args)
         if args.command == "replay":
             return cmd_replay(args)
+        if args.command == "serve":
+            return cmd_serve(args)
         return cmd_info(args)
 
 
@@ -293,7 +297,7 @@ def main(argv: list[str] | None = None) -> int:
     except SceneError as exc:
         print(f"renderer: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except GLUnavailableError as exc:
+    except (GLUnavailableError, MissingExtraError) as exc:
         print(f"renderer: error: {exc}", file=sys.stderr)
         return EXIT_FAILURE
     except RendererError as exc:

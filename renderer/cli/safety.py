@@ -40,16 +40,18 @@ def quantity(text: str) -> int:
     return int(m.group(1)) * _UNITS[m.group(2).lower()]
 
 
-def add_untrusted_arguments(p: argparse.ArgumentParser) -> None:
-    """--sandbox, --asset-root, --timeout and the budget flags."""
+def add_untrusted_arguments(p: argparse.ArgumentParser, timeout: bool = True) -> None:
+    """--sandbox, --asset-root, --timeout (unless ``timeout=False``: a server has no
+    end to time) and the budget flags."""
     g = p.add_argument_group("untrusted input (see the README's \"Running on untrusted input\")")
     g.add_argument("--sandbox", action="store_true", default=None,
                    help="read only files inside the scene file's folder tree and the --asset-root folders "
                         "(also RENDERER_SANDBOX=1)")
     g.add_argument("--asset-root", action="append", default=[], metavar="DIR",
                    help="with --sandbox, another folder whose files the scene may read (repeatable)")
-    g.add_argument("--timeout", type=positive_float, metavar="SECONDS",
-                   help="stop with an error after this many seconds (exit status 124)")
+    if timeout:
+        g.add_argument("--timeout", type=positive_float, metavar="SECONDS",
+                       help="stop with an error after this many seconds (exit status 124)")
     for f in fields(Budgets):
         g.add_argument(FLAGS[f.name], type=quantity, default=None, metavar="N",
                        help=f"budget: {f.name.replace('_', ' ')[4:]} (default {getattr(DEFAULT_BUDGETS, f.name)}; "
