@@ -86,8 +86,11 @@ class _Tab:
         self.last_input = float("-inf")
         self.unanswered = False  # events arrived since the last still frame
         self.frames = 0  # frames sent
+        self.drawn = 0  # frames drawn (a still frame sent again is not drawn again)
+        self.screenshots = 0
         self.acked = 0  # the last frame the page acknowledged
         self.task: asyncio.Task | None = None
+        self.closing = False
 
 
 class ViewServer:
@@ -235,14 +238,19 @@ class ViewServer:
         tab.wake.set()
 
     async def _close_tab(self, tab: _Tab) -> None:
-        if self.tabs.pop(tab.number, None) is None:
+        """Stop the tab's frames, release its view, and forget it (once)."""
+        if tab.closing:
             return
+        tab.closing = True
         if tab.task is not None:
             tab.task.cancel()
             await asyncio.gather(tab.task, return_exceptions=True)
-        await self._gl(tab.view.close)  # after any render of it still running in the GL thread
-        if not tab.ws.closed:
-            await tab.ws.close()
+        try:
+            await self._gl(tab.view.close)  # after any render of it still running in the GL thread
+            if not tab.ws.closed:
+                await tab.ws.close()
+        finally:
+            self.tabs.pop(tab.number, None)
         log.info("view %d closed, %d open", tab.number, len(self.tabs))
 
     async def _wait(self, tab: _Tab, timeout: float | None) -> None:
@@ -274,6 +282,7 @@ class ViewServer:
                         continue
                     if not still_sent and view.method != "raster":  # refine: the still view drawn by its method
                         refined = await self._gl(view.draw, shown.request, still=True)
+                        tab.drawn += 1
                         if view.changes != shown.request.changes:
                             continue  # moved meanwhile: that picture is out of date
                         shown = refined
@@ -287,6 +296,7 @@ class ViewServer:
                     if tab.acked == before and tab.frames - tab.acked >= MAX_IN_FLIGHT:
                         tab.acked = tab.frames - MAX_IN_FLIGHT + 1  # no acknowledgement: go on
                 shown = await self._gl(view.draw, view.request())
+                tab.drawn += 1
                 still_sent = False
                 if time.monotonic() - tab.last_input >= self.still_after and not view.dragging \
                         and view.changes == shown.request.changes and view.method == "raster":
@@ -307,7 +317,7 @@ class ViewServer:
         if still and drawn.request.seq == tab.view.seq:
             tab.unanswered = False
         tab.frames += 1
-        header = {"frame": tab.frames, "seq": drawn.request.seq, "format": fmt, "still": still,
+        header = {"frame": tab.frames, "drawn": tab.drawn, "seq": drawn.request.seq, "format": fmt, "still": still,
                   "method": drawn.method, "render_ms": round(drawn.ms, 2), "width": drawn.image.shape[1],
                   "height": drawn.image.shape[0], "status": tab.view.session.status()}
         if save:
@@ -323,8 +333,9 @@ class ViewServer:
             await tab.ws.send_str(json.dumps({"help": keys_help(tab.view.session.controls)}))
         elif action == "screenshot":
             drawn = await self._gl(tab.view.draw, tab.view.request(), still=True)
+            tab.screenshots += 1
             stem = Path(self.name).stem or "screenshot"
-            await self._send(tab, drawn, "png", still=True, save=f"{stem}-{tab.frames + 1:03d}.png")
+            await self._send(tab, drawn, "png", still=True, save=f"{stem}-{tab.screenshots:03d}.png")
 
     # the server ---------------------------------------------------------------------
     async def start(self) -> str:
