@@ -29,7 +29,7 @@
 
   canvas.addEventListener("pointerdown", ev => {
     canvas.focus();
-    canvas.setPointerCapture(ev.pointerId);
+    try { canvas.setPointerCapture(ev.pointerId); } catch (error) { /* not a live pointer (a script's event) */ }
     send({type: "pointer_down", ...position(ev), button: BUTTONS[ev.button] || 0, modifiers: modifiers(ev)});
     ev.preventDefault();
   });
