@@ -8,6 +8,7 @@ import logging
 import sys
 from pathlib import Path
 
+from ..viewer.keys import keys_help
 from .arguments import EXIT_OK, positive_int, size
 from .safety import add_untrusted_arguments, budgets_from, located
 
@@ -15,10 +16,11 @@ from .safety import add_untrusted_arguments, budgets_from, located
 def add_serve_parser(subparsers):
     p = subparsers.add_parser(
         "serve", help="show a scene in a web browser, rendered here (for machines without a display)",
-        description="Serve a page that shows a scene file and takes the mouse, wheel and keys of `renderer view` "
-                    "(the same key table), rendering every frame here with the offscreen renderer: JPEG while "
-                    "the view moves, PNG once it is still. Open the printed URL; its token is needed for every "
-                    "request. Needs pip install 'cse167-renderer[web]'. Stops on Ctrl-C or SIGTERM.",
+        description="Serve a page that shows a scene file and takes the mouse, wheel and keys of `renderer view`\n"
+                    "(the same key table), rendering every frame here with the offscreen renderer: JPEG while\n"
+                    "the view moves, PNG once it is still. Open the printed URL: every request needs its token.\n"
+                    "Needs pip install 'cse167-renderer[web]'. Ctrl-C or SIGTERM stops it.",
+        epilog="keys (in the page):\n" + keys_help(),
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("scene", metavar="SCENE", help="scene file (the only one this server shows)")
     p.add_argument("--port", type=int, default=8000, metavar="N", help="TCP port (default 8000; 0: any free one)")
