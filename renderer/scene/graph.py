@@ -148,18 +148,50 @@ class Scene:
         :class:`Scene`)."""
         return cls(nodes=[Node.from_trimesh(obj)], **kwargs)
 
-    def add(self, item, matrix=None, **kwargs) -> Node:
-        """Add a node; a bare Mesh, light or Camera is wrapped in a new node."""
+    def add(self, item, matrix=None, **options) -> Node:
+        """Add a node and return it; a bare Mesh, light or Camera is wrapped in a new
+        node. Keyword arguments, the same for every kind of item (a Node from
+        :func:`renderer.load` too): ``matrix`` (or ``pose``, pyrender's name for
+        it: the node's local matrix; for a camera or a light, its camera-to-world
+        pose in OpenGL axes), ``material`` (a Mesh's; for a Node, it replaces the
+        material of every mesh in its subtree), ``name`` and ``id`` (the instance
+        id of the node and everything below it). Any other keyword is an error."""
+        unknown = [k for k in options if k not in _ADD_OPTIONS]
+        if unknown:
+            import difflib
+
+            close = difflib.get_close_matches(unknown[0], _ADD_OPTIONS, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ArgumentTypeError(f"Scene.add() has no argument {unknown[0]!r}{hint} "
+                                    f"(it takes matrix or pose, material, name and id)")
+        pose = options.get("pose")
+        if pose is not None:
+            if matrix is not None:
+                raise ArgumentError("give matrix or pose (the same thing, pyrender's name), not both")
+            matrix = pose
+        material, name, node_id = options.get("material"), options.get("name"), options.get("id")
+        _check_type("material", material, (Material, PbrMaterial), "a renderer.Material or PbrMaterial")
         if isinstance(item, Node):
             node = item
             if matrix is not None:
                 node.matrix = _matrix(matrix)
+            if material is not None:
+                meshes = [n for n in _subtree(node) if n.mesh is not None]
+                if not meshes:
+                    raise ArgumentError("material: the node has no mesh in its subtree to give it to")
+                for n in meshes:
+                    n.material = material
+            if name is not None:
+                node.name = name
+            if node_id is not None:
+                node.id = _node_id(node_id)
         elif isinstance(item, Mesh):
-            node = Node(mesh=item, matrix=matrix, **kwargs)
-        elif isinstance(item, (PointLight, DirectionalLight, SpotLight)):
-            node = Node(light=item, matrix=matrix, **kwargs)
-        elif isinstance(item, Camera):
-            node = Node(camera=item, matrix=matrix, **kwargs)
+            node = Node(mesh=item, matrix=matrix, material=material, name=name, id=node_id)
+        elif isinstance(item, (PointLight, DirectionalLight, SpotLight, Camera)):
+            if material is not None:
+                raise ArgumentError(f"material is for meshes, not a {type(item).__name__}")
+            kind = "camera" if isinstance(item, Camera) else "light"
+            node = Node(matrix=matrix, name=name, id=node_id, **{kind: item})
         else:
             raise ArgumentTypeError(f"cannot add {type(item).__name__} to a scene: add a Node, Mesh, light or Camera")
         self.nodes.append(node)
@@ -168,8 +200,8 @@ class Scene:
     def add_points(self, xyz, colors=None, size: float = 1.0, *, shape: str = "square", matrix=None,
                    id: int | None = None, name: str | None = None) -> Node:
         """Add a point cloud and return its node: ``xyz`` (N, 3); ``colors`` one
-        colour (r, g, b) or one per point (N, 3) or (N, 4), floats in [0, 1] or
-        uint8 (0..255), default white; ``size`` in pixels; ``shape`` ``square`` or
+        colour (r, g, b) or one per point (N, 3) or (N, 4), numbers in [0, 1]
+        (Python ints too: ``(1, 0, 0)`` is red) or a uint8 array (0..255), default white; ``size`` in pixels; ``shape`` ``square`` or
         ``round``. Points are drawn unlit, in their own colours."""
         per_point, diffuse = _point_colors(colors, xyz, "colors")
         mesh = Mesh(xyz, colors=per_point, mode="points", name=name)
@@ -252,6 +284,17 @@ class Scene:
         return f"<Scene {self.name or ''} drawables={len(d)} lights={len(l)}>"
 
 
+_ADD_OPTIONS = ("matrix", "pose", "material", "name", "id")
+
+
+def _subtree(node: Node):
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        yield n
+        stack.extend(n.children)
+
+
 def _background(value) -> tuple[tuple, float]:
     """(r, g, b) and alpha (1 unless given): alpha below 1 makes the background
     transparent in the output image (its alpha channel is then coverage)."""
@@ -275,16 +318,25 @@ def _point_colors(colors, xyz, name: str):
     if colors is None:
         return None, (1.0, 1.0, 1.0)
     c = np.asarray(colors)
-    integer = np.issubdtype(c.dtype, np.integer)
+    # Only uint8 arrays are 0..255 (as images are); numbers, Python ints included, are 0..1.
+    integer = c.dtype == np.uint8
+    if not integer and np.issubdtype(c.dtype, np.integer) and c.size and (c.max() > 1 or c.min() < 0):
+        raise ArgumentError(f"{name} are integers outside 0..1 ({_short(c)}): colours are numbers in [0, 1], "
+                            f"or a uint8 array for 0..255 (np.asarray(colors, np.uint8))")
     if c.ndim == 1:
         value = c.astype(np.float64) / (255.0 if integer else 1.0)
         return None, rgb(value, name)
-    if not (integer or np.issubdtype(c.dtype, np.floating)):
+    if c.dtype.kind not in "uif":
         raise ArgumentError(f"{name} must be numbers, got {c.dtype}")
     c = c.astype(np.float32) / (255.0 if integer else 1.0)
     if c.ndim == 3 and c.shape[1] == 2:  # per segment end, as (S, 2, 3|4) segments
         c = c.reshape(-1, c.shape[-1])
     return c, (1.0, 1.0, 1.0)
+
+
+def _short(a: np.ndarray) -> str:
+    text = repr(a.tolist())
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def _node_id(value) -> int | None:
