@@ -10,8 +10,9 @@ lights, cameras, the scene graph and the scene-file reader) need no OpenGL;
 from __future__ import annotations
 
 from .errors import (ArgumentError, ArgumentTypeError, BudgetError, FileAccessError, ForkError, GLUnavailableError,
-                     MatrixStackError, MeshError, OutputError, RendererError, RenderTimeout, SceneBudgetError,
-                     SceneError, ShaderError, SizeBudgetError, SizeError, TextureError)
+                     MatrixStackError, MeshError, MeshFileError, OutputError, RendererError, RendererWarning,
+                     RenderTimeout, SceneBudgetError, SceneError, ShaderError, SizeBudgetError, SizeError,
+                     TextureError)
 from .math import transforms
 from .math.matrix_stack import MatrixStack
 from .scene import shapes
@@ -62,11 +63,31 @@ _LAZY = {
 __all__ = [
     "ArgumentError", "ArgumentTypeError", "BudgetError", "Budgets", "Camera", "DirectionalLight", "Environment",
     "FileAccessError", "ForkError", "GLUnavailableError", "MAX_LIGHTS", "Material", "MatrixStack", "MatrixStackError",
-    "Mesh", "MeshError", "Node", "OutputError", "PbrMaterial", "PointLight", "Program", "RenderTexture",
-    "RenderTimeout", "RendererError", "Scene", "SceneBudgetError", "SceneError", "ShaderError", "SizeBudgetError",
-    "SizeError", "SpotLight", "Texture", "TextureError", "TextureInput", "checkerboard",
-    "shapes", "transforms", *_LAZY,
+    "Mesh", "MeshError", "MeshFileError", "Node", "OutputError", "PbrMaterial", "PointLight", "Program",
+    "RenderTexture", "RenderTimeout", "RendererError", "RendererWarning", "Scene", "SceneBudgetError", "SceneError",
+    "ShaderError", "SizeBudgetError", "SizeError", "SpotLight", "Texture", "TextureError", "TextureInput", "checkerboard",
+    "example_shader", "shapes", "transforms", *_LAZY,
 ]
+
+
+def example_shader(name: str):
+    """The path of one of the example shaders shipped with the package
+    (``shaders/examples/``, e.g. ``"toon.frag"``), from any folder and in an
+    installed package alike: ``Program.from_files(fragment=renderer.example_shader("toon.frag"))``.
+    An unknown name is an :class:`ArgumentError` that lists the examples."""
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    for folder in (here.parent / "shaders" / "examples", here / "shaders" / "examples"):  # checkout, installed
+        if folder.is_dir():
+            break
+    else:
+        raise ArgumentError(f"the example shaders are missing (looked in {here.parent / 'shaders'} and "
+                            f"{here / 'shaders'}); reinstall the package")
+    names = sorted(p.name for p in folder.iterdir() if p.is_file())
+    if not isinstance(name, str) or name not in names:
+        raise ArgumentError(f"example_shader: no example {name!r}; the examples are {', '.join(names)}")
+    return folder / name
 
 
 def __getattr__(name: str):

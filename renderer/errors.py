@@ -13,6 +13,12 @@ class RendererError(Exception):
     """Base class of every error the renderer raises on purpose."""
 
 
+class RendererWarning(UserWarning):
+    """A call that works but most likely does not do what was meant (a field of
+    view that looks like radians, a camera with everything behind it); the
+    message says what to do instead."""
+
+
 class ArgumentError(RendererError, ValueError):
     """A value that is not allowed for the argument named in the message."""
 
@@ -90,6 +96,12 @@ class SceneError(RendererError):
         if self.line is None:
             return f"{self.path}: {self.message}"
         return f"{self.path}:{self.line}: {self.message}"
+
+
+class MeshFileError(SceneError, MeshError):
+    """Geometry in a model file that cannot be drawn (a NaN or infinite vertex):
+    a :class:`MeshError` that names the file (``str(error)`` is ``"path: message"``),
+    raised alike for every format :func:`renderer.load` reads."""
 
 
 class SceneBudgetError(SceneError, BudgetError):

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import BudgetError, FileAccessError, RendererError, SceneError
+from ..errors import BudgetError, FileAccessError, MeshFileError, RendererError, SceneError
 from ..io.files import read_bytes
 from ..io.images import read_image
 from ..math import transforms
@@ -36,7 +36,7 @@ from ..scene.budgets import DEFAULT_BUDGETS, raise_hint
 from ..scene.camera import Camera
 from ..scene.graph import Node
 from ..scene.light import DirectionalLight, PointLight, SpotLight
-from ..scene.mesh import Mesh, triangles_from
+from ..scene.mesh import Mesh, bad_vertex_message, first_bad_vertex, triangles_from
 from ..scene.pbr_material import PbrMaterial, TextureInput
 from ..scene.tangents import generate_tangents
 from ..scene.texture import Texture
@@ -61,6 +61,10 @@ class _Error(Exception):
     """A problem with the file, said in words; :func:`load_gltf` adds the path."""
 
 
+class _BadGeometry(_Error):
+    """Geometry that cannot be drawn (a vertex that is not finite): a MeshFileError."""
+
+
 def load_gltf(path, data: bytes | None = None, read=None, max_depth: int | None = None, reserve=None) -> Node:
     """The default scene of a glTF file (else its first, else every root node)
     as a Node named after the file, whose children are the scene's root nodes.
@@ -77,6 +81,8 @@ def load_gltf(path, data: bytes | None = None, read=None, max_depth: int | None 
     try:
         depth = DEFAULT_BUDGETS.max_node_depth if max_depth is None else max_depth
         return _Reader(path, data, read, depth, reserve).scene()
+    except _BadGeometry as exc:
+        raise MeshFileError(str(exc), str(path)) from None
     except _Error as exc:
         raise SceneError(str(exc), str(path)) from None
     except (SceneError, BudgetError, FileAccessError):
@@ -195,16 +201,18 @@ class _Reader:
         if not isinstance(index, int) or not 0 <= index < len(lights):
             raise _Error(f"KHR_lights_punctual light {index} does not exist (the file has {len(lights)})")
         light = lights[index]
-        colour = [c * float(light.get("intensity", 1.0)) / math.pi for c in light.get("color", [1.0, 1.0, 1.0])]
+        colour = light.get("color", [1.0, 1.0, 1.0])
         kind = light.get("type")
         try:
+            intensity = float(light.get("intensity", 1.0)) / math.pi
             if kind == "directional":
-                return DirectionalLight((0.0, 0.0, 1.0), colour)
+                return DirectionalLight((0.0, 0.0, 1.0), colour, intensity=intensity)
             if kind == "point":
-                return PointLight((0.0, 0.0, 0.0), colour, attenuation=(0.0, 0.0, 1.0))
+                return PointLight((0.0, 0.0, 0.0), colour, attenuation=(0.0, 0.0, 1.0), intensity=intensity)
             if kind == "spot":
                 outer = math.degrees(float((light.get("spot") or {}).get("outerConeAngle", math.pi / 4)))
-                return SpotLight((0.0, 0.0, 0.0), (0.0, 0.0, -1.0), min(outer, 90.0), 0.0, colour, (0.0, 0.0, 1.0))
+                return SpotLight((0.0, 0.0, 0.0), (0.0, 0.0, -1.0), min(outer, 90.0), 0.0, colour, (0.0, 0.0, 1.0),
+                                 intensity=intensity)
         except RendererError as exc:
             raise _Error(f"KHR_lights_punctual light {index}: {exc}") from None
         raise _Error(f"KHR_lights_punctual light {index}: unknown type {kind!r}")
@@ -447,6 +455,8 @@ class _Reader:
         if acc.normalized and dtype != np.float32:
             out = np.maximum(out / float(np.iinfo(dtype).max), -1.0)
         if not np.all(np.isfinite(out)):
+            if what.endswith(" POSITION"):  # the one message every model format gives
+                raise _BadGeometry(bad_vertex_message(out, first_bad_vertex(out), f"{what[:-len(' POSITION')]}: "))
             raise _Error(f"{what}: accessor {index} holds NaN or infinity")
         return out
 

@@ -15,26 +15,25 @@ back and works) are silenced while it reads.
 
 from __future__ import annotations
 
-import contextlib
-import logging
 import os
-import threading
 from pathlib import Path
 from urllib.parse import unquote
 
 import numpy as np
 
-from ..errors import BudgetError, FileAccessError, RendererError, SceneError
+from ..errors import BudgetError, FileAccessError, MeshFileError, RendererError, SceneError
 from ..io.files import ReadPolicy, read_bytes
 from ..scene.budgets import DEFAULT_BUDGETS, raise_hint
 from ..scene.graph import Node
 from ..scene.material import Material
+from ..scene.mesh import bad_vertex_message, first_bad_vertex, quiet_trimesh
 from ..scene.pbr_material import PbrMaterial
 from .gltf import load_gltf
 
 __all__ = ["load", "unit_rows"]
 
 GLTF_SUFFIXES = (".gltf", ".glb")
+POINT_SUFFIXES = (".ply",)  # files whose vertices without faces are a point cloud
 
 
 def load(path, material: Material | PbrMaterial | None = None, *, policy: ReadPolicy | None = None,
@@ -69,7 +68,7 @@ def load(path, material: Material | PbrMaterial | None = None, *, policy: ReadPo
     else:
         node = _load_trimesh(path, data, material, read, max_depth)
     if not any(True for _ in _meshes(node)):
-        raise SceneError("the file has no triangles", str(path))
+        raise SceneError("the file has no triangles or points", str(path))
     return node
 
 
@@ -95,28 +94,7 @@ def _check_obj_references(path: Path, data: bytes, read) -> None:
                     raise SceneError(f"{exc} (map_Kd in {library.name})", str(path)) from None
 
 
-_quiet_lock = threading.Lock()
-_quiet_depth = 0
-_quiet_level = logging.NOTSET
-
-
-@contextlib.contextmanager
-def _quiet_trimesh():
-    """trimesh's loggers (all children of ``"trimesh"``) silenced for the block."""
-    global _quiet_depth, _quiet_level
-    log = logging.getLogger("trimesh")
-    with _quiet_lock:
-        if _quiet_depth == 0:
-            _quiet_level = log.level
-            log.setLevel(logging.CRITICAL + 1)  # setLevel, unlike assigning .level, clears the loggers' caches
-        _quiet_depth += 1
-    try:
-        yield
-    finally:
-        with _quiet_lock:
-            _quiet_depth -= 1
-            if _quiet_depth == 0:
-                log.setLevel(_quiet_level)
+_quiet_trimesh = quiet_trimesh  # trimesh's loggers silenced for a block (renderer.scene.mesh)
 
 
 def _resolver(folder: Path, read):
@@ -150,12 +128,27 @@ def _load_trimesh(path: Path, data: bytes, material, read, max_depth: int) -> No
         _check_obj_references(path, data, read)
     try:
         with _quiet_trimesh():  # trimesh logs tracebacks where it falls back
+            # Read unprocessed, so that a vertex that is not finite is seen (processing
+            # drops it, and the triangles that use it, without a word), then processed
+            # as trimesh.load would have (merging vertices).
             loaded = trimesh.load(trimesh.util.wrap_as_stream(data), file_type=path.suffix.lower().lstrip("."),
-                                  resolver=_resolver(path.parent, read))
+                                  resolver=_resolver(path.parent, read), process=False)
+            geometries = list(loaded.geometry.items()) if isinstance(loaded, trimesh.Scene) else [(None, loaded)]
+            for name, geom in geometries:
+                vertices = getattr(geom, "vertices", None)
+                bad = None if vertices is None else first_bad_vertex(np.asarray(vertices))
+                if bad is not None:
+                    where = f"{name}: " if name is not None and len(geometries) > 1 else ""
+                    raise MeshFileError(bad_vertex_message(vertices, bad, where), str(path))
+                if isinstance(geom, trimesh.Trimesh):
+                    geom.process()
+                elif isinstance(geom, trimesh.PointCloud) and path.suffix.lower() not in POINT_SUFFIXES:
+                    raise SceneError(f"the file has no triangles, only points (point clouds are read from "
+                                     f"{', '.join(POINT_SUFFIXES)} files)", str(path))
             if isinstance(loaded, trimesh.Scene):
                 check_depth(loaded.graph.transforms.edge_data, loaded.graph.base_frame, max_depth)
             node = Node.from_trimesh(loaded, material)
-    except (BudgetError, FileAccessError):
+    except (BudgetError, FileAccessError, SceneError):
         raise
     except RendererError as exc:
         raise SceneError(str(exc), str(path)) from None

@@ -7,6 +7,10 @@ read-only so that the uploaded copy can never go stale.
 
 from __future__ import annotations
 
+import contextlib
+import logging
+import threading
+
 import numpy as np
 
 from ..errors import ArgumentTypeError, MeshError
@@ -130,31 +134,62 @@ class Mesh:
         self.texcoords1 = None if texcoords1 is None else _array(texcoords1, "texcoords1", (2,), np.float32, n)
 
     @classmethod
-    def from_trimesh(cls, mesh, name: str | None = None) -> "Mesh":
+    def from_trimesh(cls, mesh, name: str | None = None, smooth: bool = True) -> "Mesh":
         """A ``trimesh.Trimesh`` as a Mesh: its vertices, faces, vertex normals
         (the file's, or trimesh's area-weighted ones), texture coordinates (when it
-        has one pair per vertex) and vertex colours (when it has them, as PLY
-        files do). Its material is not part of a Mesh: see
-        :meth:`renderer.Scene.from_trimesh`."""
+        has one pair per vertex) and colours: vertex colours (as PLY files have
+        them) and face colours (each face's corners get its colour, so faces no
+        longer share vertices). ``smooth=False`` (as pyrender's) gives every face
+        its own three vertices with the face's normal (flat shading). Its material
+        is not part of a Mesh: see :meth:`renderer.Scene.from_trimesh`. trimesh's
+        log messages (a traceback when scipy is missing, after which it computes
+        the normals without it) are silenced."""
         import trimesh
 
         if not isinstance(mesh, trimesh.Trimesh):
             raise MeshError(f"Mesh.from_trimesh expects a trimesh.Trimesh, got {type(mesh).__name__}")
+        if not isinstance(smooth, (bool, np.bool_)):
+            raise ArgumentTypeError(f"smooth must be True or False, got {type(smooth).__name__}")
         if len(mesh.vertices) == 0 or len(mesh.faces) == 0:
             raise MeshError("the trimesh has no triangles")
         positions = np.asarray(mesh.vertices, dtype=np.float64)
-        normals = np.asarray(mesh.vertex_normals, dtype=np.float64)
-        length = np.linalg.norm(normals, axis=1)
-        ok = np.isfinite(length) & (length > 0)
-        normals = np.where(ok[:, None], normals / np.where(ok, length, 1.0)[:, None], [0.0, 0.0, 1.0])
-        visual = mesh.visual
-        uv = getattr(visual, "uv", None)
-        texcoords = np.asarray(uv, np.float64) if uv is not None and np.shape(uv) == (len(positions), 2) else None
-        colors = None
-        if getattr(visual, "kind", None) == "vertex":
-            colors = np.asarray(visual.vertex_colors, np.float64) / 255.0
-        return cls(positions, normals, texcoords, colors, indices=np.asarray(mesh.faces, np.int64),
-                   name=name or mesh.metadata.get("name") or None)
+        faces = np.asarray(mesh.faces, np.int64)
+        bad = first_bad_vertex(positions)
+        if bad is not None:
+            raise MeshError(bad_vertex_message(positions, bad))
+        with quiet_trimesh():  # trimesh logs a traceback where it falls back (no scipy)
+            visual = mesh.visual
+            kind = getattr(visual, "kind", None)
+            colors = None
+            if kind == "vertex":
+                colors = np.asarray(visual.vertex_colors, np.float64) / 255.0
+            elif kind == "face":
+                colors = np.repeat(np.asarray(visual.face_colors, np.float64)[:, None, :] / 255.0, 3, axis=1)
+            uv = getattr(visual, "uv", None)
+            texcoords = (np.asarray(uv, np.float64) if uv is not None and np.shape(uv) == (len(positions), 2)
+                         else None)
+            normals = np.asarray(mesh.vertex_normals, dtype=np.float64) if smooth else None
+        if normals is not None:
+            length = np.linalg.norm(normals, axis=1)
+            ok = np.isfinite(length) & (length > 0)
+            normals = np.where(ok[:, None], normals / np.where(ok, length, 1.0)[:, None], [0.0, 0.0, 1.0])
+        name = name or mesh.metadata.get("name") or None
+        if smooth and kind != "face":
+            return cls(positions, normals, texcoords, colors, indices=faces, name=name)
+        # one vertex per face corner: face colours, or flat normals
+        corners = faces.reshape(-1)
+        if normals is None:
+            p = positions[faces]
+            normals = np.repeat(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), 3, axis=0)
+            length = np.linalg.norm(normals, axis=1)
+            ok = length > 0
+            normals = np.where(ok[:, None], normals / np.where(ok, length, 1.0)[:, None], [0.0, 0.0, 1.0])
+        else:
+            normals = normals[corners]
+        if colors is not None:
+            colors = colors.reshape(-1, colors.shape[-1]) if kind == "face" else colors[corners]
+        return cls(positions[corners], normals, None if texcoords is None else texcoords[corners], colors,
+                   name=name)
 
     @property
     def vertex_count(self) -> int:
@@ -206,6 +241,49 @@ class Mesh:
     def __repr__(self) -> str:
         label = f" {self.name!r}" if self.name else ""
         return f"<Mesh{label} {self.mode} vertices={self.vertex_count} elements={self.element_count}>"
+
+
+def first_bad_vertex(positions) -> int | None:
+    """The index of the first vertex with a NaN or infinite coordinate, or None."""
+    p = np.asarray(positions)
+    if p.size == 0 or np.all(np.isfinite(p)):
+        return None
+    rows = ~np.all(np.isfinite(p.reshape(len(p), -1)), axis=1)
+    return int(np.argmax(rows))
+
+
+def bad_vertex_message(positions, index: int, where: str = "") -> str:
+    """The one message every model format gives for a vertex that is not finite."""
+    p = np.asarray(positions, np.float64).reshape(len(positions), -1)
+    shown = ", ".join(f"{v:g}" for v in p[index])
+    return (f"{where}vertex {index} of {len(p)} is NaN or infinite ({shown}): every position must be a finite "
+            f"number; fix or remove that vertex in the file")
+
+
+_quiet_lock = threading.Lock()
+_quiet_depth = 0
+_quiet_level = logging.NOTSET
+
+
+@contextlib.contextmanager
+def quiet_trimesh():
+    """trimesh's loggers (all children of ``"trimesh"``) silenced for the block:
+    it logs a traceback where it falls back (computing normals without scipy) and
+    then works, so that is noise to a user."""
+    global _quiet_depth, _quiet_level
+    log = logging.getLogger("trimesh")
+    with _quiet_lock:
+        if _quiet_depth == 0:
+            _quiet_level = log.level
+            log.setLevel(logging.CRITICAL + 1)  # setLevel, unlike assigning .level, clears the loggers' caches
+        _quiet_depth += 1
+    try:
+        yield
+    finally:
+        with _quiet_lock:
+            _quiet_depth -= 1
+            if _quiet_depth == 0:
+                log.setLevel(_quiet_level)
 
 
 def tessellation_level(value):

@@ -8,7 +8,11 @@ Materials: an OBJ's MTL material (trimesh's ``SimpleMaterial``) becomes a course
 a glTF material (trimesh's ``PBRMaterial``) becomes a
 :class:`~renderer.PbrMaterial` with what trimesh keeps of it (factors, the five
 textures, alpha mode and cutoff, doubleSided). Vertex colours (PLY) stay on the
-mesh. A part with neither (STL, an OBJ without MTL) has no material of its own.
+mesh; face colours become the colours of each face's corners. A part with
+neither (STL, an OBJ without MTL) has no material of its own. A point cloud
+(``trimesh.PointCloud``, as trimesh reads a PLY without faces) becomes a points
+Mesh with its colours and an unlit material, as :meth:`renderer.Scene.add_points`
+makes. trimesh's log messages are silenced while it is read.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ import numpy as np
 
 from ..errors import MeshError
 from .material import Material
-from .mesh import Mesh
+from .mesh import Mesh, bad_vertex_message, first_bad_vertex, quiet_trimesh
 from .pbr_material import PbrMaterial
 from .texture import Texture
 
@@ -37,14 +41,20 @@ class Item(NamedTuple):
 
 
 def convert(obj) -> Item:
-    """A ``trimesh.Trimesh`` or ``trimesh.Scene`` as a tree of :class:`Item`."""
+    """A ``trimesh.Trimesh``, ``trimesh.PointCloud`` or ``trimesh.Scene`` as a tree
+    of :class:`Item`."""
+    with quiet_trimesh():
+        return _convert(obj)
+
+
+def _convert(obj) -> Item:
     import trimesh
 
-    if isinstance(obj, trimesh.Trimesh):
+    if isinstance(obj, (trimesh.Trimesh, trimesh.PointCloud)):
         mesh, material = _part(obj, obj.metadata.get("name"), {})
         return Item(mesh.name, np.eye(4), mesh, material, [])
-    if isinstance(obj, trimesh.PointCloud) or hasattr(obj, "entities"):  # points, or a Path2D/Path3D of lines
-        raise MeshError(f"the file has no triangles (trimesh reads it as a {type(obj).__name__})")
+    if hasattr(obj, "entities"):  # a Path2D/Path3D of lines
+        raise MeshError(f"the file has no triangles or points (trimesh reads it as a {type(obj).__name__})")
     if not isinstance(obj, trimesh.Scene):
         raise MeshError(f"expected a trimesh.Trimesh or trimesh.Scene, got {type(obj).__name__}")
     edges = obj.graph.transforms.edge_data  # (parent, child) -> {"matrix": ..., "geometry": ...}
@@ -59,7 +69,8 @@ def convert(obj) -> Item:
         geom_name = data.get("geometry")
         geom = obj.geometry.get(geom_name) if geom_name is not None else None
         mesh = material = None
-        if isinstance(geom, trimesh.Trimesh) and len(geom.faces) and len(geom.vertices):
+        if (isinstance(geom, trimesh.Trimesh) and len(geom.faces) and len(geom.vertices)) or \
+                (isinstance(geom, trimesh.PointCloud) and len(geom.vertices)):
             if geom_name not in parts:
                 parts[geom_name] = _part(geom, geom_name, textures)
             mesh, material = parts[geom_name]
@@ -71,11 +82,31 @@ def convert(obj) -> Item:
 
 
 def _part(geom, name, textures: dict):
+    import trimesh
+
+    if isinstance(geom, trimesh.PointCloud):
+        return _points(geom, name)
     mesh = Mesh.from_trimesh(geom, name=name)
     material = _material(getattr(geom.visual, "material", None), textures)
     if material is not None and mesh.texcoords is None:
         material = _untextured(material)
     return mesh, material
+
+
+def _points(cloud, name):
+    """A point cloud as a points Mesh (its colours, where it has them) and the unlit
+    material of :meth:`renderer.Scene.add_points`."""
+    positions = np.asarray(cloud.vertices, np.float64)
+    bad = first_bad_vertex(positions)
+    if bad is not None:
+        raise MeshError(bad_vertex_message(positions, bad))
+    colors = None
+    raw = getattr(cloud, "colors", None)
+    if raw is not None and np.shape(raw)[:1] == (len(positions),) and np.size(raw):
+        colors = np.asarray(raw, np.float64)
+        colors = colors / 255.0 if np.asarray(raw).dtype.kind in "ui" else colors
+    mesh = Mesh(positions, colors=colors, mode="points", name=name or cloud.metadata.get("name") or None)
+    return mesh, Material(ambient=(0, 0, 0), diffuse=(1.0, 1.0, 1.0), unlit=True, point_size=1.0)
 
 
 def _texture(image, srgb: bool, textures: dict) -> Texture | None:
