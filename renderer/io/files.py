@@ -219,6 +219,10 @@ def image_format(path, what: str = "output", formats: tuple[str, ...] | None = N
                    else ".png, .jpg, .tif, .bmp, .webp or another format Pillow writes")
         shown = f"extension {ext!r} is not an image format this can write" if ext else \
             "it has no extension to tell the image format"
+        if fmt is not None and fmt in Image.SAVE:
+            shown = f"the {fmt} format of {ext!r} cannot hold it"
+        if ext == ".exr" and fmt is None:
+            shown += " (no EXR encoder here: float outputs such as depth go to .npy, exactly)"
         raise OutputError(f"cannot write {what} {path}: {shown} (use {allowed})")
     return fmt
 

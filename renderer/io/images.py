@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from ..errors import FileAccessError, RendererError, TextureError
-from .files import (OutputTarget, atomic_write, check_distinct, check_output, check_target, read_bytes,
-                    write_outputs)
+from ..errors import FileAccessError, OutputError, RendererError, TextureError
+from .files import (OutputTarget, atomic_write, check_distinct, check_output, check_target, image_format,
+                    read_bytes, write_outputs)
 
 
 def _atomic_write(path, write) -> Path:
@@ -62,9 +62,31 @@ def straight_alpha(premultiplied: np.ndarray, background=(0.0, 0.0, 0.0)) -> np.
 
 
 def save_png(path, image, compress_level: int = 6) -> Path:
-    """Write an (H, W[, C]) image, top row first, as PNG, atomically."""
-    img = Image.fromarray(np.ascontiguousarray(to_uint8(image)))
-    return _atomic_write(path, lambda f: img.save(f, format="PNG", compress_level=compress_level))
+    """Write an (H, W[, C]) image, top row first, atomically, in the format its
+    name's extension says: ``.png`` (the usual), ``.jpg``/``.jpeg``, ``.tif``,
+    ``.bmp``, ``.webp`` or any other format Pillow writes; an extension that names
+    none (``.exr`` included: float data goes to ``.npy``) is refused with an
+    :class:`~renderer.errors.OutputError`, never written as PNG bytes under
+    another name. An RGBA image goes to a format without alpha (JPEG, BMP) only
+    when it is opaque (its alpha is dropped); a transparent one is refused."""
+    fmt = image_format(path, "image")
+    a = to_uint8(image)
+    if a.ndim == 3 and a.shape[2] == 4 and not _stores_alpha(fmt):
+        if not np.all(a[:, :, 3] == 255):
+            raise OutputError(f"cannot write image {path}: the {fmt} format has no alpha channel and this image is "
+                              f"transparent; save it as .png (or .tif, .webp), or pass image[..., :3]")
+        a = a[:, :, :3]
+    img = Image.fromarray(np.ascontiguousarray(a))
+    options = {"compress_level": compress_level} if fmt == "PNG" else {"quality": 95} if fmt == "JPEG" else {}
+    return _atomic_write(path, lambda f: img.save(f, format=fmt, **options))
+
+
+def _stores_alpha(fmt: str) -> bool:
+    try:
+        Image.new("RGBA", (1, 1)).save(io.BytesIO(), format=fmt)
+    except (OSError, ValueError, KeyError):
+        return False
+    return True
 
 
 def image_encoder(target: OutputTarget, image, compress_level: int = 6):
@@ -137,6 +159,7 @@ def save_uint16_png(path, values: np.ndarray) -> Path:
     """Write an (H, W) uint16 array as a 16-bit greyscale PNG, atomically."""
     if values.dtype != np.uint16 or values.ndim != 2:
         raise RendererError(f"expected an (H, W) uint16 array, got {values.dtype} {values.shape}")
+    image_format(path, "16-bit image", ("PNG",))
     img = Image.fromarray(values)
     return _atomic_write(path, lambda f: img.save(f, format="PNG"))
 
