@@ -69,11 +69,41 @@ def label_picture(labels: np.ndarray) -> np.ndarray:
     return out
 
 
+def picture_of(data) -> np.ndarray:
+    """Any array a render gives back as a picture to look at: uint8 images and float
+    images in [0, 1] as they are; integer ids and classes (int32, any signed or
+    wide integers) in :func:`label_picture`'s stable colours; depth (a float (H, W)
+    with ``inf`` for the background, or any value outside [0, 1]; or uint16, as in
+    a depth PNG, 0 for no data) as :func:`depth_picture`'s grey; normals (float
+    (H, W, 3) with negative components) as :func:`normals_picture`'s colours;
+    booleans (masks) black and white."""
+    a = np.asarray(data)
+    if a.ndim == 3 and a.shape[2] == 1:
+        a = a[:, :, 0]
+    if a.dtype == np.bool_:
+        return a.astype(np.uint8) * 255
+    if a.dtype == np.uint8:
+        return a
+    if a.ndim == 2 and a.dtype == np.uint16:
+        return depth_picture(np.where(a > 0, a.astype(np.float64), np.inf))
+    if np.issubdtype(a.dtype, np.integer):
+        if a.ndim != 2:
+            raise RendererError(f"integer data to show must be (H, W) labels, got shape {a.shape}")
+        return label_picture(a)
+    if np.issubdtype(a.dtype, np.floating) and a.size:
+        finite = np.isfinite(a)
+        if a.ndim == 2 and (not finite.all() or a.min() < 0.0 or a.max() > 1.0):
+            return depth_picture(a)
+        if a.ndim == 3 and a.shape[2] == 3 and finite.all() and a.min() < 0.0:
+            return normals_picture(a)
+    return a
+
+
 def strip(images, gap: int = 4) -> np.ndarray:
     """Images (any of grey, RGB, RGBA; same height) side by side as one RGB image, ``gap`` pixels apart."""
     rgb = []
     for im in images:
-        a = to_uint8(im)
+        a = to_uint8(picture_of(im))
         if a.ndim == 2:
             a = np.repeat(a[:, :, None], 3, axis=2)
         rgb.append(a[:, :, :3])
@@ -105,7 +135,9 @@ class Picture:
 def show(*images):
     """Show images (arrays, or anything with ``_repr_png_`` such as a
     :class:`~renderer.render.outputs.RenderResult`) in a notebook; several are put
-    side by side. Returns the :class:`Picture` (so it is also shown when it is the
+    side by side. Each array is shown as :func:`picture_of` makes it: colour as it
+    is, instance ids and classes in stable colours, depth as grey (near bright),
+    normals as (n + 1) / 2. Returns the :class:`Picture` (so it is also shown when it is the
     cell's last expression). Uses IPython's ``display`` only when IPython is
     already running; it is not a dependency."""
     if not images:
@@ -116,7 +148,7 @@ def show(*images):
             parts.extend(im.images().values())
         else:
             parts.append(im)
-    picture = Picture(parts[0] if len(parts) == 1 else strip(parts))
+    picture = Picture(picture_of(parts[0]) if len(parts) == 1 else strip(parts))
     ipython = sys.modules.get("IPython")
     if ipython is not None and getattr(ipython, "get_ipython", lambda: None)() is not None:
         from IPython.display import display
