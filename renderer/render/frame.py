@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import ArgumentError, ArgumentTypeError
 from ..scene.camera import Camera
-from ..scene.framing import frame_camera
+from ..scene.framing import check_in_view, frame_view
 from ..scene.graph import Drawable, PlacedLight, Scene
 from ..scene.light import MAX_LIGHTS
 from .culling import cull_back_faces, culling_rule, mirrored, outside_frustum
@@ -72,7 +72,7 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
     drawables, lights, cameras = scene.collect()
     if len(lights) > MAX_LIGHTS:
         raise ArgumentError(f"the scene has {len(lights)} lights; at most {MAX_LIGHTS} are supported")
-    camera, near, far = frame_camera(scene, camera, drawables, cameras, object_transform)
+    camera, near, far, lights = frame_view(scene, camera, drawables, lights, cameras, aspect, object_transform)
     view, projection = camera.view, camera.projection_matrix(aspect, near, far)
     object_view = view if object_transform is None else view @ object_transform
     model_views = object_view @ np.array([d.world for d in drawables]) if drawables else np.zeros((0, 4, 4))
@@ -83,6 +83,8 @@ def setup_frame(scene: Scene, camera: Camera | None, aspect: float, object_trans
     corners, rules, flags = _object_table(drawables)
     outside = outside_frustum(drawables, model_views, projection, corners)
     visible = np.flatnonzero(~outside) if len(drawables) else np.zeros(0, np.int64)
+    if len(drawables) and outside.all():
+        check_in_view(camera, drawables, object_transform)  # a pose given as a view matrix?
     if outside.any():
         drawables = [d for d, out in zip(drawables, outside) if not out]
         model_views, corners, rules, flags = model_views[~outside], corners[~outside], rules[~outside], flags[~outside]

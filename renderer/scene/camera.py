@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import math
+import warnings
+
 import numpy as np
 
-from ..errors import ArgumentError
+from ..errors import ArgumentError, RendererWarning
 from ..math import transforms
 from ..math.checks import choice, matrix4, number, numbers, vector
 
@@ -59,10 +62,76 @@ class Camera:
 
     # construction -------------------------------------------------------------------
     @classmethod
-    def perspective(cls, fovy: float = 45.0, aspect: float | None = None, near: float | None = 0.1,
-                    far: float | None = 100.0) -> "Camera":
-        """Like ``gluPerspective``: ``fovy`` is the vertical field of view in degrees."""
-        return cls("perspective", fovy=fovy, aspect=aspect, near=near, far=far)
+    def perspective(cls, fovy: float | None = None, aspect: float | None = None, near: float | None = 0.1,
+                    far: float | None = 100.0, *, yfov: float | None = None) -> "Camera":
+        """Like ``gluPerspective``: ``fovy`` is the vertical field of view in
+        **degrees** (default 45); or ``yfov`` in radians, as pyrender's and glTF's
+        cameras give it. A ``fovy`` of at most pi (3.14...) degrees looks like
+        radians and warns (:class:`~renderer.errors.RendererWarning`)."""
+        return cls("perspective", fovy=field_of_view(fovy, yfov), aspect=aspect, near=near, far=far)
+
+    @classmethod
+    def from_pose(cls, pose, convention: str = "opengl", *, fovy: float | None = None, yfov: float | None = None,
+                  aspect: float | None = None, near: float | None = 0.1, far: float | None = 100.0) -> "Camera":
+        """A perspective camera (:meth:`perspective`'s ``fovy`` in degrees or ``yfov``
+        in radians) placed by a camera-to-world ``pose`` (4x4), as pyrender, Open3D,
+        NeRF's ``transforms.json`` and :meth:`camera_to_world` give it: its columns
+        are the camera's x, y, z axes and its position in world space, in the
+        axes of ``convention``: ``"opengl"`` (x right, y up, looking down -z:
+        pyrender, NeRF) or ``"opencv"`` (x right, y down, looking down +z: Open3D's
+        extrinsics inverted, COLMAP). The view matrix (world to eye, what
+        :meth:`set_view` takes) is its inverse."""
+        return cls.perspective(fovy, aspect, near, far, yfov=yfov).set_pose(pose, convention)
+
+    def set_pose(self, pose, convention: str = "opengl") -> "Camera":
+        """Place the camera by a camera-to-world ``pose`` (see :meth:`from_pose`);
+        returns ``self``. The inverse of :meth:`camera_to_world`."""
+        choice(convention, "convention", ("opengl", "opencv"))
+        m = matrix4(pose, "pose")
+        if not np.allclose(m[3], [0.0, 0.0, 0.0, 1.0], atol=1e-9):
+            raise ArgumentError(f"pose must be a rigid 4x4 transform with last row [0, 0, 0, 1], got {m[3].tolist()}")
+        if abs(np.linalg.det(m[:3, :3])) < 1e-12:
+            raise ArgumentError("pose: its 3x3 rotation part is singular (the camera's axes are not independent)")
+        to_world = m @ OPENCV_FROM_GL if convention == "opencv" else m
+        return self.set_view(np.linalg.inv(to_world))
+
+    @classmethod
+    def fit(cls, scene, direction=(1.0, 1.0, 1.0), *, up=(0.0, 1.0, 0.0), fovy: float | None = None,
+            yfov: float | None = None, aspect: float | None = None, near: float | None = None,
+            far: float | None = None) -> "Camera":
+        """A perspective camera that frames ``scene`` (a :class:`~renderer.Scene`, or
+        its (2, 3) bounds): it looks at the centre of the bounds from ``direction``
+        (the way from the centre toward the eye; default the diagonal (1, 1, 1),
+        PyVista's isometric view) with ``up`` as its up (default +y, OpenGL's and
+        glTF's), far enough that the bounding sphere fills the smaller of the two
+        fields of view (``aspect`` = width / height, None: 1). ``near`` and ``far``
+        of None are fitted to the scene at every frame. This is the camera that
+        :meth:`OffscreenRenderer.render` uses for a scene without a camera."""
+        fov = field_of_view(fovy, yfov)
+        bounds = scene.bounds() if hasattr(scene, "bounds") else scene
+        if bounds is None:
+            raise ArgumentError("Camera.fit: the scene has no geometry to frame")
+        b = np.asarray(numbers(bounds, "bounds", "a (2, 3) array of minimum and maximum corners"))
+        if b.size != 6 or not np.all(np.isfinite(b)):
+            raise ArgumentError(f"Camera.fit: bounds must be 2 finite corners (2, 3), got {b.size} numbers")
+        lo, hi = b.reshape(2, 3)
+        d = vector(direction, "direction")
+        if np.linalg.norm(d) == 0.0:
+            raise ArgumentError("direction must not be the zero vector (it points from the centre to the eye)")
+        d = d / np.linalg.norm(d)
+        u = vector(up, "up")
+        if np.linalg.norm(np.cross(d, u)) < 1e-6 * max(np.linalg.norm(u), 1e-300):  # up along the view: any other
+            u = np.array([0.0, 0.0, -1.0]) if abs(d[1]) > 0.5 else np.array([0.0, 1.0, 0.0])
+        a = 1.0 if aspect is None else number(aspect, "aspect", "a positive number (width / height)")
+        if a <= 0:
+            raise ArgumentError(f"aspect must be a positive number (width / height), got {aspect}")
+        half = math.radians(fov) / 2.0
+        half = min(half, math.atan(math.tan(half) * a))  # the narrower of the vertical and horizontal fields
+        centre = (lo + hi) / 2.0
+        radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-9)
+        distance = radius / math.sin(half)
+        camera = cls("perspective", fovy=fov, aspect=aspect, near=near, far=far)
+        return camera.look_at(centre + d * distance, centre, u)
 
     @classmethod
     def orthographic(cls, xmag: float = 1.0, ymag: float = 1.0, near: float | None = 0.1,
@@ -261,6 +330,28 @@ class Camera:
         if self.kind == "perspective":
             return f"<Camera perspective fovy={self.fovy} near={self.near} far={self.far}>"
         return f"<Camera {self.kind} near={self.near} far={self.far}>"
+
+
+DEFAULT_FOVY = 45.0
+
+
+def field_of_view(fovy, yfov) -> float:
+    """A vertical field of view in degrees from ``fovy`` (degrees) or ``yfov``
+    (radians), not both; ``fovy`` of at most pi warns that it looks like radians."""
+    if yfov is not None:
+        if fovy is not None:
+            raise ArgumentError("give fovy (degrees) or yfov (radians), not both")
+        y = number(yfov, "yfov", "a number of radians in (0, pi)")
+        if not 0.0 < y < math.pi:
+            raise ArgumentError(f"yfov must be in (0, pi) radians, got {yfov}")
+        return math.degrees(y)
+    if fovy is None:
+        return DEFAULT_FOVY
+    f = number(fovy, "fovy", "a number of degrees in (0, 180)")
+    if 0.0 < f <= math.pi:
+        warnings.warn(f"fovy={f:g} is in degrees and looks like radians ({f:g} rad = {math.degrees(f):.4g} degrees): "
+                      f"pass fovy={math.degrees(f):.4g}, or yfov={f:g} for radians", RendererWarning, stacklevel=3)
+    return f
 
 
 def _image_size(width, height) -> tuple[int, int]:

@@ -1,13 +1,18 @@
 """Which camera a frame is seen through, and the near/far planes that enclose the
-scene: pure numpy, shared by every renderer, the viewer and stereo."""
+scene: pure numpy, shared by every renderer, the viewer and stereo. A scene with
+no camera of its own, rendered without one, is framed by :meth:`Camera.fit` (and
+lit by a headlight when it has no light either), as PyVista frames a plot."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
-from ..errors import RendererError
+from ..errors import RendererError, RendererWarning
 from .camera import Camera
-from .graph import Drawable, Scene
+from .graph import Drawable, PlacedLight, Scene
+from .light import DirectionalLight
 
 NO_CAMERA = "nothing to look through: pass a Camera, or give the scene one (a `camera` line)"
 
@@ -37,14 +42,67 @@ def resolve_camera(scene: Scene, camera: Camera | None, aspect: float, drawables
     return camera.view, camera.projection_matrix(aspect, near, far)
 
 
+def default_camera(drawables: list[Drawable], aspect: float | None = None) -> Camera:
+    """The camera of a frame of a scene that has none and was given none:
+    :meth:`Camera.fit` to the drawables' bounds from its default direction (the
+    diagonal (1, 1, 1), y up, 45 degrees), near and far fitted; an empty scene is
+    seen from (0, 0, 1)."""
+    if not drawables:
+        return Camera.perspective(near=None, far=None).look_at((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+    corners = np.concatenate([(d.mesh.corners() @ d.world.T)[:, :3] for d in drawables])
+    return Camera.fit(np.stack([corners.min(axis=0), corners.max(axis=0)]), aspect=aspect)
+
+
+def headlight(camera: Camera) -> PlacedLight:
+    """The light of a frame with a default camera and no light: a white
+    directional light from the eye (a headlight), placed at the camera."""
+    return PlacedLight(DirectionalLight((0.0, 0.0, 1.0), (1.0, 1.0, 1.0)), np.linalg.inv(camera.view))
+
+
+def frame_view(scene: Scene, camera: Camera | None, drawables: list[Drawable], lights: list[PlacedLight],
+               cameras, aspect: float | None = None,
+               object_transform=None) -> tuple[Camera, float, float, list[PlacedLight]]:
+    """:func:`frame_camera`, and the frame's lights: the scene's, or, where the
+    camera is the :func:`default_camera` (none given, none in the scene) and the
+    scene has no light, :func:`headlight`."""
+    defaulted = camera is None and scene.camera is None and not cameras
+    camera, near, far = frame_camera(scene, camera, drawables, cameras, object_transform, aspect)
+    if defaulted and not lights:
+        lights = [headlight(camera)]
+    return camera, near, far, lights
+
+
+def check_in_view(camera: Camera, drawables: list[Drawable], object_transform=None) -> None:
+    """Warn (:class:`~renderer.errors.RendererWarning`) when every object of a
+    frame is outside the view because its view matrix, set with
+    :meth:`Camera.set_view`, is most likely a camera-to-world pose (the scene's
+    centre is behind the camera, and in front of the pose's inverse)."""
+    if not drawables or camera.center is not None:
+        return
+    corners = np.concatenate([(d.mesh.corners() @ d.world.T)[:, :3] for d in drawables])
+    centre = np.append((corners.min(axis=0) + corners.max(axis=0)) / 2.0, 1.0)
+    if object_transform is not None:
+        centre = object_transform @ centre
+    seen = camera.view @ centre
+    as_pose = np.linalg.inv(camera.view) @ centre
+    if seen[2] >= 0.0 and as_pose[2] < 0.0:
+        warnings.warn("nothing is in view: the scene is behind the camera. Camera.set_view takes a world-to-eye "
+                      "matrix; this one looks like a camera-to-world pose (as pyrender, Open3D and NeRF give): "
+                      "use Camera.from_pose(pose) or camera.set_pose(pose)", RendererWarning, stacklevel=2)
+
+
 def frame_camera(scene: Scene, camera: Camera | None, drawables: list[Drawable],
-                 cameras, object_transform=None) -> tuple[Camera, float, float]:
+                 cameras, object_transform=None, aspect: float | None = None) -> tuple[Camera, float, float]:
     """The camera a frame is seen through (the one given, else
-    :func:`scene_camera`) and its near and far planes (``None`` fitted to the
-    drawables, placed as the frame draws them: through ``object_transform``, where
-    given, between the view and the world)."""
+    :func:`scene_camera`, else :func:`default_camera` for an image of ``aspect``)
+    and its near and far planes (``None`` fitted to the drawables, placed as the
+    frame draws them: through ``object_transform``, where given, between the view
+    and the world)."""
     if camera is None:
-        camera = scene_camera(scene, cameras)
+        if scene.camera is None and not cameras:
+            camera = default_camera(drawables, aspect)
+        else:
+            camera = scene_camera(scene, cameras)
     near, far = camera.near, camera.far
     if near is None or far is None:
         geometry_view = camera.view if object_transform is None else camera.view @ object_transform
