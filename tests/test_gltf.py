@@ -91,7 +91,7 @@ def test_cameras_and_punctual_lights(tmp_path):
     sun, spot = lights
     # a directional light shines down its node's -z: toward the light is +z, turned -45 degrees about x
     np.testing.assert_allclose(sun.world_homogeneous(), [0, np.sqrt(0.5), np.sqrt(0.5), 0], atol=1e-9)
-    assert sun.light.color == pytest.approx((3 / np.pi, 1.5 / np.pi, 0.75 / np.pi))
+    assert sun.light.radiance == pytest.approx((3 / np.pi, 1.5 / np.pi, 0.75 / np.pi))
     assert spot.light.cutoff == pytest.approx(np.degrees(0.5)) and spot.light.attenuation == (0, 0, 1)
     np.testing.assert_allclose(spot.world_homogeneous(), [0, 2, 0, 1])
 

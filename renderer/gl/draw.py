@@ -62,7 +62,7 @@ def light_block(view: np.ndarray, lights) -> tuple[bool, bytes]:
             h[3] = 0.0
         position, color, attenuation, spot = block[i]
         position[:] = h
-        color[:3] = light.color
+        color[:3] = light.radiance  # colour x intensity
         attenuation[:3] = light.attenuation
         if isinstance(light, SpotLight) and light.cutoff != 180.0:
             # OpenGL transforms the spot direction by the model-view's upper 3x3.
