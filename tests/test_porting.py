@@ -268,6 +268,15 @@ def test_render_result_save_writes_jpeg(tmp_path, make_renderer):
     assert paths["color"].read_bytes().startswith(MAGIC[".jpg"])
 
 
+def test_render_o_writes_the_format_of_the_extension(tmp_path, gl_available):
+    from renderer.cli import main
+
+    (tmp_path / "s.txt").write_text("size 32 24\ncamera 0 0 3 0 0 0 0 1 0 45\nemission 1 0 0\nsphere 0.5\n")
+    for suffix in (".jpg", ".tif"):
+        assert main(["render", str(tmp_path / "s.txt"), "-o", str(tmp_path / f"x{suffix}")]) == 0
+        assert (tmp_path / f"x{suffix}").read_bytes().startswith(MAGIC[suffix])
+
+
 # -- the example shaders from anywhere ------------------------------------------------------
 
 def test_example_shader_is_found_from_any_folder(tmp_path, monkeypatch, make_renderer):
