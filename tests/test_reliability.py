@@ -162,8 +162,8 @@ def test_dropped_meshes_release_their_gl_objects(make_renderer):
         scene = Scene()
         scene.add(shapes.sphere(0.5, 8 + i % 5, 8), material=Material(diffuse=(1, 1, 1)))
         r.render(scene, camera)
-        del scene
-        gc.collect()
+        del scene  # freed by reference counting: no cycle holds a scene's mesh
+    gc.collect()
     r.render(Scene(), camera)
     assert len(r._frames.drawer.meshes) == 0
     assert r._frames.drawer.meshes.uploads == 50
