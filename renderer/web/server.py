@@ -172,7 +172,8 @@ class ViewServer:
                 .replace("__HEIGHT__", str(height)).replace("__TITLE__", _html(self.name)))
         response = self._aiohttp.Response(text=page, content_type="text/html")
         response.headers["Content-Security-Policy"] = (
-            "default-src 'none'; script-src 'self'; connect-src 'self' ws: wss:; img-src 'self' blob: data:; "
+            f"default-src 'none'; script-src 'self'; connect-src 'self' ws://{request.host} wss://{request.host}; "
+            "img-src 'self' blob: data:; "
             "style-src 'unsafe-inline'; frame-ancestors 'none'")
         return response
 
