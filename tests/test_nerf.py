@@ -129,5 +129,5 @@ def test_dataset_writes_the_geometry_outputs_asked_for(gl_available, tmp_path):
         assert np.load(out / "normals" / f"{i:04d}.npy").shape == (24, 32, 3)
         assert np.load(out / "instance" / f"{i:04d}.npy").dtype == np.int32
     assert len(json.loads((out / "transforms.json").read_text())["frames"]) == 2
-    res = run("dataset", SCENES / "teapot_room.txt", "--views", "2", "--out", out, "--outputs", "color,albedo")
-    assert res.returncode == 2 and "unknown output 'albedo'" in res.stderr
+    res = run("dataset", SCENES / "teapot_room.txt", "--views", "2", "--out", out, "--outputs", "color,motion")
+    assert res.returncode == 2 and "unknown output 'motion'" in res.stderr

@@ -135,9 +135,8 @@ def test_browser_key_names():
 def test_method_choice():
     from renderer.web.view import check_method
 
-    assert [check_method(m) for m in ("raster", "raytrace", "auto")] == ["raster", "raytrace", "auto"]
-    with pytest.raises(ArgumentError, match="no path tracer yet"):
-        check_method("pathtrace")
+    methods = ("raster", "raytrace", "auto", "pathtrace")  # the path tracer (issue 23) draws a still view too
+    assert [check_method(m) for m in methods] == list(methods)
     with pytest.raises(ArgumentError, match="method must be one of"):
         check_method("magic")
 
@@ -637,10 +636,7 @@ def test_signals_stop_the_server_cleanly(gl_available, sig):
         urllib.request.urlopen(url, timeout=2)  # nothing listens any more
 
 
-def test_serve_refuses_pathtrace_and_a_foreign_host(gl_available):
-    res = subprocess.run([sys.executable, "-m", "renderer", "serve", str(SPHERES), "--method", "pathtrace"],
-                         cwd=REPO, capture_output=True, text=True, timeout=60)
-    assert res.returncode == 2 and "no path tracer yet" in res.stderr
+def test_serve_refuses_a_foreign_host(gl_available):
     # not loopback: a warning, then (TEST-NET-1 is no address of this machine) no socket at all
     res = subprocess.run([sys.executable, "-m", "renderer", "serve", str(SPHERES), "--host", "192.0.2.1",
                           "--size", "32x24", "--port", "0"], cwd=REPO, capture_output=True, text=True, timeout=120)
