@@ -110,7 +110,7 @@ CASES = {
     "pbr base map": (_quad, lambda: PbrMaterial(base_color_texture=_half_alpha_texture(), metallic=0.0),
                      "PbrMaterial"),
     "alpha mask": (_quad, lambda: PbrMaterial(base_color_texture=_half_alpha_texture(), metallic=0.0,
-                                              alpha_mode="mask"), "alpha_mode"),
+                                              alpha_mode="mask"), "PbrMaterial textures"),
     "alpha blend": (_quad, lambda: PbrMaterial(base_color=(0.2, 0.9, 0.2, 0.5), metallic=0.0, alpha_mode="blend"),
                     "alpha_mode"),
     "vertex alpha mask": (lambda: _quad([(1, 1, 1, 1), (1, 1, 1, 0), (1, 1, 1, 0), (1, 1, 1, 1)]),
@@ -209,7 +209,7 @@ def test_a_neutral_file_is_rasterized_and_an_hw3_file_traced(renderer_):
     assert renderer_.last_method == "raster"
 
 
-def test_an_environment_is_refused_by_the_ray_tracer_by_name(renderer_):
+def test_an_environment_is_traced_or_refused_by_name(renderer_):
     from renderer import Environment
 
     scene = scene_of("sphere")
@@ -435,3 +435,159 @@ def test_a_pbr_patch_is_lit_as_the_same_surface_made_of_triangles(renderer_):
     covered = interior((patch[:, :, 3] > 0) & (quad[:, :, 3] > 0))
     assert covered.sum() > 100 and np.array_equal(patch[:, :, 3] > 0, quad[:, :, 3] > 0)
     assert np.abs(patch[covered, :3].astype(int) - quad[covered, :3].astype(int)).max() <= 2
+
+
+# ---------------------------------------------------------------------------------- the command line
+def _png(path) -> np.ndarray:
+    from PIL import Image
+
+    with Image.open(path) as im:
+        return np.asarray(im.convert("RGB")).astype(int)
+
+
+def test_renderer_render_draws_a_blended_gltf_over_the_scene_behind_it(gl_available, tmp_path):
+    """A scene file (HW3 commands: `point`, `vertex`, `tri`) with a red wall and, in
+    front of its left half, a glTF quad of alpha 0.4 BLEND green: by default (auto)
+    the glass is drawn over the wall, whichever method draws it: six tenths of the
+    wall's red shows through it (the glass has no red but its few per cent of
+    Fresnel reflection) and green is added. The light is off to the right, so the
+    glass's shadow falls to the left of what is seen through it."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from gltf_files import Gltf, quad
+    from renderer.cli import main
+
+    g = Gltf()
+    positions, normals, uvs, indices = quad(0.5)
+    glass = g.material(base_color=[0.0, 1.0, 0.0, 0.4], metallic=0.0, roughness=1.0, alphaMode="BLEND")
+    g.node(mesh=g.mesh([g.primitive(positions, normals, uvs, indices, material=glass)]), translation=(-0.5, 0, 0.5))
+    g.save(tmp_path / "glass.gltf")
+    wall = ("size 64 48\ncamera 0 0 3 0 0 0 0 1 0 45\npoint 3 0 3 1 1 1\nambient 0 0 0\n"
+            "diffuse 1 0 0\nvertex -2 -2 0\nvertex 2 -2 0\nvertex 2 2 0\nvertex -2 2 0\ntri 0 1 2\ntri 0 2 3\n")
+    (tmp_path / "scene.txt").write_text(wall + "mesh glass.gltf\n")
+    (tmp_path / "bare.txt").write_text(wall)
+    assert main(["render", str(tmp_path / "scene.txt"), "-o", str(tmp_path / "out.png")]) == 0
+    assert main(["render", str(tmp_path / "bare.txt"), "-o", str(tmp_path / "bare.png")]) == 0
+    image, bare = _png(tmp_path / "out.png"), _png(tmp_path / "bare.png")
+    at = (24, 26)  # the wall at x = -0.3, seen through the glass at x = -0.25; lit (its shadow is left of x = -0.6)
+    assert bare[at][0] > 100 and bare[at][1] < 5
+    seen = image[at]
+    assert abs(seen[0] - 0.6 * bare[at][0]) <= 10 and seen[1] > 20, (seen, bare[at])
+    # beside the glass the wall is as it was (within the methods' rounding: the bare wall is ray-traced)
+    assert np.abs(image[24, 50] - bare[24, 50]).max() <= 2
+
+
+def test_renderer_render_draws_a_patch_file_as_the_patch(gl_available, tmp_path):
+    """`vertex` lines (HW3), `tessellation 16` and a flat `patch` over [-1, 1]^2: by
+    default the patch is drawn (it was an empty image: the ray tracer dropped it)."""
+    from renderer.cli import main
+
+    grid = "".join(f"vertex {x} {y} 0\n" for y in (-1, -1 / 3, 1 / 3, 1) for x in (-1, -1 / 3, 1 / 3, 1))
+    (tmp_path / "patch.txt").write_text(
+        "size 64 64\ncamera 0 0 3 0 0 0 0 1 0 60\npoint 0 0 3 1 1 1\nambient 0 0 0\ndiffuse 0 0 1\n"
+        + grid + "tessellation 16\npatch " + " ".join(str(k) for k in range(16)) + "\n")
+    assert main(["render", str(tmp_path / "patch.txt"), "-o", str(tmp_path / "patch.png")]) == 0
+    image = _png(tmp_path / "patch.png")
+    covered = image[:, :, 2] > 100
+    # the patch spans x, y in [-1, 1] at distance 3 under a 60-degree field of view
+    half = 32 * 1 / (3 * np.tan(np.radians(30)))
+    assert abs(covered.sum() - (2 * half) ** 2) <= 4 * 2 * half + 8, covered.sum()
+    assert covered[32, 32] and not covered[2, 2]
+
+
+@pytest.mark.parametrize("alpha, shadowed", [(0.4, False), (0.8, True)])
+def test_a_blended_surface_casts_a_shadow_map_where_its_alpha_is_at_least_a_half(renderer_, alpha, shadowed):
+    scene = Scene(background=(0, 0, 0))
+    scene.add(_quad(), material=PbrMaterial(base_color=(0, 1, 0, alpha), metallic=0.0, alpha_mode="blend"),
+              matrix=np.diag([0.5, 0.5, 1.0, 1.0]))
+    wall = np.eye(4)
+    wall[2, 3] = -1.0
+    scene.add(shapes.plane(6.0), material=Material(diffuse=(1, 0, 0), ambient=(0, 0, 0)), matrix=wall)
+    scene.add(DirectionalLight(direction=(0, 0, 1), color=(1, 1, 1)))
+    below = Camera.perspective(50, near=0.5, far=10.0).look_at((0, -2.5, 3), (0, 0, -1), (0, 1, 0))
+    lit = renderer_.render(scene, below, shadows=False)
+    mapped = renderer_.render(scene, below, shadows=True)
+    darker = (mapped[:, :, 0].astype(int) < lit[:, :, 0].astype(int) - 60).sum()
+    assert (darker > 10) == shadowed, darker
+
+
+# ---------------------------------------------------------------------------------- the path tracer (issue 23)
+def path_scene(case: str, specular: bool = True) -> Scene:
+    """The case as the path tracer's reference: ambient 0 (the path tracer computes
+    indirect light instead, and a lone convex object or quad under one light has
+    none), so that the rasterizer draws exactly the direct light; ``specular=False``
+    leaves a course material's specular out."""
+    mesh_of, material_of, _ = CASES[case]
+    material = material_of()
+    material.ambient = (0.0, 0.0, 0.0)
+    if not specular and hasattr(material, "specular"):
+        material.specular = (0.0, 0.0, 0.0)
+    scene = Scene(background=CLEAR, dialect="hw3", dialect_commands=("hw3",))
+    scene.add(mesh_of(), material=material, name=case.replace(" ", "-"), id=7)
+    scene.add(PointLight(position=(1.0, 1.5, 4.0), color=(1, 1, 1)))
+    return scene
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_every_case_is_path_traced_as_its_direct_light_or_refused_by_name(renderer_, case):
+    """``pathtrace`` draws the case as the rasterizer draws its direct light (one
+    light, no environment; the course's Blinn-Phong lobe is energy-normalised in the
+    path tracer, so for ``specular`` only the pixels its highlight leaves alone are
+    compared), with every output: the geometry outputs are the rasterizer's, exactly;
+    or it refuses with an ArgumentError naming the feature and the node."""
+    r = renderer_
+    names = ("color",) + GEOMETRY + ("radiance", "albedo")
+    classes = {case.replace(" ", "-"): 3}
+    try:
+        traced = r.render(path_scene(case), CAMERA, method="pathtrace", spp=32, outputs=names, classes=classes)
+    except ArgumentError as exc:
+        message = str(exc)
+        feature = CASES[case][2]
+        assert feature is not None, f"{case}: the path tracer refused what it must draw: {message}"
+        assert "pathtrace" in message and feature in message and repr(case.replace(" ", "-")) in message, message
+        return
+    assert r.last_method == "pathtrace" and traced.method == "pathtrace"
+    raster = r.render(path_scene(case), CAMERA, method="raster", shadows=False, outputs=("color",) + GEOMETRY,
+                      classes=classes)
+    for name in GEOMETRY:
+        assert np.array_equal(traced[name], raster[name], equal_nan=True), name
+    # the rasterizer covers pixel centres, the path tracer's samples the whole pixel: every pixel
+    # whose centre is covered has samples that hit, and those that hit only off-centre are next to one
+    covered_r, covered_t = raster.color[:, :, 3] > 0, traced.color[:, :, 3] > 0
+    assert (covered_r & ~covered_t).sum() <= 4, "the same pixels are covered"
+    assert (covered_t & interior(~covered_r)).sum() <= 4, "the same pixels are covered"
+    inner = interior(covered_r & covered_t)
+    if case == "specular":
+        diffuse_only = r.render(path_scene(case, specular=False), CAMERA, method="raster", shadows=False)
+        inner &= np.all(diffuse_only[:, :, :3] == raster.color[:, :, :3], axis=2)
+    assert inner.sum() > 20
+    difference = np.abs(raster.color[inner, :3].astype(int) - traced.color[inner, :3].astype(int))
+    # 4 levels: rounding, and the mean over a pixel against its centre; the metal's saturated
+    # highlight is clamped per sample by the rasterizer and after the mean by the path tracer, on
+    # 24 x 12 facets against the exact sphere (measured 5 levels; 2 elsewhere)
+    tolerance = 6 if case == "pbr metal" else 4
+    assert np.percentile(difference, 95) <= tolerance, f"{case}: path-traced colours differ from the direct light"
+
+
+@pytest.mark.parametrize("option", sorted(RASTER_OPTIONS))
+def test_raster_options_are_refused_by_the_path_tracer_by_name_but_outputs(renderer_, option):
+    scene = scene_of("sphere")
+    kwargs, word = RASTER_OPTIONS[option]
+    if option == "outputs":
+        result = renderer_.render(scene, CAMERA, method="pathtrace", spp=2, **kwargs)
+        assert result.method == "pathtrace" and np.isfinite(result.depth).sum() > 20
+        return
+    with pytest.raises(ArgumentError, match=word):
+        renderer_.render(scene, CAMERA, method="pathtrace", spp=2, **kwargs)
+
+
+def test_an_environment_is_seen_and_lights_under_the_path_tracer(renderer_):
+    from renderer import Environment
+
+    scene = path_scene("pbr")
+    scene.lights.clear() if hasattr(scene, "lights") else None
+    scene.environment = Environment(np.full((4, 8, 3), 0.5, np.float32))
+    traced = renderer_.render(scene, CAMERA, method="pathtrace", spp=8, outputs="radiance,depth")
+    assert np.allclose(traced.radiance[0, 0], 0.5), "rays that miss see the environment, not the background"
+    assert traced.radiance[np.isfinite(traced.depth)].mean() > 0.1, "and it lights the sphere"

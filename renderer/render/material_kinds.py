@@ -36,6 +36,7 @@ import numpy as np
 from ..errors import ArgumentTypeError
 from ..scene.material import Material
 from ..scene.pbr_material import PbrMaterial
+from ..scene.render_texture import RenderTexture
 from .variants import LIGHT_BUCKETS, MeshVariant, OutputFeatures, PbrVariant
 
 _F4 = np.float32
@@ -107,9 +108,7 @@ def _common_untraced(m, mesh) -> list[str]:
     """What neither kind's material draws under the ray tracer, on any mesh (a
     scene :class:`~renderer.scene.mesh.Mesh`)."""
     out = []
-    if mesh.mode == "patches":
-        out.append("patch meshes")
-    elif mesh.mode == "points":
+    if mesh.mode == "points":
         out.append("point meshes")
     elif mesh.mode in ("lines", "line_strip", "line_loop"):
         out.append("line meshes")
@@ -167,16 +166,14 @@ class CourseKind(MaterialKind):
 
     def untraced(self, m: Material, mesh) -> list[str]:
         out = _common_untraced(m, mesh)
-        if m.texture is not None:
-            out.append("material texture")
+        if isinstance(m.texture, RenderTexture):
+            out.append("material texture (a render texture: the ray tracer does not draw it first)")
         if m.shader is not None:
             out.append("material shader (a user's GLSL program)")
         if m.edges is not None:
             out.append("material edges")
         if m.face_normals:
             out.append("material face_normals")
-        if m.unlit:
-            out.append("unlit material")
         if m.shading != "phong":
             out.append(f"material shading {m.shading!r} (the ray tracer shades per pixel)")
         return out
@@ -230,13 +227,8 @@ class PbrKind(MaterialKind):
 
     def untraced(self, m: PbrMaterial, mesh) -> list[str]:
         out = _common_untraced(m, mesh)
-        out.append("PbrMaterial (the ray tracer approximates glTF's BRDF)")
         if m.textures():
             out.append("PbrMaterial textures")
-        if m.alpha_mode != "opaque":
-            out.append(f"alpha_mode {m.alpha_mode!r}")
-        if mesh.colors is not None:
-            out.append("vertex colours on a PbrMaterial")
         return out
 
 
