@@ -549,9 +549,13 @@ def test_the_video_encoder_leaves_no_temporary_file(tmp_path):
         VideoWriter(tmp_path / "w.mp4", fps=1e308)
 
 
+# the first raise may land in a gc callback, which swallows it (with this warning): the
+# time limit raises again until the command's block is left
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_a_timeout_while_a_model_loads_exits_124(tmp_path):
     """The time limit's exception was caught by the readers on the way (a model
-    file's, a scene line's) and reported as a scene error, exit 2."""
+    file's, a scene line's) and reported as a scene error, exit 2; raised inside a
+    gc callback it was swallowed and the watchdog ended the process (status 1)."""
     from renderer.cli import main
 
     # 100,000 nodes that draw one triangle: seconds of Python (the alarm is handled there)

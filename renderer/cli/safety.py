@@ -72,6 +72,7 @@ def budgets_from(args) -> Budgets:
 
 
 GRACE = 1.0  # seconds a time limit waits for Python to get control back before ending the process
+REPEAT = 0.05  # seconds between the time limit's raises, until one ends the block
 
 
 @contextlib.contextmanager
@@ -99,7 +100,10 @@ def guarded(timeout: float | None = None):
     devnull = None
     if timeout is not None:
         previous[signal.SIGALRM] = signal.signal(signal.SIGALRM, expire)
-        signal.setitimer(signal.ITIMER_REAL, timeout)
+        # and again every REPEAT seconds until the block is left: an Expired raised inside
+        # a finalizer or a callback is swallowed ("Exception ignored"), so it is raised
+        # again; one that leaves the block disarms the timer (the finally below)
+        signal.setitimer(signal.ITIMER_REAL, timeout, REPEAT)
         devnull = open(os.devnull, "w")
         faulthandler.dump_traceback_later(timeout + GRACE, exit=True, file=devnull)
     try:

@@ -820,7 +820,7 @@ def _to_do(spec: dict, files: dict, key: str) -> list[str]:
 
 #: The job fields that decide what a frame's files hold (its picture and outputs).
 _KEYED = ("scene_kind", "scene", "scene_args", "size", "samples", "camera", "shading", "illumination", "srgb",
-          "lenient", "method", "shadows", "depth_scale", "normal_space")
+          "lenient", "method", "shadows", "depth_scale", "normal_space", *PATH_FIELDS)
 
 
 def frame_key(spec: dict, frame: int) -> str:
