@@ -10,6 +10,7 @@ import contextlib
 import os
 import re
 import signal
+import sys
 import threading
 from dataclasses import fields
 from pathlib import Path
@@ -91,6 +92,8 @@ def guarded(timeout: float | None = None):
         return
 
     def expire(signum, frame):
+        if isinstance(sys.exc_info()[1], Expired):  # one is on its way out (cleaning up): let it go
+            return
         raise Expired(f"stopped after --timeout {timeout:g} seconds")
 
     previous = {}
