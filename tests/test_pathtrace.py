@@ -355,6 +355,38 @@ def test_the_same_seed_gives_the_same_bytes_and_another_seed_independent_noise(r
         assert abs(corr) < 0.2, (s, t, corr)
 
 
+def test_a_frame_accumulated_in_steps_has_the_bytes_of_one_traced_at_once(r):
+    """accumulate(): passes added in several calls, with a rasterized frame and a
+    ray-traced one between them, give render(spp=N)'s bytes; another path-traced
+    frame takes the sums, and the first can then go no further."""
+    from renderer.errors import RendererError
+
+    scene = Scene(background=(0, 0, 0))
+    scene.add(shapes.sphere(1.0, 24, 12), material=Material(diffuse=(0.8, 0.8, 0.8)))
+    scene.environment = uniform_environment(0.7)
+    cam = camera(50)
+    once = r.render(scene, cam, method="pathtrace", spp=6, seed=5, channels=3)
+    frame = r.accumulate(scene, cam, seed=5, channels=3)
+    assert frame.done == 0 and frame.valid
+    assert frame.advance(1) == 1
+    one = frame.color()
+    r.render(scene, cam, channels=3)
+    r.render(scene, cam, method="raytrace")
+    frame.advance(2)
+    frame.color()
+    assert frame.advance(3) == 6
+    assert frame.color().tobytes() == once.tobytes()
+    assert not np.array_equal(one, once)
+    r.render(scene, cam, method="pathtrace", spp=1, seed=5)
+    assert not frame.valid
+    with pytest.raises(RendererError, match="another path-traced frame"):
+        frame.advance(1)
+    with pytest.raises(ArgumentError, match="takes no spp"):
+        r.accumulate(scene, cam, spp=4)
+    with pytest.raises(ArgumentError, match="wireframe"):
+        r.accumulate(scene, cam, wireframe=True)
+
+
 def test_outputs_of_a_path_traced_frame_agree_with_the_rasterizers(r):
     scene = Scene(background=(0.2, 0.3, 0.4, 0.0))  # transparent: alpha is coverage
     a = scene.add(shapes.sphere(0.8, 24, 12), material=Material(diffuse=(0.8, 0.2, 0.1)), name="ball", id=5,

@@ -32,7 +32,14 @@ ACCUM_ROWS = 3
 class ComputePathTracer:
     """The path tracer of one context: its program, the buffers of the last scene
     (kept while the same objects are traced again) and the sums of the frame being
-    traced (:meth:`begin`, :meth:`run_pass` per sample, :meth:`read`)."""
+    traced (:meth:`begin`, :meth:`run_pass` per sample, :meth:`read`).
+
+    The sums stay until the next :meth:`begin`, whatever else the context draws
+    meanwhile: :meth:`rebind` binds the frame's buffers and uniforms again so that
+    more passes add to the same sums (``generation`` counts the frames begun, so a
+    caller can tell its sums from another frame's). Pass ``k`` adds the same sample
+    whether the passes before it ran in one call or many, so a frame accumulated in
+    steps has the same bytes as one traced at once."""
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramLibrary, textures=None):
         if ctx.version_code < REQUIRED_GL:
@@ -51,6 +58,8 @@ class ComputePathTracer:
         self._tiles: list = []
         self._groups = 0
         self._size = (0, 0)
+        self._frame: dict | None = None  # begin()'s arguments, for rebind()
+        self.generation = 0  # frames begun so far
 
     def _buffer(self, array) -> moderngl.Buffer:
         return self.ctx.buffer(np.ascontiguousarray(array, dtype=np.float32).tobytes())
@@ -74,10 +83,30 @@ class ComputePathTracer:
 
     def begin(self, buffers, lights, camera, placed_lights, width: int, height: int, *, seed: int,
               max_bounces: int, ray_epsilon: float, background=(0.0, 0.0, 0.0), background_alpha: float = 1.0,
-              environment=None, environment_tables=None, tile: int = 64) -> None:
+              environment=None, environment_tables=None, tile: int = 64) -> int:
         """Set up a frame: upload what changed, bind everything, clear the sums.
         ``environment``: the scene's Environment (its ``image`` and ``intensity``) with
-        its ``environment_tables``, or None."""
+        its ``environment_tables``, or None. Returns the frame's ``generation``."""
+        self._frame = dict(buffers=buffers, lights=lights, camera=camera, placed_lights=placed_lights, width=width,
+                           height=height, seed=seed, max_bounces=max_bounces, ray_epsilon=ray_epsilon,
+                           background=background, background_alpha=background_alpha, environment=environment,
+                           environment_tables=environment_tables, tile=tile)
+        self.generation += 1
+        self._bind(clear=True, **self._frame)
+        return self.generation
+
+    def rebind(self, generation: int) -> None:
+        """Bind frame ``generation``'s buffers, textures and uniforms again (after
+        other GL work in the context), keeping its sums, so that :meth:`run_pass`
+        goes on adding to them. Raises ``RuntimeError`` if another frame was begun
+        since (its sums are gone) or the tracer was released."""
+        if self._frame is None or generation != self.generation:
+            raise RuntimeError("the path tracer's sums are another frame's now: begin this one again")
+        self._bind(clear=False, **self._frame)
+
+    def _bind(self, *, clear: bool, buffers, lights, camera, placed_lights, width: int, height: int, seed: int,
+              max_bounces: int, ray_epsilon: float, background, background_alpha: float, environment,
+              environment_tables, tile: int) -> None:
         ctx = self.ctx
         textures = tuple(getattr(buffers, "textures", ()))
         if (environment is not None or textures) and self.textures is None:
@@ -97,7 +126,9 @@ class ComputePathTracer:
             if self._accum is not None:
                 self._accum.release()
             self._accum = ctx.buffer(reserve=size)
-        self._accum.clear()
+            clear = True
+        if clear:
+            self._accum.clear()
         self._accum.bind_to_storage_buffer(ACCUM_BINDING)
         _, block = light_block(np.eye(4), placed_lights)
         if self._lights is None:
@@ -155,7 +186,7 @@ class ComputePathTracer:
         for b in self._gpu + self._light_gpu:
             b.release()
         self._gpu, self._light_gpu = [], []
-        self._scene = self._light_key = None
+        self._scene = self._light_key = self._frame = None
         for b in (self._accum, self._lights):
             if b is not None:
                 b.release()

@@ -79,6 +79,7 @@ class OffscreenRenderer:
                 self._post = None  # gl.post.PostProcessor, made on first use
                 self._frames = FrameRenderer(self._gl, self.limits)
                 self.last_method: str | None = None  # the method the last render() used: raster or raytrace
+                self._start_only = False  # accumulate(): render() begins the path-traced frame and returns it
         except BaseException:
             self._gl.release()
             self._gl = None
@@ -256,6 +257,32 @@ class OffscreenRenderer:
                     self._render_geometry(frame, names, options, classes, result)
                 return result
 
+    def accumulate(self, scene: Scene, camera: Camera | None = None, object_transform=None, *, seed: int = 0,
+                   max_bounces: int = DEFAULT_MAX_BOUNCES, channels: int = 4, **kwargs) -> "ProgressiveFrame":
+        """A path-traced frame to refine step by step: a :class:`ProgressiveFrame`
+        with no samples yet, whose :meth:`~ProgressiveFrame.advance` adds passes
+        (one sample per pixel each) and :meth:`~ProgressiveFrame.color` gives the
+        image so far. After N passes, in however many calls, its colour has the same
+        bytes as ``render(scene, camera, object_transform, method="pathtrace",
+        spp=N, seed=seed, max_bounces=max_bounces, channels=channels, **kwargs)``:
+        the same samples, summed in the same order. Other frames may be rendered
+        between its steps, except another path-traced one (a ``render`` with
+        ``method="pathtrace"`` or another ``accumulate``), which takes the
+        sums: the frame's ``valid`` is then False and ``advance`` raises
+        ``RendererError``. ``kwargs`` are :meth:`render`'s (``lights``,
+        ``illumination`` ...; what the path tracer cannot draw is refused by name, as
+        there)."""
+        for name in ("method", "spp", "time_limit", "outputs", "denoise", "progress"):
+            if name in kwargs:
+                raise ArgumentError(f"accumulate() takes no {name}: it path-traces, as many samples as advance() adds")
+        with self._lock:
+            self._start_only = True
+            try:
+                return self.render(scene, camera, object_transform, method="pathtrace", seed=seed,
+                                   max_bounces=max_bounces, channels=channels, **kwargs)
+            finally:
+                self._start_only = False
+
     def _render_path(self, scene, frame, path: PathOptions, names, normal_space, classes, options, illumination,
                      progress, channels):
         """A path-traced frame (:meth:`render` with ``method="pathtrace"``): its
@@ -266,6 +293,10 @@ class OffscreenRenderer:
         if self._pathtracer is None:
             self._pathtracer = PathTracer(self._context().ctx, self._frames.drawer.programs,
                                           self._frames.drawer.textures)
+        if self._start_only:
+            run = self._pathtracer.start(frame, self.width, self.height, path,
+                                         object_transform=frame.object_transform, illumination=illumination)
+            return ProgressiveFrame(self, run, frame.background, channels)
         traced = self._pathtracer.render(frame, self.width, self.height, path, object_transform=frame.object_transform,
                                          illumination=illumination, progress=progress)
         radiance = traced.radiance
@@ -482,3 +513,55 @@ def _float_image(image, shape: tuple, name: str) -> np.ndarray:
     return a
 
 
+class ProgressiveFrame:
+    """A path-traced frame accumulated in steps (:meth:`OffscreenRenderer.accumulate`):
+    ``done`` samples per pixel so far. Each call takes the renderer's lock and
+    context, so steps may be run from any one thread at a time."""
+
+    def __init__(self, renderer: OffscreenRenderer, run, background, channels: int):
+        self._renderer = renderer
+        self._run = run
+        self._background = background
+        self._channels = channels
+
+    @property
+    def done(self) -> int:
+        return self._run.done
+
+    @property
+    def seconds(self) -> float:
+        """GPU time of the passes so far."""
+        return self._run.seconds
+
+    @property
+    def valid(self) -> bool:
+        """Whether the renderer still holds this frame's sums (no other path-traced
+        frame was begun on it since, and it is open)."""
+        return self._renderer._gl is not None and self._run.valid
+
+    def advance(self, passes: int = 1) -> int:
+        """Add ``passes`` samples per pixel; returns ``done``."""
+        r = self._renderer
+        with r._lock:
+            gl = r._context()
+            with gl.ctx:
+                if not self._run.valid:
+                    raise RendererError("this progressive frame's sums are gone: another path-traced frame was "
+                                        "begun on its renderer since")
+                return self._run.advance(passes)
+
+    def color(self) -> np.ndarray:
+        """The image of the samples so far, (H, W, channels) uint8, as ``render``
+        with ``spp=done`` returns it."""
+        from .pathtrace.tracer import encode_color
+
+        r = self._renderer
+        with r._lock:
+            gl = r._context()
+            with gl.ctx:
+                if not self._run.valid:
+                    raise RendererError("this progressive frame's sums are gone: another path-traced frame was "
+                                        "begun on its renderer since")
+                traced = self._run.image()
+        color = encode_color(traced.radiance, traced.alpha, self._background, r.srgb)
+        return np.ascontiguousarray(color[:, :, :3]) if self._channels == 3 else color

@@ -67,39 +67,85 @@ class PathTracer:
             self._environment = (environment, environment_tables(environment.image.image))
         return self._environment[1]
 
-    def render(self, frame, width: int, height: int, options: PathOptions, *, object_transform=None,
-               illumination=None, progress=None) -> PathImage:
+    def start(self, frame, width: int, height: int, options: PathOptions, *, object_transform=None,
+              illumination=None) -> "PathAccumulation":
+        """Begin a frame with no samples yet: :meth:`PathAccumulation.advance` adds
+        them, pass by pass, in as many calls as the caller likes."""
         drawables = traced_drawables(frame, object_transform)
         buffers = self.cache.buffers(drawables, illumination)
         lights = self._light_tables(buffers, drawables)
         environment = getattr(frame, "environment", None)
         tables = self._environment_tables(environment)
-        self.gpu.begin(buffers, lights, ray_camera(frame.view, frame.projection), frame.lights, width, height,
-                       seed=options.seed, max_bounces=options.max_bounces, ray_epsilon=ray_epsilon(buffers),
-                       background=frame.background, background_alpha=getattr(frame, "background_alpha", 1.0),
-                       environment=environment, environment_tables=tables, tile=TILE)
+        generation = self.gpu.begin(buffers, lights, ray_camera(frame.view, frame.projection), frame.lights, width,
+                                    height, seed=options.seed, max_bounces=options.max_bounces,
+                                    ray_epsilon=ray_epsilon(buffers), background=frame.background,
+                                    background_alpha=getattr(frame, "background_alpha", 1.0),
+                                    environment=environment, environment_tables=tables, tile=TILE)
+        return PathAccumulation(self.gpu, generation)
+
+    def render(self, frame, width: int, height: int, options: PathOptions, *, object_transform=None,
+               illumination=None, progress=None) -> PathImage:
+        run = self.start(frame, width, height, options, object_transform=object_transform, illumination=illumination)
         total = options.passes
         shown_total = options.spp if options.time_limit is None or options.spp is not None else None
         start = time.perf_counter()
-        done = 0
-        while done < total:
-            self.gpu.run_pass(done)
-            done += 1
+        while run.done < total:
+            run.advance(1, rebind=False)
+            done = run.done
             elapsed = time.perf_counter() - start
             if progress is not None:
                 progress(done, shown_total if shown_total is not None else None)
             # progressive: no pass is started that the time limit would cut (at the mean pass time)
             if options.time_limit is not None and elapsed + elapsed / done > options.time_limit:
                 break
-        seconds = time.perf_counter() - start
-        sums = self.gpu.read().astype(np.float64) / done
-        return PathImage(sums[:, :, 0, :3].astype(np.float32), sums[:, :, 0, 3].astype(np.float32),
-                         sums[:, :, 1, :3].astype(np.float32), _unit(sums[:, :, 2, :3]), done, seconds)
+        return run.image()
 
     def release(self) -> None:
         self.gpu.release()
         self.cache.clear()
         self._lights = self._environment = None
+
+
+class PathAccumulation:
+    """A path-traced frame being accumulated (:meth:`PathTracer.start`): ``done``
+    samples per pixel so far. :meth:`advance` adds passes ``done``, ``done + 1`` ...
+    to the GPU's sums (binding the frame again first, so other GL work may come
+    between calls), :meth:`image` reads the mean so far. The image after N passes
+    has the same bytes however the N were split into calls: the sums are added in
+    the same order. Call both with the context current. Only the tracer's last
+    frame can go on: another frame begun since makes :meth:`advance` raise
+    ``RuntimeError`` (``valid`` is then False)."""
+
+    def __init__(self, gpu: ComputePathTracer, generation: int):
+        self.gpu = gpu
+        self.generation = generation
+        self.done = 0
+        self.seconds = 0.0
+
+    @property
+    def valid(self) -> bool:
+        return self.gpu.generation == self.generation and self.gpu._frame is not None
+
+    def advance(self, passes: int = 1, *, rebind: bool = True) -> int:
+        """Run ``passes`` more passes (one sample per pixel each); returns ``done``."""
+        if rebind or not self.valid:
+            self.gpu.rebind(self.generation)
+        start = time.perf_counter()
+        for _ in range(int(passes)):
+            self.gpu.run_pass(self.done)
+            self.done += 1
+        self.seconds += time.perf_counter() - start
+        return self.done
+
+    def image(self) -> PathImage:
+        """The mean of the samples so far (at least one)."""
+        if self.done < 1:
+            raise RuntimeError("no samples yet: advance() first")
+        if not self.valid:
+            raise RuntimeError("the path tracer's sums are another frame's now")
+        sums = self.gpu.read().astype(np.float64) / self.done
+        return PathImage(sums[:, :, 0, :3].astype(np.float32), sums[:, :, 0, 3].astype(np.float32),
+                         sums[:, :, 1, :3].astype(np.float32), _unit(sums[:, :, 2, :3]), self.done, self.seconds)
 
 
 def _unit(n: np.ndarray) -> np.ndarray:
