@@ -30,7 +30,12 @@ def add_serve_parser(subparsers):
     p.add_argument("--method", choices=("raster", "raytrace", "auto", "pathtrace"), default="raster",
                    help="raster (default); raytrace: rasterize while the view moves, ray-trace it once it is still "
                         "(the course's HW3 ray tracer); auto: `renderer render`'s choice once still; pathtrace: "
-                        "refused until the renderer has a path tracer")
+                        "rasterize while it moves, then path-trace the still view in passes of 1, 4, 16 ... samples "
+                        "per pixel up to --spp, each adding to the last, stopped by new input")
+    p.add_argument("--spp", type=positive_int, default=None, metavar="N",
+                   help="--method pathtrace: samples per pixel of the still view's last pass (default 256)")
+    p.add_argument("--max-bounces", type=int, default=None, metavar="N",
+                   help="--method pathtrace: scattering events a path may have (default 8; 1: direct light only)")
     p.add_argument("--controls", choices=("orbit", "course"), default="orbit",
                    help="orbit: mouse trackball, pan and zoom (default); course: the HW2 viewer's keys")
     p.add_argument("--samples", type=positive_int, default=1, metavar="N",
@@ -60,6 +65,14 @@ def cmd_serve(args) -> int:
     from ..web.view import check_method
 
     check_method(args.method)
+    from ..render.pathtrace.options import DEFAULT_MAX_BOUNCES, PathOptions
+    from ..web.view import DEFAULT_SPP
+
+    if args.method != "pathtrace" and (args.spp, args.max_bounces) != (None, None):
+        raise ArgumentError("--spp and --max-bounces are the path tracer's: serve with --method pathtrace")
+    spp = DEFAULT_SPP if args.spp is None else args.spp
+    max_bounces = DEFAULT_MAX_BOUNCES if args.max_bounces is None else args.max_bounces
+    PathOptions(spp, 0, max_bounces)  # a count out of range is refused by name, before the scene is read
     if not 1 <= args.quality <= 100:
         raise ArgumentError(f"--quality must be 1 to 100, got {args.quality}")
     if not 0 <= args.port <= 65535:
@@ -70,7 +83,8 @@ def cmd_serve(args) -> int:
     server = ViewServer(scene, args.size, controls=args.controls, method=args.method, samples=args.samples,
                         srgb=args.srgb, budgets=budgets, shadow_resolution=args.shadow_resolution,
                         backend=args.backend, host=args.host, port=args.port, quality=args.quality,
-                        max_views=args.max_views, name=Path(args.scene).name)
+                        max_views=args.max_views, name=Path(args.scene).name, spp=spp,
+                        max_bounces=max_bounces)
     with located(scene, "size", applies=not args.size):  # a size the GL or the budget refuses, at its line
         server.check()
     handler = logging.StreamHandler(sys.stderr)

@@ -15,8 +15,15 @@ than frames coalesces and no queue builds up behind a slow renderer, and a frame
 made only when something changed. Frames are JPEG while the view moves and PNG
 once it has been still for ``still_after`` seconds (the last frame again,
 losslessly, or, with ``method`` ``raytrace``/``auto``, the view drawn again by that
-method). At most ``MAX_IN_FLIGHT`` frames are sent ahead of the page's
-acknowledgements. All GL work runs in one thread, one render at a time: the
+method). With ``pathtrace`` the still view is path-traced in passes of 1, 4, 16 ...
+samples per pixel up to ``spp``, each adding to the last's samples
+(:meth:`OffscreenRenderer.accumulate`, so the last pass has the bytes of
+``render(method="pathtrace", spp=spp, seed=seed)``), each sent as it completes
+(JPEG, ``spp`` in its header; the last PNG, ``still``); input that changes the
+view stops it at once (within one sample per pixel) and the next frame is
+rasterized. At most ``MAX_IN_FLIGHT`` frames are sent ahead of the page's
+acknowledgements (a pass the page is too far behind for is not sent; its samples
+are kept). All GL work runs in one thread, one render at a time: the
 renderer (a GPU, or llvmpipe's threads) is one resource, which parallel contexts
 would only share.
 
@@ -25,7 +32,7 @@ anything else is dropped with a log line (logger ``renderer.web``), and a messag
 over ``MAX_MESSAGE_BYTES`` closes its tab's connection. The frames go to the page
 as binary messages: a 4-byte big-endian length, a JSON header (``frame``, ``seq``:
 the last event it includes, ``format``, ``still``, ``method``, ``render_ms``,
-``status``) and the image.
+``status``; ``spp`` for a path-traced pass) and the image.
 """
 
 from __future__ import annotations
@@ -45,9 +52,10 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import EventError, RendererError
+from ..render.pathtrace.options import DEFAULT_MAX_BOUNCES
 from ..viewer.keys import keys_help
 from . import require
-from .view import STILL_AFTER, RemoteView, check_event, check_method, encode
+from .view import DEFAULT_SPP, STILL_AFTER, RemoteView, check_event, check_method, encode
 
 log = logging.getLogger("renderer.web")
 
@@ -91,11 +99,15 @@ class _Tab:
         self.acked = 0  # the last frame the page acknowledged
         self.task: asyncio.Task | None = None
         self.closing = False
+        self.refining = False  # path-tracing the still view
+        self.cancelled = 0  # path-traced refinements stopped by input
+        self.skipped = 0  # path-traced passes not sent because the page was behind
 
 
 class ViewServer:
     """Serves ``scene`` to browsers. ``size``, ``controls``, ``method``, ``samples``,
-    ``srgb``, ``budgets``, ``shadow_resolution`` and ``backend`` are each tab's
+    ``srgb``, ``budgets``, ``shadow_resolution``, ``backend``, ``spp``,
+    ``max_bounces`` and ``seed`` (the path tracer's) are each tab's
     :class:`~renderer.web.view.RemoteView`'s; ``host`` and ``port`` (0: any free
     one) where it listens; ``token`` (default: a random one) what every request
     must carry; ``quality`` the JPEG quality of moving frames; ``max_views`` how
@@ -109,14 +121,16 @@ class ViewServer:
     def __init__(self, scene, size=None, *, controls: str = "orbit", method: str = "raster", samples: int = 1,
                  srgb: bool = False, budgets=None, shadow_resolution: int = 1024, backend: str | None = None,
                  host: str = "127.0.0.1", port: int = 8000, token: str | None = None, quality: int = 80,
-                 max_views: int = DEFAULT_MAX_VIEWS, still_after: float = STILL_AFTER, name: str | None = None):
+                 max_views: int = DEFAULT_MAX_VIEWS, still_after: float = STILL_AFTER, name: str | None = None,
+                 spp: int = DEFAULT_SPP, max_bounces: int = DEFAULT_MAX_BOUNCES, seed: int = 0):
         require("aiohttp", "web", "renderer serve")
         from aiohttp import web
 
         self._aiohttp = web
         self.scene = scene
         self.view_args = dict(controls=controls, method=check_method(method), samples=samples, srgb=srgb,
-                              budgets=budgets, shadow_resolution=shadow_resolution, backend=backend)
+                              budgets=budgets, shadow_resolution=shadow_resolution, backend=backend,
+                              spp=spp, max_bounces=max_bounces, seed=seed)
         self.size = size
         self.host, self.port = host, int(port)
         self.token = token or secrets.token_urlsafe(24)
@@ -141,7 +155,11 @@ class ViewServer:
         budget refuses, no OpenGL, or a method that cannot draw the scene fails here,
         before the server listens, not in the first tab."""
         with RemoteView(self.scene, *(self.size or (None, None)), **self.view_args) as view:
-            view.draw(view.request(), still=True)
+            refinement = view.refine(view.request())  # pathtrace: one sample, not all of --spp
+            if refinement is not None:
+                refinement.step()
+            else:
+                view.draw(view.request(), still=True)
 
     # HTTP ---------------------------------------------------------------------------
     def _app(self):
@@ -281,7 +299,12 @@ class ViewServer:
                     if idle < self.still_after or view.dragging:
                         await self._wait(tab, max(self.still_after - idle, 0.01))
                         continue
-                    if not still_sent and view.method != "raster":  # refine: the still view drawn by its method
+                    if not still_sent and view.method == "pathtrace":  # passes of growing spp, then the PNG
+                        refined = await self._refine(tab, shown.request)
+                        if refined is None:
+                            continue  # input came: the next frame is rasterized
+                        shown = refined
+                    elif not still_sent and view.method != "raster":  # refine: the still view drawn by its method
                         refined = await self._gl(view.draw, shown.request, still=True)
                         tab.drawn += 1
                         if view.changes != shown.request.changes:
@@ -313,6 +336,56 @@ class ViewServer:
             log.exception("view %d: its frames stopped", tab.number)
             await tab.ws.close()
 
+    async def _refine(self, tab: _Tab, request):
+        """Path-trace the still view of ``request`` in passes of 1, 4, 16 ... samples
+        per pixel up to the view's ``spp``, each adding to the last's samples, one
+        sample per pixel per job of the GL thread (other tabs' frames come between);
+        each pass but the last is sent as it completes (JPEG; skipped, its samples
+        kept, while ``MAX_IN_FLIGHT`` frames are unacknowledged). Returns the last
+        pass (the caller sends it as the PNG), or None as soon as input changed the
+        view, started a drag or asked for a front-end action: what is left is not
+        traced. Where the path tracer cannot draw the view, the view's rasterized
+        still frame."""
+        view = tab.view
+        refinement = await self._gl(view.refine, request)
+        if refinement is None:
+            tab.drawn += 1
+            return await self._gl(view.draw, request, still=True)
+
+        def interrupted() -> bool:
+            return view.changes != request.changes or view.dragging or bool(view.requests)
+
+        tab.refining = True
+        try:
+            while not interrupted():
+                if not refinement.due:
+                    await self._gl(refinement.step)
+                    continue
+                if refinement.final:
+                    drawn = await self._gl(refinement.drawn)
+                    tab.drawn += 1
+                    while tab.frames - tab.acked >= MAX_IN_FLIGHT and not interrupted():
+                        before = tab.acked
+                        await self._wait(tab, ACK_TIMEOUT)
+                        if tab.acked == before and tab.frames - tab.acked >= MAX_IN_FLIGHT and not interrupted():
+                            tab.acked = tab.frames - MAX_IN_FLIGHT + 1  # no acknowledgement: go on
+                    return None if interrupted() else drawn
+                if tab.frames - tab.acked >= MAX_IN_FLIGHT:
+                    refinement.shown += 1  # the page is behind: not this pass (its samples stay)
+                    tab.skipped += 1
+                    continue
+                drawn = await self._gl(refinement.drawn)
+                tab.drawn += 1
+                if interrupted():
+                    break
+                drawn.request.seq = view.seq  # what came since changed nothing
+                await self._send(tab, drawn, "jpeg", still=False)
+            tab.cancelled += 1
+            log.debug("view %d: path tracing stopped at %d spp by input", tab.number, refinement.done)
+            return None
+        finally:
+            tab.refining = False
+
     async def _send(self, tab: _Tab, drawn, fmt: str, still: bool, save: str | None = None) -> None:
         data = await self._gl(encode, drawn.image, fmt, self.quality)
         if still and drawn.request.seq == tab.view.seq:
@@ -321,6 +394,8 @@ class ViewServer:
         header = {"frame": tab.frames, "drawn": tab.drawn, "seq": drawn.request.seq, "format": fmt, "still": still,
                   "method": drawn.method, "render_ms": round(drawn.ms, 2), "width": drawn.image.shape[1],
                   "height": drawn.image.shape[0], "status": tab.view.session.status()}
+        if drawn.spp is not None:
+            header["spp"] = drawn.spp
         if save:
             header["save"] = save
         head = json.dumps(header).encode()

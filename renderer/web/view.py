@@ -33,6 +33,7 @@ from ..render.grid import grid_shape, grid_viewports
 from ..render.methods import METHODS
 from ..render.offscreen import OffscreenRenderer
 from ..render.options import DEFAULT_SIZE
+from ..render.pathtrace.options import DEFAULT_MAX_BOUNCES, PathOptions
 from ..render.shadows import DEFAULT_RESOLUTION as DEFAULT_SHADOW_RESOLUTION
 from ..scene.camera import Camera
 from ..viewer.keys import key_name
@@ -41,6 +42,7 @@ from ..viewer.session import FRONT_END_ACTIONS, ViewSession
 #: What a remote view draws when it is still; while it moves it rasterizes.
 VIEW_METHODS = ("raster", "raytrace", "auto", "pathtrace")
 STILL_AFTER = 0.25  # seconds without input after which a view is still
+DEFAULT_SPP = 256  # samples per pixel of a still view's last path-traced pass
 WHEEL_STEP = 100.0  # pixels of wheel travel per zoom step (a mouse notch, in Chromium and Firefox)
 BUTTONS = {1: "left", 2: "right", 3: "middle"}  # jupyter_rfb's numbers
 EVENT_TYPES = ("pointer_down", "pointer_move", "pointer_up", "wheel", "key_down")
@@ -137,6 +139,70 @@ class Drawn:
     method: str
     ms: float
     request: FrameRequest = field(repr=False)
+    spp: int | None = None  # path-traced: the samples per pixel in it
+
+
+def _path_options(options: dict) -> dict:
+    """The view's render options for the path tracer: the shadow key (o) switches
+    the rasterizer's shadow maps, and the path tracer always traces shadows, so it
+    is left out; the rest (wireframe, edges, normal lines, shading ...) are passed
+    on, and refused by name where the path tracer cannot draw them."""
+    return {k: v for k, v in options.items() if k != "shadows"}
+
+
+def pass_counts(spp: int) -> list[int]:
+    """The samples per pixel of a still view's path-traced passes: 1, 4, 16, 64 ...
+    (each four times the last) below ``spp``, then ``spp``."""
+    counts, n = [], 1
+    while n < spp:
+        counts.append(n)
+        n *= 4
+    return counts + [spp]
+
+
+class Refinement:
+    """A still view being path-traced in passes of growing sample counts
+    (:meth:`RemoteView.refine`), each adding to the samples of the last
+    (:meth:`OffscreenRenderer.accumulate`): :meth:`step` adds one sample per pixel,
+    ``due`` says whether the next pass's count is reached, :meth:`drawn` is that pass.
+    Each call is short (one sample of the frame), so whoever runs it can stop
+    between any two."""
+
+    def __init__(self, frame, request: FrameRequest, counts: list[int]):
+        self.frame = frame
+        self.request = request
+        self.counts = counts
+        self.shown = 0  # passes drawn
+
+    @property
+    def done(self) -> int:
+        return self.frame.done
+
+    @property
+    def finished(self) -> bool:
+        return self.shown >= len(self.counts)
+
+    @property
+    def due(self) -> bool:
+        return not self.finished and self.frame.done >= self.counts[self.shown]
+
+    @property
+    def final(self) -> bool:
+        """Whether the pass now due is the last."""
+        return self.shown == len(self.counts) - 1
+
+    def step(self) -> int:
+        return self.frame.advance(1)
+
+    def drawn(self) -> Drawn:
+        """The pass now due (all its samples taken)."""
+        import time
+
+        start = time.perf_counter()
+        image = self.frame.color()
+        self.shown += 1
+        return Drawn(image, "pathtrace", self.frame.seconds * 1000.0 + (time.perf_counter() - start) * 1000.0,
+                     self.request, spp=self.frame.done)
 
 
 class RemoteView:
@@ -145,7 +211,9 @@ class RemoteView:
 
     ``width`` x ``height`` is the frame size (default: the scene's ``size``, else
     640x480); ``camera`` the starting view (default: the scene's). ``method`` is what
-    a still view is drawn with (see :func:`check_method`); ``samples``, ``srgb``,
+    a still view is drawn with (see :func:`check_method`); with ``pathtrace``, in
+    passes of 1, 4, 16 ... up to ``spp`` samples per pixel (:meth:`refine`), paths
+    of ``max_bounces``, noise from ``seed``; ``samples``, ``srgb``,
     ``budgets``, ``shadow_resolution`` and ``backend`` are the
     :class:`~renderer.render.offscreen.OffscreenRenderer`'s. Call :meth:`close` when
     the view goes (its renderer holds a GL context).
@@ -153,8 +221,10 @@ class RemoteView:
 
     def __init__(self, scene, width: int | None = None, height: int | None = None, *, camera: Camera | None = None,
                  controls: str = "orbit", method: str = "raster", samples: int = 1, srgb: bool = False,
-                 budgets=None, shadow_resolution: int = DEFAULT_SHADOW_RESOLUTION, backend: str | None = None):
+                 budgets=None, shadow_resolution: int = DEFAULT_SHADOW_RESOLUTION, backend: str | None = None,
+                 spp: int = DEFAULT_SPP, max_bounces: int = DEFAULT_MAX_BOUNCES, seed: int = 0):
         self.method = check_method(method)
+        self.path = PathOptions(spp, seed, max_bounces)  # checked before a context is made
         size = (width, height) if width and height else (scene.size or DEFAULT_SIZE)
         self.session = ViewSession(scene, controls, srgb=srgb, camera=camera)
         self.scene = scene
@@ -228,14 +298,32 @@ class RemoteView:
         else:
             render = self.renderer.render
             args = (self.scene, request.camera, request.object_transform)
+            options = request.options
+            if method == "pathtrace":
+                options = dict(_path_options(options), spp=self.path.spp, seed=self.path.seed,
+                               max_bounces=self.path.max_bounces)
             try:
-                image = render(*args, method=method, channels=3, **request.options)
+                image = render(*args, method=method, channels=3, **options)
             except ArgumentError:
                 if method == "raster":
                     raise
                 image = render(*args, method="raster", channels=3, **request.options)
             method = self.renderer.last_method or "raster"
         return Drawn(image, method, (time.perf_counter() - start) * 1000.0, request)
+
+    def refine(self, request: FrameRequest) -> Refinement | None:
+        """With method ``pathtrace``, the still view of ``request`` to path-trace in
+        passes (:class:`Refinement`); None where the path tracer cannot draw it (the
+        multi-view layout, or what it refuses by name: :meth:`draw` then rasterizes)."""
+        if self.method != "pathtrace" or request.grid is not None:
+            return None
+        try:
+            frame = self.renderer.accumulate(self.scene, request.camera, request.object_transform,
+                                             seed=self.path.seed, max_bounces=self.path.max_bounces, channels=3,
+                                             **_path_options(request.options))
+        except ArgumentError:
+            return None
+        return Refinement(frame, request, pass_counts(self.path.spp))
 
     def _grid(self, request: FrameRequest) -> np.ndarray:
         """The multi-view layout: each camera in its cell, as the window lays them out."""

@@ -65,7 +65,9 @@
     }
     view.frames += 1;
     view.header = header;
-    status.textContent = `${header.width}x${header.height}  ${header.method}  ${header.still ? "still (PNG)" : "moving (JPEG)"}` +
+    const spp = header.spp ? ` ${header.spp} spp` : "";
+    const state = header.still ? "still (PNG)" : header.spp ? "refining (JPEG)" : "moving (JPEG)";
+    status.textContent = `${header.width}x${header.height}  ${header.method}${spp}  ${state}` +
       `  ${header.render_ms.toFixed(1)} ms  |  ${header.status}  |  h: keys`;
     if (header.save) {
       const link = Object.assign(document.createElement("a"), {href: URL.createObjectURL(blob), download: header.save});
