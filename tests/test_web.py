@@ -582,6 +582,125 @@ def test_help_and_screenshot_keys(gl_available):
     assert serve(scene, scenario, size=(160, 120))
 
 
+# the path tracer: rasterized while the view moves, refined in passes once it is still
+
+def lit_markers() -> Scene:
+    """The markers over a lit grey floor: path tracing gives noise to converge."""
+    scene = marker_scene(camera=True)
+    scene.add(shapes.cube(1.0), matrix=transforms.translate(0, -0.6, 0) @ transforms.scale(3, 0.2, 3),
+              material=Material(diffuse=(0.8, 0.8, 0.8)))
+    scene.lights.append(DirectionalLight((0.3, 1, 0.5), (1, 1, 1)))
+    return scene
+
+
+def test_a_still_view_is_path_traced_in_passes_of_growing_spp(gl_available):
+    """The first frame rasterized, then passes of 1, 4, 16 spp, each adding to the
+    last's samples: the last (PNG) has the bytes of render(method="pathtrace",
+    spp=16, seed=7) of the same camera, each earlier one about render(spp=n)'s."""
+    scene = lit_markers()
+    size = (40, 30)
+
+    async def scenario(server, http, url):
+        tab = Client(await http.ws_connect(ws_url(url)))
+        frames = []
+        while True:
+            header, image = await tab.frame()
+            frames.append((header, image))
+            if header["still"]:
+                break
+        # and after a drag, the same again from the new camera
+        for event in half_radius_drag(*size):
+            await tab.send(event)
+        again = []
+        while True:
+            header, image = await tab.frame()
+            if header["seq"] >= tab.seq:
+                again.append((header, image))
+                if header["still"]:
+                    break
+        return frames, again, server.tabs[1].view.session.camera(), server.tabs[1].cancelled
+
+    frames, again, camera, cancelled = serve(lit_markers(), scenario, size=size, method="pathtrace", spp=16,
+                                             seed=7, max_bounces=3)
+    for run, cam in ((frames, scene.camera), (again, camera)):
+        kinds = [(h["method"], h.get("spp"), h["format"], h["still"]) for h, _ in run]
+        assert kinds == [("raster", None, "jpeg", False), ("pathtrace", 1, "jpeg", False),
+                         ("pathtrace", 4, "jpeg", False), ("pathtrace", 16, "png", True)], kinds
+        np.testing.assert_array_equal(run[-1][1], offscreen(scene, cam, size, method="pathtrace", spp=16, seed=7,
+                                                            max_bounces=3))
+        for (header, image) in run[1:3]:  # JPEGs of render(spp=n)
+            exact = offscreen(scene, cam, size, method="pathtrace", spp=header["spp"], seed=7, max_bounces=3)
+            assert np.abs(image.astype(int) - exact).mean() < 6
+    assert not np.array_equal(frames[-1][1], again[-1][1])
+    assert cancelled == 0
+
+
+def test_input_during_path_tracing_stops_it_and_the_next_frame_is_rasterized(gl_available):
+    scene = lit_markers()
+    size = (40, 30)
+
+    async def scenario(server, http, url):
+        tab = Client(await http.ws_connect(ws_url(url)))
+        while True:
+            header, _ = await tab.frame()
+            if header["method"] == "pathtrace":
+                break
+        assert header["spp"] == 1
+        view = server.tabs[1].view
+        seq = await tab.send({"type": "wheel", "dy": 100, "modifiers": []})
+        stopped = time.monotonic()
+        while True:
+            header, image = await tab.frame()
+            if header["seq"] >= seq:
+                break
+        waited = time.monotonic() - stopped
+        first = header
+        assert server.tabs[1].cancelled == 1
+        while True:  # refined again from one sample, of the new view
+            header, image = await tab.frame()
+            if header["method"] == "pathtrace":
+                break
+        return first, header, waited, view.session.camera()
+
+    first, refined, waited, camera = serve(scene, scenario, size=size, method="pathtrace", spp=100000)
+    assert (first["method"], first["format"], first["still"], first.get("spp")) == ("raster", "jpeg", False, None)
+    assert waited < 2.0  # not the 100000 samples (minutes): stopped within one
+    assert refined["spp"] == 1 and refined["seq"] == first["seq"]
+
+
+def test_path_traced_passes_keep_to_the_frames_in_flight(gl_available):
+    """A page that acknowledges nothing gets MAX_IN_FLIGHT frames (the rasterized
+    one and the first pass), not one per pass; once it acknowledges, the last pass."""
+    from renderer.web.server import MAX_IN_FLIGHT
+
+    scene = lit_markers()
+
+    async def raw(ws, timeout):
+        message = await asyncio.wait_for(ws.receive(), timeout)
+        assert message.type == aiohttp.WSMsgType.BINARY
+        length = struct.unpack(">I", message.data[:4])[0]
+        return json.loads(message.data[4:4 + length])
+
+    async def scenario(server, http, url):
+        ws = await http.ws_connect(ws_url(url))
+        headers = [await raw(ws, 30.0)]
+        with pytest.raises(asyncio.TimeoutError):
+            while True:
+                headers.append(await raw(ws, 1.5))
+        tab = server.tabs[1]
+        assert not tab.refining or tab.frames - tab.acked >= MAX_IN_FLIGHT
+        unacked = list(headers)
+        await ws.send_str(json.dumps({"type": "ack", "frame": headers[-1]["frame"]}))
+        headers.append(await raw(ws, 30.0))
+        return unacked, headers[-1], tab.skipped
+
+    unacked, last, skipped = serve(scene, scenario, size=(40, 30), method="pathtrace", spp=64)
+    assert len(unacked) == MAX_IN_FLIGHT
+    assert [(h["method"], h.get("spp")) for h in unacked] == [("raster", None), ("pathtrace", 1)]
+    assert (last["method"], last["spp"], last["still"], last["format"]) == ("pathtrace", 64, True, "png")
+    assert skipped == 2  # the passes of 4 and 16 spp: traced, not sent
+
+
 # ------------------------------------------------------------------------------------
 # `renderer serve`, the process
 
