@@ -643,9 +643,9 @@ def test_input_during_path_tracing_stops_it_and_the_next_frame_is_rasterized(gl_
         tab = Client(await http.ws_connect(ws_url(url)))
         while True:
             header, _ = await tab.frame()
-            if header["method"] == "pathtrace":
+            if header["method"] == "pathtrace" and header["spp"] >= 256:
                 break
-        assert header["spp"] == 1
+        assert header["spp"] == 256
         view = server.tabs[1].view
         seq = await tab.send({"type": "wheel", "dy": 100, "modifiers": []})
         stopped = time.monotonic()
@@ -656,6 +656,7 @@ def test_input_during_path_tracing_stops_it_and_the_next_frame_is_rasterized(gl_
         waited = time.monotonic() - stopped
         first = header
         assert server.tabs[1].cancelled == 1
+        assert 256 <= server.tabs[1].stopped_at < 512  # at once: not on to the next pass (1024)
         while True:  # refined again from one sample, of the new view
             header, image = await tab.frame()
             if header["method"] == "pathtrace":

@@ -102,6 +102,7 @@ class _Tab:
         self.refining = False  # path-tracing the still view
         self.cancelled = 0  # path-traced refinements stopped by input
         self.skipped = 0  # path-traced passes not sent because the page was behind
+        self.stopped_at = None  # the samples per pixel the last stopped refinement had taken
 
 
 class ViewServer:
@@ -381,6 +382,7 @@ class ViewServer:
                 drawn.request.seq = view.seq  # what came since changed nothing
                 await self._send(tab, drawn, "jpeg", still=False)
             tab.cancelled += 1
+            tab.stopped_at = refinement.done
             log.debug("view %d: path tracing stopped at %d spp by input", tab.number, refinement.done)
             return None
         finally:
