@@ -54,8 +54,8 @@ MAX_SEQ = 2 ** 53  # exact in a JavaScript number
 
 def check_method(method: str) -> str:
     """A view's method: ``raster``, ``raytrace`` (the course's ray tracer, when the
-    view is still) or ``auto`` (``renderer render``'s choice, when still);
-    ``pathtrace`` once the renderer has a path tracer."""
+    view is still), ``auto`` (``renderer render``'s choice, when still) or
+    ``pathtrace`` (the path tracer, when still: in passes, :meth:`RemoteView.refine`)."""
     if method == "pathtrace" and "pathtrace" not in METHODS:
         raise ArgumentError("method pathtrace: this renderer has no path tracer yet; use raster, or raytrace "
                             "(the course's ray tracer draws the view once it is still)")
