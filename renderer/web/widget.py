@@ -14,9 +14,10 @@ import logging
 import numpy as np
 
 from ..errors import EventError
+from ..render.pathtrace.options import DEFAULT_MAX_BOUNCES
 from ..render.shadows import DEFAULT_RESOLUTION as DEFAULT_SHADOW_RESOLUTION
 from . import require
-from .view import STILL_AFTER, RemoteView, check_event
+from .view import DEFAULT_SPP, STILL_AFTER, RemoteView, check_event
 
 require("jupyter_rfb", "notebook", "renderer.Widget")
 from jupyter_rfb import RemoteFrameBuffer  # noqa: E402
@@ -29,8 +30,10 @@ class Widget(RemoteFrameBuffer):
     own), ``size`` = (width, height) pixels (default: the scene's ``size``, else
     640x480), with the orbit controls (mouse) or ``controls="course"`` (the HW2
     keys) and the keys of ``renderer view``. ``method``, ``samples``, ``srgb``,
-    ``budgets``, ``shadow_resolution`` and ``backend`` are those of
-    :class:`~renderer.web.view.RemoteView`; other keyword arguments go to
+    ``budgets``, ``shadow_resolution``, ``backend``, ``spp`` and ``max_bounces`` are those of
+    :class:`~renderer.web.view.RemoteView` (``method="pathtrace"``: the still view
+    is path-traced in one pass of ``spp`` samples, not progressively as ``renderer
+    serve`` does); other keyword arguments go to
     jupyter_rfb (``quality``, ``max_buffered_frames`` ...).
 
     :meth:`handle_event` takes jupyter_rfb's events (the notebook sends them; a
@@ -41,10 +44,12 @@ class Widget(RemoteFrameBuffer):
 
     def __init__(self, scene, camera=None, size=None, *, controls: str = "orbit", method: str = "raster",
                  samples: int = 1, srgb: bool = False, budgets=None,
-                 shadow_resolution: int = DEFAULT_SHADOW_RESOLUTION, backend: str | None = None, **kwargs):
+                 shadow_resolution: int = DEFAULT_SHADOW_RESOLUTION, backend: str | None = None,
+                 spp: int = DEFAULT_SPP, max_bounces: int = DEFAULT_MAX_BOUNCES, **kwargs):
         width, height = size if size is not None else (None, None)
         view = RemoteView(scene, width, height, camera=camera, controls=controls, method=method, samples=samples,
-                          srgb=srgb, budgets=budgets, shadow_resolution=shadow_resolution, backend=backend)
+                          srgb=srgb, budgets=budgets, shadow_resolution=shadow_resolution, backend=backend,
+                          spp=spp, max_bounces=max_bounces)
         kwargs.setdefault("css_width", f"{view.width}px")
         kwargs.setdefault("css_height", f"{view.height}px")
         kwargs.setdefault("resizable", False)
