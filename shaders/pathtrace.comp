@@ -28,7 +28,9 @@
 //     lighting.glsl's F D V (the rasterizer's term over pi N.L); `ambient` is ignored
 //     (the path tracer computes indirect light); `emission` is emitted radiance.
 //   MATERIAL_PBR: glTF's BRDF, brdf.glsl's pbr_brdf / pi, its specular lobe sampled by
-//     GGX's visible normals (Heitz 2018); emissive is emitted radiance.
+//     GGX's visible normals (Heitz 2018); emissive is emitted radiance. Its maps
+//     (trace.glsl's pbr_inputs: base colour, metallic-roughness, normal, emissive) are
+//     sampled at level 0; the occlusion map is not (indirect light is computed).
 //   MATERIAL_UNLIT: emits its colour and reflects nothing.
 // A surface emits from its front faces (counter-clockwise, or an ellipsoid's outside),
 // and from both where the material shows both (PrimitiveLights.y). glTF's alpha:
@@ -136,9 +138,11 @@ struct Surface {
     float metallic;
     vec3 emission;
     float p_specular;  // the probability that BSDF sampling picks the specular lobe
+    vec3 normal;       // the shading normal (a glTF normal map tilts N)
 };
 
-Surface surface_at(Hit h) {
+// The surface at a hit whose shading normal (on the side of the viewer) is N.
+Surface surface_at(Hit h, vec3 N) {
     int m = MATERIAL_ROWS * h.material;
     Surface s;
     s.kind = int(materials[m + 4].x);
@@ -146,14 +150,18 @@ Surface surface_at(Hit h) {
     s.shininess = 0.0;
     s.model = ILLUMINATION_BLINN_PHONG;
     s.metallic = 0.0;
+    s.normal = N;
     float roughness = materials[m + 1].a;
     s.alpha = max(roughness * roughness, 1e-3);
     vec4 vc;
     bool colored = vertex_color(h.primitive, h.uv, vc);
     if (s.kind == MATERIAL_PBR) {
-        s.diffuse = materials[m + 1].rgb * (colored ? vc.rgb : vec3(1.0));  // multiplies the base colour
-        s.metallic = materials[m + 3].a;
-        s.emission = materials[m + 3].rgb;
+        PbrInputs p = pbr_inputs(h, m, N);  // vertex colours and the map multiply the base colour
+        s.diffuse = p.base.rgb;
+        s.metallic = p.metallic;
+        s.alpha = max(p.roughness * p.roughness, 1e-3);
+        s.emission = p.emissive;
+        s.normal = p.normal;
         bool any_diffuse = (1.0 - s.metallic) * max3(s.diffuse) > 0.0;
         s.p_specular = any_diffuse ? mix(0.25, 1.0, s.metallic) : 1.0;
         return s;
@@ -364,7 +372,7 @@ vec3 direct_light(Surface s, vec3 P, vec3 O, vec3 N, vec3 Ng, vec3 V) {
             lh.uv = bary;
             lh.t = d;
             lh.normal = nl;
-            vec3 Le = surface_at(lh).emission;
+            vec3 Le = surface_at(lh, nl).emission;
             vec3 f = bsdf(s, N, V, L);
             float light_pdf = emitters[4 * k + 3].w * d2 / abs(cos_l);
             if (max3(Le * f) > 0.0 && light_pdf > 0.0) {
@@ -448,7 +456,8 @@ void main() {
         if (!front) Ng = -Ng;
         vec3 V = -dir;
         vec3 N = dot(h.normal, V) > 0.0 ? h.normal : Ng;
-        Surface s = surface_at(h);
+        Surface s = surface_at(h, N);
+        N = s.normal;
         vec3 E = emitted(s, h.primitive, front);
         if (max3(E) > 0.0) {
             float w = 1.0;

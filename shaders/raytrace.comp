@@ -108,14 +108,15 @@ vec3 shade_course(Hit h, int m, vec3 P, vec3 V, out vec3 mirror_weight) {
     return primary * course_texel(h, m) + secondary;
 }
 
-// glTF's metallic-roughness material at a hit (MATERIAL_PBR), as pbr.frag evaluates it
-// without maps: no mirror ray (see the top of this file).
+// glTF's metallic-roughness material at a hit (MATERIAL_PBR), as pbr.frag evaluates it,
+// its maps sampled at level 0 (trace.glsl's pbr_inputs): no mirror ray (see the top of
+// this file).
 vec3 shade_pbr(Hit h, int m, vec3 P, vec3 V, out vec3 mirror_weight) {
-    vec3 base = materials[m + 1].rgb;
-    vec4 vc;
-    if (vertex_color(h.primitive, h.uv, vc)) base *= vc.rgb;  // multiplies the base colour
-    float metallic = materials[m + 3].a;
-    float roughness = materials[m + 1].a;
+    PbrInputs p = pbr_inputs(h, m, h.normal);
+    vec3 base = p.base.rgb;  // vertex colours and the map multiply the base colour
+    float metallic = p.metallic;
+    float roughness = p.roughness;
+    h.normal = p.normal;
     float alpha = max(roughness * roughness, 1e-3);  // GGX is a delta at alpha 0 (as pbr.frag)
     vec3 color = vec3(0.0);
     for (int i = 0; i < num_lights; ++i) {
@@ -127,11 +128,11 @@ vec3 shade_pbr(Hit h, int m, vec3 P, vec3 V, out vec3 mirror_weight) {
         if (max(term.r, max(term.g, term.b)) <= 0.0) continue;
         color += lit(i, P, L) * term;
     }
-    color += materials[m].rgb * base;  // ambient, scaled by the base colour
+    color += materials[m].rgb * base * p.occlusion;  // ambient, scaled by the base colour and occlusion
 #if HAS_ENVIRONMENT
-    color += environment_light(h.normal, V, base, metallic, roughness);  // image-based, as pbr.frag
+    color += p.occlusion * environment_light(h.normal, V, base, metallic, roughness);  // image-based, as pbr.frag
 #endif
-    color += materials[m + 3].rgb;     // emissive
+    color += p.emissive;
     mirror_weight = vec3(0.0);
     return color;
 }

@@ -333,6 +333,173 @@ def test_direct_light_from_one_light_is_the_rasterizers(r, light, material):
     assert traced.max() > 0.2 and raster.max() < 250, "lit, and not saturated"
 
 
+# ---------------------------------------------------------------------------------- glTF maps
+def _srgb_decode(c):
+    c = np.asarray(c, np.float64) / 255.0
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def _mapped_quad(texcoords1=None, flip_u=False, normals=None) -> Mesh:
+    """The quad [-1, 1]^2 at z = 0 facing +z, u = (x + 1) / 2 (or 1 - that), v = (y + 1) / 2."""
+    uv = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    if flip_u:
+        uv = [(1 - u, v) for u, v in uv]
+    return Mesh([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], indices=[0, 1, 2, 0, 2, 3], texcoords=uv,
+                texcoords1=texcoords1, normals=normals)
+
+
+def texel_pixels(cam, size, n, uv_of=lambda x, y: ((x + 1) / 2, (y + 1) / 2)):
+    """For each pixel, the (row, column) of the image's n x n texel that all 4 x 4 of its
+    sample points (and its neighbours') see on the quad (v = 0 the image's bottom row), and where that holds:
+    there, nearest filtering makes each sample the same texel."""
+    origin, dirs = pixel_rays(cam, size, size)
+    t = -origin[2] / dirs[..., 2]
+    hit = origin + t[..., None] * dirs
+    u, v = uv_of(hit[..., 0], hit[..., 1])
+    inside = (u > 0) & (u < 1) & (v > 0) & (v < 1)
+    col, row = np.floor(u * n).astype(int), n - 1 - np.floor(v * n).astype(int)
+    same = inside.all(-1) & (col == col[..., :1]).all(-1) & (row == row[..., :1]).all(-1)
+    same &= eroded(same, 1)  # and its neighbours': the whole pixel, not only the 4 x 4 points, sees it
+    return np.clip(row[..., 0], 0, n - 1), np.clip(col[..., 0], 0, n - 1), same
+
+
+def _maps(seed=7, n=4):
+    from renderer import Texture
+
+    rng = np.random.default_rng(seed)
+    base = rng.integers(40, 230, (n, n, 3), dtype=np.uint8)
+    mr = np.zeros((n, n, 3), np.uint8)
+    mr[..., 1] = rng.integers(60, 255, (n, n))   # green: roughness
+    mr[..., 2] = rng.choice([0, 255], (n, n))    # blue: metallic, half the texels metal
+    emissive = rng.integers(0, 256, (n, n, 3), dtype=np.uint8)
+    textures = dict(base=Texture(base, filter="nearest", srgb=True), mr=Texture(mr, filter="nearest"),
+                    emissive=Texture(emissive, filter="nearest", srgb=True))
+    return (base, mr, emissive), textures
+
+
+def test_a_textured_glTF_quad_is_path_traced_as_the_rasterizer_draws_its_direct_light(r):
+    """A quad with a base colour map (sRGB), a metallic-roughness map (blue metallic:
+    half the texels metal; green roughness) and an emissive map (sRGB), 4 x 4 texels,
+    nearest: at every pixel whose samples all see one texel, the path tracer's albedo is
+    the factor times the sRGB-decoded texel (the formula, exactly but for GL's decode),
+    its radiance with no light but the emission is the emissive factor times its decoded
+    texel, and under a directional light it is the rasterizer's direct light (4 x 4
+    rasterized samples a pixel) within rounding. Rules out maps ignored, sampled upside
+    down, sRGB left encoded, and metallic and roughness swapped (blue and green differ)."""
+    from renderer import TextureInput
+
+    (base, mr, emissive), t = _maps()
+    factor, glow = (0.9, 0.8, 1.0, 1.0), (0.3, 0.2, 0.25)
+    material = PbrMaterial(base_color=factor, metallic=1.0, roughness=1.0, base_color_texture=t["base"],
+                           metallic_roughness_texture=t["mr"], emissive=glow, emissive_texture=t["emissive"])
+    scene = Scene(background=(0, 0, 0))
+    scene.add(_mapped_quad(), material=material)
+    cam = camera(40)
+    row, col, same = texel_pixels(cam, 32, 4)
+    assert same.sum() > 150, same.sum()
+    dark = r.render(scene, cam, method="pathtrace", spp=4, outputs="radiance,albedo")
+    assert np.allclose(dark.albedo[same], np.array(factor[:3]) * _srgb_decode(base[row, col])[same], atol=2e-3)
+    assert np.allclose(dark.radiance[same], np.array(glow) * _srgb_decode(emissive[row, col])[same], atol=2e-3)
+    scene.add(DirectionalLight(direction=(0.3, 0.4, 1.0), color=(0.55, 0.55, 0.55)))
+    with sized(128, 128) as fine:
+        raster = fine.render(scene, cam, method="raster", shadows=False)[:, :, :3].astype(np.float64)
+    raster = raster.reshape(32, 4, 32, 4, 3).mean(axis=(1, 3)) / 255.0
+    traced = np.clip(r.render(scene, cam, method="pathtrace", spp=64, outputs="radiance").radiance, 0, 1)
+    difference = np.abs(traced[same] - raster[same])
+    assert raster[same].max() < 0.98 and raster[same].max() > 0.3, "lit, and not saturated"
+    assert np.percentile(difference, 99) <= 3 / 255, np.percentile(difference, 99) * 255
+    assert difference.mean() <= 0.7 / 255, difference.mean() * 255
+    # texture-coordinate set 1: the same map on set 1 of a mesh whose set 0 is turned
+    moved = PbrMaterial(base_color=factor, metallic=0.0, base_color_texture=TextureInput(t["base"], 1))
+    scene = Scene(background=(0, 0, 0))
+    scene.add(_mapped_quad(texcoords1=[(0, 0), (1, 0), (1, 1), (0, 1)], flip_u=True), material=moved)
+    albedo = r.render(scene, cam, method="pathtrace", spp=2, outputs="albedo").albedo
+    assert np.allclose(albedo[same], np.array(factor[:3]) * _srgb_decode(base[row, col])[same], atol=2e-3)
+
+
+@pytest.mark.parametrize("flip_u", [False, True])
+def test_a_normal_mapped_quad_is_shaded_with_the_normal_tilted_as_by_hand(r, flip_u):
+    """A constant tangent-space normal t = (0.6, 0, 0.8) (x scaled by normal_scale 0.5)
+    on the quad facing +z: in the triangle's frame (T the direction of increasing u: +x,
+    or -x where u runs the other way; B +y; N +z) the shading normal is
+    normalize(0.3 T + 0.8 N). The same quad without the map but with that vertex normal
+    is drawn the same (to noise), and differently from the untilted quad; the rasterizer
+    (whose frame comes from screen derivatives) agrees. Rules out the map ignored, the
+    frame's tangent turned the wrong way, and normal_scale ignored."""
+    from renderer import Texture
+
+    encoded = np.round((np.array([0.6, 0.0, 0.8]) + 1) / 2 * 255).astype(np.uint8)
+    normal_map = Texture(np.broadcast_to(encoded, (2, 2, 3)).copy(), filter="nearest")
+    decoded = encoded / 255.0 * 2 - 1
+    tangent = np.array([-1.0 if flip_u else 1.0, 0, 0])
+    n = 0.5 * decoded[0] * tangent + 0.5 * decoded[1] * np.array([0, 1.0, 0]) + decoded[2] * np.array([0, 0, 1.0])
+    n /= np.linalg.norm(n)
+    light = DirectionalLight(direction=(-1.0, 0.2, 1.0), color=(0.8, 0.8, 0.8))
+
+    def render(mesh, **maps):
+        scene = Scene(background=(0, 0, 0))
+        scene.add(mesh, material=PbrMaterial(base_color=(0.8, 0.8, 0.8), metallic=0.0, roughness=0.8,
+                                             normal_scale=0.5, **maps))
+        scene.add(light)
+        return scene
+
+    cam = camera(40)
+    _, _, same = texel_pixels(cam, 32, 1)
+    mapped = render(_mapped_quad(flip_u=flip_u), normal_texture=normal_map)
+    by_hand = render(_mapped_quad(flip_u=flip_u, normals=[tuple(n)] * 4))
+    flat = render(_mapped_quad(flip_u=flip_u))
+    a = r.render(mapped, cam, method="pathtrace", spp=16, outputs="radiance").radiance[same]
+    b = r.render(by_hand, cam, method="pathtrace", spp=16, outputs="radiance").radiance[same]
+    c = r.render(flat, cam, method="pathtrace", spp=16, outputs="radiance").radiance[same]
+    assert np.abs(a - b).max() <= 2e-3, np.abs(a - b).max()
+    # the light is toward -x: tilting toward +x darkens, toward -x brightens, by a lot
+    assert abs(a.mean() - c.mean()) > 0.05, (a.mean(), c.mean())
+    assert (a.mean() > c.mean()) == flip_u
+    raster = r.render(mapped, cam, method="raster", shadows=False)[:, :, :3][same] / 255.0
+    assert np.abs(np.clip(a, 0, 1) - raster).mean() <= 1.5 / 255
+
+
+def test_a_quad_masked_by_its_base_colour_map_is_cut_out(r):
+    """alpha MASK with the base colour map's alpha 0 in the left half and 1 in the
+    right (cutoff 0.5): camera rays pass the left half (the floor behind shows, with its
+    own albedo), and shadow rays too (the floor behind is lit through it)."""
+    from renderer import Texture
+
+    image = np.zeros((2, 2, 4), np.uint8)
+    image[..., :3] = 200
+    image[:, 1, 3] = 255
+    leaf = PbrMaterial(base_color=(1, 1, 1), metallic=0.0, alpha_mode="mask",
+                       base_color_texture=Texture(image, filter="nearest", srgb=True))
+    floor_colour = (0.2, 0.5, 0.9)
+    scene = Scene(background=(0, 0, 0))
+    scene.add(_mapped_quad(), material=leaf)
+    scene.add(_quad(3.0, -1.0), material=Material(diffuse=floor_colour))
+    scene.add(DirectionalLight(direction=(0, 0, 1), color=(1, 1, 1)))
+    cam = camera(40)
+    row, col, same = texel_pixels(cam, 32, 2)
+    result = r.render(scene, cam, method="pathtrace", spp=4, max_bounces=1, outputs="albedo,radiance,depth")
+    cut, kept = same & (col == 0), same & (col == 1)
+    assert cut.sum() > 50 and kept.sum() > 50
+    assert np.allclose(result.albedo[cut], floor_colour, atol=1e-5), "the floor shows through the cut-out"
+    assert np.allclose(result.albedo[kept], _srgb_decode(200), atol=2e-3), "the kept half is the leaf"
+    assert np.allclose(result.depth[kept], 4.0, atol=0.05) and np.allclose(result.depth[cut], 5.0, atol=0.05)
+    # lit head-on through the hole (direct light only): the floor's diffuse (1/pi x pi), not its shadow
+    assert np.allclose(result.radiance[cut], floor_colour, atol=1e-3)
+
+
+def test_a_render_texture_in_a_glTF_slot_is_refused_by_both_ray_methods_by_name(r):
+    """The traced shaders sample textures as they are: a render texture (drawn first by
+    the rasterizer only) in a map is refused naming the slot and the node."""
+    from renderer import RenderTexture
+
+    monitor = RenderTexture(camera(), 8, 8, scene=Scene(background=(1, 0, 0)))
+    scene = Scene(background=(0, 0, 0))
+    scene.add(_mapped_quad(), material=PbrMaterial(emissive=(1, 1, 1), emissive_texture=monitor), name="screen")
+    for method in ("pathtrace", "raytrace"):
+        with pytest.raises(ArgumentError, match=r"emissive_texture \(a render texture.*\(node 'screen'\)"):
+            r.render(scene, camera(), method=method)
+
+
 # ---------------------------------------------------------------------------------- seeds, outputs
 def test_the_same_seed_gives_the_same_bytes_and_another_seed_independent_noise(r):
     scene = Scene(background=(0, 0, 0))

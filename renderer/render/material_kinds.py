@@ -227,8 +227,9 @@ class PbrKind(MaterialKind):
 
     def untraced(self, m: PbrMaterial, mesh) -> list[str]:
         out = _common_untraced(m, mesh)
-        if m.textures():
-            out.append("PbrMaterial textures")
+        for slot, t in m.textures():
+            if isinstance(t.texture, RenderTexture):
+                out.append(f"PbrMaterial {slot} (a render texture: the ray tracer does not draw it first)")
         return out
 
 

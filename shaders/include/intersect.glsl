@@ -11,17 +11,20 @@
 // Normals: three vec4s per primitive, a triangle's world-space vertex normals.
 // Colours: three vec4s per primitive, a triangle's vertex colours (RGBA) where
 // meta.z has bit 1 (they replace a course material's diffuse colour and multiply a
-// glTF material's base colour, as in the rasterizer). Texture coordinates: two vec4s
-// per primitive, (uv0, uv1), (uv2, -, -), where meta.z has bit 2.
+// glTF material's base colour, as in the rasterizer). Texture coordinates: three
+// vec4s per primitive, set 0 where meta.z has bit 2 and set 1 where it has bit 4:
+// (uv0, uv1), (uv2, set 1's uv0), (set 1's uv1, uv2).
 // Materials: MATERIAL_ROWS vec4s each (renderer/render/raytrace/buffers.py,
 // material_block): ambient + shininess, diffuse (or base colour) + roughness,
 // specular + illumination model, emission + metallic, (kind, alpha mode, alpha
-// cutoff, base colour alpha), (uv scale, texture slot or -1, mirrored repeat).
+// cutoff, base colour alpha), (uv scale, texture slot or -1, mirrored repeat; a glTF
+// material: normal scale, occlusion strength), then a glTF material's maps, one vec4
+// each (trace.glsl's PBR_MAP_*): (slot or -1, texture-coordinate set, mirrored s, t).
 // Nodes: two vec4s, (lo.xyz, first child or first primitive), (hi.xyz, count);
 // count 0 marks an inner node, whose children are nodes `first` and `first + 1`.
 // A hit needs t > 0; normals are turned to face the ray's origin. Coverage (glTF's
 // alpha modes, as pbr.frag and coverage.glsl have them): alpha is the base colour's
-// alpha times the vertex colour's; a MASK primitive where alpha is below the cutoff,
+// alpha times the vertex colour's and the base colour map's (trace.glsl); a MASK primitive where alpha is below the cutoff,
 // and a BLEND one where it shows less than half a level, is not there for any ray;
 // a shadow ray passes through the rest of a BLEND primitive, keeping 1 - alpha of the
 // light (transmittance()).
@@ -43,7 +46,7 @@ layout(std430, binding = 5) readonly buffer Colors { vec4 vertex_colors[]; };
 layout(std430, binding = 3) readonly buffer Materials { vec4 materials[]; };
 layout(std430, binding = 6) readonly buffer TexCoords { vec4 vertex_texcoords[]; };
 
-#define MATERIAL_ROWS 6
+#define MATERIAL_ROWS 11
 #define MATERIAL_COURSE 0
 #define MATERIAL_UNLIT 1
 #define MATERIAL_PBR 2
@@ -72,22 +75,40 @@ struct Hit {
     vec2 uv;  // a triangle's barycentrics of v1 and v2
 };
 
+// The base colour map's alpha at a hit of primitive k (1 without one): trace.glsl.
+float base_map_alpha(int k, vec2 uv);
+
 // The alpha of primitive k at barycentrics uv: its material's base colour alpha times
-// the vertex colour's.
+// the vertex colour's and the base colour map's.
 float alpha_at(int k, vec2 uv) {
     float a = materials[MATERIAL_ROWS * primitives[k].meta.y + 4].w;
     vec4 c;
     if (vertex_color(k, uv, c)) a *= c.a;
-    return a;
+    return a * base_map_alpha(k, uv);
 }
 
-// The texture coordinates of primitive k at barycentrics uv, where it has them.
+// Texture-coordinate set `set` (0 or 1) of primitive k at its three vertices, where it has it.
+bool vertex_texcoords_of(int k, int set, out vec2 t0, out vec2 t1, out vec2 t2) {
+    vec4 a = vertex_texcoords[3 * k], b = vertex_texcoords[3 * k + 1], c = vertex_texcoords[3 * k + 2];
+    if (set == 1) {
+        t0 = b.zw; t1 = c.xy; t2 = c.zw;
+        return (primitives[k].meta.z & 4) != 0;
+    }
+    t0 = a.xy; t1 = a.zw; t2 = b.xy;
+    return (primitives[k].meta.z & 2) != 0;
+}
+
+// Texture-coordinate set `set` of primitive k at barycentrics uv, where it has it.
+bool vertex_texcoord_set(int k, int set, vec2 uv, out vec2 st) {
+    vec2 t0, t1, t2;
+    bool has = vertex_texcoords_of(k, set, t0, t1, t2);
+    st = has ? (1.0 - uv.x - uv.y) * t0 + uv.x * t1 + uv.y * t2 : vec2(0.0);
+    return has;
+}
+
+// The texture coordinates (set 0) of primitive k at barycentrics uv, where it has them.
 bool vertex_texcoord(int k, vec2 uv, out vec2 st) {
-    st = vec2(0.0);
-    if ((primitives[k].meta.z & 2) == 0) return false;
-    vec4 a = vertex_texcoords[2 * k], b = vertex_texcoords[2 * k + 1];
-    st = (1.0 - uv.x - uv.y) * a.xy + uv.x * a.zw + uv.y * b.xy;
-    return true;
+    return vertex_texcoord_set(k, 0, uv, st);
 }
 
 // Whether a hit on primitive k at uv is there at all (its coverage), and its alpha.

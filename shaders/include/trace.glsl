@@ -1,6 +1,6 @@
 // What the ray tracer (raytrace.comp) and the path tracer (pathtrace.comp) share
 // besides the scene's primitives (intersect.glsl): the camera's rays and the course
-// materials' textures. Include after intersect.glsl.
+// materials' textures and glTF materials' maps. Include after intersect.glsl.
 #ifndef TRACE_GLSL
 #define TRACE_GLSL
 
@@ -50,5 +50,93 @@ vec3 course_texel(Hit h, int m) {
         if (s == slot) texel = textureLod(material_textures[s], st, 0.0).rgb;
     }
     return texel;
+}
+
+// glTF materials' maps: rows MATERIAL_ROWS m + 6 + PBR_MAP_* (buffers.py, PBR_MAPS).
+#define PBR_MAP_BASE_COLOR 0
+#define PBR_MAP_METALLIC_ROUGHNESS 1
+#define PBR_MAP_NORMAL 2
+#define PBR_MAP_OCCLUSION 3
+#define PBR_MAP_EMISSIVE 4
+
+// Whether material record m (its first row) has map `map` and primitive k its
+// texture-coordinate set; st the coordinates at uv (mirrored repeat folded per axis on
+// a clamp-to-edge texture, as pbr.frag's sample_map does).
+bool pbr_map_coords(int k, int m, int map, vec2 uv, out vec2 st) {
+    vec4 info = materials[m + 6 + map];
+    st = vec2(0.0);
+    if (info.x < 0.0 || !vertex_texcoord_set(k, int(info.y), uv, st)) return false;
+    vec2 folded = vec2(1.0) - abs(mod(st, vec2(2.0)) - vec2(1.0));
+    st = mix(st, folded, info.zw);
+    return true;
+}
+
+// Map `map` of material record m at a hit of primitive k (level 0, the texture's
+// magnification filter; sRGB textures decoded by their format), or `none`.
+vec4 pbr_map(int k, int m, int map, vec2 uv, vec4 none) {
+    vec2 st;
+    if (!pbr_map_coords(k, m, map, uv, st)) return none;
+    int slot = int(materials[m + 6 + map].x);
+    vec4 texel = none;
+    for (int s = 0; s < MAX_TRACED_TEXTURES; ++s) {
+        if (s == slot) texel = textureLod(material_textures[s], st, 0.0);
+    }
+    return texel;
+}
+
+float base_map_alpha(int k, vec2 uv) {
+    int m = MATERIAL_ROWS * primitives[k].meta.y;
+    if (int(materials[m + 4].x) != MATERIAL_PBR) return 1.0;
+    return pbr_map(k, m, PBR_MAP_BASE_COLOR, uv, vec4(1.0)).a;
+}
+
+// A glTF material's inputs at a hit (pbr.frag's, but for occlusion): the base colour
+// (factor x vertex colour x map), metallic and roughness (factors x the blue and green
+// of their map), emissive (factor x map), the occlusion (1 + strength (red - 1)) and the
+// shading normal: N (the interpolated normal, on the side of the viewer) tilted by the
+// normal map in the triangle's own tangent frame: T and B the gradients of u and v
+// over the triangle (the rasterizer's cotangent frame, which its screen derivatives
+// give where the mesh has no tangents), scaled together to the longer one's length 1.
+struct PbrInputs {
+    vec4 base;
+    float metallic;
+    float roughness;
+    vec3 emissive;
+    float occlusion;
+    vec3 normal;
+};
+
+PbrInputs pbr_inputs(Hit h, int m, vec3 N) {
+    PbrInputs p;
+    int k = h.primitive;
+    p.base = vec4(materials[m + 1].rgb, materials[m + 4].w);
+    vec4 vc;
+    if (vertex_color(k, h.uv, vc)) p.base *= vc;
+    p.base *= pbr_map(k, m, PBR_MAP_BASE_COLOR, h.uv, vec4(1.0));
+    vec4 mr = pbr_map(k, m, PBR_MAP_METALLIC_ROUGHNESS, h.uv, vec4(1.0));
+    p.metallic = materials[m + 3].a * mr.b;
+    p.roughness = materials[m + 1].a * mr.g;
+    p.emissive = materials[m + 3].rgb * pbr_map(k, m, PBR_MAP_EMISSIVE, h.uv, vec4(1.0)).rgb;
+    p.occlusion = 1.0 + materials[m + 5].y * (pbr_map(k, m, PBR_MAP_OCCLUSION, h.uv, vec4(1.0)).r - 1.0);
+    p.normal = N;
+    vec2 st;
+    Primitive q = primitives[k];
+    if (q.meta.x == 0 && pbr_map_coords(k, m, PBR_MAP_NORMAL, h.uv, st)) {
+        vec2 t0, t1, t2;
+        vertex_texcoords_of(k, int(materials[m + 6 + PBR_MAP_NORMAL].y), t0, t1, t2);
+        vec3 e1 = q.b.xyz, e2 = q.c.xyz;
+        vec2 d1 = t1 - t0, d2 = t2 - t0;
+        float area = dot(N, cross(e1, e2));
+        if (abs(area) > 0.0) {
+            vec3 p2 = cross(e2, N), p1 = cross(N, e1);
+            vec3 T = (p2 * d1.x + p1 * d2.x) / area;  // grad u on the plane through N
+            vec3 B = (p2 * d1.y + p1 * d2.y) / area;  // grad v
+            float scale = inversesqrt(max(max(dot(T, T), dot(B, B)), 1e-30));
+            vec3 t = pbr_map(k, m, PBR_MAP_NORMAL, h.uv, vec4(0.5, 0.5, 1.0, 1.0)).xyz * 2.0 - 1.0;
+            t.xy *= materials[m + 5].x;
+            p.normal = normalize(mat3(T * scale, B * scale, N) * t);
+        }
+    }
+    return p;
 }
 #endif  // TRACE_GLSL

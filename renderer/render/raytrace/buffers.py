@@ -24,8 +24,13 @@ which the traversal tests: glTF's MASK and BLEND, see ``intersect.glsl``).
 A course material's texture is sampled at the hit's interpolated texture
 coordinates times its ``uv_scale``, at level 0 with the texture's magnification
 filter (nearest or bilinear) and wrap mode: where the rasterizer minifies it
-(mipmaps) the two differ. glTF materials' maps are not sampled (the kind refuses
-them).
+(mipmaps) the two differ. A glTF material's maps (base colour, metallic-roughness,
+normal, occlusion, emissive) are sampled the same way, each at its own
+texture-coordinate set (0 or 1; a map whose set the mesh lacks is left out, as the
+rasterizer leaves it out), the sRGB ones decoded by their GL format as the
+rasterizer's are (the same texture cache uploads them); a normal map's frame is the
+triangle's own (the gradients of u and v over it: the rasterizer's cotangent frame
+where the mesh has no tangents; the mesh's tangents are not carried).
 """
 
 from __future__ import annotations
@@ -48,9 +53,13 @@ TRIANGLE, ELLIPSOID = 0, 1
 #: material, the course's unlit one, glTF's metallic-roughness material.
 MATERIAL_COURSE, MATERIAL_UNLIT, MATERIAL_PBR = 0, 1, 2
 #: vec4 rows per material in the Materials buffer (intersect.glsl).
-MATERIAL_ROWS = 6
-#: Bits of a triangle's meta.z: it has vertex colours, it has texture coordinates.
-HAS_COLORS, HAS_TEXCOORDS = 1, 2
+MATERIAL_ROWS = 11
+#: Bits of a triangle's meta.z: it has vertex colours, texture coordinates (set 0), set 1.
+HAS_COLORS, HAS_TEXCOORDS, HAS_TEXCOORDS1 = 1, 2, 4
+#: A glTF material's maps the traced shaders sample, in the order of their rows
+#: (6 + k) of the material record (trace.glsl's PBR_MAP_*).
+PBR_MAPS = ("base_color_texture", "metallic_roughness_texture", "normal_texture", "occlusion_texture",
+            "emissive_texture")
 #: The offset of shadow and mirror rays along their direction (the course's 0.001).
 RAY_OFFSET = 1e-3
 #: HW3's default recursion depth, where a scene gives none.
@@ -65,7 +74,8 @@ class RayTraceBuffers:
     primitives: np.ndarray  # (N, 4, 4) float32 (row 3 holds int32 bits)
     normals: np.ndarray     # (N, 3, 4) float32
     colors: np.ndarray      # (N, 3, 4) float32 vertex colours (flagged in row 3's z), or (1, 3, 4) if none
-    texcoords: np.ndarray   # (N, 2, 4) float32: (uv0, uv1), (uv2, -) (flagged in row 3's z), or (1, 2, 4)
+    texcoords: np.ndarray   # (N, 3, 4) float32: set 0 (uv0, uv1), (uv2, set 1's uv0), (set 1's uv1, uv2)
+                            # (flagged in row 3's z), or (1, 3, 4)
     nodes: np.ndarray       # (M, 2, 4) float32 (w holds int32 bits)
     materials: np.ndarray   # (K, MATERIAL_ROWS, 4) float32
     triangle_count: int
@@ -89,7 +99,8 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
     for index, d in enumerate(drawables):
         mesh, world = d.mesh, np.asarray(d.world, dtype=np.float64)
         # vertex colours, and the texture coordinates a texture is sampled at, are the triangles'
-        sampled = sampled_by(d.material) and mesh.texcoords is not None
+        sampled = bool(traced_textures(d.material)) and (mesh.texcoords is not None
+                                                         or getattr(mesh, "texcoords1", None) is not None)
         analytic = isinstance(mesh.analytic, Sphere) and mesh.colors is None and not sampled
         if analytic or mesh.mode in TRIANGLE_MODES or mesh.mode == "patches":
             key = id(d.material)
@@ -118,6 +129,7 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
             ell_s.append(index)
             continue
         positions, normals, colors, texcoords, tris = surface(mesh)
+        texcoords1 = getattr(mesh, "texcoords1", None) if mesh.mode != "patches" else None
         if len(tris) == 0:
             continue
         p = positions.astype(np.float64) @ world[:3, :3].T + world[:3, 3]
@@ -134,7 +146,8 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
         tri_m.append(np.full(len(tris), m))
         tri_s.append(np.full(len(tris), index))
         tri_c.append(None if colors is None else colors[tris])
-        tri_t.append(texcoords[tris] if texcoords is not None and sampled_by(d.material) else None)
+        tri_t.append(((texcoords[tris] if texcoords is not None else None),
+                      (texcoords1[tris] if texcoords1 is not None else None)) if sampled else None)
     if not tri_v and not ell_rows:  # nothing to hit: one degenerate triangle, which no ray hits
         tri_v, tri_n, tri_m, tri_c, tri_t = ([np.zeros((1, 3, 3))], [np.zeros((1, 3, 3))], [np.zeros(1, np.int64)],
                                              [None], [None])
@@ -157,16 +170,20 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
         if any(c is not None for c in tri_c):
             colors = np.zeros((nt + ne, 3, 4), np.float32)
         if any(c is not None for c in tri_t):
-            texcoords = np.zeros((nt + ne, 2, 4), np.float32)
+            texcoords = np.zeros((nt + ne, 3, 4), np.float32)
         at = 0
         for v_k, c_k, t_k in zip(tri_v, tri_c, tri_t):
             if c_k is not None:
                 colors[at:at + len(v_k)] = c_k
                 flags[at:at + len(v_k)] |= HAS_COLORS
-            if t_k is not None:
-                texcoords[at:at + len(v_k), 0] = t_k[:, :2].reshape(-1, 4)
-                texcoords[at:at + len(v_k), 1, :2] = t_k[:, 2]
+            if t_k is not None and t_k[0] is not None:
+                texcoords[at:at + len(v_k), 0] = t_k[0][:, :2].reshape(-1, 4)
+                texcoords[at:at + len(v_k), 1, :2] = t_k[0][:, 2]
                 flags[at:at + len(v_k)] |= HAS_TEXCOORDS
+            if t_k is not None and t_k[1] is not None:
+                texcoords[at:at + len(v_k), 1, 2:] = t_k[1][:, 0]
+                texcoords[at:at + len(v_k), 2] = t_k[1][:, 1:].reshape(-1, 4)
+                flags[at:at + len(v_k)] |= HAS_TEXCOORDS1
             at += len(v_k)
         prim[:, 3, 2] = _int_bits(flags)
         lo[:nt] = v.min(axis=1)
@@ -186,7 +203,7 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
     prim = prim[bvh.order]
     normals = normals[bvh.order]
     colors = colors[bvh.order] if colors is not None else np.zeros((1, 3, 4), np.float32)
-    texcoords = texcoords[bvh.order] if texcoords is not None else np.zeros((1, 2, 4), np.float32)
+    texcoords = texcoords[bvh.order] if texcoords is not None else np.zeros((1, 3, 4), np.float32)
     nodes = np.zeros((bvh.node_count, 2, 4), np.float32)
     nodes[:, 0, :3] = bvh.lo
     nodes[:, 1, :3] = bvh.hi
@@ -199,6 +216,14 @@ def scene_buffers(drawables, leaf_size: int = 4, illumination: str | None = None
 def sampled_by(material) -> bool:
     """Whether the ray tracer samples a texture of this material (a course one's)."""
     return kind_of(material).name == "course" and material.texture is not None
+
+
+def traced_textures(material) -> list:
+    """The textures the traced shaders sample for a material: a course one's texture,
+    a glTF one's maps (:data:`PBR_MAPS`)."""
+    if kind_of(material).name == "pbr":
+        return [getattr(material, slot).texture for slot in PBR_MAPS if getattr(material, slot) is not None]
+    return [material.texture] if material.texture is not None else []
 
 
 def patch_level(mesh) -> int:
@@ -237,27 +262,40 @@ def material_block(materials, illumination: str | None = None) -> tuple[np.ndarr
        base colour alpha
     5. a course material's texture: uv_scale, its slot (-1: none), 1 where it
        repeats mirrored (folded in the shader on a clamp-to-edge texture, as
-       ``texturing.glsl`` does)
+       ``texturing.glsl`` does); a PbrMaterial: normal_scale, occlusion_strength
+    6-10. a PbrMaterial's maps in :data:`PBR_MAPS` order: the slot (-1: none), the
+       texture-coordinate set, 1 where it repeats mirrored along s, along t
     """
     out = np.zeros((max(len(materials), 1), MATERIAL_ROWS, 4), np.float32)
     out[:, 4, 3] = 1.0
     out[:, 5, 2] = -1.0
+    out[:, 6:, 0] = -1.0
     textures, slots = [], {}
+
+    def slot_of(texture) -> int:
+        if id(texture) not in slots:
+            slots[id(texture)] = len(textures)
+            textures.append(texture)
+        return slots[id(texture)]
+
     for k, m in enumerate(materials):
         if kind_of(m).name == "pbr":
             out[k, 0] = [*m.ambient, 0.0]
             out[k, 1] = [*m.base_color[:3], m.roughness]
             out[k, 3] = [*m.emissive, m.metallic]
             out[k, 4] = [MATERIAL_PBR, ALPHA_MODES.index(m.alpha_mode), m.alpha_cutoff, m.base_color[3]]
+            out[k, 5] = [m.normal_scale, m.occlusion_strength, -1.0, 0.0]
+            for j, slot in enumerate(PBR_MAPS):
+                t = getattr(m, slot)
+                if t is not None:
+                    out[k, 6 + j] = [slot_of(t.texture), t.texcoord, t.texture.wrap_s == "mirrored-repeat",
+                                     t.texture.wrap_t == "mirrored-repeat"]
             continue
         model = ILLUMINATIONS.index(illumination or m.illumination)
         out[k, :4] = [[*m.ambient, m.shininess], [*m.diffuse, m.roughness], [*m.specular, model], [*m.emission, 0.0]]
         out[k, 4, 0] = MATERIAL_UNLIT if m.unlit else MATERIAL_COURSE
         if m.texture is not None:
-            if id(m.texture) not in slots:
-                slots[id(m.texture)] = len(textures)
-                textures.append(m.texture)
-            out[k, 5] = [*m.uv_scale, slots[id(m.texture)], m.texture.wrap == "mirrored-repeat"]
+            out[k, 5] = [*m.uv_scale, slot_of(m.texture), m.texture.wrap == "mirrored-repeat"]
     return out, textures
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 from ...gl.compute import MAX_TRACED_TEXTURES
 from ..material_kinds import kind_of
 from ..methods import Unsupported, node_label
-from .buffers import sampled_by
+from .buffers import traced_textures
 
 #: Render options (``render()`` keywords) that only the rasterizer draws, with what
 #: each is called in messages.
@@ -33,7 +33,7 @@ def unsupported(drawables, scene=None, options=()) -> list[Unsupported]:
     ``scene`` (its fields) and ``options`` (names of :data:`RASTER_OPTIONS` that the
     render asks for)."""
     out = [Unsupported(RASTER_OPTIONS[name], "render option") for name in options]
-    textures = {id(d.material.texture) for d in drawables if sampled_by(d.material)}
+    textures = {id(t) for d in drawables for t in traced_textures(d.material)}
     if len(textures) > MAX_TRACED_TEXTURES:
         out.append(Unsupported(f"more than {MAX_TRACED_TEXTURES} material textures ({len(textures)})", "the scene"))
     for k, d in enumerate(drawables):
