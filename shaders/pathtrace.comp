@@ -6,7 +6,11 @@
 //   accum[3 p]     radiance (linear, unclamped; premultiplied by coverage), coverage
 //   accum[3 p + 1] the first hit's base colour (albedo)
 //   accum[3 p + 2] the first hit's shading normal, world space, facing the camera
-// The camera ray passes through a uniformly chosen point of the pixel (a box filter).
+// The camera ray passes through a uniformly chosen point of the pixel (a box filter),
+// and with a thin lens (aperture > 0) from a uniformly chosen point of the lens disc
+// (diameter `aperture`, in the eye's x-y plane) toward where the pinhole ray meets the
+// focus plane (focus_distance along the view axis): what lies on that plane stays
+// sharp, a point at distance d blurs to a disc of aperture |d - focus| / d there.
 //
 // Light transport: at every vertex, next-event estimation of
 //   * every delta light (point, spot, directional) of the Lights block, whose light on a
@@ -70,6 +74,8 @@ uniform float ray_epsilon;       // offsets of new rays from surfaces (a small f
 uniform vec3 background;         // what a camera ray that hits nothing sees
 uniform float background_alpha;  // and its alpha (a transparent background: alpha is coverage)
 uniform int emitter_count;
+uniform float aperture;          // the thin lens's diameter (0: a pinhole)
+uniform float focus_distance;    // its focus plane's distance along the view axis
 
 #if HAS_ENVIRONMENT
 uniform sampler2D environment_image;  // level 0 sampled texel by texel (texelFetch): what the tables sample
@@ -408,6 +414,13 @@ void main() {
     vec2 jitter = vec2(rand(), rand());
     vec3 origin, dir;
     camera_ray(vec2(pixel) + jitter, origin, dir);
+    if (aperture > 0.0 && orthographic == 0) {
+        vec3 forward = -normalize(camera_to_world[2].xyz);
+        vec3 focus = origin + dir * (focus_distance / dot(dir, forward));
+        float r = 0.5 * aperture * sqrt(rand()), phi = 2.0 * PI * rand();
+        origin += r * cos(phi) * normalize(camera_to_world[0].xyz) + r * sin(phi) * normalize(camera_to_world[1].xyz);
+        dir = normalize(focus - origin);
+    }
 
     vec3 radiance = vec3(0.0);
     vec3 throughput = vec3(1.0);

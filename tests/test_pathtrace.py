@@ -500,6 +500,73 @@ def test_a_render_texture_in_a_glTF_slot_is_refused_by_both_ray_methods_by_name(
             r.render(scene, camera(), method=method)
 
 
+# ---------------------------------------------------------------------------------- thin lens
+def _spread(radiance) -> float:
+    """The variance along x (pixels^2) of an image's luminance about its centroid."""
+    w = radiance.astype(np.float64).sum(-1)
+    x = np.arange(w.shape[1]) + 0.5
+    cx = (w.sum(0) * x).sum() / w.sum()
+    return float((w.sum(0) * (x - cx) ** 2).sum() / w.sum())
+
+
+@pytest.mark.parametrize("depth, expected_blur", [(2.5, True), (4.0, False)])
+def test_a_thin_lens_blurs_off_focus_to_the_circle_of_confusion_and_keeps_the_focus_sharp(gl_available, depth,
+                                                                                          expected_blur):
+    """A tiny emissive square (side s) at distance d from a lens of diameter A focused
+    at f = 4 (the look_at centre's distance): its image is the square convolved with a
+    uniform disc of diameter c = A |d - f| / d on the focus plane, c H / (2 f tan(fovy/2))
+    pixels; a disc of diameter D has variance D^2 / 16 along x, a square s^2 / 12, the
+    pixel's box 1 / 12: so the measured variance gives D. In focus (d = f) the image
+    spreads as the pinhole's."""
+    size, fovy, aperture, side = 48, 40.0, 0.8, 0.12
+    scene = Scene(background=(0, 0, 0))
+    scene.add(_quad(side / 2, 4.0 - depth), material=Material(emission=(1, 1, 1), diffuse=(0, 0, 0)))
+    lens = Camera.perspective(fovy, near=0.5, far=20.0, aperture=aperture).look_at(EYE, (0, 0, 0), (0, 1, 0))
+    assert lens.focal_distance == pytest.approx(4.0)
+    per_unit = size / (2 * math.tan(math.radians(fovy / 2)))  # pixels per unit at distance 1
+    with sized(size, size) as rr:
+        blurred = rr.render(scene, lens, method="pathtrace", spp=128, max_bounces=0, outputs="radiance").radiance
+        pinhole = rr.render(scene, camera(fovy), method="pathtrace", spp=128, max_bounces=0,
+                            outputs="radiance").radiance
+    square = side * per_unit / depth
+    assert _spread(pinhole) < square ** 2 / 12 + 0.5, "the pinhole's image is the square's"
+    coc = aperture * abs(depth - 4.0) / depth * per_unit / 4.0
+    if expected_blur:
+        # smooth over pixels: the box filter adds 1/12 (a pixel-sized image, the pinhole's, is not smooth)
+        measured = 4 * math.sqrt(max(_spread(blurred) - square ** 2 / 12 - 1 / 12, 0.0))
+        assert coc > 6
+        assert measured == pytest.approx(coc, rel=0.05), (measured, coc)
+    else:
+        assert abs(_spread(blurred) - _spread(pinhole)) < 0.05, (_spread(blurred), _spread(pinhole))
+    area = square ** 2  # pixels; 128 samples each: over 1000 hits in all, a few per cent of noise
+    assert blurred.sum() / 3 == pytest.approx(area, rel=0.12) and pinhole.sum() / 3 == pytest.approx(area, rel=0.12)
+
+
+def test_a_lens_is_checked_recorded_and_refused_by_the_pinhole_methods_by_name(r):
+    from renderer.scene.camera_paths import camera_from_dict, camera_to_dict
+
+    for bad in (dict(aperture=-0.1), dict(aperture="wide"), dict(focus_distance=0.0), dict(focus_distance=-2)):
+        with pytest.raises((ArgumentError, ArgumentTypeError)):
+            Camera.perspective(40, **bad)
+    with pytest.raises(ArgumentError, match="orthographic"):
+        Camera("orthographic", aperture=0.1)
+    lens = Camera.perspective(40, near=0.5, far=20.0, aperture=0.3, focus_distance=2.5).look_at(EYE, (0, 0, 0),
+                                                                                                (0, 1, 0))
+    again = camera_from_dict(camera_to_dict(lens))
+    assert (again.aperture, again.focus_distance) == (0.3, 2.5)
+    rebuilt = Camera.from_record(lens.record(16, 16))
+    assert (rebuilt.aperture, rebuilt.focus_distance, rebuilt.focal_distance) == (0.3, 2.5, 2.5)
+    with pytest.raises(ArgumentError):
+        camera_from_dict({"eye": [0, 0, 4], "center": [0, 0, 0], "aperture": -1})
+    assert Camera.perspective(40).focal_distance == 1.0
+    scene = Scene(background=(0, 0, 0))
+    scene.add(shapes.sphere(1.0, 12, 6), material=Material(diffuse=(0.5, 0.5, 0.5)))
+    for method in ("raytrace", "raster"):
+        with pytest.raises(ArgumentError, match=rf"method '{method}' cannot draw: camera aperture"):
+            r.render(scene, lens, method=method)
+    assert r.render(scene, lens, method="pathtrace", spp=1).shape[:2] == (32, 32)
+
+
 # ---------------------------------------------------------------------------------- seeds, outputs
 def test_the_same_seed_gives_the_same_bytes_and_another_seed_independent_noise(r):
     scene = Scene(background=(0, 0, 0))

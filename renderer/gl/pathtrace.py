@@ -74,10 +74,12 @@ class ComputePathTracer:
 
     def begin(self, buffers, lights, camera, placed_lights, width: int, height: int, *, seed: int,
               max_bounces: int, ray_epsilon: float, background=(0.0, 0.0, 0.0), background_alpha: float = 1.0,
-              environment=None, environment_tables=None, tile: int = 64) -> None:
+              environment=None, environment_tables=None, tile: int = 64,
+              lens=(0.0, 1.0)) -> None:
         """Set up a frame: upload what changed, bind everything, clear the sums.
         ``environment``: the scene's Environment (its ``image`` and ``intensity``) with
-        its ``environment_tables``, or None."""
+        its ``environment_tables``, or None; ``lens``: (aperture diameter, focus
+        distance) of a thin lens (aperture 0: a pinhole)."""
         ctx = self.ctx
         textures = tuple(getattr(buffers, "textures", ()))
         if (environment is not None or textures) and self.textures is None:
@@ -110,6 +112,8 @@ class ComputePathTracer:
         _set(prog, "camera_to_world", tuple(np.asarray(camera.eye_to_world, np.float32).T.reshape(-1)))
         _set(prog, "lens", tuple(float(v) for v in camera.lens))
         _set(prog, "orthographic", int(camera.orthographic))
+        _set(prog, "aperture", float(lens[0]))
+        _set(prog, "focus_distance", float(lens[1]))
         _set(prog, "seed", int(seed) & 0xFFFFFFFF)
         _set(prog, "max_bounces", int(max_bounces))
         _set(prog, "ray_epsilon", float(ray_epsilon))

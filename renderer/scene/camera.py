@@ -24,13 +24,27 @@ class Camera:
 
     ``aspect=None`` takes the aspect ratio of the image being rendered;
     ``near``/``far`` of ``None`` are fitted to the scene's bounds at render time.
+    ``aperture``: a thin lens's diameter in scene units (0: a pinhole), focused at
+    ``focus_distance`` along the view axis (None: the distance to the ``look_at``
+    centre, or 1 without one); only the path tracer draws a lens (the other methods
+    refuse an aperture by name). A point at distance d then blurs to a circle of
+    diameter aperture |d - focus| / d on the focus plane.
     """
 
     def __init__(self, kind: str = "perspective", *, fovy: float = 45.0, aspect: float | None = None,
                  near: float | None = 0.1, far: float | None = 100.0, xmag: float = 1.0, ymag: float = 1.0,
-                 bounds: tuple | None = None, view=None):
+                 bounds: tuple | None = None, view=None, aperture: float = 0.0, focus_distance: float | None = None):
         choice(kind, "kind", KINDS)
         self.kind = kind
+        self.aperture = number(aperture, "aperture", "a non-negative number (the lens diameter)")
+        if self.aperture < 0:
+            raise ArgumentError(f"aperture must be a non-negative number (the lens diameter), got {aperture}")
+        if self.aperture > 0 and kind == "orthographic":
+            raise ArgumentError("aperture: a thin lens needs a perspective or frustum camera, not an orthographic one")
+        self.focus_distance = None if focus_distance is None else number(focus_distance, "focus_distance",
+                                                                         "a positive number")
+        if self.focus_distance is not None and self.focus_distance <= 0:
+            raise ArgumentError(f"focus_distance must be a positive number, got {focus_distance}")
         self.fovy = number(fovy, "fovy", "a number of degrees in (0, 180)")
         if kind == "perspective" and not 0.0 < self.fovy < 180.0:
             raise ArgumentError(f"fovy must be in (0, 180) degrees, got {fovy}")
@@ -63,12 +77,26 @@ class Camera:
     # construction -------------------------------------------------------------------
     @classmethod
     def perspective(cls, fovy: float | None = None, aspect: float | None = None, near: float | None = 0.1,
-                    far: float | None = 100.0, *, yfov: float | None = None) -> "Camera":
+                    far: float | None = 100.0, *, yfov: float | None = None, aperture: float = 0.0,
+                    focus_distance: float | None = None) -> "Camera":
         """Like ``gluPerspective``: ``fovy`` is the vertical field of view in
         **degrees** (default 45); or ``yfov`` in radians, as pyrender's and glTF's
         cameras give it. A ``fovy`` of at most pi (3.14...) degrees looks like
         radians and warns (:class:`~renderer.errors.RendererWarning`)."""
-        return cls("perspective", fovy=field_of_view(fovy, yfov), aspect=aspect, near=near, far=far)
+        return cls("perspective", fovy=field_of_view(fovy, yfov), aspect=aspect, near=near, far=far,
+                   aperture=aperture, focus_distance=focus_distance)
+
+    @property
+    def focal_distance(self) -> float:
+        """Where the lens focuses, along the view axis: ``focus_distance``, else the
+        ``look_at`` centre's distance along it, else 1."""
+        if self.focus_distance is not None:
+            return self.focus_distance
+        if self.center is not None:
+            depth = -(self.view[:3, :3] @ self.center + self.view[:3, 3])[2]
+            if depth > 0:
+                return float(depth)
+        return 1.0
 
     @classmethod
     def from_pose(cls, pose, convention: str = "opengl", *, fovy: float | None = None, yfov: float | None = None,
@@ -233,7 +261,8 @@ class Camera:
         far = self.far if far is None else number(far, "far")
         if near is None or far is None:
             raise ArgumentError("near and far are not known: pass the ones the frame was rendered with")
-        own = {"kind": self.kind, "aspect": self.aspect, "own_near": self.near, "own_far": self.far}
+        own = {"kind": self.kind, "aspect": self.aspect, "own_near": self.near, "own_far": self.far,
+               "aperture": self.aperture, "focus_distance": self.focus_distance}
         if self.kind == "perspective":
             own["fovy"] = self.fovy
         elif self.kind == "orthographic":
@@ -274,7 +303,8 @@ class Camera:
                 kind = own["kind"]
                 cam = cls(kind, fovy=own.get("fovy", 45.0), aspect=own.get("aspect"), near=own.get("own_near"),
                           far=own.get("own_far"), xmag=own.get("xmag", 1.0), ymag=own.get("ymag", 1.0),
-                          bounds=own.get("bounds"))
+                          bounds=own.get("bounds"), aperture=own.get("aperture", 0.0),
+                          focus_distance=own.get("focus_distance"))
                 return cam.set_view(view)
             k = data["K"]
             if k is None:

@@ -502,7 +502,8 @@ def path_from_dict(spec) -> CameraPath:
 # -------------------------------------------------------------------------------------
 # single cameras as plain data
 
-_CAMERA_FIELDS = ("eye", "center", "up", "view", "fovy", "near", "far", "fx", "fy", "cx", "cy", "kind", "xmag", "ymag")
+_CAMERA_FIELDS = ("eye", "center", "up", "view", "fovy", "near", "far", "fx", "fy", "cx", "cy", "kind", "xmag", "ymag",
+                  "aperture", "focus_distance")
 
 
 def camera_from_dict(spec, width: int | None = None, height: int | None = None) -> Camera:
@@ -535,6 +536,10 @@ def camera_from_dict(spec, width: int | None = None, height: int | None = None) 
         cam = Camera.perspective(spec.get("fovy", DEFAULT_FOVY), None, near, far)
     else:
         raise ArgumentError(f"camera kind must be perspective or orthographic, got {spec.get('kind')!r}")
+    if "aperture" in spec or "focus_distance" in spec:  # checked as Camera checks them
+        lens = Camera(cam.kind, fovy=cam.fovy, aperture=spec.get("aperture", 0.0),
+                      focus_distance=spec.get("focus_distance"))
+        cam.aperture, cam.focus_distance = lens.aperture, lens.focus_distance
     if "view" in spec:
         if "eye" in spec or "center" in spec:
             raise ArgumentError("camera: give either view or eye/center/up, not both")
@@ -567,6 +572,10 @@ def camera_to_dict(camera: Camera) -> dict:
         d.update(eye=camera.eye.tolist(), center=camera.center.tolist(), up=camera.up.tolist())
     else:
         d["view"] = camera.view.tolist()
+    if camera.aperture > 0:
+        d["aperture"] = camera.aperture
+    if camera.focus_distance is not None:
+        d["focus_distance"] = camera.focus_distance
     if camera.near is not None:
         d["near"] = camera.near
     if camera.far is not None:

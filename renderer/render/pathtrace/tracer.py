@@ -37,6 +37,14 @@ class PathImage:
     seconds: float
 
 
+def thin_lens(camera) -> tuple[float, float]:
+    """(aperture diameter, focus distance along the view axis) of a frame's camera;
+    (0, 1) for a pinhole."""
+    if camera is None or getattr(camera, "aperture", 0.0) <= 0:
+        return (0.0, 1.0)
+    return (float(camera.aperture), float(camera.focal_distance))
+
+
 def ray_epsilon(buffers) -> float:
     """How far new rays start from a surface: a ten-thousandth of the scene's size,
     plus what float32 resolves at the scene's largest coordinate."""
@@ -77,7 +85,8 @@ class PathTracer:
         self.gpu.begin(buffers, lights, ray_camera(frame.view, frame.projection), frame.lights, width, height,
                        seed=options.seed, max_bounces=options.max_bounces, ray_epsilon=ray_epsilon(buffers),
                        background=frame.background, background_alpha=getattr(frame, "background_alpha", 1.0),
-                       environment=environment, environment_tables=tables, tile=TILE)
+                       environment=environment, environment_tables=tables, tile=TILE,
+                       lens=thin_lens(getattr(frame, "camera", None)))
         total = options.passes
         shown_total = options.spp if options.time_limit is None or options.spp is not None else None
         start = time.perf_counter()

@@ -25,6 +25,7 @@ RASTER_OPTIONS = {
     "wireframe": "wireframe",
     "shading": "shading override (the ray tracer shades per pixel)",
     "shadows_off": "shadows=False (the ray tracer always traces shadows)",
+    "aperture": "camera aperture (depth of field: the ray tracer traces one ray per pixel through a pinhole)",
 }
 
 
