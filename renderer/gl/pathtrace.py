@@ -83,14 +83,15 @@ class ComputePathTracer:
 
     def begin(self, buffers, lights, camera, placed_lights, width: int, height: int, *, seed: int,
               max_bounces: int, ray_epsilon: float, background=(0.0, 0.0, 0.0), background_alpha: float = 1.0,
-              environment=None, environment_tables=None, tile: int = 64) -> int:
+              environment=None, environment_tables=None, tile: int = 64, lens=(0.0, 1.0)) -> int:
         """Set up a frame: upload what changed, bind everything, clear the sums.
         ``environment``: the scene's Environment (its ``image`` and ``intensity``) with
-        its ``environment_tables``, or None. Returns the frame's ``generation``."""
+        its ``environment_tables``, or None; ``lens``: (aperture diameter, focus
+        distance) of a thin lens (aperture 0: a pinhole). Returns the frame's ``generation``."""
         self._frame = dict(buffers=buffers, lights=lights, camera=camera, placed_lights=placed_lights, width=width,
                            height=height, seed=seed, max_bounces=max_bounces, ray_epsilon=ray_epsilon,
                            background=background, background_alpha=background_alpha, environment=environment,
-                           environment_tables=environment_tables, tile=tile)
+                           environment_tables=environment_tables, tile=tile, lens=lens)
         self.generation += 1
         self._bind(clear=True, **self._frame)
         return self.generation
@@ -106,7 +107,7 @@ class ComputePathTracer:
 
     def _bind(self, *, clear: bool, buffers, lights, camera, placed_lights, width: int, height: int, seed: int,
               max_bounces: int, ray_epsilon: float, background, background_alpha: float, environment,
-              environment_tables, tile: int) -> None:
+              environment_tables, tile: int, lens) -> None:
         ctx = self.ctx
         textures = tuple(getattr(buffers, "textures", ()))
         if (environment is not None or textures) and self.textures is None:
@@ -141,6 +142,8 @@ class ComputePathTracer:
         _set(prog, "camera_to_world", tuple(np.asarray(camera.eye_to_world, np.float32).T.reshape(-1)))
         _set(prog, "lens", tuple(float(v) for v in camera.lens))
         _set(prog, "orthographic", int(camera.orthographic))
+        _set(prog, "aperture", float(lens[0]))
+        _set(prog, "focus_distance", float(lens[1]))
         _set(prog, "seed", int(seed) & 0xFFFFFFFF)
         _set(prog, "max_bounces", int(max_bounces))
         _set(prog, "ray_epsilon", float(ray_epsilon))
