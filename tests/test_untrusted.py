@@ -29,6 +29,7 @@ from renderer.io.files import TEMP_PREFIX, ReadPolicy, check_output, clean_stale
 from renderer.loaders.keyscript import load_keyscript, parse_keyscript
 from renderer.loaders.scene_file import load_scene, parse_scene
 
+from cli_inproc import run_cli
 from conftest import REPO
 
 CAM = "camera 0 0 5 0 0 0 0 1 0 45\n"
@@ -36,7 +37,13 @@ SCENE = "size 32 24\n" + CAM + "point 0 0 5 1 1 1\ndiffuse 1 0 0\nsphere 0 0 0 1
 ENV = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
 
 
-def cli(*args, cwd=None, timeout=120):
+def cli(*args, cwd=None, env=None):
+    """The command in this process (tests/cli_inproc.py): what it does, not what its
+    process does; :func:`cli_process` for that."""
+    return run_cli(*args, cwd=cwd, env=env)
+
+
+def cli_process(*args, cwd=None, timeout=120):
     return subprocess.run([sys.executable, "-m", "renderer", *map(str, args)], capture_output=True, text=True,
                           cwd=cwd, env=ENV, timeout=timeout)
 
@@ -236,7 +243,7 @@ def test_ctrl_c_is_honoured_between_draw_calls(gl_available, tmp_path):
 def test_timeout_stops_a_render(gl_available, tmp_path):
     scene = render_scene_that_takes_seconds(tmp_path)
     t0 = time.monotonic()
-    res = cli("render", scene, "-o", tmp_path / "o.png", "--timeout", "1.5")
+    res = cli_process("render", scene, "-o", tmp_path / "o.png", "--timeout", "1.5")  # the watchdog may end it
     elapsed = time.monotonic() - t0
     if res.returncode == 0:
         pytest.skip("the render finished within the time limit")
@@ -353,8 +360,7 @@ def test_sandbox_from_the_command_line_and_the_environment(gl_available, sandbox
     root = sandbox
     (root / "scenes" / "s.txt").write_text(SCENE + "texture ../private/secret.png\ncube 1\n")
     for args, env in [(["--sandbox"], {}), ([], {"RENDERER_SANDBOX": "1"})]:
-        res = subprocess.run([sys.executable, "-m", "renderer", "render", str(root / "scenes" / "s.txt"), "-o",
-                              str(root / "o.png"), *args], capture_output=True, text=True, env={**ENV, **env})
+        res = cli("render", root / "scenes" / "s.txt", "-o", root / "o.png", *args, env=env)
         line = one_error_line(res)
         assert "s.txt:6: texture: texture image " in line and "private/secret.png is outside" in line
     (root / "scenes" / "s.txt").write_text(SCENE + "texture ../assets/shared.png\ncube 1\n")

@@ -27,6 +27,7 @@ from renderer.errors import FileAccessError, OutputError, RendererError, SceneBu
 from renderer.io.files import ReadPolicy, check_output, read_bytes, write_outputs
 from renderer.loaders.scene_file import load_scene, parse_scene
 
+from cli_inproc import run_cli
 from conftest import REPO
 
 CAM = "camera 0 0 5 0 0 0 0 1 0 45\n"
@@ -34,7 +35,13 @@ SCENE = "size 32 24\n" + CAM + "point 0 0 5 1 1 1\ndiffuse 1 0 0\nsphere 0 0 0 1
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), str(REPO / "tests"), os.environ.get("PYTHONPATH", "")])}
 
 
-def cli(*args, cwd=None, timeout=120, env=None):
+def cli(*args, cwd=None, env=None):
+    """The command in this process (tests/cli_inproc.py): what it does, not what its
+    process does; :func:`cli_process` for that."""
+    return run_cli(*args, cwd=cwd, env=env)
+
+
+def cli_process(*args, cwd=None, timeout=120, env=None):
     return subprocess.run([sys.executable, "-m", "renderer", *map(str, args)], capture_output=True, text=True,
                           cwd=cwd, env={**ENV, **(env or {})}, timeout=timeout)
 
@@ -248,7 +255,7 @@ def test_a_fifo_at_an_output_path_does_not_block_the_resume_check(gl_available, 
         {"scene": "s.txt", "output": "a.png"}, {"scene": "s.txt", "output": "b.png"},
         {"scene": "s.txt", "outputs": ["color", "normals"], "output": "c.png"}])
     try:
-        res = no_traceback(cli("batch", jobs, "--workers", "1", timeout=60))
+        res = no_traceback(cli_process("batch", jobs, "--workers", "1", timeout=60))
     except subprocess.TimeoutExpired:
         pytest.fail("the batch blocked on a FIFO")
     errors = [line for line in res.stderr.splitlines() if line.startswith("renderer: jobs.jsonl:")]
@@ -257,9 +264,9 @@ def test_a_fifo_at_an_output_path_does_not_block_the_resume_check(gl_available, 
 
 def test_a_fifo_or_a_device_as_the_jobs_file_is_refused_at_once(tmp_path, no_hang):
     os.mkfifo(tmp_path / "jobs.jsonl")
-    line = one_error_line(cli("batch", tmp_path / "jobs.jsonl", timeout=30))
+    line = one_error_line(cli("batch", tmp_path / "jobs.jsonl"))
     assert "is a FIFO (named pipe), not a regular file" in line, line
-    line = one_error_line(cli("batch", "/dev/zero", timeout=30))
+    line = one_error_line(cli("batch", "/dev/zero"))
     assert "is a character device" in line, line
 
 
