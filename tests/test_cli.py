@@ -1,4 +1,6 @@
-"""The command line, run as a user runs it (a subprocess)."""
+"""The command line, as a user runs it: in this process through ``renderer.cli.main``
+(tests/cli_inproc.py, which restores what a command changes), and ``python -m
+renderer`` itself as a subprocess."""
 
 from __future__ import annotations
 
@@ -10,12 +12,19 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from cli_inproc import run_cli
 from conftest import REPO
 
 SCENES = REPO / "scenes"
 
 
 def run(*args, cwd=None):
+    """``renderer ARGS`` in this process, from ``cwd`` (default: the checkout)."""
+    return run_cli(*args, cwd=cwd or REPO)
+
+
+def run_process(*args, cwd=None):
+    """``python -m renderer ARGS``, a process of its own."""
     env = dict(os.environ)
     env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
     return subprocess.run([sys.executable, "-m", "renderer", *map(str, args)], capture_output=True, text=True,
@@ -88,9 +97,9 @@ def test_impossible_size_is_refused(gl_available, tmp_path):
 
 
 def test_python_dash_m_and_help():
-    res = run("--help")
+    res = run_process("--help")
     assert res.returncode == 0 and "render" in res.stdout and "info" in res.stdout
-    res = run("render", "--help")
+    res = run_process("render", "--help")
     assert "--samples" in res.stdout and "--depth" in res.stdout
 
 

@@ -1,5 +1,5 @@
 """``renderer render --outputs``: the files it writes, the camera JSON sidecar, and
-its errors, run as a user runs it (a subprocess)."""
+its errors, run as a user runs it (in process: see tests/test_cli.py's ``run``)."""
 
 from __future__ import annotations
 
