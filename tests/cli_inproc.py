@@ -34,9 +34,16 @@ def _default_warning_filters():
     warnings.filterwarnings("default", category=DeprecationWarning, module="__main__")
 
 
-def run_cli(*args, cwd=None, env=None, stdin: str | None = None) -> subprocess.CompletedProcess:
+class RanTooLong(BaseException):
+    """The command ran past ``run_cli``'s ``limit`` (what a subprocess's timeout was)."""
+
+
+def run_cli(*args, cwd=None, env=None, stdin: str | None = None, limit: float | None = None
+            ) -> subprocess.CompletedProcess:
     """``renderer ARGS...`` in process: ``cwd`` is the working directory for the
-    command, ``env`` variables are set (a value of None removes one) for it only."""
+    command, ``env`` variables are set (a value of None removes one) for it only.
+    ``limit`` seconds in (where no other timer runs), :class:`RanTooLong` is raised: for
+    a command that would block for good if the bug came back (a server that starts)."""
     from renderer.cli import main
 
     argv = [str(a) for a in args]
@@ -64,6 +71,11 @@ def run_cli(*args, cwd=None, env=None, stdin: str | None = None) -> subprocess.C
         sys.argv = ["renderer", *argv]
         if stdin is not None:
             sys.stdin = io.StringIO(stdin)
+        if limit is not None and timer_was_idle:
+            def too_long(signum, frame):
+                raise RanTooLong(f"renderer {' '.join(argv)}: still running after {limit:g} s")
+            signal.signal(signal.SIGALRM, too_long)
+            signal.setitimer(signal.ITIMER_REAL, limit)
         with warnings.catch_warnings():
             _default_warning_filters()
             warnings.showwarning = showwarning

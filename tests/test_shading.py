@@ -307,10 +307,9 @@ def test_per_vertex_colours_replace_the_diffuse_colour(make_renderer):
 
 
 def test_scene_file_shading_state_and_command_line_override(gl_available, tmp_path):
-    import subprocess
-    import sys
-
     from PIL import Image
+
+    from cli_inproc import run_cli
 
     from renderer.loaders.scene_file import parse_scene
 
@@ -333,9 +332,7 @@ sphere 0 0 0 1
     for extra in ([], ["--shading", "phong"]):
         out = tmp_path / f"o{len(extra)}.png"
         # a HW3 file (its sphere): `--method auto` would ray-trace it, and shading is the rasterizer's
-        res = subprocess.run([sys.executable, "-m", "renderer", "render", str(path), "-o", str(out), "--method",
-                              "raster", *extra],
-                             capture_output=True, text=True)
+        res = run_cli("render", path, "-o", out, "--method", "raster", *extra)  # in process (tests/cli_inproc.py)
         assert res.returncode == 0, res.stderr
         outs[len(extra)] = np.asarray(Image.open(out)).astype(int)
     from renderer.render.offscreen import OffscreenRenderer

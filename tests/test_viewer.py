@@ -23,6 +23,7 @@ import pytest
 
 from renderer import Camera, DirectionalLight, Material, PointLight, Scene, shapes, transforms
 
+from cli_inproc import run_cli
 from conftest import no_gl
 
 REPO = Path(__file__).resolve().parents[1]
@@ -637,9 +638,7 @@ def test_multi_view_key_shows_each_camera_in_its_cell_as_render_grid(make_viewer
 
 # --------------------------------------------------------------------------------------
 def test_view_without_a_display_says_so_in_one_line():
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    proc = subprocess.run([sys.executable, "-m", "renderer", "view", str(SPHERES)], env=env, cwd=REPO,
-                          capture_output=True, text=True, timeout=60)
+    proc = run_cli("view", SPHERES, env={"DISPLAY": None, "WAYLAND_DISPLAY": None}, cwd=REPO, limit=60)
     assert proc.returncode != 0
     assert proc.stdout == ""
     lines = proc.stderr.strip().splitlines()

@@ -36,6 +36,7 @@ from PIL import Image
 from renderer import Camera, DirectionalLight, Material, Scene, shapes, transforms
 from renderer.errors import ArgumentError, EventError
 
+from cli_inproc import run_cli
 from conftest import REPO, course_file
 
 aiohttp = pytest.importorskip("aiohttp", reason="aiohttp is not installed: pip install -e '.[test]'")
@@ -756,10 +757,10 @@ def test_signals_stop_the_server_cleanly(gl_available, sig):
         urllib.request.urlopen(url, timeout=2)  # nothing listens any more
 
 
+# these two fail before the server listens: they run in process (tests/cli_inproc.py)
 def test_serve_refuses_a_foreign_host(gl_available):
     # not loopback: a warning, then (TEST-NET-1 is no address of this machine) no socket at all
-    res = subprocess.run([sys.executable, "-m", "renderer", "serve", str(SPHERES), "--host", "192.0.2.1",
-                          "--size", "32x24", "--port", "0"], cwd=REPO, capture_output=True, text=True, timeout=120)
+    res = run_cli("serve", SPHERES, "--host", "192.0.2.1", "--size", "32x24", "--port", "0", cwd=REPO, limit=120)
     assert "warning: listening on 192.0.2.1, not only this machine" in res.stderr
     assert res.returncode == 2 and "cannot listen on 192.0.2.1" in res.stderr
 
@@ -784,12 +785,10 @@ def test_serve_applies_the_sandbox_and_budgets(tmp_path):
     folder = tmp_path / "scene"
     folder.mkdir()
     (folder / "s.txt").write_text(f"size 32 24\ncamera 0 0 5 0 0 0 0 1 0 45\nmesh {outside}\n")
-    res = subprocess.run([sys.executable, "-m", "renderer", "serve", str(folder / "s.txt"), "--sandbox", "--port", "0"],
-                         cwd=REPO, capture_output=True, text=True, timeout=60)
+    res = run_cli("serve", folder / "s.txt", "--sandbox", "--port", "0", cwd=REPO, limit=60)
     assert res.returncode == 2 and "s.txt:3:" in res.stderr and "sandbox" in res.stderr.lower(), res.stderr
-    res = subprocess.run([sys.executable, "-m", "renderer", "serve", str(SPHERES), "--size", "4000x4000",
-                          "--max-pixel-samples", "1M", "--port", "0"], cwd=REPO, capture_output=True, text=True,
-                         timeout=60)
+    res = run_cli("serve", SPHERES, "--size", "4000x4000", "--max-pixel-samples", "1M", "--port", "0", cwd=REPO,
+                  limit=60)
     assert res.returncode == 2 and "max-pixel-samples" in res.stderr, res.stderr
 
 
