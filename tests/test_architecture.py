@@ -6,6 +6,7 @@ import, including the ones inside functions), so nothing is imported to check.""
 from __future__ import annotations
 
 import ast
+import functools
 import re
 import subprocess
 import sys
@@ -41,7 +42,8 @@ def module_name(path: Path) -> str:
 MODULES = {module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
 
 
-def imports_of(name: str) -> list[tuple[str, int]]:
+@functools.lru_cache(maxsize=None)  # each file is parsed once for all the tests (the files do not change)
+def imports_of(name: str) -> tuple[tuple[str, int], ...]:
     """(imported module, line) for every import statement in module ``name``:
     absolute names as written; relative ones resolved; ``from pkg import mod``
     as ``pkg.mod`` when ``mod`` is a module of ours."""
@@ -60,7 +62,7 @@ def imports_of(name: str) -> list[tuple[str, int]]:
                 target = node.module
             subs = [f"{target}.{a.name}" for a in node.names if f"{target}.{a.name}" in MODULES]
             out += [(s, node.lineno) for s in subs] or [(target, node.lineno)]
-    return out
+    return tuple(out)
 
 
 def internal_graph() -> dict[str, set[str]]:
