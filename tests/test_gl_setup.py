@@ -13,6 +13,7 @@ from renderer import Camera, Material, PointLight, Scene, shapes
 from renderer.errors import GLUnavailableError, ShaderError
 from renderer.gl.programs import ShaderSource, build_program
 
+from cli_inproc import run_cli
 from conftest import REPO, no_gl
 
 
@@ -62,7 +63,7 @@ def _run(args, **env):
 
 
 def test_renderer_info_prints_backend_and_limits(gl_available):
-    out = _run(["info"])
+    out = run_cli("info", cwd=REPO)  # in process (tests/cli_inproc.py); the library loading below needs fresh ones
     assert out.returncode == 0, out.stderr
     for key in ("backend:", "GL renderer:", "GL version:", "max texture size:", "max samples:", "max renderbuffer size:"):
         assert key in out.stdout
@@ -91,7 +92,7 @@ def test_no_opengl_at_all_is_one_clear_line():
 
 
 def test_unknown_backend_is_refused():
-    out = _run(["info"], RENDERER_GL="vulkan")
+    out = run_cli("info", env={"RENDERER_GL": "vulkan"}, cwd=REPO)  # refused before any library is loaded
     assert out.returncode == 1 and "RENDERER_GL" in out.stderr
 
 
