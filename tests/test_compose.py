@@ -590,3 +590,22 @@ def test_an_environment_is_seen_and_lights_under_the_path_tracer(renderer_):
     traced = renderer_.render(scene, CAMERA, method="pathtrace", spp=8, outputs="radiance,depth")
     assert np.allclose(traced.radiance[0, 0], 0.5), "rays that miss see the environment, not the background"
     assert traced.radiance[np.isfinite(traced.depth)].mean() > 0.1, "and it lights the sphere"
+
+
+@pytest.mark.parametrize("method, post", [("raster", None), ("raster", "tonemap"), ("raytrace", None),
+                                          ("pathtrace", None)])
+def test_the_background_is_encoded_as_every_colour_is(gl_available, method, post):
+    """A background of linear 0.2 under srgb=True is 124 (sRGB) whichever method
+    draws it and with or without a pass over the image (the rasterizer cleared with
+    the raw value, 51, unless a post pass ran)."""
+    from renderer.render.offscreen import OffscreenRenderer
+
+    scene = Scene(background=(0.2, 0.2, 0.2))
+    scene.add(_quad(), material=Material(diffuse=(1, 1, 1)), matrix=np.diag([0.1, 0.1, 1.0, 1.0]))
+    scene.add(PointLight(position=EYE))
+    kwargs = {"post": [ToneMap(curve="clamp")]} if post else {}
+    if method == "pathtrace":
+        kwargs.update(spp=1)
+    with OffscreenRenderer(SIZE, SIZE, samples=1, srgb=True) as r:
+        image = r.render(scene, CAMERA, method=method, **kwargs)
+    assert np.abs(image[0, 0, :3].astype(int) - round(_srgb(0.2) * 255)).max() <= 1, image[0, 0]

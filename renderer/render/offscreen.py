@@ -339,9 +339,15 @@ class OffscreenRenderer:
                 self._hdr = ColorTarget(self._context().ctx, self.width, self.height, self.samples, dtype="f4")
             target = self._hdr
 
+        # The background is a linear colour like every other: encoded where the output is
+        # (by the shaders' encode_output for surfaces, here for the clear; a chain encodes
+        # it with everything else at its end), as the ray tracer and the path tracer do.
+        shown_background = _srgb_colour(frame.background) if self.srgb else tuple(frame.background)
+        clear_with = frame.background if chain else shown_background
+
         def bind():
             target.use()
-            target.clear(frame.background, frame.background_alpha)
+            target.clear(clear_with, frame.background_alpha)
 
         self._frames.draw_colour(scene, frame, options, bind, shadow_resolution=shadow_resolution,
                                  normal_pass=normal_pass)
@@ -355,7 +361,7 @@ class OffscreenRenderer:
         else:  # RGB only where no alpha is needed to make it
             color = target.read(3 if channels == 3 and frame.background_alpha >= 1.0 else 4)
         if frame.background_alpha < 1.0:  # coverage in alpha, straight colours
-            color = straight_alpha(color, frame.background)
+            color = straight_alpha(color, shown_background)
         return color if color.shape[2] == channels else np.ascontiguousarray(color[:, :, :channels])
 
     def post_process(self, image: np.ndarray, post, surface: np.ndarray | None = None) -> np.ndarray:
@@ -500,6 +506,12 @@ def _light_indices(lights) -> frozenset:
     if not all(isinstance(i, (int, np.integer)) and not isinstance(i, bool) for i in keep):
         raise ArgumentTypeError(f"lights must be whole numbers (indices of the scene's lights), got {sorted(keep, key=str)}")
     return keep
+
+
+def _srgb_colour(rgb) -> tuple:
+    """A linear colour sRGB-encoded (IEC 61966-2-1), as ``include/output.glsl`` encodes."""
+    c = np.clip(np.asarray(rgb, np.float64)[:3], 0.0, 1.0)
+    return tuple(float(v) for v in np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1 / 2.4) - 0.055))
 
 
 def _steps(chain) -> list:
