@@ -101,9 +101,12 @@ def run_cli(*args, cwd=None, env=None, stdin: str | None = None, limit: float | 
         os.environ.update(old_env)
         os.chdir(old_cwd)
         # scene factories imported from the folders the command put on sys.path are
-        # forgotten with them (the next test's module of the same name is its own)
+        # forgotten with them (the next test's module of the same name is its own);
+        # never a module of a package imported before (renderer's own, imported lazily)
         added = [os.path.abspath(p) for p in sys.path if p not in old_path]
         for name in set(sys.modules) - old_modules:
+            if name.partition(".")[0] in old_modules:
+                continue
             file = getattr(sys.modules[name], "__file__", None) or ""
             if any(os.path.abspath(file).startswith(folder + os.sep) for folder in added):
                 del sys.modules[name]
