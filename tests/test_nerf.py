@@ -131,3 +131,32 @@ def test_dataset_writes_the_geometry_outputs_asked_for(gl_available, tmp_path):
     assert len(json.loads((out / "transforms.json").read_text())["frames"]) == 2
     res = run("dataset", SCENES / "teapot_room.txt", "--views", "2", "--out", out, "--outputs", "color,motion")
     assert res.returncode == 2 and "unknown output 'motion'" in res.stderr
+
+
+def test_dataset_and_turntable_render_each_view_once_with_its_depth(gl_available, tmp_path, monkeypatch):
+    """A dataset view's colour and depth come from one render(outputs=...) call (the
+    batch's render_outputs), not a colour render and a render_depth; a turntable
+    frame is one render too."""
+    from renderer.cli import main
+    from renderer.render.offscreen import OffscreenRenderer
+
+    calls = []
+    real_render = OffscreenRenderer.render
+
+    def render(self, *args, **kwargs):
+        calls.append(kwargs.get("outputs"))
+        return real_render(self, *args, **kwargs)
+
+    def render_depth(self, *args, **kwargs):
+        raise AssertionError("depth drawn by a pass of its own")
+
+    monkeypatch.setattr(OffscreenRenderer, "render", render)
+    monkeypatch.setattr(OffscreenRenderer, "render_depth", render_depth)
+    assert main(["dataset", str(SCENES / "teapot_room.txt"), "--views", "3", "--out", str(tmp_path / "ds"),
+                 "--size", "32x24", "--samples", "1", "--depth", "--workers", "1", "--quiet"]) == 0
+    assert calls == [["color", "depth"]] * 3
+    assert len(list((tmp_path / "ds" / "depth").glob("*.png"))) == 3
+    calls.clear()
+    assert main(["turntable", str(SCENES / "teapot_room.txt"), "--frames", "3", "--out-dir", str(tmp_path / "tt"),
+                 "--size", "32x24", "--samples", "1", "--workers", "1", "--quiet"]) == 0
+    assert calls == [None] * 3
