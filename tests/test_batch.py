@@ -431,3 +431,90 @@ def test_a_task_is_rendered_once_with_every_output_it_asks_for(gl_available, mon
     res = render_many([traced], workers=1)
     assert res.ok, res[0].error
     assert calls == [("render", None), ("render", ["depth", "normals", "instance"])]
+
+
+def test_one_worker_writes_on_a_thread_while_the_next_frame_renders_bounded(gl_available, tmp_path, monkeypatch):
+    """With one worker the PNGs are compressed and written on a writer thread, at
+    most WRITE_AHEAD rendered frames waiting; a write error fails that frame (and
+    no other), and the error is reported in its result."""
+    import dataclasses
+    import threading
+
+    from renderer.errors import OutputError
+    from renderer.render import batch
+
+    rendered, written, threads, most, failed = [], [], set(), [0], []
+    real_render = batch.render_outputs
+    real_write = OUTPUTS["color"].write
+
+    def render_outputs(*args, **kwargs):
+        rendered.append(1)
+        return real_render(*args, **kwargs)
+
+    def write(path, data):
+        threads.add(threading.current_thread().name)
+        most[0] = max(most[0], len(rendered) - len(written))
+        time.sleep(0.02)  # a slow disk: rendering goes ahead, as far as it may
+        if Path(path).name == "0002.png" and not failed:
+            failed.append(path)
+            raise OutputError(f"cannot write output {path}: no space left on the device")
+        real_write(path, data)
+        written.append(path)
+
+    monkeypatch.setattr(batch, "render_outputs", render_outputs)
+    monkeypatch.setitem(OUTPUTS, "color", dataclasses.replace(OUTPUTS["color"], write=write))
+    job = {"scene": str(SCENES / "teapot_room.txt"), "size": [32, 24], "samples": 1,
+           "path": {"kind": "orbit", "frames": 8}, "output": str(tmp_path / "{frame:04d}.png")}
+    res = render_many([job], workers=1)
+    assert res.workers == 1 and res.done == 7 and res.failed == 1
+    assert res[2].status == "failed" and "no space left" in res[2].error
+    assert threads and all(t.startswith("frame-writer") for t in threads)
+    assert 1 < most[0] <= 1 + batch.WRITE_AHEAD  # rendering went ahead of the writes, as far as allowed
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"{i:04d}.png" for i in range(8) if i != 2]
+    assert all(png_complete(tmp_path / f"{i:04d}.png") for i in range(8) if i != 2)
+    again = render_many([job], workers=1)
+    assert again.done == 1 and again.skipped == 7  # the failed frame is rendered again
+
+
+def test_a_batch_fsyncs_once_at_the_end_unless_told_per_file(gl_available, tmp_path, monkeypatch):
+    """Files are renamed into place without an fsync each and synced once (every
+    file, then its folder) when the batch ends; RENDERER_FSYNC=file syncs each
+    before it is put in place."""
+    from renderer.io import files
+
+    synced, each = [], []
+    real_sync_files, real_fsync = files.sync_files, os.fsync
+
+    def sync_files(paths):
+        paths = list(paths)
+        synced.extend(paths)
+        return real_sync_files(paths)
+
+    def fsync(fd):
+        each.append(fd)
+        return real_fsync(fd)
+
+    monkeypatch.setattr(files, "sync_files", sync_files)
+    monkeypatch.setattr(os, "fsync", fsync)
+    job = {"scene": str(SCENES / "teapot_room.txt"), "size": [32, 24], "samples": 1,
+           "path": {"kind": "orbit", "frames": 3}, "output": str(tmp_path / "a" / "{frame:04d}.png")}
+    assert render_many([job], workers=1).done == 3
+    assert sorted(Path(p).name for p in synced) == ["0000.png", "0001.png", "0002.png"]
+    assert len(each) == 3 + 1  # at the end: each file once, then the folder
+    synced.clear(), each.clear()
+    monkeypatch.setenv("RENDERER_FSYNC", "file")
+    job["output"] = str(tmp_path / "b" / "{frame:04d}.png")
+    assert render_many([job], workers=1).done == 3
+    assert synced == [] and len(each) == 3  # before each rename, none after
+
+
+def test_a_small_batch_gets_one_worker_a_large_one_a_worker_a_core(monkeypatch):
+    from renderer.render import batch
+
+    monkeypatch.setattr(batch, "cores", lambda: 2)
+    small = [{"size": [320, 240]}] * 100  # 7.7 M pixels: a dataset of 100 views
+    assert batch.default_workers(small) == 1
+    assert batch.default_workers([{"size": [1920, 1080]}] * 36) == 2  # 75 M
+    assert batch.default_workers([{"size": [320, 240], "method": "pathtrace", "spp": 1024}] * 36) == 2
+    assert batch.default_workers([{"size": None}] * 36) == 1  # the default size
+    assert batch.default_workers() == 2

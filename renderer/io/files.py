@@ -39,6 +39,8 @@ import os
 import re
 import secrets
 import stat
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable
@@ -411,7 +413,8 @@ class _Staged:
         with os.fdopen(self.fd, "wb", closefd=False) as f:
             encode(f)
             f.flush()
-        os.fsync(self.fd)
+        if _sync_each():
+            os.fsync(self.fd)
 
     def commit(self) -> None:
         if self.temp is None:
@@ -442,6 +445,63 @@ class _Staged:
         if self.dir_fd is not None:
             os.close(self.dir_fd)
             self.dir_fd = None
+
+
+_SYNC = threading.local()
+
+
+def _sync_each() -> bool:
+    return getattr(_SYNC, "each", True)
+
+
+@contextmanager
+def deferred_sync():
+    """In this block (in this thread), :func:`write_outputs` does not ``fsync`` each
+    file before putting it in place; the caller makes the files durable once, with
+    :func:`sync_files`, when a batch of them is written (one ``fsync`` a file and one
+    a folder, instead of a journal commit a file). A crash before then can leave a
+    file that was put in place without its data (empty or truncated, on some file
+    systems): callers check what they resume from (a batch's frames are read whole
+    before they are skipped)."""
+    before = _sync_each()
+    _SYNC.each = False
+    try:
+        yield
+    finally:
+        _SYNC.each = before
+
+
+def sync_files(paths: Iterable) -> int:
+    """``fsync`` each file of ``paths`` once, then each of their folders once (so the
+    renames that put them in place are durable too); files gone since are skipped.
+    Returns how many files were synced."""
+    synced, folders = 0, {}
+    for path in dict.fromkeys(os.fsdecode(os.fspath(p)) for p in paths):
+        try:
+            fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+        except OSError:
+            continue
+        try:
+            if stat.S_ISREG(os.fstat(fd).st_mode):
+                os.fsync(fd)
+                synced += 1
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
+        folders[os.path.dirname(os.path.abspath(path))] = None
+    for folder in folders:
+        try:
+            fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
+        except OSError:
+            continue
+        try:
+            os.fsync(fd)
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
+    return synced
 
 
 def _temp_name(folder: str) -> str:
@@ -490,7 +550,8 @@ def _running(pid: int) -> bool:
 
 def write_outputs(items: Iterable[tuple[OutputTarget, Callable]]) -> list[Path]:
     """Write every ``(target, encode)`` (``encode(file)`` writes the bytes), all or
-    none: each is encoded and synced into a temporary file first, and only when all
+    none: each is encoded and synced (unless in a :func:`deferred_sync` block) into a
+    temporary file first, and only when all
     of them are does any replace its target. Errors (a full disk, a folder made
     read-only since the check) are :class:`OutputError` s naming the file."""
     items = list(items)

@@ -46,6 +46,7 @@ never stops the others.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import dataclasses
 import json
 import math
@@ -1013,6 +1014,16 @@ def run_task(task: dict) -> FrameResult:
     """Render one frame of one job (a task of :func:`plan`) and write its files, in
     this process, with this thread's cached renderer and scene. Errors come back in
     the result; only an interrupt propagates."""
+    result, write = render_task(task)
+    return result if write is None else write()
+
+
+def render_task(task: dict) -> tuple[FrameResult, Callable | None]:
+    """The first half of :func:`run_task`: render the frame and encode its outputs
+    (``OutputKind.encode``, in this thread: an encode error fails the frame before
+    any file is written) and return its result with the function that writes its
+    files (compressing them: ``OutputKind.write``) and returns the finished result,
+    which may run on another thread (None: nothing to write, the result is final)."""
     start = time.perf_counter()
     result = FrameResult(task["index"], task["frame"], "failed", task["label"], of=task.get("of", 1))
     try:
@@ -1030,15 +1041,11 @@ def run_task(task: dict) -> FrameResult:
         files = task["files"]
         if files is None:
             result.images = arrays
+            result.status = "done"
         else:
             encoded = {o: OUTPUTS[o].encode(a, task) for o, a in arrays.items()}
-            for o, data in encoded.items():
-                _check_inside(files[o], task.get("output_root"))  # before a folder is made through a link
-                Path(files[o]).parent.mkdir(parents=True, exist_ok=True)
-                _check_inside(files[o], task.get("output_root"))
-                OUTPUTS[o].write(files[o], data)
-            result.files = dict(files)
-        result.status = "done"
+            rendered = time.perf_counter() - start
+            return result, lambda: _write_task(task, result, encoded, rendered)
     except SystemExit:
         if _TERMINATING:  # a worker told to stop: the atomic write has cleaned up; go
             os._exit(128 + signal.SIGTERM)
@@ -1046,6 +1053,33 @@ def run_task(task: dict) -> FrameResult:
     except Exception as exc:  # a scene factory's own error, a disk full ...: reported, not fatal
         result.error = job_error(exc)
     result.seconds = time.perf_counter() - start
+    return result, None
+
+
+def _write_task(task: dict, result: FrameResult, encoded: dict, rendered: float) -> FrameResult:
+    """The second half of :func:`run_task`: write a rendered frame's files (each
+    atomically; ``fsync`` ed each unless the task's ``sync`` is ``"batch"``, when
+    :func:`render_many` syncs them all at the end)."""
+    from ..io.files import deferred_sync
+
+    start = time.perf_counter()
+    files = task["files"]
+    try:
+        with deferred_sync() if task.get("sync") == "batch" else contextlib.nullcontext():
+            for o, data in encoded.items():
+                _check_inside(files[o], task.get("output_root"))  # before a folder is made through a link
+                Path(files[o]).parent.mkdir(parents=True, exist_ok=True)
+                _check_inside(files[o], task.get("output_root"))
+                OUTPUTS[o].write(files[o], data)
+        result.files = dict(files)
+        result.status = "done"
+    except SystemExit:
+        if _TERMINATING:
+            os._exit(128 + signal.SIGTERM)
+        raise
+    except Exception as exc:
+        result.error = job_error(exc)
+    result.seconds = rendered + time.perf_counter() - start
     return result
 
 
@@ -1080,6 +1114,39 @@ class InlineExecutor(cf.Executor):
         return f
 
 
+class PipelinedExecutor(cf.Executor):
+    """Runs :func:`run_task` s with one worker in this process: each frame is rendered
+    at once in the calling thread (its OpenGL context is this thread's), and its
+    files are compressed and written on a writer thread while the next frame renders.
+    The caller bounds how many frames are in flight (:func:`render_many`: at most
+    :data:`WRITE_AHEAD` rendered frames wait for their files, so memory stays flat).
+    A write error fails that frame, in its result, as in :func:`run_task`."""
+
+    def __init__(self):
+        self._writer = cf.ThreadPoolExecutor(1, thread_name_prefix="frame-writer")
+
+    def submit(self, fn, /, *args, **kwargs):
+        if fn is not run_task:
+            return InlineExecutor().submit(fn, *args, **kwargs)
+        f = cf.Future()
+        try:
+            result, write = render_task(*args, **kwargs)
+        except Exception as exc:
+            f.set_exception(exc)
+            return f
+        if write is None:
+            f.set_result(result)
+            return f
+        return self._writer.submit(write)
+
+    def shutdown(self, wait=True, *, cancel_futures=False):
+        self._writer.shutdown(wait=wait, cancel_futures=cancel_futures)
+
+
+#: How many rendered frames may wait for their files to be written with one worker.
+WRITE_AHEAD = 2
+
+
 def cores() -> int:
     """The cores this process may run on (its affinity mask, where the OS has one)."""
     try:
@@ -1088,8 +1155,33 @@ def cores() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def default_workers() -> int:
+def default_workers(tasks=None) -> int:
+    """The worker processes :func:`render_many` starts where ``workers`` is not
+    given: one per core, except for a small batch, which one worker renders in this
+    process (no process start, no scene load and GL context a worker, which a small
+    batch does not pay back: on 2 cores, 2 workers were 1.4-1.9x slower than 1 on a
+    36-frame 320x240 turntable). Small: under :data:`SMALL_BATCH_PIXELS` pixels in
+    all (frames x width x height, x ``spp`` for a path-traced job), e.g. 100 views at
+    640x480 (31 M); 36 frames at 1920x1080 (75 M) get one worker per core."""
+    if tasks is not None and batch_pixels(tasks) < SMALL_BATCH_PIXELS:
+        return 1
     return cores()
+
+
+#: The size (pixels rendered, see :func:`default_workers`) under which a batch gets one worker.
+SMALL_BATCH_PIXELS = 50_000_000
+
+
+def batch_pixels(tasks) -> int:
+    """The pixels ``tasks`` render (a path-traced frame counts ``spp`` times; a
+    frame of the scene's own size counts as the default size)."""
+    from .pathtrace.options import DEFAULT_SPP
+
+    total = 0
+    for task in tasks:
+        w, h = task.get("size") or DEFAULT_SIZE
+        total += w * h * (int(task.get("spp") or DEFAULT_SPP) if task.get("method") == "pathtrace" else 1)
+    return total
 
 
 def llvmpipe_threads(workers: int) -> int:
@@ -1145,12 +1237,18 @@ def render_many(jobs, executor: cf.Executor | None = None, *, workers: int | Non
     results: dict[tuple[int, int], FrameResult] = {}
     own_pool = executor is None
     if own_pool:
-        n = workers if workers is not None else default_workers()
+        n = workers if workers is not None else default_workers(p.tasks)
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ArgumentError(f"workers must be a whole number >= 1, got {n!r}")
         n = max(1, min(n, len(p.tasks)))
     else:
         n = workers or "executor"
+    # Durability once a batch (see SYNC_ENV): the files are written whole (a temporary
+    # file renamed into place) without an fsync each, and synced all at once at the end.
+    # Only for this machine's processes: an executor's workers may be other machines.
+    sync = "batch" if own_pool and os.environ.get(SYNC_ENV, "batch").strip().lower() != "file" else "file"
+    for task in p.tasks:
+        task["sync"] = sync
     bar = make_progress(progress, total=len(p.order), initial=sum(r.status == "skipped" for r in p.finished))
 
     def finish(r: FrameResult) -> None:
@@ -1165,9 +1263,11 @@ def render_many(jobs, executor: cf.Executor | None = None, *, workers: int | Non
             finish(r)
         if p.tasks:
             if own_pool and n == 1:
+                pipe = PipelinedExecutor()
                 try:
-                    _run_on(InlineExecutor(), p.tasks, finish, 1)
+                    _run_on(pipe, p.tasks, finish, 1 + WRITE_AHEAD)
                 finally:
+                    pipe.shutdown(wait=True)  # the frames rendered are written whole
                     _STATE.close()  # this thread's renderers were the run's own
             elif own_pool:
                 _run_on_pool(p.tasks, finish, n, max_in_flight or 2 * n)
@@ -1175,8 +1275,22 @@ def render_many(jobs, executor: cf.Executor | None = None, *, workers: int | Non
                 _run_on(executor, p.tasks, finish, max_in_flight or 256)
     finally:
         bar.close()
+        if sync == "batch":  # interrupted too: what was written is made durable
+            from ..io.files import sync_files
+
+            sync_files(f for r in results.values() if r.status == "done" and r.files for f in r.files.values())
     ordered = [results[k] for k in p.order if k in results]
     return BatchResult(ordered, time.perf_counter() - start, n)
+
+
+#: The environment variable that says how a batch run by :func:`render_many`'s own
+#: workers makes its files durable: ``batch`` (the default: each file is written to
+#: a temporary file and renamed into place without an ``fsync``, and every file and
+#: folder written is synced once at the end of the batch, so a crash mid-batch can
+#: leave a frame's file empty or truncated, which the resume check renders again) or
+#: ``file`` (an ``fsync`` of each file before it is renamed into place, as an
+#: executor's workers always do).
+SYNC_ENV = "RENDERER_FSYNC"
 
 
 def _failed(task, error: str) -> FrameResult:
