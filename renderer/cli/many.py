@@ -21,7 +21,9 @@ def add_worker_arguments(p: argparse.ArgumentParser) -> None:
     add_untrusted_arguments(p)
     p.add_argument("--workers", type=positive_int, metavar="N",
                    help="worker processes, each with one OpenGL context for the whole run "
-                        "(default: one per core; 1 renders in this process)")
+                        "(default: one per core, except 1 for a batch under 50 M pixels in all, frames x width x "
+                        "height, x spp when path-traced; 1 renders in this process and writes the files on a "
+                        "thread while the next frame renders)")
     p.add_argument("--scheduler", metavar="ADDRESS", type=_scheduler,
                    help="render on a Dask cluster instead (tcp://host:8786; needs cse167-renderer[dask]); "
                         "paths must be the same on the workers")
