@@ -464,6 +464,7 @@ def test_one_worker_writes_on_a_thread_while_the_next_frame_renders_bounded(gl_a
         time.sleep(0.02)  # a slow disk: rendering goes ahead, as far as it may
         if Path(path).name == "0002.png" and not failed:
             failed.append(path)
+            written.append(path)  # a write that ends (in an error) is done with its frame too
             raise OutputError(f"cannot write output {path}: no space left on the device")
         real_write(path, data)
         written.append(path)
