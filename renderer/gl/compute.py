@@ -54,9 +54,7 @@ class ComputeRayTracer:
         for b in self._gpu:
             b.release()
         # storage-buffer bindings 0-3, 5 and 6 (raytrace.comp, intersect.glsl); 4 holds the pixels
-        self._gpu = [self.ctx.buffer(np.ascontiguousarray(a, dtype=np.float32).tobytes())
-                     for a in (buffers.primitives, buffers.normals, buffers.nodes, buffers.materials, buffers.colors,
-                               buffers.texcoords)]
+        self._gpu = upload_scene(self.ctx, buffers)
         self._scene = buffers
 
     def trace(self, buffers, camera, lights, width: int, height: int, *, max_depth: int, ray_offset: float,
@@ -68,46 +66,23 @@ class ComputeRayTracer:
         finished before the next is dispatched (so a KeyboardInterrupt stops the
         trace between tiles)."""
         ctx = self.ctx
-        textures = tuple(getattr(buffers, "textures", ()))
-        if (environment is not None or textures) and self.textures is None:
-            raise GLUnavailableError("this ray tracer has no texture cache to bind textures from")
-        if len(textures) > MAX_TRACED_TEXTURES:
-            raise GLUnavailableError(f"the ray tracer binds at most {MAX_TRACED_TEXTURES} material textures, "
-                                     f"got {len(textures)}")
+        textures = scene_textures(buffers, environment, self.textures, "ray tracer")
         prog = self.programs.program(STAGES, {"MAX_LIGHTS": MAX_LIGHTS, "OUTPUT_SRGB": int(bool(srgb)),
                                               "HAS_ENVIRONMENT": int(environment is not None),
                                               "MAX_TRACED_TEXTURES": MAX_TRACED_TEXTURES})
         self._upload(buffers)
-        for binding, b in zip((0, 1, 2, 3, 5, 6), self._gpu):
-            b.bind_to_storage_buffer(binding)
+        bind_scene(self._gpu)
         size = width * height * 4
         if self._pixels is None or self._pixels.size != size:
             if self._pixels is not None:
                 self._pixels.release()
             self._pixels = ctx.buffer(reserve=size)
         self._pixels.bind_to_storage_buffer(4)
-        _, block = light_block(np.eye(4), lights)
-        if self._lights is None:
-            self._lights = ctx.buffer(reserve=len(block))
-        self._lights.write(block)
-        self._lights.bind_to_uniform_block(LIGHTS_BINDING)
-        _set(prog, "Lights", binding=LIGHTS_BINDING)
-        _set(prog, "num_lights", len(lights))
-        _set(prog, "image_size", (width, height))
-        _set(prog, "camera_to_world", tuple(np.asarray(camera.eye_to_world, np.float32).T.reshape(-1)))
-        _set(prog, "lens", tuple(float(v) for v in camera.lens))
-        _set(prog, "orthographic", int(camera.orthographic))
+        self._lights = bind_lights(ctx, prog, self._lights, lights)
+        set_view(prog, camera, width, height, background, background_alpha)
         _set(prog, "max_depth", int(max_depth))
         _set(prog, "ray_offset", float(ray_offset))
-        _set(prog, "background", tuple(float(v) for v in background))
-        _set(prog, "background_alpha", float(background_alpha))
-        if textures:
-            self.textures.collect()
-            for k, texture in enumerate(textures):
-                self.textures.get(texture).use(FIRST_MATERIAL_UNIT + k)
-            units = [FIRST_MATERIAL_UNIT + k for k in range(len(textures))]
-            units += [units[0]] * (MAX_TRACED_TEXTURES - len(units))  # unused slots: a texture, never sampled
-            _set(prog, "material_textures", units)
+        bind_material_textures(prog, self.textures, textures)
         if environment is not None:
             self.textures.collect()
             self.textures.get(environment.image).use(BACKGROUND_UNIT)
@@ -140,6 +115,72 @@ class ComputeRayTracer:
             if b is not None:
                 b.release()
         self._pixels = self._lights = None
+
+
+#: The storage-buffer bindings of the scene buffers, in upload_scene's order (4 is the
+#: tracer's own output: the ray tracer's pixels, the path tracer's sums).
+SCENE_BINDINGS = (0, 1, 2, 3, 5, 6)
+
+
+def upload_scene(ctx: moderngl.Context, buffers) -> list:
+    """The GPU copies of a ray-traced scene's buffers (intersect.glsl, trace.glsl),
+    shared by the ray tracer and the path tracer, in the order of SCENE_BINDINGS."""
+    return [ctx.buffer(np.ascontiguousarray(a, dtype=np.float32).tobytes())
+            for a in (buffers.primitives, buffers.normals, buffers.nodes, buffers.materials, buffers.colors,
+                      buffers.texcoords)]
+
+
+def bind_scene(gpu: list) -> None:
+    for binding, b in zip(SCENE_BINDINGS, gpu):
+        b.bind_to_storage_buffer(binding)
+
+
+def scene_textures(buffers, environment, cache, what: str) -> tuple:
+    """The material textures a trace binds, checked: a texture cache to bind them
+    (and the environment) from, and at most MAX_TRACED_TEXTURES of them."""
+    textures = tuple(getattr(buffers, "textures", ()))
+    if (environment is not None or textures) and cache is None:
+        raise GLUnavailableError(f"this {what} has no texture cache to bind textures from")
+    if len(textures) > MAX_TRACED_TEXTURES:
+        raise GLUnavailableError(f"the {what} binds at most {MAX_TRACED_TEXTURES} material textures, "
+                                 f"got {len(textures)}")
+    return textures
+
+
+def bind_material_textures(prog, cache, textures) -> None:
+    """The material textures on units FIRST_MATERIAL_UNIT, ... (``material_textures``)."""
+    if not textures:
+        return
+    cache.collect()
+    for k, texture in enumerate(textures):
+        cache.get(texture).use(FIRST_MATERIAL_UNIT + k)
+    units = [FIRST_MATERIAL_UNIT + k for k in range(len(textures))]
+    units += [units[0]] * (MAX_TRACED_TEXTURES - len(units))  # unused slots: a texture, never sampled
+    _set(prog, "material_textures", units)
+
+
+def bind_lights(ctx: moderngl.Context, prog, buffer, placed_lights):
+    """The Lights block of ``placed_lights`` in world space, written into ``buffer``
+    (made where None) and bound; returns the buffer."""
+    _, block = light_block(np.eye(4), placed_lights)
+    if buffer is None:
+        buffer = ctx.buffer(reserve=len(block))
+    buffer.write(block)
+    buffer.bind_to_uniform_block(LIGHTS_BINDING)
+    _set(prog, "Lights", binding=LIGHTS_BINDING)
+    _set(prog, "num_lights", len(placed_lights))
+    return buffer
+
+
+def set_view(prog, camera, width: int, height: int, background, background_alpha: float) -> None:
+    """The image size, the camera's primary rays (trace.glsl's camera_ray) and what a
+    primary ray that misses sees."""
+    _set(prog, "image_size", (width, height))
+    _set(prog, "camera_to_world", tuple(np.asarray(camera.eye_to_world, np.float32).T.reshape(-1)))
+    _set(prog, "lens", tuple(float(v) for v in camera.lens))
+    _set(prog, "orthographic", int(camera.orthographic))
+    _set(prog, "background", tuple(float(v) for v in background))
+    _set(prog, "background_alpha", float(background_alpha))
 
 
 def _set(prog, name: str, value=None, *, binding: int | None = None) -> None:

@@ -18,8 +18,8 @@ import numpy as np
 
 from ..errors import GLUnavailableError
 from ..scene.light import MAX_LIGHTS
-from .compute import FIRST_MATERIAL_UNIT, LIGHTS_BINDING, LOCAL_SIZE, MAX_TRACED_TEXTURES, REQUIRED_GL, _set
-from .draw import light_block
+from .compute import (LOCAL_SIZE, MAX_TRACED_TEXTURES, REQUIRED_GL, _set, bind_lights, bind_material_textures,
+                      bind_scene, scene_textures, set_view, upload_scene)
 from .programs import ProgramLibrary
 
 STAGES = {"compute": "pathtrace.comp"}
@@ -68,8 +68,7 @@ class ComputePathTracer:
         if self._scene is not buffers:
             for b in self._gpu:
                 b.release()
-            self._gpu = [self._buffer(a) for a in (buffers.primitives, buffers.normals, buffers.nodes,
-                                                   buffers.materials, buffers.colors, buffers.texcoords)]
+            self._gpu = upload_scene(self.ctx, buffers)
             self._scene = buffers
         key = (id(lights), id(environment))
         if self._light_key != key:
@@ -109,17 +108,11 @@ class ComputePathTracer:
               max_bounces: int, ray_epsilon: float, background, background_alpha: float, environment,
               environment_tables, tile: int, lens) -> None:
         ctx = self.ctx
-        textures = tuple(getattr(buffers, "textures", ()))
-        if (environment is not None or textures) and self.textures is None:
-            raise GLUnavailableError("this path tracer has no texture cache to bind textures from")
-        if len(textures) > MAX_TRACED_TEXTURES:
-            raise GLUnavailableError(f"the path tracer binds at most {MAX_TRACED_TEXTURES} material textures, "
-                                     f"got {len(textures)}")
+        textures = scene_textures(buffers, environment, self.textures, "path tracer")
         prog = self.programs.program(STAGES, {"MAX_LIGHTS": MAX_LIGHTS, "HAS_ENVIRONMENT": int(environment is not None),
                                               "MAX_TRACED_TEXTURES": MAX_TRACED_TEXTURES})
         self._upload(buffers, lights, environment_tables)
-        for binding, b in zip((0, 1, 2, 3, 5, 6), self._gpu):
-            b.bind_to_storage_buffer(binding)
+        bind_scene(self._gpu)
         for binding, b in zip((EMITTERS_BINDING, PRIMITIVE_LIGHTS_BINDING, ENVIRONMENT_BINDING), self._light_gpu):
             b.bind_to_storage_buffer(binding)
         size = width * height * ACCUM_ROWS * 16
@@ -131,32 +124,15 @@ class ComputePathTracer:
         if clear:
             self._accum.clear()
         self._accum.bind_to_storage_buffer(ACCUM_BINDING)
-        _, block = light_block(np.eye(4), placed_lights)
-        if self._lights is None:
-            self._lights = ctx.buffer(reserve=len(block))
-        self._lights.write(block)
-        self._lights.bind_to_uniform_block(LIGHTS_BINDING)
-        _set(prog, "Lights", binding=LIGHTS_BINDING)
-        _set(prog, "num_lights", len(placed_lights))
-        _set(prog, "image_size", (width, height))
-        _set(prog, "camera_to_world", tuple(np.asarray(camera.eye_to_world, np.float32).T.reshape(-1)))
-        _set(prog, "lens", tuple(float(v) for v in camera.lens))
-        _set(prog, "orthographic", int(camera.orthographic))
+        self._lights = bind_lights(ctx, prog, self._lights, placed_lights)
+        set_view(prog, camera, width, height, background, background_alpha)
         _set(prog, "aperture", float(lens[0]))
         _set(prog, "focus_distance", float(lens[1]))
         _set(prog, "seed", int(seed) & 0xFFFFFFFF)
         _set(prog, "max_bounces", int(max_bounces))
         _set(prog, "ray_epsilon", float(ray_epsilon))
-        _set(prog, "background", tuple(float(v) for v in background))
-        _set(prog, "background_alpha", float(background_alpha))
         _set(prog, "emitter_count", int(lights.emitter_count))
-        if textures:
-            self.textures.collect()
-            for k, texture in enumerate(textures):
-                self.textures.get(texture).use(FIRST_MATERIAL_UNIT + k)
-            units = [FIRST_MATERIAL_UNIT + k for k in range(len(textures))]
-            units += [units[0]] * (MAX_TRACED_TEXTURES - len(units))
-            _set(prog, "material_textures", units)
+        bind_material_textures(prog, self.textures, textures)
         if environment is not None:
             self.textures.collect()
             self.textures.get(environment.image).use(ENVIRONMENT_UNIT)
