@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -557,8 +558,9 @@ class ProgressiveFrame:
         frame was begun on it since, and it is open)."""
         return self._renderer._gl is not None and self._run.valid
 
-    def advance(self, passes: int = 1) -> int:
-        """Add ``passes`` samples per pixel; returns ``done``."""
+    @contextmanager
+    def _current(self):
+        """The renderer's lock and context, held while this frame's sums are still its."""
         r = self._renderer
         with r._lock:
             gl = r._context()
@@ -566,20 +568,19 @@ class ProgressiveFrame:
                 if not self._run.valid:
                     raise RendererError("this progressive frame's sums are gone: another path-traced frame was "
                                         "begun on its renderer since")
-                return self._run.advance(passes)
+                yield
+
+    def advance(self, passes: int = 1) -> int:
+        """Add ``passes`` samples per pixel; returns ``done``."""
+        with self._current():
+            return self._run.advance(passes)
 
     def color(self) -> np.ndarray:
         """The image of the samples so far, (H, W, channels) uint8, as ``render``
         with ``spp=done`` returns it."""
         from .pathtrace.tracer import encode_color
 
-        r = self._renderer
-        with r._lock:
-            gl = r._context()
-            with gl.ctx:
-                if not self._run.valid:
-                    raise RendererError("this progressive frame's sums are gone: another path-traced frame was "
-                                        "begun on its renderer since")
-                traced = self._run.image()
-        color = encode_color(traced.radiance, traced.alpha, self._background, r.srgb)
+        with self._current():
+            traced = self._run.image()
+        color = encode_color(traced.radiance, traced.alpha, self._background, self._renderer.srgb)
         return np.ascontiguousarray(color[:, :, :3]) if self._channels == 3 else color
