@@ -7,6 +7,7 @@ import math
 import re
 
 from ..loaders.scene_file.tokens import parse_integer, parse_number
+from ..render.methods import METHODS
 
 EXIT_OK, EXIT_FAILURE, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -21,13 +22,17 @@ def size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def positive_int(text: str) -> int:
+def _whole_number_from(text: str, least: int) -> int:
     v = parse_integer(text.strip(" \t"))
     if v is None:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}")
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
+    if v < least:
+        raise argparse.ArgumentTypeError(f"must be at least {least}, got {v}")
     return v
+
+
+def positive_int(text: str) -> int:
+    return _whole_number_from(text, 1)
 
 
 def positive_float(text: str) -> float:
@@ -50,15 +55,10 @@ def add_stereo_arguments(p: argparse.ArgumentParser, what: str) -> None:
 
 
 def whole_number(text: str) -> int:
-    v = parse_integer(text.strip(" \t"))
-    if v is None:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}")
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be at least 0, got {v}")
-    return v
+    return _whole_number_from(text, 0)
 
 
-METHOD_CHOICES = ("raster", "raytrace", "pathtrace", "auto")
+METHOD_CHOICES = METHODS  # render/methods.py's, in its order
 METHOD_HELP = ("raster: OpenGL's pipeline; raytrace: the course's HW3 ray tracer (shadows, mirrors, maxdepth); "
                "pathtrace: a path tracer (physically based light transport; see --spp); both tracers are compute "
                "shaders and refuse, by name, what they cannot draw; auto (default): ray-trace files with HW3-only "
