@@ -1,6 +1,8 @@
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -126,3 +128,17 @@ def count_live_gl_objects(ctx, max_name: int | None = None) -> dict:
             get_program(name, GL_DELETE_STATUS, ctypes.byref(flag))
             counts["Program"] -= bool(flag.value)
     return counts
+
+
+@contextlib.contextmanager
+def hang_guard(seconds: int):
+    """Raise TimeoutError in the test (instead of blocking the suite) after ``seconds``."""
+    def expire(signum, frame):
+        raise TimeoutError("blocked")
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)

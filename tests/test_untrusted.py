@@ -30,7 +30,7 @@ from renderer.loaders.keyscript import load_keyscript, parse_keyscript
 from renderer.loaders.scene_file import load_scene, parse_scene
 
 from cli_inproc import run_cli
-from conftest import REPO
+from conftest import REPO, hang_guard
 
 CAM = "camera 0 0 5 0 0 0 0 1 0 45\n"
 SCENE = "size 32 24\n" + CAM + "point 0 0 5 1 1 1\ndiffuse 1 0 0\nsphere 0 0 0 1\n"
@@ -59,13 +59,8 @@ def one_error_line(res) -> str:
 @pytest.fixture
 def no_hang():
     """Fail (instead of blocking the suite) if the test takes more than 20 s."""
-    def expire(signum, frame):
-        raise TimeoutError("blocked")
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.alarm(20)
-    yield
-    signal.alarm(0)
-    signal.signal(signal.SIGALRM, previous)
+    with hang_guard(20):
+        yield
 
 
 def png_of_zeros(path: Path, width: int, height: int, colour_type: int = 6) -> None:

@@ -28,7 +28,7 @@ from renderer.io.files import ReadPolicy, check_output, read_bytes, write_output
 from renderer.loaders.scene_file import load_scene, parse_scene
 
 from cli_inproc import run_cli
-from conftest import REPO
+from conftest import REPO, hang_guard
 
 CAM = "camera 0 0 5 0 0 0 0 1 0 45\n"
 SCENE = "size 32 24\n" + CAM + "point 0 0 5 1 1 1\ndiffuse 1 0 0\nsphere 0 0 0 1\n"
@@ -67,13 +67,8 @@ def write_jobs(path: Path, jobs) -> Path:
 @pytest.fixture
 def no_hang():
     """Fail (instead of blocking the suite) if the test takes more than 30 s."""
-    def expire(signum, frame):
-        raise TimeoutError("blocked")
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.alarm(30)
-    yield
-    signal.alarm(0)
-    signal.signal(signal.SIGALRM, previous)
+    with hang_guard(30):
+        yield
 
 
 @pytest.fixture
