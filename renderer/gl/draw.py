@@ -152,13 +152,10 @@ class SceneDrawer:
 
     def _draw(self, frame, render_pass, drawables) -> None:
         ctx = self.ctx
-        lights, normals, materials = render_pass.uses_lights, render_pass.uses_normals, render_pass.uses_materials
+        lights, materials = render_pass.uses_lights, render_pass.uses_materials
         any_spot = False
         if lights:
-            shared = getattr(frame, "cache", {})  # computed once a frame (render.frame.Frame.cache)
-            if "lights" not in shared:
-                shared["lights"] = light_block(frame.view, frame.lights)
-            any_spot, block = shared["lights"]
+            any_spot, block = _once_a_frame(frame, "lights", lambda: light_block(frame.view, frame.lights))
             if self._light_buffer is None:
                 self._light_buffer = ctx.buffer(reserve=len(block))
             self._light_buffer.write(block)
@@ -178,15 +175,14 @@ class SceneDrawer:
         blended = getattr(frame, "blended", None) if materials else None
         blended = blended.tolist() if blended is not None else None
         batches = draw_batches(records, cull_back, mirrored, self.instancing and render_pass.instancing)
-        model_views = _column_major(frame.model_views)  # (N, 16) float32
-        model_view_bytes = model_views.tobytes()
-        normal_matrices = None
-        if normals:  # (N, 9), once a frame
-            shared = getattr(frame, "cache", {})
-            if "normal_matrices" not in shared:
-                shared["normal_matrices"] = _column_major(_normal_matrices(frame.model_views))
-            normal_matrices = shared["normal_matrices"]
-        normal_bytes = normal_matrices.tobytes() if normals else b""
+        model_views, model_view_bytes = _once_a_frame(frame, "model_views", lambda: _rows(frame.model_views))  # (N, 16)
+        # normal matrices where the pass lights or outputs normals, or a program of it (a user's
+        # vertex stage in a depth pass) reads them
+        normals = render_pass.uses_normals or any(getattr(r.variant, "needs_normals", False) for r in records)
+        normal_matrices, normal_bytes = None, b""
+        if normals:  # (N, 9)
+            normal_matrices, normal_bytes = _once_a_frame(frame, "normal_matrices",
+                                                          lambda: _rows(_normal_matrices(frame.model_views)))
         projection = _bytes(frame.projection.T)
         ids = render_pass.ids
         layout = INSTANCE_LAYOUTS[(normals, ids is not None)]
@@ -361,7 +357,7 @@ class SceneDrawer:
                 variant = render_pass.variant(m, gpu, any_spot, light_count)
                 if variant is not None:  # one object for equal keys: batching compares them by identity first
                     variant = interned.setdefault(variant, variant)
-                packed = render_pass.packed(m, variant) if variant is not None and hasattr(render_pass, "packed") \
+                packed = render_pass.packed(m, variant, gpu) if variant is not None and hasattr(render_pass, "packed") \
                     else None
                 record = memo[key] = _DrawRecord(m, gpu, d.mesh, variant, packed)
             records.append(record)
@@ -581,6 +577,24 @@ def _ignore(data) -> None:
 
 def _bytes(value) -> bytes:
     return np.ascontiguousarray(value, dtype=_F4).tobytes()
+
+
+def _once_a_frame(frame, name: str, compute):
+    """What every pass of ``frame`` shares, computed by the first that needs it and kept
+    in the frame's ``cache`` (render/frame.py's Frame.cache; a frame without one
+    computes it each time)."""
+    cache = getattr(frame, "cache", None)
+    if cache is None:
+        return compute()
+    if name not in cache:
+        cache[name] = compute()
+    return cache[name]
+
+
+def _rows(matrices: np.ndarray) -> tuple[np.ndarray, bytes]:
+    """Column-major float32 rows of ``matrices`` (see :func:`_column_major`) and their bytes."""
+    rows = _column_major(matrices)
+    return rows, rows.tobytes()
 
 
 def _column_major(matrices: np.ndarray) -> np.ndarray:

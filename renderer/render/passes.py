@@ -87,7 +87,7 @@ class ColorPass:
         return kind_of(material).color_variant(material, mesh, output, o, self.environment)
 
     @staticmethod
-    def packed(material, variant) -> PackedMaterial:
+    def packed(material, variant, mesh) -> PackedMaterial:
         """The material's uniform data and texture slots for its variant."""
         return kind_of(material).packed(material, variant)
 
@@ -120,27 +120,32 @@ class _UnlitPass:
         moving = tuple((stage, path) for stage, path in program.key()[0] if stage != "fragment") if program else ()
         if moving:  # a user's vertex stages place the surface: they do so in every output
             plain = replace(plain, user=moving, user_defines=program.key()[1])
-        coverage = kind_of(material).coverage(material, mesh)
+        coverage = self._coverage(material, mesh)
         if not coverage.tested:
             return plain
-        mode = "mask" if coverage.mode == "blend" and self.BLEND_CUTOFF is not None else coverage.mode
-        return replace(plain, coverage=mode, coverage_map=coverage.texture is not None,
+        return replace(plain, coverage=coverage.mode, coverage_map=coverage.texture is not None,
                        coverage_texcoord1=coverage.texture is not None and coverage.texture.texcoord == 1,
                        vertex_alpha=coverage.vertex_alpha)
 
-    def packed(self, material, variant) -> PackedMaterial | None:
+    def _coverage(self, material, mesh):
+        """The kind's coverage of ``material`` on ``mesh``, a blended one taken as a
+        mask at BLEND_CUTOFF where this pass has one."""
+        c = kind_of(material).coverage(material, mesh)
+        if c.mode == "blend" and self.BLEND_CUTOFF is not None:
+            c = replace(c, mode="mask", cutoff=self.BLEND_CUTOFF)
+        return c
+
+    def packed(self, material, variant, mesh) -> PackedMaterial | None:
         """The coverage uniforms of an alpha-tested variant, the material of a user's
         vertex stages (which may read it); None for the others."""
         if getattr(variant, "user", ()):
             return kind_of(material).packed(material, None)
         if getattr(variant, "coverage", "opaque") == "opaque":
             return None
-        c = kind_of(material).coverage(material, _EVERY_SET)  # the variant says which of it the mesh has
-        if c.mode == "blend" and self.BLEND_CUTOFF is not None:
-            c = replace(c, mode="mask", cutoff=self.BLEND_CUTOFF)
+        c = self._coverage(material, mesh)
         mirrored = (0.0, 0.0)
         samplers = ()
-        if variant.coverage_map and c.texture is not None:
+        if c.texture is not None:
             t = c.texture.texture
             mirrored = (float(t.wrap_s == "mirrored-repeat"), float(t.wrap_t == "mirrored-repeat"))
             samplers = (("coverage_map", t),)
@@ -148,23 +153,15 @@ class _UnlitPass:
         return PackedMaterial("coverage_data", data, None, samplers)
 
 
-class _EverySet:
-    """A mesh with every vertex attribute, for :meth:`_UnlitPass.packed`."""
-
-    has_texcoords = has_texcoords1 = has_colors = True
-
-
-_EVERY_SET = _EverySet()
-
-
 @dataclass(frozen=True)
 class DepthPass(_UnlitPass):
-    """Exact eye-space depth (``-z_eye``) into a float target (normal matrices are
-    set for a user's vertex stage, which may move vertices along normals)."""
+    """Exact eye-space depth (``-z_eye``) into a float target (normal matrices only
+    for the variants that need them: a user's vertex stage, which may move vertices
+    along normals)."""
 
     wireframe: bool = False
 
-    uses_normals = True
+    uses_normals = False
     ids = None
     _VARIANTS = _DEPTH
 

@@ -292,6 +292,12 @@ class _ShapeOnlyVariant:
     def instanceable(self) -> bool:
         return not (self.patches or self.coverage != "opaque" or self.user)
 
+    @property
+    def needs_normals(self) -> bool:
+        """Whether the program reads normal matrices though its pass does not (a
+        user's vertex stage may move vertices along their normals)."""
+        return bool(self.user)
+
     def defines(self) -> dict:
         defines = {"ROUND_POINTS": int(self.round_points), "INSTANCED": int(self.instanced)}
         if self.user:  # the user's stages hand on surface_out.glsl's Phong outputs
