@@ -78,6 +78,11 @@ class Coverage:
 OPAQUE = Coverage()
 
 
+def round_points(material, mesh) -> bool:
+    """Whether this object is points drawn as discs (every pass draws them so)."""
+    return mesh.is_points and material.point_shape == "round"
+
+
 class MaterialKind:
     """The base of the kinds: see the module docstring."""
 
@@ -138,13 +143,13 @@ class CourseKind(MaterialKind):
         texture = "none"
         if m.texture is not None and mesh.has_texcoords:
             texture = "mirrored" if m.texture.wrap == "mirrored-repeat" else "sampled"
-        round_points = mesh.is_points and m.point_shape == "round"
+        round_ = round_points(m, mesh)
         patches = getattr(mesh, "patches", False)
         if m.unlit:  # the colour as given, interpolated (or held, with flat shading forced)
             shading = "flat" if options.shading == "flat" else "gouraud"
             unlit_output = OutputFeatures(srgb=output.srgb, hdr=output.hdr, lights=LIGHT_BUCKETS[0])
             return MeshVariant(shading, "blinn-phong", texture, mesh.has_colors, unlit=True,
-                               round_points=round_points, output=unlit_output)
+                               round_points=round_, output=unlit_output)
         surface = getattr(mesh, "has_triangles", True) or patches
         edges = surface and (m.edges is not None or output.edges)
         face_normals = surface and m.face_normals
@@ -154,7 +159,7 @@ class CourseKind(MaterialKind):
             shading = "phong"  # a user's program, and face normals, get the Phong interface
         user, user_defines = program.key() if program is not None else ((), ())
         return MeshVariant(shading, options.illumination or m.illumination, texture, mesh.has_colors,
-                           round_points=round_points, patches=patches, edges=edges, face_normals=face_normals,
+                           round_points=round_, patches=patches, edges=edges, face_normals=face_normals,
                            user=user, user_defines=user_defines,
                            texcoords=program is not None and mesh.has_texcoords, output=output)
 

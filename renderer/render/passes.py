@@ -43,7 +43,7 @@ import numpy as np
 from ..errors import ArgumentError
 from ..math.checks import choice, number
 from .options import RenderOptions
-from .material_kinds import PackedMaterial, kind_of
+from .material_kinds import PackedMaterial, kind_of, round_points
 from .variants import (BackgroundVariant, DepthVariant, GeometryVariant, MeshVariant, NormalsVariant, OutputFeatures,
                        PbrVariant, SurfaceDataVariant, light_bucket)
 
@@ -53,11 +53,6 @@ _DEPTH = {False: DepthVariant(), True: DepthVariant(round_points=True)}
 _GEOMETRY = {False: GeometryVariant(), True: GeometryVariant(round_points=True)}
 _DEPTH_PATCHES = DepthVariant(patches=True)
 _GEOMETRY_PATCHES = GeometryVariant(patches=True)
-
-
-def round_points(material, mesh) -> bool:
-    """Whether this object is points drawn as discs."""
-    return mesh.is_points and material.point_shape == "round"
 
 
 @dataclass(frozen=True)
