@@ -8,7 +8,8 @@ method from that list, and refuses an explicit method whose list is not empty
 any pixel is drawn. Nothing is dropped silently.
 
 The lists themselves are the methods' own: the rasterizer draws everything a scene
-can hold (it has no mirror reflections; ``maxdepth`` is the ray tracer's), the ray
+can hold but a camera's lens (:func:`raster_unsupported`; it has no mirror
+reflections: ``maxdepth`` is the ray tracer's), the ray
 tracer's list is :func:`renderer.render.raytrace.capabilities.unsupported`, the path
 tracer's :func:`renderer.render.pathtrace.capabilities.unsupported` (``auto`` never
 chooses it: it is asked for by name), and a
@@ -76,34 +77,40 @@ def prefers_raytrace(scene) -> bool:
     return "hw3" in commands
 
 
-def choose_method(method: str, scene, raytrace_unsupported, compute: bool = True,
-                  pathtrace_unsupported=None) -> str:
+#: What the rasterizer cannot draw, by the name the render asks for it by (its
+#: whole list: it draws everything a scene can hold but a camera's lens).
+RASTER_REFUSES = {"aperture": "camera aperture (depth of field: the rasterizer projects through a pinhole)"}
+
+#: What each method's refusal advises instead.
+_INSTEAD = {"raster": "render with method='pathtrace'",
+            "raytrace": "render with method='raster' (or 'auto', which chooses the rasterizer for such frames)",
+            "pathtrace": "render with method='raster'"}
+
+
+def raster_unsupported(options=()) -> list[Unsupported]:
+    """The rasterizer's list for a frame whose render asks for ``options``."""
+    return [Unsupported(RASTER_REFUSES[name], "the camera") for name in options if name in RASTER_REFUSES]
+
+
+def choose_method(method: str, scene, unsupported: dict, compute: bool = True) -> str:
     """``raster``, ``raytrace`` or ``pathtrace`` for a frame of ``scene``.
 
-    ``pathtrace`` is never chosen by ``auto``; asked for, its list
-    (``pathtrace_unsupported``, a callable) must be empty, else it is an
-    ArgumentError naming each feature and where it is.
-
-    ``auto`` ray-traces where :func:`prefers_raytrace` and the ray tracer's
-    ``raytrace_unsupported`` list (a callable giving it, so it is only worked out
-    when needed) is empty and the GL has compute shaders (``compute``); it
-    rasterizes otherwise. ``raytrace`` with a non-empty list is an ArgumentError
-    naming each feature and where it is."""
+    ``unsupported`` maps a method to a callable giving its list for the frame
+    (worked out only when needed; a method not in it draws everything). ``auto``
+    ray-traces where :func:`prefers_raytrace`, the GL has compute shaders
+    (``compute``) and the ray tracer's list is empty, and rasterizes otherwise; it
+    never path-traces. The method chosen or asked for must have an empty list,
+    else it is an ArgumentError naming each feature and where it is."""
     check_method(method)
-    if method == "raster":
-        return "raster"
-    if method == "pathtrace":
-        missing = pathtrace_unsupported() if pathtrace_unsupported is not None else []
-        if missing:
-            raise ArgumentError(f"method 'pathtrace' cannot draw: {describe(missing)}; render with "
-                                "method='raster'")
-        return "pathtrace"
+    lists: dict[str, list] = {}
+
+    def missing(m: str) -> list:
+        if m not in lists:
+            lists[m] = unsupported[m]() if m in unsupported else []
+        return lists[m]
+
     if method == "auto":
-        if not (compute and prefers_raytrace(scene)):
-            return "raster"
-        return "raster" if raytrace_unsupported() else "raytrace"
-    missing = raytrace_unsupported()
-    if missing:
-        raise ArgumentError(f"method 'raytrace' cannot draw: {describe(missing)}; render with method='raster' "
-                            "(or 'auto', which chooses the rasterizer for such frames)")
-    return "raytrace"
+        method = "raytrace" if compute and prefers_raytrace(scene) and not missing("raytrace") else "raster"
+    if missing(method):
+        raise ArgumentError(f"method {method!r} cannot draw: {describe(missing(method))}; {_INSTEAD[method]}")
+    return method

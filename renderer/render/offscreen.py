@@ -235,14 +235,10 @@ class OffscreenRenderer:
                 frame = self._frames.frame(scene, camera, self.width / self.height, object_transform)
                 if keep is not None:
                     frame.lights = [light for i, light in enumerate(frame.lights) if i in keep]
-                lens = frame.camera is not None and getattr(frame.camera, "aperture", 0.0) > 0
-                if lens:
-                    raster_options = raster_options + ["aperture"]
+                if frame.camera is not None and getattr(frame.camera, "aperture", 0.0) > 0:
+                    raster_options = raster_options + ["aperture"]  # a lens: the path tracer's alone
                 # decided before any pixel is drawn: a method that cannot draw the frame is refused by name
                 method = resolve_method(method, scene, gl.ctx.version_code, frame.scene_drawables, raster_options)
-                if lens and method == "raster":
-                    raise ArgumentError("method 'raster' cannot draw: camera aperture (depth of field: the "
-                                        "rasterizer projects through a pinhole); render with method='pathtrace'")
                 self.last_method = method
                 if method == "pathtrace":
                     return self._render_path(scene, frame, path, names, normal_space, classes, options, illumination,

@@ -9,7 +9,7 @@ import numpy as np
 from ...gl.compute import REQUIRED_GL, ComputeRayTracer
 from ...scene.graph import Drawable
 from ..material_kinds import kind_of
-from ..methods import check_method, choose_method
+from ..methods import check_method, choose_method, raster_unsupported
 from .capabilities import unsupported
 from .buffers import DEFAULT_MAXDEPTH, RAY_OFFSET, RayTraceBuffers, ray_camera, scene_buffers
 
@@ -43,7 +43,8 @@ def resolve_method(method: str, scene, gl_version: int | None = None, drawables:
 
         return path_unsupported(every(), scene, options)
 
-    return choose_method(method, scene, missing, gl_version is None or gl_version >= REQUIRED_GL, path_missing)
+    return choose_method(method, scene, {"raster": lambda: raster_unsupported(options), "raytrace": missing,
+                                         "pathtrace": path_missing}, gl_version is None or gl_version >= REQUIRED_GL)
 
 
 class SceneBufferCache:
