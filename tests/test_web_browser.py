@@ -207,8 +207,16 @@ def test_the_graders_key_script_in_the_page_gives_the_replayed_images(browser, t
         wait_still(browser)
         browser.execute_script("document.getElementById('view').focus()")
         saves = 0
+        pressed = []  # the keys since the last save, pressed in the page in order by one action chain
+
+        def press():
+            if pressed:
+                ActionChains(browser).send_keys(*pressed).perform()
+                pressed.clear()
+
         for action in load_keyscript(keys):
             if action.kind == "save":
+                press()
                 header = wait_still(browser)
                 assert header["method"] == "raster" and (header["width"], header["height"]) == (500, 500)
                 expected = np.asarray(Image.open(replayed[saves]).convert("RGB"))
@@ -216,8 +224,8 @@ def test_the_graders_key_script_in_the_page_gives_the_replayed_images(browser, t
                 saves += 1
             else:
                 assert action.key != ESC
-                key = getattr(Keys, SPECIAL[action.key]) if action.key in SPECIAL else action.key
-                ActionChains(browser).send_keys(key).perform()
+                pressed.append(getattr(Keys, SPECIAL[action.key]) if action.key in SPECIAL else action.key)
+        press()
         assert saves == 13
         assert header["status"].startswith("scale | amount 65 |")  # the course controls' state, as the window title shows it
 
