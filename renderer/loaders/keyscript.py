@@ -120,6 +120,7 @@ def parse_keyscript(text: str, path: str = "<string>", lenient: bool = False,
             warnings.warn(f"{path}:{lineno}: {message}; skipped", SceneWarning, stacklevel=3)
 
         cmd, args = words[0], words[1:]
+        relined: dict[str, list[Action]] = {}  # an alias's keys at this line (frozen: one list serves each use)
         if cmd == "alias":
             if not args:
                 problem("alias expects a name and one or more keys, e.g. alias left '100'")
@@ -151,7 +152,9 @@ def parse_keyscript(text: str, path: str = "<string>", lenient: bool = False,
             for word in args:
                 if word in aliases:  # the grader looks aliases up first
                     room(lineno, len(aliases[word]))
-                    actions.extend(Action(a.kind, a.key, a.code, a.special, lineno) for a in aliases[word])
+                    if word not in relined:
+                        relined[word] = [Action(a.kind, a.key, a.code, a.special, lineno) for a in aliases[word]]
+                    actions.extend(relined[word])
                     continue
                 key, message = _key(word, lineno)
                 if key is None:
