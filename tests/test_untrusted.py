@@ -189,15 +189,51 @@ def render_scene_that_takes_seconds(tmp_path) -> Path:
     return scene
 
 
+# The command line in a child that says "drawing" on stdout once the GL has finished
+# the first piece of the frame's work (a paced draw call or a ray-traced tile: each
+# ends in ctx.finish), and goes on rendering: the test signals it there, inside a
+# render with seconds of work left, on a fast machine or a loaded one alike, instead
+# of after a sleep that a loaded machine can spend before the render has begun.
+_SAYS_WHEN_DRAWING = """
+import sys
+import moderngl
+
+real_finish = moderngl.Context.finish
+
+
+def finish(self):
+    real_finish(self)
+    if not finish.said:
+        finish.said = True
+        print("drawing", flush=True)
+
+
+finish.said = False
+moderngl.Context.finish = finish
+from renderer.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def render_process(*args, **kwargs) -> subprocess.Popen:
+    """``renderer render ARGS`` in a child, returned once it has said it is drawing."""
+    proc = subprocess.Popen([sys.executable, "-c", _SAYS_WHEN_DRAWING, "render", *map(str, args)], env=ENV,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+    line = proc.stdout.readline()
+    if line.strip() != "drawing":
+        proc.kill()
+        _, err = proc.communicate()
+        raise AssertionError(f"the render never drew: {line!r} {err}")
+    return proc
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
 def test_sigterm_and_sighup_stop_a_real_render_within_a_second_and_leave_no_file(gl_available, tmp_path, sig):
     """Even inside one draw call that takes seconds: while the command renders,
     SIGTERM and SIGHUP keep their default action (nothing has a name on disk)."""
     scene = render_scene_that_takes_seconds(tmp_path)
     out = tmp_path / "o.png"
-    proc = subprocess.Popen([sys.executable, "-m", "renderer", "render", str(scene), "-o", str(out)], env=ENV,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.5)
+    proc = render_process(scene, "-o", out)
     sent = time.monotonic()
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
@@ -219,10 +255,8 @@ def test_ctrl_c_is_honoured_between_draw_calls(gl_available, tmp_path):
                      + "".join(f"sphere 0 0 {i * 0.001} {3 + i * 0.001}\n" for i in range(60)))  # 60 draw calls
     # Ctrl-C's default action, as a terminal's foreground job has it (a background
     # job of a non-interactive shell inherits SIGINT ignored: the render would finish)
-    proc = subprocess.Popen([sys.executable, "-m", "renderer", "render", str(scene), "-o", str(tmp_path / "o.png")],
-                            env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    time.sleep(3.0)
+    proc = render_process(scene, "-o", tmp_path / "o.png",
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     sent = time.monotonic()
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
