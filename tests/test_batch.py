@@ -26,13 +26,10 @@ TESTS = REPO / "tests"
 
 def run(*args, cwd=None):
     """``renderer ARGS`` in this process (tests/cli_inproc.py), from ``cwd`` (default:
-    the checkout); :func:`run_process` where worker processes are spawned."""
+    the checkout). With ``--workers 2`` the batch still spawns its worker processes
+    (from this one: they find tests/batch_scenes.py on the sys.path spawn hands them);
+    only the tests of the batch process itself (its signals) start it as a child."""
     return run_cli(*args, cwd=cwd or REPO)
-
-
-def run_process(*args, cwd=None, **kwargs):
-    return subprocess.run([sys.executable, "-m", "renderer", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd or REPO, env=cli_env(), **kwargs)
 
 
 def cli_env():
@@ -65,7 +62,7 @@ def test_good_and_bad_jobs_then_a_rerun_skips_what_is_done_and_redoes_a_truncate
         {"scene": str(SCENES / "spheres.txt"), "sampels": 4, "output": "out/typo.png"},
         {"scene": "batch_scenes:raises", "output": "out/raises.png"},
     ])
-    res = run_process("batch", jobs, "--workers", "2")
+    res = run("batch", jobs, "--workers", "2")
     assert res.returncode == 1, res.stderr  # some failed
     out = tmp_path / "out"
     good = ["spheres.png", "spheres.depth.png"] + [f"teapot_{i:02d}.png" for i in range(4)]
@@ -87,7 +84,7 @@ def test_good_and_bad_jobs_then_a_rerun_skips_what_is_done_and_redoes_a_truncate
     victim = out / "teapot_02.png"
     victim.write_bytes(before["teapot_02.png"][:-20])  # cut short, as a crash or a full disk would leave it
     assert not png_complete(victim)
-    res = run_process("batch", jobs, "--workers", "2")
+    res = run("batch", jobs, "--workers", "2")
     assert res.returncode == 1
     assert "renderer batch: 1 done, 4 skipped, 5 failed" in res.stdout  # counted in frames
     assert victim.read_bytes() == before["teapot_02.png"]  # rendered again, the same bytes
@@ -130,7 +127,7 @@ def test_batch_images_are_byte_identical_to_renderer_render(gl_available, tmp_pa
     res = run("render", SCENES / "spheres.txt", "-o", tmp_path / "single_x.png", "--size", "96x72", "--shading",
               "flat", "--illumination", "phong", "--srgb")
     assert res.returncode == 0, res.stderr
-    res = run_process("batch", write_jobs(tmp_path / "jobs.jsonl", jobs), "--workers", "2")
+    res = run("batch", write_jobs(tmp_path / "jobs.jsonl", jobs), "--workers", "2")
     assert res.returncode == 0, res.stderr
     for k in range(len(cases)):
         assert (tmp_path / "batch" / f"{k}.png").read_bytes() == (tmp_path / f"single_{k}.png").read_bytes()
@@ -263,7 +260,7 @@ def test_an_interrupted_batch_leaves_no_partial_files(gl_available, tmp_path):
         assert held <= finished and len(finished) <= 4 and len(files) < frames, (held, finished)
         assert all(png_complete(f, (64, 48)) for f in files)
         assert no_temporary_files(tmp_path)
-    res = run_process("batch", jobs, "--workers", "2", "--quiet")  # and the rest resumes (no gate: nothing held)
+    res = run("batch", jobs, "--workers", "2", "--quiet")  # and the rest resumes (no gate: nothing held)
     assert res.returncode == 0 and f"{frames - len(files)} done, {len(files)} skipped" in res.stdout, res.stdout
 
 

@@ -13,7 +13,7 @@ from renderer import ArgumentError, Camera, Scene, shapes
 from renderer.loaders.nerf import intrinsics, read_transforms, transforms_dict, write_transforms
 from renderer.math import transforms
 from renderer.scene.camera_paths import KeyframePath, RandomViews
-from test_batch import SCENES, run, run_process
+from test_batch import SCENES, run
 
 
 def pixels(cam: Camera, points, w, h):
@@ -94,7 +94,7 @@ def test_dataset_writes_images_depth_and_transforms_that_render_back(gl_availabl
     from renderer.loaders.scene_file import load_scene
 
     out = tmp_path / "ds"
-    res = run_process("dataset", SCENES / "spheres.txt", "--views", "6", "--out", out, "--size", "64x48", "--samples", "1",
+    res = run("dataset", SCENES / "spheres.txt", "--views", "6", "--out", out, "--size", "64x48", "--samples", "1",
               "--hemisphere", "--seed", "3", "--depth", "--workers", "2")
     assert res.returncode == 0, res.stderr
     assert "renderer dataset: 6 done" in res.stdout

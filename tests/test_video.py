@@ -9,7 +9,7 @@ from PIL import Image, ImageSequence
 
 from renderer import ArgumentError
 from renderer.io.video import VideoError, VideoWriter
-from test_batch import SCENES, run, run_process
+from test_batch import SCENES, run
 
 
 def ramp(n, w, h):
@@ -74,7 +74,7 @@ def test_an_error_part_way_leaves_no_video(tmp_path):
 
 def test_turntable_writes_numbered_frames_and_an_mp4(gl_available, tmp_path):
     pytest.importorskip("imageio_ffmpeg")
-    res = run_process("turntable", SCENES / "teapot_room.txt", "--frames", "10", "--size", "96x64", "--samples", "1",
+    res = run("turntable", SCENES / "teapot_room.txt", "--frames", "10", "--size", "96x64", "--samples", "1",
               "--video", tmp_path / "tt.mp4", "--fps", "10", "--out-dir", tmp_path / "frames", "--workers", "2")
     assert res.returncode == 0, res.stderr
     assert "renderer turntable: 10 done" in res.stdout and "wrote" in res.stdout
@@ -89,8 +89,8 @@ def test_turntable_writes_numbered_frames_and_an_mp4(gl_available, tmp_path):
               tmp_path / "odd.mp4", "--out-dir", tmp_path / "odd")
     assert res.returncode == 2 and "even width and height" in res.stderr
     assert not (tmp_path / "odd.mp4").exists()
-    res = run_process("turntable", SCENES / "teapot_room.txt", "--frames", "4", "--size", "48x32", "--video",
-                      tmp_path / "tt.gif", "--out-dir", tmp_path / "g", "--quiet")
+    res = run("turntable", SCENES / "teapot_room.txt", "--frames", "4", "--size", "48x32", "--video",
+              tmp_path / "tt.gif", "--out-dir", tmp_path / "g", "--quiet")
     assert res.returncode == 0, res.stderr
     with Image.open(tmp_path / "tt.gif") as im:
         assert im.n_frames == 4 and im.size == (48, 32)
