@@ -436,12 +436,21 @@ def test_a_negative_or_small_byte_stride_is_refused(tmp_path):
     sparse index of componentType 9999 was read as float64."""
     import renderer
 
-    for stride in (-100_000, -12, 4, 256):
-        path = gltf(tmp_path / f"s{stride}.gltf", bufferViews=[{"buffer": 0, "byteLength": 36, "byteStride": stride}])
-        code = f"import renderer\ntry:\n    renderer.load({str(path)!r})\nexcept renderer.RendererError as e:\n    print(e)\n"
-        res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=ENV, timeout=60)
-        assert res.returncode == 0 and f"byteStride {stride}; it must be from the element's size" in res.stdout, \
-            (res.returncode, res.stdout, res.stderr)
+    strides = (-100_000, -12, 4, 256)
+    paths = [gltf(tmp_path / f"s{stride}.gltf", bufferViews=[{"buffer": 0, "byteLength": 36, "byteStride": stride}])
+             for stride in strides]
+    # in a child (a segfault must not take the suite with it), one for all four files:
+    # each file's error on a line of its own, and the child alive after the last
+    code = ("import sys, renderer\nfor path in sys.argv[1:]:\n    try:\n        renderer.load(path)\n"
+            "    except renderer.RendererError as e:\n        print(str(e).replace(chr(10), ' '), flush=True)\n"
+            "    else:\n        print('loaded', flush=True)\nprint('done')\n")
+    res = subprocess.run([sys.executable, "-c", code, *map(str, paths)], capture_output=True, text=True, env=ENV,
+                         timeout=60)
+    lines = res.stdout.splitlines()
+    assert res.returncode == 0 and len(lines) == len(strides) + 1 and lines[-1] == "done", \
+        (res.returncode, res.stdout, res.stderr)
+    for stride, line in zip(strides, lines):
+        assert f"byteStride {stride}; it must be from the element's size" in line, (stride, line, res.stderr)
     sparse = {"count": 1, "indices": {"bufferView": 0, "componentType": 9999}, "values": {"bufferView": 0}}
     with pytest.raises(SceneError, match="sparse indices have componentType 9999"):
         renderer.load(gltf(tmp_path / "sparse.gltf", accessors=[
