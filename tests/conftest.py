@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import contextlib
+import functools
 import gc
 import os
 import signal
@@ -44,6 +45,24 @@ def course_file(rel: str) -> Path:
     if not path.is_file():
         missing(REQUIRE_COURSE_DATA, f"course data not found: {path}")
     return path
+
+
+@functools.lru_cache(maxsize=None)
+def _loaded(path: str):
+    from renderer.loaders.scene_file import load_scene
+
+    return load_scene(path)
+
+
+def course_scene(path):
+    """The course's scene file at ``path`` (in ../shared/cse167x) as loaded by
+    ``load_scene``, loaded once for the session: for the tests that render it or read
+    it and change nothing (the files are read-only data, and scene7's 100,000
+    triangles take a second to parse). A test of the loading itself loads its own."""
+    path = Path(path).resolve()
+    if SHARED.resolve() not in path.parents:
+        raise ValueError(f"{path} is not course data")
+    return _loaded(str(path))
 
 
 def pytest_addoption(parser):

@@ -17,10 +17,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from renderer.loaders.scene_file import load_scene
-
 import hw2_raster
 import hw3_raycast
+from conftest import course_scene
 
 
 def within(a, b, levels):
@@ -29,9 +28,10 @@ def within(a, b, levels):
 
 
 def render_file(path, samples=1, shadows=None):
+    """The course's file at ``path`` (loaded once for the session), rendered."""
     from renderer.render.offscreen import OffscreenRenderer
 
-    scene = load_scene(path)
+    scene = course_scene(path)
     w, h = scene.size or (640, 480)
     with OffscreenRenderer(w, h, samples=samples) as r:
         return r.render(scene, shadows=shadows)
@@ -93,7 +93,7 @@ HW2_MEDIAN_LEVELS = 8
 def test_hw2_teapot_scenes_match_the_course_mesh_rasterized_in_numpy(shared_dir, gl_available, name):
     path = shared_dir / "hw2" / name
     text = path.read_text()
-    scene = load_scene(path)
+    scene = course_scene(path)
     image = render_file(path)[:, :, :3].astype(int)
     reference = hw2_raster.parse(text)
     assert image.shape[:2] == (reference.height, reference.width) == (scene.size[1], scene.size[0])
@@ -131,7 +131,7 @@ def hw3_images(shared_dir, gl_available):
 def test_every_hw3_scene_renders(shared_dir, hw3_images, name):
     image = hw3_images[name]
     assert image.shape == (480, 640, 4)
-    assert load_scene(shared_dir / "hw3" / name).background == (0, 0, 0), "HW3's background is black"
+    assert course_scene(shared_dir / "hw3" / name).background == (0, 0, 0), "HW3's background is black"
     if "scene6" not in name:  # the Cornell box fills the frame
         assert tuple(image[0, 0, :3]) == (0, 0, 0)
     assert (image[:, :, :3].max(axis=2) > 0).mean() > 0.05

@@ -16,9 +16,11 @@ from PIL import Image, JpegImagePlugin
 
 from renderer import Camera, DirectionalLight, Material, Mesh, PointLight, Scene, Texture, checkerboard, shapes
 from renderer.errors import ArgumentError
-from renderer.loaders.scene_file import load_scene, parse_scene
+from renderer.loaders.scene_file import parse_scene
 from renderer.scene.analytic import Sphere
 from renderer.scene.bvh import build_bvh
+
+from conftest import course_scene
 
 
 def within(a, b, levels):
@@ -26,9 +28,10 @@ def within(a, b, levels):
 
 
 def trace_file(path, method="raytrace"):
+    """The course's file at ``path`` (loaded once for the session), traced."""
     from renderer.render.offscreen import OffscreenRenderer
 
-    scene = load_scene(path)
+    scene = course_scene(path)
     w, h = scene.size or (640, 480)
     with OffscreenRenderer(w, h, samples=1) as r:
         return r.render(scene, method=method)
