@@ -5,8 +5,10 @@
 // OpenGL's fixed pipeline does, flat shading holding the provoking (last) vertex's
 // colour across the primitive; an unlit material's colour as it is).
 // Attribute locations are fixed so one vertex array object serves every program;
-// INSTANCED takes the matrices per instance from locations 4-10 (and the material from
-// include/material.glsl's InstanceMaterials block).
+// INSTANCED takes the matrices per instance from locations 4-10 and the row of the
+// material in include/material.glsl's InstanceMaterials block from location 12 (the
+// instance's number in its call: a pooled multi-draw call restarts gl_InstanceID at
+// each of its commands, renderer/gl/mesh_pool.py).
 #include "surface_out.glsl"
 
 layout(location = 0) in vec3 in_position;
@@ -27,7 +29,7 @@ uniform mat3 normal_matrix;   // inverse transpose of model_view's upper 3x3
 
 void main() {
 #if INSTANCED
-    v_instance = gl_InstanceID;
+    v_instance = instance_material;
 #endif
     vec4 eye = model_view * vec4(in_position, 1.0);
 #if HAS_VERTEX_COLOR

@@ -19,6 +19,7 @@ from ..scene.pbr_material import PbrMaterial
 from .context import collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
 from .gpu_texture import GpuTexture, gpu_texture
+from .mesh_pool import COMMAND, MeshPools, PooledDraws, pool_signature
 from .pacing import DrawPacer
 from .programs import ProgramLibrary, library_of
 from .resource_cache import ResourceCache
@@ -32,14 +33,16 @@ SHADOWS_BINDING = 1  # ... of the Shadows block
 def _instance_layout(normals: bool, ids: bool) -> tuple[str, tuple[str, ...]]:
     """The per-instance attributes of an instanced draw (shaders/mesh.vert,
     depth.vert, gbuffer.vert): (moderngl format, names). Materials come in a
-    uniform block instead (see :func:`_instance_materials`)."""
+    uniform block instead (see :func:`_instance_materials`), each instance's row
+    of it by ``instance_material``, its number in its call."""
     parts = [("16f", "instance_model_view")] + [("9f", "instance_normal_matrix")] * normals \
-        + [("1i", "instance_object_id")] * ids
+        + [("1i", "instance_object_id")] * ids + [("1i", "instance_material")]
     return " ".join(f for f, _ in parts) + "/i", tuple(n for _, n in parts)
 
 
 # (uses normals, ids) -> (moderngl format, attribute names)
 INSTANCE_LAYOUTS = {(n, i): _instance_layout(n, i) for n in (True, False) for i in (True, False)}
+_LOCAL_INDEX = np.arange(MAX_INSTANCES, dtype=np.int32).view(_F4)[:, None]  # instance_material, as float32 bits
 INSTANCE_MATERIALS_BINDING = 2  # the uniform-buffer binding point of the InstanceMaterials block
 _INSTANCE_BLOCK_SIZE = MAX_INSTANCES * 64  # bytes: the block as include/material.glsl declares it
 
@@ -97,11 +100,15 @@ class SceneDrawer:
         self._shadow_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
         self._record_memo: dict = {}  # (pass, ...) -> {(material, key, mesh) -> _DrawRecord}: see _records_of
+        self._batch_memo: dict = {}  # (records, culling, winding, flags) -> the calls: see _batches_of
         self._interned_variants: dict = {}
         self._background_vaos: dict = {}  # program -> the attribute-less vertex array of draw_background
+        self.pools = MeshPools(ctx)  # geometry of objects drawn many meshes a call
+        self._pooled = PooledDraws(ctx, self.pools)  # the frame's instance rows and commands of those calls
         self.draw_calls = 0  # in the last draw()
         self.pacer = DrawPacer(ctx)  # the GPU kept close behind, so signals are handled between draw calls
         self.instancing = True  # draw objects sharing a mesh and a program in one call (off: one call each)
+        self.multi_draw = True  # ... and objects on different meshes of one layout (with instancing only)
         self.count_primitives = False  # count the primitives generated (a GL query) in each draw()
         self.primitives: int | None = None  # in the last draw(), where counted
         self._query = None
@@ -174,7 +181,8 @@ class SceneDrawer:
         cull_back, mirrored = frame.cull_back.tolist(), frame.mirrored.tolist()
         blended = getattr(frame, "blended", None) if materials else None
         blended = blended.tolist() if blended is not None else None
-        batches = draw_batches(records, cull_back, mirrored, self.instancing and render_pass.instancing)
+        batches, pooled_layout = self._batches_of(records, cull_back, mirrored,
+                                                  self.instancing and render_pass.instancing)
         model_views, model_view_bytes = _once_a_frame(frame, "model_views", lambda: _rows(frame.model_views))  # (N, 16)
         # normal matrices where the pass lights or outputs normals, or a program of it (a user's
         # vertex stage in a depth pass) reads them
@@ -187,6 +195,7 @@ class SceneDrawer:
         ids = render_pass.ids
         layout = INSTANCE_LAYOUTS[(normals, ids is not None)]
         block_offsets = self._instance_materials(records, batches) if materials else {}
+        pooled = self._write_pooled(pooled_layout, model_views, normal_matrices if normals else None, ids)
         pass_uniforms = dict(getattr(render_pass, "uniforms", {}))
         pass_uniforms["viewport"] = tuple(float(x) for x in ctx.viewport)
         pass_uniforms["viewport_size"] = tuple(float(x) for x in ctx.viewport[2:])
@@ -250,18 +259,19 @@ class SceneDrawer:
                 if record.samplers and (instanced or m is not last_material or prog is not last_program):
                     self._bind_samplers(u, record.samplers)
                 if instanced:
-                    columns = [model_views[members]]
-                    if normals:
-                        columns.append(normal_matrices[members])
                     if materials:
                         self._instance_buffer.bind_to_uniform_block(INSTANCE_MATERIALS_BINDING,
                                                                     offset=block_offsets[first],
                                                                     size=_INSTANCE_BLOCK_SIZE)
                         u.bind_block("InstanceMaterials", INSTANCE_MATERIALS_BINDING)
-                    if ids is not None:  # int32 bits in the float32 rows
-                        columns.append(np.array([ids[i] for i in members], np.int32).view(_F4)[:, None])
-                    data = np.ascontiguousarray(np.hstack(columns), dtype=_F4)
-                    gpu.draw_instanced(prog, data.tobytes(), len(members), layout)
+                    call = pooled.get(first)
+                    if call is not None:  # many meshes from one pool: one multi-draw-indirect call
+                        pool, start, count = call
+                        pool.vao(prog, self._pooled.instances, layout).render_indirect(
+                            self._pooled.commands, pool.mode, count=count, first=start)
+                    else:
+                        data = _instance_rows(members, model_views, normal_matrices if normals else None, ids)
+                        gpu.draw_instanced(prog, data.tobytes(), len(members), layout)
                     last_material = None
                 else:
                     if u is not written:
@@ -300,6 +310,71 @@ class SceneDrawer:
             ctx.disable(moderngl.CULL_FACE)
             ctx.front_face = "ccw"
 
+    def _batches_of(self, records: list, cull_back: list, mirrored: list, instancing: bool):
+        """:func:`draw_batches` and :meth:`_pooled_layout` of the frame, the same as
+        the last frame's where its records (by identity), culling and winding are
+        (a scene drawn again: 1000 objects cost a few milliseconds to batch)."""
+        key = (tuple(map(id, records)), tuple(cull_back), tuple(mirrored), instancing, self.multi_draw)
+        memo = self._batch_memo.get(key)
+        generations = self.pools.generations()
+        if memo is None or memo[2] != generations:
+            if len(self._batch_memo) >= 16:
+                self._batch_memo.clear()
+            batches = draw_batches(records, cull_back, mirrored, instancing, self.multi_draw)
+            layout = self._pooled_layout(records, batches)
+            memo = self._batch_memo[key] = (batches, layout, self.pools.generations())
+        return memo[0], memo[1]
+
+    def _pooled_layout(self, records: list, batches: list):
+        """The calls that draw runs of objects with different meshes (of one
+        :class:`~renderer.gl.mesh_pool.MeshPool`): each run of consecutive objects
+        on one mesh is one command of the call (its instances, its slot in the
+        pool). Returns ({first drawable index: (pool, first command, commands)},
+        the drawables of those calls in order, each one's row in its call's
+        material block, the commands), or None where there are none."""
+        mixed = [(record, members) for record, members in batches if record.variant is not None
+                 and len(members) > 1 and any(records[i].gpu is not record.gpu for i in members)]
+        if not mixed:  # one mesh a call: plain instanced calls
+            return None
+        while True:  # every mesh in its pool first: a pool compacted on the way moves the slots before
+            generations = self.pools.generations()
+            for record, members in mixed:
+                pool = self.pools.of(record.gpu)
+                for i in members:
+                    pool.slot(records[i].gpu)
+            if generations == self.pools.generations():
+                break
+        calls, member_lists, commands = {}, [], []
+        row = 0
+        for record, members in mixed:
+            pool = self.pools.of(record.gpu)
+            start, j, n = len(commands), 0, len(members)
+            while j < n:
+                g = records[members[j]].gpu
+                k = j + 1
+                while k < n and records[members[k]].gpu is g:
+                    k += 1
+                first_index, count, base_vertex = pool.slot(g)
+                commands.append((count, k - j, first_index, base_vertex, row + j))
+                j = k
+            calls[members[0]] = (pool, start, len(commands) - start)
+            member_lists.append(members)
+            row += n
+        everyone = np.concatenate([np.asarray(m) for m in member_lists])
+        local = np.concatenate([_LOCAL_INDEX[:len(m)] for m in member_lists])
+        return calls, everyone, local, np.array(commands, dtype=COMMAND)
+
+    def _write_pooled(self, layout, model_views, normal_matrices, ids) -> dict:
+        """The frame's instance rows and commands of its pooled calls, written once
+        before the first call. Returns first drawable index -> (pool, first
+        command, commands)."""
+        if layout is None:
+            return {}
+        calls, everyone, local, commands = layout
+        rows = _instance_rows(everyone, model_views, normal_matrices, ids, local)
+        self._pooled.write(rows.tobytes(), commands)
+        return calls
+
     def _instance_materials(self, records: list, batches: list) -> dict[int, int]:
         """Write the materials of every instanced call of the frame into one buffer,
         once, before the first call (writing a buffer between calls would make
@@ -328,7 +403,7 @@ class SceneDrawer:
 
     def _records_of(self, render_pass, drawables, gpus, any_spot: bool, light_count: int) -> list["_DrawRecord"]:
         """Each drawable's :class:`_DrawRecord` under ``render_pass``, remembered per
-        pass, material (its identity and :meth:`key`) and mesh: what decides a
+        pass, material and mesh, and made again when the material's :meth:`key` changes: what decides a
         variant and a material's packed data changes rarely between frames, and
         working it out again costs microseconds an object."""
         try:
@@ -350,16 +425,20 @@ class SceneDrawer:
         for d, gpu in zip(drawables, gpus):
             m = d.material
             texture, program = getattr(m, "texture", None), getattr(m, "shader", None)
-            key = (id(m), m.key(), id(gpu), texture.wrap if texture is not None else None,
-                   program.key() if program is not None else None)  # what key() names by identity only
+            material_key = m.key()  # the same object while the material is unchanged (KeyedOnChange)
+            # what key() names by identity only
+            extra = (texture.wrap if texture is not None else None, program.key() if program is not None else None)
+            key = (id(m), id(gpu))
             record = memo.get(key)
-            if record is None or record.material() is not m or record.gpu is not gpu:
+            if record is None or record.material() is not m or record.gpu is not gpu or record.extra_key != extra \
+                    or (record.material_key is not material_key and record.material_key != material_key):
                 variant = render_pass.variant(m, gpu, any_spot, light_count)
                 if variant is not None:  # one object for equal keys: batching compares them by identity first
                     variant = interned.setdefault(variant, variant)
                 packed = render_pass.packed(m, variant, gpu) if variant is not None and hasattr(render_pass, "packed") \
                     else None
                 record = memo[key] = _DrawRecord(m, gpu, d.mesh, variant, packed)
+                record.material_key, record.extra_key = material_key, extra
             records.append(record)
         return records
 
@@ -427,6 +506,8 @@ class SceneDrawer:
         for vao in self._background_vaos.values():
             vao.release()
         self._background_vaos.clear()
+        self._pooled.release()
+        self.pools.release()
         self.meshes.release()
         self.textures.release()
         if self._owns_programs:
@@ -434,6 +515,7 @@ class SceneDrawer:
         self._uniform_cache.clear()
         self._variants.clear()
         self._record_memo.clear()
+        self._batch_memo.clear()
         self._interned_variants.clear()
         for buffer in (self._light_buffer, self._shadow_buffer, self._instance_buffer):
             if buffer is not None:
@@ -612,25 +694,45 @@ def _normal_matrices(model_views: np.ndarray) -> np.ndarray:
         return np.array([_normal_matrix(a) for a in upper])
 
 
-def draw_batches(records: list, cull_back: list, mirrored: list, instancing: bool) -> list[tuple[object, list[int]]]:
+def _instance_rows(members, model_views: np.ndarray, normal_matrices: np.ndarray | None, ids,
+                   local: np.ndarray | None = None) -> np.ndarray:
+    """The per-instance rows of ``members`` in :data:`INSTANCE_LAYOUTS`' order:
+    model-view, normal matrix (where given), object id (where ``ids``) and the
+    instance's number in its call (``local``; by default 0, 1, ...), the ints as
+    float32 bits."""
+    columns = [model_views[members]]
+    if normal_matrices is not None:
+        columns.append(normal_matrices[members])
+    if ids is not None:
+        columns.append(np.array([ids[i] for i in members], np.int32).view(_F4)[:, None])
+    columns.append(_LOCAL_INDEX[:len(members)] if local is None else local)
+    return np.ascontiguousarray(np.hstack(columns), dtype=_F4)
+
+
+def draw_batches(records: list, cull_back: list, mirrored: list, instancing: bool,
+                 multi_draw: bool = True) -> list[tuple[object, list[int]]]:
     """The draw calls: ``(record, drawable indices)`` per call, in the scene's order.
 
     With ``instancing``, a run of consecutive objects drawn alike (the same variant,
     texture, mesh, culling and winding, point size, line width and wireframe: see
     :attr:`_DrawRecord.batch_key`) is one instanced call of up to MAX_INSTANCES
-    objects. Only consecutive
+    objects; with ``multi_draw`` too, such a run may go from mesh to mesh where the
+    meshes share a pool (:attr:`_DrawRecord.pool_key`: the same attributes and
+    primitive mode, indexed), drawn by one multi-draw-indirect call. Only consecutive
     ones: drawing in another order (sorted by program, or nearest first) changes
     which of two coplanar surfaces wins the depth test, and the course's scenes have
     such surfaces (it changed 430 pixels of demo.txt), so the scene's order is kept."""
     batches: list[tuple[object, list[int]]] = []
-    last = None
+    last = last_pooled = None
     for i, record in enumerate(records):
         key = (record.batch_key, cull_back[i], mirrored[i])
-        if instancing and key == last and record.instanceable and len(batches[-1][1]) < MAX_INSTANCES:
+        pooled = (record.pool_key, cull_back[i], mirrored[i]) if multi_draw and record.pool_key is not None else None
+        if instancing and record.instanceable and (key == last or (pooled is not None and pooled == last_pooled)) \
+                and len(batches[-1][1]) < MAX_INSTANCES:
             batches[-1][1].append(i)
         else:
             batches.append((record, [i]))
-        last = key
+        last, last_pooled = key, pooled
     return batches
 
 
@@ -642,7 +744,7 @@ class _DrawRecord:
     what decides whether consecutive objects are drawn in one call."""
 
     __slots__ = ("material", "gpu", "variant", "program", "instanced_program", "samplers", "instanceable",
-                 "batch_key", "material_uniform", "material_bytes", "instance_row", "extras", "vao", "vao_program")
+                 "batch_key", "pool_key", "material_key", "extra_key", "material_uniform", "material_bytes", "instance_row", "extras", "vao", "vao_program")
 
     def __init__(self, material, gpu, mesh, variant, packed=None):
         # The material only weakly: a memory of how to draw it keeps neither it nor its textures alive.
@@ -659,6 +761,10 @@ class _DrawRecord:
             self.instance_row, self.samplers = packed.instance_row, packed.samplers
         textures = tuple(id(t) for _, t in self.samplers)
         self.batch_key = (variant, textures, id(mesh), material.point_size, material.line_width, material.wireframe)
+        # what objects on other meshes share to be drawn in the same call, from one pool (None: never)
+        signature = pool_signature(gpu) if self.instanceable else None
+        self.pool_key = None if signature is None else (variant, textures, signature, material.point_size,
+                                                        material.line_width, material.wireframe)
 
 
 def _normal_matrix(upper: np.ndarray) -> np.ndarray:

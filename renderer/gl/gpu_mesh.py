@@ -52,9 +52,11 @@ class GpuMesh:
                 self.buffers.append(ctx.buffer(values.tobytes()))
                 self.content.append((self.buffers[-1], layout, attribute))
         self.index_buffer = ctx.buffer(mesh.indices.tobytes()) if mesh.indices is not None else None
-        self.vertices = mesh.element_count
+        self.vertices = mesh.element_count  # what a call draws: indices where there are, else vertices
+        self.vertex_count = len(mesh.positions)
         self._vaos: dict = {}  # program (and instance layout) -> vertex array object
         self.instance_buffer: moderngl.Buffer | None = None  # per-instance data of instanced draws
+        self.on_release: list = []  # functions of this mesh called when it is released (a pool's slot freed)
 
     def vao(self, program: moderngl.Program) -> moderngl.VertexArray:
         vao = self._vaos.get(program.glo)
@@ -94,6 +96,9 @@ class GpuMesh:
             self.instance_buffer = None
 
     def release(self) -> None:
+        for forget in self.on_release:
+            forget(self)
+        self.on_release = []
         self._drop_instanced()
         for vao in self._vaos.values():
             vao.release()

@@ -16,6 +16,8 @@ def render_textures_of(frame: Frame) -> list[RenderTexture]:
     """The render textures the frame's materials use (as their texture or as a
     texture uniform of their program), each once, in the order met."""
     found: list[RenderTexture] = []
+    if not RenderTexture.live:  # none exists: no material of the frame can have one
+        return found
     for d in frame.drawables:
         for t in kind_of(d.material).textures(d.material):
             if isinstance(t, RenderTexture) and not any(t is f for f in found):

@@ -44,8 +44,32 @@ def check_drawing(m, flags) -> None:
     choice(m.point_shape, "point_shape", POINT_SHAPES)
 
 
+class KeyedOnChange:
+    """A material's :meth:`key` worked out once and kept until a field is set
+    (the drawer asks every object's material for it every frame): a subclass
+    names the computation ``_compute_key``."""
+
+    def __setattr__(self, name, value):
+        object.__setattr__(self, name, value)
+        if name != "_key":
+            object.__setattr__(self, "_key", None)
+
+    def __getstate__(self):  # a copy in another process works its key out again (it holds ids)
+        state = self.__dict__.copy()
+        state.pop("_key", None)
+        return state
+
+    def key(self) -> tuple:
+        """A hashable summary, equal for materials that draw identically; the same
+        object while no field was set."""
+        key = self.__dict__.get("_key")
+        if key is None:
+            key = self._key = self._compute_key()
+        return key
+
+
 @dataclass(eq=False)
-class Material:
+class Material(KeyedOnChange):
     """What a surface reflects. With lights L_i and attenuation att_i the colour is
     ``I = ambient + emission + sum_i att_i L_i (diffuse max(N.L, 0) + specular max(N.H, 0)^shininess)``.
 
@@ -129,8 +153,7 @@ class Material:
         if not isinstance(self.face_normals, bool):
             raise ArgumentTypeError(f"face_normals must be True or False, got {self.face_normals!r}")
 
-    def key(self) -> tuple:
-        """A hashable summary, equal for materials that draw identically."""
+    def _compute_key(self) -> tuple:
         return (self.ambient, self.diffuse, self.specular, self.emission, self.shininess,
                 self.shading, self.illumination, self.roughness, id(self.texture), self.uv_scale, self.double_sided,
                 self.unlit, self.point_size, self.point_shape, self.line_width, self.wireframe,

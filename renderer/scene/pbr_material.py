@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import ArgumentError, ArgumentTypeError
 from ..math.checks import choice, number, numbers, vector
-from .material import check_drawing, rgb
+from .material import KeyedOnChange, check_drawing, rgb
 
 ALPHA_MODES = ("opaque", "mask", "blend")
 
@@ -73,7 +73,7 @@ def _unit(value, name: str) -> float:
 
 
 @dataclass(eq=False)
-class PbrMaterial:
+class PbrMaterial(KeyedOnChange):
     """glTF 2.0's ``pbrMetallicRoughness`` material (defaults are the
     specification's: white, metallic 1, roughness 1, opaque).
 
@@ -154,8 +154,7 @@ class PbrMaterial:
         """The slots that hold a texture, with it."""
         return [(slot, getattr(self, slot)) for slot in self.TEXTURES if getattr(self, slot) is not None]
 
-    def key(self) -> tuple:
-        """A hashable summary, equal for materials that draw identically."""
+    def _compute_key(self) -> tuple:
         textures = tuple((id(t.texture), t.texcoord) if t is not None else None
                          for t in (getattr(self, s) for s in self.TEXTURES))
         return (self.base_color, self.metallic, self.roughness, self.normal_scale, self.occlusion_strength,

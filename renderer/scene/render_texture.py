@@ -10,6 +10,8 @@ of that texture's own image (they would sample what is being drawn).
 
 from __future__ import annotations
 
+import weakref
+
 from ..errors import ArgumentTypeError, TextureError
 from .camera import Camera
 from .texture import Texture, check_sampling
@@ -20,6 +22,8 @@ class RenderTexture(Texture):
     wrap="clamp-to-edge")``: a ``width`` x ``height`` image drawn from ``camera``
     (of ``scene``, or of the scene being rendered when ``None``), single-sampled,
     linear colour; mipmapped after each drawing where the filter uses mipmaps."""
+
+    live: "weakref.WeakSet[RenderTexture]" = weakref.WeakSet()  # every one not yet collected
 
     def __init__(self, camera: Camera, width: int = 256, height: int = 256, scene=None, *,
                  filter: str = "linear", wrap: str = "clamp-to-edge", name: str | None = None):
@@ -37,6 +41,7 @@ class RenderTexture(Texture):
         self.camera = camera
         self.scene = scene
         self.size = (width, height)
+        RenderTexture.live.add(self)
         self.downscale = False
         self.anisotropy = None
         self.path = None

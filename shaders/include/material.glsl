@@ -38,7 +38,8 @@
 // Packed in four vec4s, so that a material is one uniform write. Instanced draws
 // (many objects sharing a mesh in one call) read each instance's from the
 // InstanceMaterials block, at most MAX_INSTANCES of them (renderer/scene/mesh.py), by
-// the instance's number: the fragment stage gets only that number from the vertex
+// the instance's number in its call (an attribute, as a multi-draw call's commands
+// restart gl_InstanceID): the fragment stage gets only that number from the vertex
 // stage (one flat int costs llvmpipe less than a flat mat4 through every triangle).
 #if INSTANCED
 #ifndef MAX_INSTANCES
@@ -47,8 +48,9 @@
 struct InstanceMaterial { vec4 data[4]; };
 layout(std140) uniform InstanceMaterials { InstanceMaterial instance_materials[MAX_INSTANCES]; };
 #ifdef STAGE_VERTEX
+layout(location = 12) in int instance_material;  // the instance's row (shaders/mesh.vert)
 flat out int v_instance;
-#define MATERIAL_DATA (instance_materials[gl_InstanceID].data)
+#define MATERIAL_DATA (instance_materials[instance_material].data)
 #else
 flat in int v_instance;
 #define MATERIAL_DATA (instance_materials[v_instance].data)
