@@ -265,11 +265,11 @@ class SceneDrawer:
                                                                     size=_INSTANCE_BLOCK_SIZE)
                         u.bind_block("InstanceMaterials", INSTANCE_MATERIALS_BINDING)
                     call = pooled.get(first)
-                    if call is not None:  # many meshes from one pool: one multi-draw-indirect call
-                        pool, start, count = call
-                        pool.vao(prog, self._pooled.instances, layout).render_indirect(
-                            self._pooled.commands, pool.mode, count=count, first=start)
-                    else:
+                    if call is not None:  # rows and commands written before the frame's first call
+                        source, start, count = call  # a pool (many meshes) or the one mesh's own buffers
+                        source.vao_with(prog, self._pooled.instances, self._pooled.generation, layout) \
+                            .render_indirect(self._pooled.commands, source.mode, count=count, first=start)
+                    else:  # a mesh without indices: its rows written now
                         data = _instance_rows(members, model_views, normal_matrices if normals else None, ids)
                         gpu.draw_instanced(prog, data.tobytes(), len(members), layout)
                     last_material = None
@@ -326,29 +326,40 @@ class SceneDrawer:
         return memo[0], memo[1]
 
     def _pooled_layout(self, records: list, batches: list):
-        """The calls that draw runs of objects with different meshes (of one
-        :class:`~renderer.gl.mesh_pool.MeshPool`): each run of consecutive objects
-        on one mesh is one command of the call (its instances, its slot in the
-        pool). Returns ({first drawable index: (pool, first command, commands)},
-        the drawables of those calls in order, each one's row in its call's
-        material block, the commands), or None where there are none."""
-        mixed = [(record, members) for record, members in batches if record.variant is not None
-                 and len(members) > 1 and any(records[i].gpu is not record.gpu for i in members)]
-        if not mixed:  # one mesh a call: plain instanced calls
+        """The instanced calls of indexed meshes, drawn by commands from rows
+        written once a frame (writing a mesh's instance buffer before each of its
+        calls makes llvmpipe wait for the calls before): one call on one mesh is one
+        command over its own buffers; a run of objects on different meshes (of one
+        :class:`~renderer.gl.mesh_pool.MeshPool`) is one multi-draw call with one
+        command per run of consecutive objects on one mesh (its instances, its slot
+        in the pool). Returns ({first drawable index: (the pool or the mesh, first
+        command, commands)}, the drawables of those calls in order, each one's row
+        in its call's material block, the commands), or None where there are none."""
+        instanced = [(record, members, any(records[i].gpu is not record.gpu for i in members))
+                     for record, members in batches if record.variant is not None and len(members) > 1
+                     and pool_signature(record.gpu) is not None]
+        if not instanced:
             return None
         while True:  # every mesh in its pool first: a pool compacted on the way moves the slots before
             generations = self.pools.generations()
-            for record, members in mixed:
-                pool = self.pools.of(record.gpu)
-                for i in members:
-                    pool.slot(records[i].gpu)
+            for record, members, mixed in instanced:
+                if mixed:
+                    pool = self.pools.of(record.gpu)
+                    for i in members:
+                        pool.slot(records[i].gpu)
             if generations == self.pools.generations():
                 break
         calls, member_lists, commands = {}, [], []
         row = 0
-        for record, members in mixed:
-            pool = self.pools.of(record.gpu)
+        for record, members, mixed in instanced:
             start, j, n = len(commands), 0, len(members)
+            member_lists.append(members)
+            if not mixed:
+                commands.append((record.gpu.vertices, n, 0, 0, row))
+                calls[members[0]] = (record.gpu, start, 1)
+                row += n
+                continue
+            pool = self.pools.of(record.gpu)
             while j < n:
                 g = records[members[j]].gpu
                 k = j + 1
@@ -358,7 +369,6 @@ class SceneDrawer:
                 commands.append((count, k - j, first_index, base_vertex, row + j))
                 j = k
             calls[members[0]] = (pool, start, len(commands) - start)
-            member_lists.append(members)
             row += n
         everyone = np.concatenate([np.asarray(m) for m in member_lists])
         local = np.concatenate([_LOCAL_INDEX[:len(m)] for m in member_lists])

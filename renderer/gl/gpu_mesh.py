@@ -88,6 +88,23 @@ class GpuMesh:
                 index_element_size=4, skip_errors=True, mode=self.mode)
         vao.render(self.mode, vertices=self.vertices, instances=count)
 
+    def vao_with(self, program: moderngl.Program, instances: moderngl.Buffer, generation: int,
+                 layout: tuple) -> moderngl.VertexArray:
+        """The mesh's vertex array for ``program`` with per-instance attributes from
+        a drawer's frame-wide ``instances`` buffer of ``generation`` (see
+        renderer/gl/mesh_pool.py's PooledDraws; ``layout`` as :meth:`draw_instanced`'s),
+        for calls with a base instance into it; those over an older buffer are released."""
+        key = ("frame", program.glo, layout, generation)
+        vao = self._vaos.get(key)
+        if vao is None:
+            for old in [k for k in self._vaos if isinstance(k, tuple) and k[0] == "frame" and k[3] != generation]:
+                self._vaos.pop(old).release()
+            fmt, names = layout
+            vao = self._vaos[key] = self.ctx.vertex_array(
+                program, [*self.content, (instances, fmt, *names)], index_buffer=self.index_buffer,
+                index_element_size=4, skip_errors=True, mode=self.mode)
+        return vao
+
     def _drop_instanced(self) -> None:
         for key in [k for k in self._vaos if isinstance(k, tuple)]:
             self._vaos.pop(key).release()

@@ -134,10 +134,12 @@ class MeshPool:
         self._drop_vaos()
         self.generation += 1
 
-    def vao(self, program: moderngl.Program, instances: moderngl.Buffer, layout: tuple) -> moderngl.VertexArray:
+    def vao_with(self, program: moderngl.Program, instances: moderngl.Buffer, generation: int,
+                 layout: tuple) -> moderngl.VertexArray:
         """The pool's vertex array for ``program`` with per-instance attributes from
-        ``instances`` (``layout`` = (moderngl format ending in ``/i``, names))."""
-        key = (program.glo, layout, instances.glo)
+        ``instances`` (``layout`` = (moderngl format ending in ``/i``, names)), of
+        the :class:`PooledDraws` ``generation`` that made that buffer."""
+        key = (program.glo, layout, generation)
         vao = self._vaos.get(key)
         if vao is None:
             fmt, names = layout
@@ -152,9 +154,9 @@ class MeshPool:
             vao.release()
         self._vaos.clear()
 
-    def forget_instances(self, instances: moderngl.Buffer) -> None:
-        """Vertex arrays over an instance buffer that is being released."""
-        for key in [k for k in self._vaos if k[2] == instances.glo]:
+    def forget_instances(self, generation: int) -> None:
+        """Vertex arrays over the instance buffer of ``generation``, being released."""
+        for key in [k for k in self._vaos if k[2] == generation]:
             self._vaos.pop(key).release()
 
     def release(self) -> None:
@@ -184,9 +186,9 @@ class MeshPools:
         """Changes whenever a pool is created, grows or is compacted (slots move)."""
         return tuple((id(pool), pool.generation) for pool in self._pools.values())
 
-    def forget_instances(self, instances: moderngl.Buffer) -> None:
+    def forget_instances(self, generation: int) -> None:
         for pool in self._pools.values():
-            pool.forget_instances(instances)
+            pool.forget_instances(generation)
 
     def release(self) -> None:
         for pool in self._pools.values():
@@ -202,17 +204,22 @@ class PooledDraws:
         self.ctx, self.pools = ctx, pools
         self.instances: moderngl.Buffer | None = None
         self.commands: moderngl.Buffer | None = None
+        self.generation = 0  # of the instance buffer: vertex arrays over it are made again when it changes
 
     def write(self, rows: bytes, commands: np.ndarray) -> None:
-        self.instances = self._fit(self.instances, rows, instances=True)
+        if self.instances is None or self.instances.size < len(rows):
+            old = self.generation
+            self.instances = self._fit(self.instances, rows)
+            self.generation += 1
+            self.pools.forget_instances(old)  # (a GpuMesh drops its own when it meets the new generation)
+        else:
+            self.instances.write(rows)
         self.commands = self._fit(self.commands, commands.tobytes())
 
-    def _fit(self, buffer, data: bytes, instances: bool = False):
+    def _fit(self, buffer, data: bytes):
         if buffer is None or buffer.size < len(data):
             size = max(len(data), 2 * buffer.size if buffer is not None else 0, 1024)
             if buffer is not None:
-                if instances:
-                    self.pools.forget_instances(buffer)
                 buffer.release()
             buffer = self.ctx.buffer(reserve=size)
         buffer.write(data)
