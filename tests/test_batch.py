@@ -516,6 +516,25 @@ def test_a_batch_fsyncs_once_at_the_end_unless_told_per_file(gl_available, tmp_p
     assert synced == [] and len(each) == 3  # before each rename, none after
 
 
+def test_many_files_are_made_durable_by_one_sync_of_the_file_systems(tmp_path, monkeypatch):
+    """From SYNC_ALL_FILES files on, one os.sync() (one journal commit) instead of an
+    fsync a file and a folder; fewer are synced one by one."""
+    from renderer.io import files
+
+    calls = {"sync": 0, "fsync": 0}
+    monkeypatch.setattr(os, "sync", lambda: calls.__setitem__("sync", calls["sync"] + 1))
+    real_fsync = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda fd: (calls.__setitem__("fsync", calls["fsync"] + 1), real_fsync(fd)))
+    paths = []
+    for i in range(files.SYNC_ALL_FILES):
+        paths.append(tmp_path / f"{i}.png")
+        paths[-1].write_bytes(b"x")
+    assert files.sync_files(paths + [tmp_path / "gone.png"]) == files.SYNC_ALL_FILES
+    assert calls == {"sync": 1, "fsync": 0}
+    assert files.sync_files(paths[:3]) == 3
+    assert calls == {"sync": 1, "fsync": 3 + 1}  # each file, then their folder
+
+
 def test_a_small_batch_gets_one_worker_a_large_one_a_worker_a_core(monkeypatch):
     from renderer.render import batch
 

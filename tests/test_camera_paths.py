@@ -219,3 +219,20 @@ def test_direction_is_a_unit_vector_at_the_asked_angles():
     assert np.allclose(d, (1, 0, 0))
     d = direction(0.0, 90.0, (0, 0, 1))
     assert np.allclose(d, (0, 0, 1))
+
+
+@pytest.mark.parametrize("path", [Orbit(frames=12), RandomViews(views=12, seed=4), RandomViews(views=9, hemisphere=True),
+                                  KeyframePath.from_dict({"kind": "keyframes", "frames": 12, "keys": [
+                                      {"eye": [4, 1, 0], "center": [0, 0, 0]}, {"eye": [0, 2, 4], "center": [0, 0, 0]},
+                                      {"eye": [-4, 1, 0], "center": [0, 0, 0]}]})])
+def test_every_frames_camera_at_once_is_each_frames_camera(path):
+    """A batch worker makes a job's cameras together (render/batch.py's
+    _WorkerState.camera): they must be the ones made one frame at a time."""
+    scene = Scene()
+    scene.add(shapes.cube(1.0), matrix=transforms.translate(0.3, 0.1, -0.2))
+    together = path.cameras(scene, 4 / 3)
+    assert len(together) == len(path)
+    for i in (0, 1, len(path) // 2, len(path) - 1):
+        alone = path.camera(i, scene, 4 / 3)
+        np.testing.assert_array_equal(together[i].view, alone.view)
+        assert together[i].fovy == alone.fovy and (together[i].near, together[i].far) == (alone.near, alone.far)

@@ -471,12 +471,25 @@ def deferred_sync():
         _SYNC.each = before
 
 
+#: From this many files on, :func:`sync_files` makes them durable with one sync(2) of
+#: every file system (Linux waits for it to finish) instead of an fsync a file and a
+#: folder: 200 PNGs took 0.5-0.67 s of fsyncs here, one sync 6-22 ms.
+SYNC_ALL_FILES = 16
+
+
 def sync_files(paths: Iterable) -> int:
-    """``fsync`` each file of ``paths`` once, then each of their folders once (so the
-    renames that put them in place are durable too); files gone since are skipped.
-    Returns how many files were synced."""
+    """Make the files of ``paths`` durable, and the renames that put them in place:
+    ``fsync`` each file once, then each of their folders once; or, for
+    :data:`SYNC_ALL_FILES` files or more, one ``os.sync()`` (which flushes other
+    processes' writes too, so its cost is theirs as well). Files gone since are
+    skipped. Returns how many files there were."""
+    paths = list(dict.fromkeys(os.fsdecode(os.fspath(p)) for p in paths))
+    if len(paths) >= SYNC_ALL_FILES:
+        existing = sum(os.path.isfile(p) for p in paths)
+        os.sync()
+        return existing
     synced, folders = 0, {}
-    for path in dict.fromkeys(os.fsdecode(os.fspath(p)) for p in paths):
+    for path in paths:
         try:
             fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
         except OSError:

@@ -55,6 +55,7 @@ import re
 import signal
 import threading
 import time
+import weakref
 from collections import OrderedDict, deque
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -914,6 +915,23 @@ class _WorkerState(threading.local):
     def __init__(self):
         self.renderers: OrderedDict = OrderedDict()
         self.scenes: OrderedDict = OrderedDict()
+        self.paths: OrderedDict = OrderedDict()  # (path, scene, aspect) -> every frame's camera
+
+    def camera(self, path: dict, frame: int, scene, aspect: float):
+        """Frame ``frame``'s camera of ``path`` fitted to ``scene``: the path's cameras
+        are made together, once for the job's frames (fitting a path to a scene
+        traverses the scene, a millisecond or more a frame), while the scene is one
+        of the cached ones."""
+        key = (json.dumps(path, sort_keys=True, default=repr), id(scene), aspect)
+        entry = self.paths.get(key)
+        if entry is None or entry[0]() is not scene:
+            camera_path = path_from_dict(path)
+            if len(camera_path) > 100_000:  # a path too long to keep every camera of: one at a time
+                return camera_path.camera(frame, scene, aspect)
+            entry = self.paths[key] = (weakref.ref(scene), camera_path.cameras(scene, aspect))
+            while len(self.paths) > self.MAX_SCENES:
+                self.paths.popitem(last=False)
+        return entry[1][frame]
 
     def renderer(self, width, height, samples, backend, srgb, budgets=None):
         from .offscreen import OffscreenRenderer
@@ -1031,7 +1049,7 @@ def render_task(task: dict) -> tuple[FrameResult, Callable | None]:
         width, height = task["size"] or getattr(scene, "size", None) or DEFAULT_SIZE
         r = _STATE.renderer(width, height, task["samples"], task["backend"], task["srgb"], task_budgets(task))
         if task["path"] is not None:
-            camera = path_from_dict(task["path"]).camera(task["frame"], scene, width / height)
+            camera = _STATE.camera(task["path"], task["frame"], scene, width / height)
         elif task["camera"] is not None:
             camera = camera_from_dict(task["camera"], width, height)
         else:
