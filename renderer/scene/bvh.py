@@ -4,10 +4,11 @@ tracer's GPU buffers (and anything else that wants one).
 The build is top-down and level by level: every node of a level with more than
 ``leaf_size`` primitives is split at once, by one ``lexsort`` of all their
 primitives along each node's longest axis of centroid bounds, at the position
-that minimises the surface area heuristic over a few candidate positions (the
-median and evenly spaced quantiles between; small nodes at the median). One level costs a sort of the
-primitives, so 100,000 triangles take a fraction of a second, with no Python
-loop over nodes.
+that minimises the surface area heuristic over every position between its sorted
+primitives (a full sweep: each side's bounds come from a running minimum over the
+level that restarts at each node). One level costs a sort of the primitives and a
+few passes over them, so 100,000 triangles take a fraction of a second, with no
+Python loop over nodes.
 
 The result is arrays, in the order a stack traversal wants them: node 0 is the
 root; an inner node's children are the two consecutive nodes ``left`` and
@@ -21,11 +22,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ArgumentError
-
-#: Candidate split positions within a node's sorted primitives, as fractions.
-SPLIT_FRACTIONS = (0.5, 0.125, 0.25, 0.375, 0.625, 0.75, 0.875)
-MEDIAN_ONLY = 12  # nodes of this many primitives or fewer are split at the median
-
 
 @dataclass(frozen=True)
 class Bvh:
@@ -90,8 +86,9 @@ def build_bvh(lo, hi, leaf_size: int = 4) -> Bvh:
         idx = _ranges(s, counts)
         prims = order[idx]
         c = centroid[prims]
-        cmin = np.minimum.reduceat(c, np.r_[0, np.cumsum(counts)[:-1]], axis=0)
-        cmax = np.maximum.reduceat(c, np.r_[0, np.cumsum(counts)[:-1]], axis=0)
+        heads = np.r_[0, np.cumsum(counts)[:-1]]
+        cmin = np.minimum.reduceat(c, heads, axis=0)
+        cmax = np.maximum.reduceat(c, heads, axis=0)
         axis = np.argmax(cmax - cmin, axis=1)
         extent = (cmax - cmin)[np.arange(len(level)), axis]
         scale = np.where(extent > 0, 1.0 / np.where(extent > 0, extent, 1.0), 0.0) * (1 - 1e-9)
@@ -101,7 +98,7 @@ def build_bvh(lo, hi, leaf_size: int = 4) -> Bvh:
         sort = np.argsort(key, kind="stable")
         prims = prims[sort]
         order[idx] = prims
-        mid = _best_split(boxes[prims], s, counts)
+        mid, _ = _best_split(boxes[prims], s, counts)
         k = len(level)
         children = made + 2 * np.arange(k)
         left[level] = children
@@ -136,31 +133,39 @@ def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
     return np.arange(total) + offsets
 
 
-def _best_split(boxes: np.ndarray, starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+def _best_split(boxes: np.ndarray, starts: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per node (its primitives sorted along its axis, consecutive in ``boxes``, rows
-    of (lo, -hi)), the split position among :data:`SPLIT_FRACTIONS` of lowest
-    surface-area cost (area of each side's bounds times its primitive count);
-    nodes of up to :data:`MEDIAN_ONLY` primitives are split at the median."""
+    of (lo, -hi)), the split position of lowest surface-area cost (area of each
+    side's bounds times its primitive count) over every position along the sorted
+    primitives: a full sweep, with each side's bounds from one segmented running
+    minimum over the level (forward for the left sides, backward for the right).
+    Returns each node's split (the start of its right side) and its cost; every node
+    has at least two primitives."""
+    n_total = len(boxes)
+    seg = np.repeat(np.arange(len(counts)), counts)
     base = np.r_[0, np.cumsum(counts)[:-1]]
-    best = starts + counts // 2
-    big = np.nonzero(counts > MEDIAN_ONLY)[0]
-    if len(big) == 0:
-        return best
-    base, n, start = base[big], counts[big], starts[big]
-    best_cost = np.full(len(big), np.inf)
-    chosen = best[big]
-    for f in SPLIT_FRACTIONS:
-        k = np.clip(np.round(n * f).astype(np.int64), 1, n - 1)  # left side size
-        # [base, base + k), [base + k, base + n) and the gap to the next big node
-        cuts = np.stack([base, base + k, base + n], axis=1).reshape(-1)
-        if cuts[-1] >= len(boxes):
-            cuts = cuts[:-1]
-        b = np.minimum.reduceat(boxes, cuts, axis=0)
-        left_area = _half_area(b[0::3, :3], -b[0::3, 3:])
-        right_area = _half_area(b[1::3, :3], -b[1::3, 3:])
-        cost = left_area * k + right_area * (n - k)
-        better = cost < best_cost
-        best_cost[better] = cost[better]
-        chosen[better] = (start + k)[better]
-    best[big] = chosen
-    return best
+    b = boxes.astype(np.float64)
+    # a running minimum that restarts at each node: each node's values are shifted
+    # below all earlier nodes' (a running maximum of -b, shifted up by the node number)
+    span = float(np.abs(b).max()) * 4.0 + 1.0
+    shift = (seg * span)[:, None]
+    prefix = shift - np.maximum.accumulate(shift - b, axis=0)
+    rshift = ((len(counts) - seg) * span)[:, None]
+    suffix = rshift - np.maximum.accumulate((rshift - b)[::-1], axis=0)[::-1]
+    local = np.arange(n_total) - base[seg]  # position within its node
+    n = counts[seg]
+    # a split after position j (left: local + 1 primitives), where j is not a node's last
+    ok = local < n - 1
+    j = np.nonzero(ok)[0]
+    left_area = _half_area(prefix[j, :3], -prefix[j, 3:])
+    right_area = _half_area(suffix[j + 1, :3], -suffix[j + 1, 3:])
+    k = local[j] + 1
+    cost = left_area * k + right_area * (n[j] - k)
+    s = seg[j]
+    # the cheapest per node (the first of equals); j runs through the nodes in order
+    heads = np.r_[0, np.cumsum(counts - 1)[:-1]]  # each node's first position in j
+    low = np.minimum.reduceat(cost, heads)
+    at = np.nonzero(cost == low[s])[0]
+    at = at[np.r_[True, s[at][1:] != s[at][:-1]]]
+    best = starts + k[at]
+    return best, low
