@@ -26,7 +26,9 @@ layout(local_size_x = 8, local_size_y = 8) in;
 // BLEND surfaces one ray goes through at most (the next surface is taken as opaque).
 #define MAX_LAYERS 16
 
+#ifndef HAS_SPOT  // renderer/gl/compute.py says whether a light is a spot
 #define HAS_SPOT 1
+#endif
 #include "material.glsl"
 #include "lighting.glsl"
 // pbr.glsl: with HAS_ENVIRONMENT, its environment_light
@@ -89,7 +91,11 @@ vec3 shade_course(Hit h, int m, vec3 P, vec3 V, out vec3 mirror_weight) {
     if (vertex_color(h.primitive, h.uv, vc)) diffuse = vc.rgb;  // replaces the diffuse colour
     float alpha = materials[m + 1].a * materials[m + 1].a;
     vec3 specular = materials[m + 2].rgb;
+#if TRACE_MODEL >= 0
+    int model = TRACE_MODEL;  // every course material's
+#else
     int model = int(materials[m + 2].a);
+#endif
     vec3 emission = materials[m + 3].rgb;
     vec3 primary = ambient + emission;  // the texture modulates these and the diffuse light
     vec3 secondary = vec3(0.0);         // and not the specular (GL_SEPARATE_SPECULAR_COLOR)
@@ -150,9 +156,18 @@ vec3 shade_unlit(Hit h, int m, out vec3 mirror_weight) {
 vec3 shade(Hit h, vec3 P, vec3 V, out vec3 mirror_weight) {
     int m = MATERIAL_ROWS * h.material;
     int kind = int(materials[m + 4].x);
+#if TRACE_PBR
     if (kind == MATERIAL_PBR) return shade_pbr(h, m, P, V, mirror_weight);
+#endif
+#if TRACE_UNLIT
     if (kind == MATERIAL_UNLIT) return shade_unlit(h, m, mirror_weight);
+#endif
+#if TRACE_COURSE
     return shade_course(h, m, P, V, mirror_weight);
+#else
+    mirror_weight = vec3(0.0);
+    return vec3(0.0);  // not reached: the scene has no course material
+#endif
 }
 
 // The light coming back along the ray (origin, dir): its nearest hit shaded, plus

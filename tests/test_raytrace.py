@@ -1007,3 +1007,63 @@ def test_what_the_ray_tracer_cannot_texture_is_refused_by_name(make_renderer):
     scene.add(shapes.plane(1.0, 1.0), material=Material(texture=monitor), name="monitor")
     with pytest.raises(ArgumentError, match=r"render texture.*\(node 'monitor'\)"):
         r.render(scene, ALPHA_CAMERA, method="raytrace")
+
+
+def test_programs_specialised_to_the_scene_draw_what_the_general_one_draws(make_renderer, monkeypatch):
+    """The ray tracer compiles out what a scene lacks (gl/compute.py trace_features:
+    primitive kinds, alpha, vertex colours, textures, material kinds, one illumination
+    model, spot lights); the same scenes traced by the program with every feature on
+    are the same images, bit for bit. Scenes: one of each feature together (a
+    mirror-like HW3 sphere, a quad with vertex colours, a textured quad, a BLEND glTF
+    quad, an unlit quad, a spot light), and each of its objects alone."""
+    from renderer import PbrMaterial, SpotLight
+    from renderer.gl import compute
+
+    def quad(x0, x1, y0, y1, z, **extra):
+        return Mesh([(x0, y0, z), (x1, y0, z), (x1, y1, z), (x0, y1, z)], indices=[0, 1, 2, 0, 2, 3], **extra)
+
+    image = np.random.default_rng(3).integers(0, 256, (4, 4, 3), dtype=np.uint8)
+    objects = [
+        (shapes.sphere(0.5), Material(diffuse=(0.5, 0.2, 0.1), specular=(0.5, 0.5, 0.5), shininess=30),
+         np.diag([1.0, 1.0, 1.0, 1.0])),
+        (quad(-1.5, -0.2, -1.2, 0.0, -0.8, colors=[(1, 0, 0, 1), (0, 1, 0, 1), (0, 0, 1, 1), (1, 1, 0, 1)]),
+         Material(diffuse=(0.7, 0.7, 0.7), specular=(0.2, 0.2, 0.2), illumination="phong"), np.eye(4)),
+        (quad(0.2, 1.5, -1.2, 0.0, -0.8, texcoords=[(0, 0), (1, 0), (1, 1), (0, 1)]),
+         Material(diffuse=(0.8, 0.8, 0.8), texture=Texture(image, filter="nearest")), np.eye(4)),
+        (quad(-0.6, 0.6, 0.2, 1.2, 0.6),
+         PbrMaterial(base_color=(0.2, 0.6, 0.9, 0.5), metallic=0.0, roughness=0.5, alpha_mode="blend"), np.eye(4)),
+        (quad(-1.5, 1.5, 1.3, 1.6, -0.5), Material(unlit=True, diffuse=(0.9, 0.5, 0.2)), np.eye(4)),
+    ]
+    camera = Camera.perspective(50).look_at((0.3, 0.4, 3.5), (0, 0, 0), (0, 1, 0))
+
+    def scene_of(chosen, spot):
+        scene = Scene(background=(0.1, 0.1, 0.2))
+        for mesh, material, matrix in chosen:
+            scene.add(mesh, material=material, matrix=matrix)
+        scene.add(PointLight(position=(2, 3, 4), color=(0.8, 0.8, 0.8)))
+        if spot:
+            scene.add(SpotLight(position=(-2, 2, 3), direction=(0.5, -0.4, -0.8), cutoff=25, color=(0.6, 0.6, 0.6)))
+        return scene
+
+    scenes = [scene_of(objects, True)] + [scene_of([o], False) for o in objects]
+    r = make_renderer(64, 48)
+    specialised = [r.render(s, camera, method="raytrace") for s in scenes]
+    monkeypatch.setattr(compute, "trace_features", lambda buffers: {})
+    r.close()
+    r = make_renderer(64, 48)
+    general = [r.render(s, camera, method="raytrace") for s in scenes]
+    for a, b in zip(specialised, general):
+        assert (a[:, :, :3].max(axis=2) > 30).mean() > 0.05  # something is drawn
+        assert np.array_equal(a, b)
+
+
+def test_trace_features_name_what_the_scene_has():
+    from renderer.gl.compute import trace_features
+    from renderer.render.frame import setup_frame
+    from renderer.render.raytrace.buffers import scene_buffers
+
+    scene = Scene()
+    scene.add(shapes.cube(1.0), material=Material(diffuse=(0.5, 0.5, 0.5)))
+    f = trace_features(scene_buffers(setup_frame(scene, None, 1.0).drawables))
+    assert f == {"TRACE_TRIANGLES": 1, "TRACE_ELLIPSOIDS": 0, "TRACE_ALPHA": 0, "TRACE_COLORS": 0,
+                 "TRACE_TEXTURES": 0, "TRACE_COURSE": 1, "TRACE_UNLIT": 0, "TRACE_PBR": 0, "TRACE_MODEL": 1}

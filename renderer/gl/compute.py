@@ -44,6 +44,7 @@ class ComputeRayTracer:
         self.programs = programs
         self.textures = textures  # the drawer's GPU texture cache (gl/resource_cache.py), for the environment
         self._scene = None  # the buffers object uploaded
+        self._features: dict = {}  # its trace_features
         self._gpu: list[moderngl.Buffer] = []
         self._pixels: moderngl.Buffer | None = None
         self._lights: moderngl.Buffer | None = None
@@ -55,6 +56,7 @@ class ComputeRayTracer:
             b.release()
         # storage-buffer bindings 0-3, 5 and 6 (raytrace.comp, intersect.glsl); 4 holds the pixels
         self._gpu = upload_scene(self.ctx, buffers)
+        self._features = trace_features(buffers)
         self._scene = buffers
 
     def trace(self, buffers, camera, lights, width: int, height: int, *, max_depth: int, ray_offset: float,
@@ -67,10 +69,12 @@ class ComputeRayTracer:
         trace between tiles)."""
         ctx = self.ctx
         textures = scene_textures(buffers, environment, self.textures, "ray tracer")
+        self._upload(buffers)
         prog = self.programs.program(STAGES, {"MAX_LIGHTS": MAX_LIGHTS, "OUTPUT_SRGB": int(bool(srgb)),
                                               "HAS_ENVIRONMENT": int(environment is not None),
-                                              "MAX_TRACED_TEXTURES": MAX_TRACED_TEXTURES})
-        self._upload(buffers)
+                                              "MAX_TRACED_TEXTURES": MAX_TRACED_TEXTURES,
+                                              "HAS_SPOT": int(light_block(np.eye(4), lights)[0]),
+                                              **self._features})
         bind_scene(self._gpu)
         size = width * height * 4
         if self._pixels is None or self._pixels.size != size:
@@ -130,6 +134,31 @@ def upload_scene(ctx: moderngl.Context, buffers) -> list:
                       buffers.texcoords)]
 
 
+def trace_features(buffers) -> dict:
+    """What a traced scene has, as the defines that leave the code of the rest out
+    of the traced programs (intersect.glsl, trace.glsl, raytrace.comp): ``TRACE_TRIANGLES``
+    and ``TRACE_ELLIPSOIDS`` (its primitives' kinds), ``TRACE_ALPHA`` (a primitive
+    whose material is not opaque), ``TRACE_COLORS`` (vertex colours), ``TRACE_TEXTURES``
+    (its material textures: how many slots the samplers loop over), ``TRACE_COURSE``,
+    ``TRACE_UNLIT`` and ``TRACE_PBR`` (its materials' kinds) and ``TRACE_MODEL`` (the
+    illumination model of all its course materials, -1 where they differ). A CPU GL
+    (llvmpipe) runs its invocations as the lanes of SIMD vectors and so every branch
+    that any lane takes, whatever the others need: there the code a scene never
+    reaches costs as much as the code it does (scene7: 1.5x the time)."""
+    prim = np.asarray(buffers.primitives)
+    meta = prim[:, 3].view(np.int32) if len(prim) else np.zeros((0, 4), np.int32)
+    kinds = set(meta[:, 0].tolist())
+    materials = np.asarray(buffers.materials)
+    material_kinds = set(materials[:, 4, 0].astype(np.int64).tolist())
+    course = materials[materials[:, 4, 0] == 0]
+    models = set(course[:, 2, 3].astype(np.int64).tolist())
+    return {"TRACE_TRIANGLES": int(0 in kinds or not kinds), "TRACE_ELLIPSOIDS": int(1 in kinds),
+            "TRACE_ALPHA": int(bool((meta[:, 3] != 0).any())), "TRACE_COLORS": int(bool((meta[:, 2] & 1).any())),
+            "TRACE_TEXTURES": len(tuple(getattr(buffers, "textures", ()))),
+            "TRACE_COURSE": int(0 in material_kinds), "TRACE_UNLIT": int(1 in material_kinds),
+            "TRACE_PBR": int(2 in material_kinds), "TRACE_MODEL": models.pop() if len(models) == 1 else -1}
+
+
 def bind_scene(gpu: list) -> None:
     for binding, b in zip(SCENE_BINDINGS, gpu):
         b.bind_to_storage_buffer(binding)
@@ -156,7 +185,11 @@ def bind_material_textures(prog, cache, textures) -> None:
         cache.get(texture).use(FIRST_MATERIAL_UNIT + k)
     units = [FIRST_MATERIAL_UNIT + k for k in range(len(textures))]
     units += [units[0]] * (MAX_TRACED_TEXTURES - len(units))  # unused slots: a texture, never sampled
-    _set(prog, "material_textures", units)
+    try:  # a program that samples only the first slots (TRACE_TEXTURES) keeps only those
+        length = prog["material_textures"].array_length
+    except KeyError:
+        return
+    _set(prog, "material_textures", units[0] if length == 1 else units[:length])
 
 
 def bind_lights(ctx: moderngl.Context, prog, buffer, placed_lights):

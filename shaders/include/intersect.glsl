@@ -32,6 +32,37 @@
 #define INFINITY 1.0e30
 #define STACK_SIZE 32
 
+// What the scene has (renderer/gl/compute.py, trace_features): the code of what it
+// lacks is left out, since a CPU GL runs every branch any of its SIMD lanes takes.
+// Each is on unless the program says otherwise.
+#ifndef TRACE_TRIANGLES
+#define TRACE_TRIANGLES 1
+#endif
+#ifndef TRACE_ELLIPSOIDS
+#define TRACE_ELLIPSOIDS 1
+#endif
+#ifndef TRACE_ALPHA  // a primitive whose material is not opaque
+#define TRACE_ALPHA 1
+#endif
+#ifndef TRACE_COLORS  // vertex colours
+#define TRACE_COLORS 1
+#endif
+#ifndef TRACE_TEXTURES  // material texture slots bound (trace.glsl)
+#define TRACE_TEXTURES MAX_TRACED_TEXTURES
+#endif
+#ifndef TRACE_COURSE  // materials of each kind
+#define TRACE_COURSE 1
+#endif
+#ifndef TRACE_UNLIT
+#define TRACE_UNLIT 1
+#endif
+#ifndef TRACE_PBR
+#define TRACE_PBR 1
+#endif
+#ifndef TRACE_MODEL  // the course materials' one illumination model, or -1
+#define TRACE_MODEL -1
+#endif
+
 struct Primitive {
     vec4 a;
     vec4 b;
@@ -58,6 +89,10 @@ layout(std430, binding = 6) readonly buffer TexCoords { vec4 vertex_texcoords[];
 
 // The vertex colour of primitive k at barycentrics uv (of v1 and v2), where it has them.
 bool vertex_color(int k, vec2 uv, out vec4 color) {
+#if !TRACE_COLORS
+    color = vec4(1.0);
+    return false;
+#endif
     if ((primitives[k].meta.z & 1) == 0) {
         color = vec4(1.0);
         return false;
@@ -114,6 +149,9 @@ bool vertex_texcoord(int k, vec2 uv, out vec2 st) {
 // Whether a hit on primitive k at uv is there at all (its coverage), and its alpha.
 bool covers(int k, vec2 uv, out float alpha) {
     alpha = 1.0;
+#if !TRACE_ALPHA
+    return true;
+#endif
     int mode = primitives[k].meta.w;
     if (mode == ALPHA_OPAQUE) return true;
     alpha = alpha_at(k, uv);
@@ -172,7 +210,12 @@ float hit_ellipsoid(Primitive p, vec3 o, vec3 d) {
 
 float hit_primitive(int i, vec3 o, vec3 d, out vec2 uv) {
     Primitive p = primitives[i];
+#if !TRACE_ELLIPSOIDS
+    return hit_triangle(p, o, d, uv);
+#endif
+#if TRACE_TRIANGLES
     if (p.meta.x == 0) return hit_triangle(p, o, d, uv);
+#endif
     uv = vec2(0.0);
     return hit_ellipsoid(p, o, d);
 }
@@ -284,7 +327,13 @@ bool nearest_hit(vec3 o, vec3 d, out Hit h) {
     Primitive p = primitives[k];
     h.material = p.meta.y;
     vec3 geometric;
+#if !TRACE_ELLIPSOIDS
+    if (true) {
+#elif !TRACE_TRIANGLES
+    if (false) {
+#else
     if (p.meta.x == 0) {
+#endif
         geometric = cross(p.b.xyz, p.c.xyz);
         h.normal = (1.0 - uv.x - uv.y) * vertex_normals[3 * k].xyz + uv.x * vertex_normals[3 * k + 1].xyz
                  + uv.y * vertex_normals[3 * k + 2].xyz;
@@ -310,6 +359,9 @@ float transmittance(vec3 o, vec3 d, float t_max) {
 
 // The alpha a hit blends with (1 unless its material is BLEND).
 float blend_alpha(Hit h) {
+#if !TRACE_ALPHA
+    return 1.0;
+#endif
     if (primitives[h.primitive].meta.w != ALPHA_BLEND) return 1.0;
     return alpha_at(h.primitive, h.uv);
 }

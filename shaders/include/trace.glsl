@@ -40,13 +40,16 @@ uniform sampler2D material_textures[MAX_TRACED_TEXTURES];
 // clamp-to-edge texture), or white where it has no texture or the mesh no
 // texture coordinates.
 vec3 course_texel(Hit h, int m) {
+#if TRACE_TEXTURES == 0
+    return vec3(1.0);
+#endif
     int slot = int(materials[m + 5].z);
     vec2 st;
     if (slot < 0 || !vertex_texcoord(h.primitive, h.uv, st)) return vec3(1.0);
     st *= materials[m + 5].xy;
     if (materials[m + 5].w > 0.5) st = vec2(1.0) - abs(mod(st, vec2(2.0)) - vec2(1.0));
     vec3 texel = vec3(1.0);
-    for (int s = 0; s < MAX_TRACED_TEXTURES; ++s) {
+    for (int s = 0; s < TRACE_TEXTURES; ++s) {
         if (s == slot) texel = textureLod(material_textures[s], st, 0.0).rgb;
     }
     return texel;
@@ -74,17 +77,23 @@ bool pbr_map_coords(int k, int m, int map, vec2 uv, out vec2 st) {
 // Map `map` of material record m at a hit of primitive k (level 0, the texture's
 // magnification filter; sRGB textures decoded by their format), or `none`.
 vec4 pbr_map(int k, int m, int map, vec2 uv, vec4 none) {
+#if TRACE_TEXTURES == 0
+    return none;
+#endif
     vec2 st;
     if (!pbr_map_coords(k, m, map, uv, st)) return none;
     int slot = int(materials[m + 6 + map].x);
     vec4 texel = none;
-    for (int s = 0; s < MAX_TRACED_TEXTURES; ++s) {
+    for (int s = 0; s < TRACE_TEXTURES; ++s) {
         if (s == slot) texel = textureLod(material_textures[s], st, 0.0);
     }
     return texel;
 }
 
 float base_map_alpha(int k, vec2 uv) {
+#if TRACE_TEXTURES == 0 || !TRACE_PBR
+    return 1.0;
+#endif
     int m = MATERIAL_ROWS * primitives[k].meta.y;
     if (int(materials[m + 4].x) != MATERIAL_PBR) return 1.0;
     return pbr_map(k, m, PBR_MAP_BASE_COLOR, uv, vec4(1.0)).a;
@@ -121,7 +130,7 @@ PbrInputs pbr_inputs(Hit h, int m, vec3 N) {
     p.normal = N;
     vec2 st;
     Primitive q = primitives[k];
-    if (q.meta.x == 0 && pbr_map_coords(k, m, PBR_MAP_NORMAL, h.uv, st)) {
+    if (TRACE_TEXTURES > 0 && q.meta.x == 0 && pbr_map_coords(k, m, PBR_MAP_NORMAL, h.uv, st)) {
         vec2 t0, t1, t2;
         vertex_texcoords_of(k, int(materials[m + 6 + PBR_MAP_NORMAL].y), t0, t1, t2);
         vec3 e1 = q.b.xyz, e2 = q.c.xyz;
