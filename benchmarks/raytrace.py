@@ -9,6 +9,7 @@ in numpy, wavefront style. Both trace one ray per pixel centre.
     python benchmarks/raytrace.py                        # scene7 (the dragon), 640x480
     python benchmarks/raytrace.py SCENE.test --repeats 5
     python benchmarks/raytrace.py --shadows              # also: the rasterizer's shadow-map cost
+    python benchmarks/raytrace.py --json                 # ends with a line RESULT {...} (benchmarks/run.py)
 
 Prints the BVH build time (ours: numpy; Embree's own), the trace time (ours:
 the compute shader on the GL, scene buffers cached; Embree: its queries plus
@@ -21,6 +22,7 @@ scenes with spheres.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
 import statistics
@@ -145,6 +147,7 @@ def main(argv=None) -> int:
     parser.add_argument("scene", nargs="?", default=str(DEFAULT_SCENE), help="an HW3 scene file (default: scene7)")
     parser.add_argument("--repeats", type=int, default=3, help="traces of each, the median counts (default 3)")
     parser.add_argument("--shadows", action="store_true", help="also time the rasterizer with and without shadows")
+    parser.add_argument("--json", action="store_true", help="end with a line RESULT {...} of the numbers")
     args = parser.parse_args(argv)
 
     start = time.perf_counter()
@@ -218,6 +221,15 @@ def main(argv=None) -> int:
               f"BVH build {embree_build / bvh:.2f}x")
         agree = (np.abs(ours[:, :, :3].astype(int) - ref.astype(int)).max(axis=2) <= 2).mean()
         print(f"images agree on {agree:.4%} of pixels within 2 levels")
+    if args.json:
+        result = {"scene": str(args.scene), "width": width, "height": height, "maxdepth": maxdepth,
+                  "triangles": buffers.triangle_count, "repeats": args.repeats, "bvh_s": bvh, "first_s": first,
+                  "trace_s": trace, "trace_cpu_s": trace_cpu, "embree": ref is not None}
+        if ref is not None:
+            result.update({"rays": rays, "embree_bvh_s": embree_build, "embree_trace_s": embree_trace_s,
+                           "embree_cpu_s": embree_cpu, "ours_rays_per_s": rays / trace,
+                           "embree_rays_per_s": rays / embree_trace_s, "agree": float(agree)})
+        print("RESULT " + json.dumps(result), flush=True)
     if args.shadows:
         off, on, moving = shadow_times[False], shadow_times[True], shadow_times["moving"]
         print(f"rasterized: {off * 1000:.1f} ms without shadows, {on * 1000:.1f} ms with shadow maps "
