@@ -55,6 +55,7 @@ SUITE_SECONDS = 90.0              # `python3 -m pytest -q`, at most
 FULL_HD = (1920, 1080)
 RAYTRACE_SCENE = ROOT.parent / "shared" / "cse167x" / "hw3" / "hw3-submissionscenes" / "scene7.test"  # raytrace.py's
 TEAPOT_ROOM = ROOT / "scenes" / "teapot_room.txt"
+TEAPOT_ROOM_BACKGROUND = (0.08, 0.09, 0.12)  # its `background` line
 DEFAULT_PYRENDER_PYTHON = "/tmp/pyrender-venv/bin/python"
 DEFAULT_PYVISTA_PYTHON = "/tmp/pyvista-venv/bin/python"
 # The optional peers: (runner module, default interpreter, option, venv and package to install).
@@ -535,7 +536,7 @@ def measure_first_frame(a, pyr_python, tmp: Path, log) -> dict:
     if "ours" in out and "pyrender" in out:
         out["ratio"] = out["pyrender"]["median_s"] / out["ours"]["median_s"]
         try:
-            out["images"] = compare_images(ours_png, pyr_png, (0.08, 0.09, 0.12))
+            out["images"] = compare_images(ours_png, pyr_png, TEAPOT_ROOM_BACKGROUND)
         except Exception as exc:  # reported, not fatal
             out["images"] = f"not compared: {exc}"
         log(f"    pyrender/ours {out['ratio']:.2f}; {out['images']}")
@@ -621,8 +622,8 @@ def compare_many(kind: str, ours: Path, theirs: Path) -> str:
 
     try:
         if kind == "turntable":
-            with Image.open(ours / "frame_0000.png") as o, Image.open(theirs / "frame_0000.png") as t:
-                return f"frame_0000.png: ours {o.mode} {o.size[0]}x{o.size[1]}, pyrender {t.mode} {t.size[0]}x{t.size[1]}"
+            frame = f"frame_{len(list(ours.glob('frame_*.png'))) // 3:04d}.png"
+            return f"{frame}: " + compare_images(ours / frame, theirs / frame, TEAPOT_ROOM_BACKGROUND)
         parts = []
         with Image.open(ours / "images" / "0000.png") as o, Image.open(theirs / "images" / "0000.png") as t:
             parts.append(f"images/0000.png: ours {o.mode}, pyrender {t.mode}")
@@ -1155,7 +1156,7 @@ def main(argv=None) -> int:
             for size in a.turntable_sizes:
                 log(f"turntable {a.turntable_workload} at {size_text(size)}, {a.turntable_frames} frames")
                 turntables[size] = measure_turntable(a, size, log)
-        no_pyrender = {"skipped": "not run: pyrender not importable (see the notes)"} if not py else None
+        no_pyrender = {"skipped": "not run: no pyrender (see the notes: --python, or not importable)"} if not py else None
         if not a.no_first_frame:
             log(f"second renderer: second_renderer.py --size {size_text(a.second_renderer_size)}, "
                 f"{a.first_frame_runs} runs + 1 with a cold Mesa cache")
