@@ -32,3 +32,28 @@ def test_every_count_lights_as_the_equation_says(make_renderer, count):
         assert pixels(image, row, col) == pytest.approx(shade(world_of(row, col), (0, 0, 1), m, lights), abs=2 / 255)
     used = {v.output.lights for v in r._frames.drawer._variants}
     assert used == {light_bucket(count)}
+
+
+def test_a_frame_compiles_only_what_it_needs_and_a_change_of_lights_compiles_the_rest_once(make_renderer):
+    """With the lights as the first frame had them, only the variants drawn are
+    compiled; the first change of the lights compiles the new variant with its
+    companions (every capacity, with and without spot code), so that later
+    changes compile nothing."""
+    from renderer.gl.context import release_pooled_contexts
+    from renderer.scene.light import SpotLight
+
+    release_pooled_contexts()  # a context whose library holds nothing yet
+    r = make_renderer(W, H)
+    m = Material(ambient=(0, 0, 0), diffuse=(1, 1, 1))
+    one = [PointLight((0, 0, 1), (0.5, 0.5, 0.5))]
+    for _ in range(3):
+        r.render(quad_scene(m, one), camera())
+    programs = r._frames.drawer.programs
+    assert len(programs) == 1
+    many = one * 5  # another capacity: the new variant and its companions
+    r.render(quad_scene(m, many), camera())
+    assert len(programs) == 2 * len(LIGHT_BUCKETS)
+    for lights in (one, one * 12, [SpotLight(position=(0, 0, 1), direction=(0, 0, -1), color=(1, 1, 1), cutoff=30.0)]):
+        image = r.render(quad_scene(m, lights), camera())
+        assert image[..., :3].max() > 0
+    assert len(programs) == 2 * len(LIGHT_BUCKETS)

@@ -146,10 +146,8 @@ def test_many_frames_in_one_renderer_keep_memory_and_gl_objects_bounded(make_ren
     assert growth < 2.0
     with r.ctx:
         assert count_live_gl_objects(r.ctx) == before  # nothing made per frame is left behind
-    # one variant and its companions: each light capacity, with and without spot-light code
-    from renderer.render.variants import LIGHT_BUCKETS
-
-    assert len(r._frames.drawer.meshes) == 2 and len(r._frames.drawer.programs) == 2 * len(LIGHT_BUCKETS)
+    # the one variant the frames need (its companions come only when the lights change)
+    assert len(r._frames.drawer.meshes) == 2 and len(r._frames.drawer.programs) == 1
 
 
 def test_dropped_meshes_release_their_gl_objects(make_renderer):

@@ -99,6 +99,8 @@ class SceneDrawer:
         self._uniform_alignment = int(limits.get("uniform_buffer_offset_alignment", 256))
         self._shadow_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
+        self._lights_seen = None  # (any spot light, light count) of the first frame with lights
+        self._lights_changed = False  # a later frame's differed: compile variants with their companions
         self._record_memo: dict = {}  # (pass, ...) -> {(material, key, mesh) -> _DrawRecord}: see _records_of
         self._batch_memo: dict = {}  # (records, culling, winding, flags) -> the calls: see _batches_of
         self._interned_variants: dict = {}
@@ -117,12 +119,17 @@ class SceneDrawer:
 
     def program(self, variant):
         """The program of a variant key (see :mod:`renderer.render.variants`),
-        compiled with its companions on first use."""
+        compiled on first use: alone while the frames' lights have stayed as the
+        first frame had them (a render, a dataset: programs only for the variants
+        a frame needs), with its companions (every light capacity, with and without
+        spot-light code) once they have changed (a viewer turning lights on and
+        off: the first change compiles them all, so later ones compile nothing)."""
         prog = self._variants.get(variant)
         if prog is None:
-            for companion in variant.companions():
-                if ProgramLibrary.key(companion.stages, companion.defines()) not in self.programs:
-                    self.programs.program(companion.stages, companion.defines())
+            if self._lights_changed:
+                for companion in variant.companions():
+                    if ProgramLibrary.key(companion.stages, companion.defines()) not in self.programs:
+                        self.programs.program(companion.stages, companion.defines())
             prog = self._variants[variant] = self.programs.program(variant.stages, variant.defines())
         return prog
 
@@ -177,6 +184,12 @@ class SceneDrawer:
             self._shadow_buffer.bind_to_uniform_block(SHADOWS_BINDING)
             shadows.texture.use(SHADOW_UNIT)
         gpus = [self.meshes.get(d.mesh) for d in drawables]
+        if lights:
+            seen = (any_spot, len(frame.lights))
+            if self._lights_seen is None:
+                self._lights_seen = seen
+            elif seen != self._lights_seen:
+                self._lights_changed = True
         records = self._records_of(render_pass, drawables, gpus, any_spot, len(frame.lights))
         cull_back, mirrored = frame.cull_back.tolist(), frame.mirrored.tolist()
         blended = getattr(frame, "blended", None) if materials else None
