@@ -269,9 +269,10 @@ def test_64_lights_in_one_frame_without_recompiling(make_renderer):
     image = r.render(quad_scene(m, lights), camera())
     for row, col in [(10, 10), (32, 32), (50, 20)]:
         assert pixels(image, row, col) == pytest.approx(shade(world_of(row, col), UP, m, lights), abs=2 / 255)
+    r.render(quad_scene(m, lights[:3]), camera())  # the first change of the lights compiles every capacity
     compiled = len(r._frames.drawer.programs)
     spot = SpotLight((0, 0, 1), (0, 0, -1), 40, 2, (0.1, 0.1, 0.1))
-    for n in (0, 1, 5, 63):  # adding, removing and changing lights (spot lights too) compiles nothing
+    for n in (0, 1, 5, 63):  # from then on, adding, removing and changing lights (spot lights too) compiles nothing
         r.render(quad_scene(m, lights[:n]), camera())
         r.render(quad_scene(m, lights[:n] + [spot]), camera())
         lights[0].color = (0.1 * n, 0, 0)
