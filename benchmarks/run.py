@@ -1126,6 +1126,13 @@ def main(argv=None) -> int:
         print(msg, flush=True)
 
     notes = []
+    # Whole processes start from byte code, as after an install (pip compiles it); where
+    # PYTHONDONTWRITEBYTECODE is set, each of our processes would compile the package
+    # from source (about 0.15 s) while the peers' installed packages have theirs.
+    import compileall
+
+    compileall.compile_dir(str(ROOT / "renderer"), quiet=1)
+    notes.append("byte code of renderer/ compiled before the runs (compileall), as an install does")
     py, note = peer_python("pyrender", a.python)
     notes.append(note)
     log(note)
