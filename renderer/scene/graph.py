@@ -241,16 +241,20 @@ class Scene:
         this once, and those cost about a millisecond more."""
         visited: list[tuple[Node, np.ndarray, tuple]] = []
 
-        def visit(node: Node, parent: np.ndarray | None, path: tuple) -> None:
-            world = np.array(node.matrix, dtype=np.float64) if parent is None else parent @ node.matrix
-            world.setflags(write=False)  # each matrix is a fresh array, never changed after
+        def visit(node: Node, world: np.ndarray, path: tuple) -> None:
             path = (*path, node)
             visited.append((node, world, path))
             for child in node.children:
-                visit(child, world, path)
+                below = world @ child.matrix
+                below.setflags(write=False)  # each matrix is a fresh array, never changed after
+                visit(child, below, path)
 
-        for root in self.nodes:
-            visit(root, None, ())
+        if self.nodes:
+            # the roots' worlds are copies of their matrices, made in one array (read-only views of it)
+            roots = np.array([root.matrix for root in self.nodes], dtype=np.float64)
+            roots.setflags(write=False)
+            for root, world in zip(self.nodes, roots):
+                visit(root, world, ())
         return visited
 
     def collect(self) -> tuple[list[Drawable], list[PlacedLight], list[tuple[Camera, np.ndarray]]]:
