@@ -172,6 +172,25 @@ def test_objects_with_their_own_meshes_are_drawn_a_few_calls_each_in_its_colour(
         assert np.abs(pooled[row, col, :3] - 255 * np.asarray(colours[i])).max() <= 1.5, (i, pooled[row, col])
 
 
+def test_without_indirect_draws_each_instanced_call_writes_its_rows_and_meshes_are_not_shared(make_renderer):
+    """A context older than GL 4.3 (a window on some systems, macOS's 4.1) has no
+    multi-draw-indirect: instanced calls draw as before and each mesh is its own call."""
+    r = make_renderer(240, 180)
+    scene, _ = own_meshes(40)
+    drawer = r._frames.drawer
+    pooled = r.render(scene, GRID_CAMERA)
+    drawer.indirect = False
+    try:
+        plain = r.render(scene, GRID_CAMERA)
+        assert drawer.draw_calls == 40
+        shared = r.render(crowd(30), CAMERA)  # one mesh: still one instanced call
+        assert drawer.draw_calls == 1
+    finally:
+        drawer.indirect = True
+    np.testing.assert_array_equal(pooled, plain)
+    np.testing.assert_array_equal(shared, r.render(crowd(30), CAMERA))
+
+
 def test_pooled_geometry_outputs_keep_each_objects_id_and_depth(make_renderer):
     r = make_renderer(240, 180)
     scene, _ = own_meshes(120)

@@ -110,7 +110,11 @@ class SceneDrawer:
         self.draw_calls = 0  # in the last draw()
         self.pacer = DrawPacer(ctx)  # the GPU kept close behind, so signals are handled between draw calls
         self.instancing = True  # draw objects sharing a mesh and a program in one call (off: one call each)
-        self.multi_draw = True  # ... and objects on different meshes of one layout (with instancing only)
+        # Indirect draws (a base instance: GL 4.2; multi-draw-indirect: GL 4.3; EGL and OSMesa on Mesa
+        # give 4.5, a window may give less, macOS 4.1): instanced calls draw from rows written once a
+        # frame, and objects on different meshes of one layout share a call (with instancing only).
+        self.indirect = ctx.version_code >= 430
+        self.multi_draw = self.indirect
         self.count_primitives = False  # count the primitives generated (a GL query) in each draw()
         self.primitives: int | None = None  # in the last draw(), where counted
         self._query = None
@@ -327,13 +331,14 @@ class SceneDrawer:
         """:func:`draw_batches` and :meth:`_pooled_layout` of the frame, the same as
         the last frame's where its records (by identity), culling and winding are
         (a scene drawn again: 1000 objects cost a few milliseconds to batch)."""
-        key = (tuple(map(id, records)), tuple(cull_back), tuple(mirrored), instancing, self.multi_draw)
+        multi_draw = self.multi_draw and self.indirect
+        key = (tuple(map(id, records)), tuple(cull_back), tuple(mirrored), instancing, multi_draw, self.indirect)
         memo = self._batch_memo.get(key)
         generations = self.pools.generations()
         if memo is None or memo[2] != generations:
             if len(self._batch_memo) >= 16:
                 self._batch_memo.clear()
-            batches = draw_batches(records, cull_back, mirrored, instancing, self.multi_draw)
+            batches = draw_batches(records, cull_back, mirrored, instancing, multi_draw)
             layout = self._pooled_layout(records, batches)
             memo = self._batch_memo[key] = (batches, layout, self.pools.generations())
         return memo[0], memo[1]
@@ -348,6 +353,8 @@ class SceneDrawer:
         in the pool). Returns ({first drawable index: (the pool or the mesh, first
         command, commands)}, the drawables of those calls in order, each one's row
         in its call's material block, the commands), or None where there are none."""
+        if not self.indirect:  # each instanced call writes its own rows (and no call has two meshes)
+            return None
         instanced = [(record, members, any(records[i].gpu is not record.gpu for i in members))
                      for record, members in batches if record.variant is not None and len(members) > 1
                      and pool_signature(record.gpu) is not None]
