@@ -99,6 +99,8 @@ class SceneDrawer:
         self._uniform_alignment = int(limits.get("uniform_buffer_offset_alignment", 256))
         self._shadow_buffer: moderngl.Buffer | None = None
         self._variants: dict = {}  # variant key -> program
+        self._lights_seen = None  # (any spot light, light count) of the first frame with lights
+        self._lights_changed = False  # a later frame's differed: compile variants with their companions
         self._record_memo: dict = {}  # (pass, ...) -> {(material, key, mesh) -> _DrawRecord}: see _records_of
         self._batch_memo: dict = {}  # (records, culling, winding, flags) -> the calls: see _batches_of
         self._interned_variants: dict = {}
@@ -108,7 +110,11 @@ class SceneDrawer:
         self.draw_calls = 0  # in the last draw()
         self.pacer = DrawPacer(ctx)  # the GPU kept close behind, so signals are handled between draw calls
         self.instancing = True  # draw objects sharing a mesh and a program in one call (off: one call each)
-        self.multi_draw = True  # ... and objects on different meshes of one layout (with instancing only)
+        # Indirect draws (a base instance: GL 4.2; multi-draw-indirect: GL 4.3; EGL and OSMesa on Mesa
+        # give 4.5, a window may give less, macOS 4.1): instanced calls draw from rows written once a
+        # frame, and objects on different meshes of one layout share a call (with instancing only).
+        self.indirect = ctx.version_code >= 430
+        self.multi_draw = self.indirect
         self.count_primitives = False  # count the primitives generated (a GL query) in each draw()
         self.primitives: int | None = None  # in the last draw(), where counted
         self._query = None
@@ -117,12 +123,17 @@ class SceneDrawer:
 
     def program(self, variant):
         """The program of a variant key (see :mod:`renderer.render.variants`),
-        compiled with its companions on first use."""
+        compiled on first use: alone while the frames' lights have stayed as the
+        first frame had them (a render, a dataset: programs only for the variants
+        a frame needs), with its companions (every light capacity, with and without
+        spot-light code) once they have changed (a viewer turning lights on and
+        off: the first change compiles them all, so later ones compile nothing)."""
         prog = self._variants.get(variant)
         if prog is None:
-            for companion in variant.companions():
-                if ProgramLibrary.key(companion.stages, companion.defines()) not in self.programs:
-                    self.programs.program(companion.stages, companion.defines())
+            if self._lights_changed:
+                for companion in variant.companions():
+                    if ProgramLibrary.key(companion.stages, companion.defines()) not in self.programs:
+                        self.programs.program(companion.stages, companion.defines())
             prog = self._variants[variant] = self.programs.program(variant.stages, variant.defines())
         return prog
 
@@ -177,6 +188,12 @@ class SceneDrawer:
             self._shadow_buffer.bind_to_uniform_block(SHADOWS_BINDING)
             shadows.texture.use(SHADOW_UNIT)
         gpus = [self.meshes.get(d.mesh) for d in drawables]
+        if lights:
+            seen = (any_spot, len(frame.lights))
+            if self._lights_seen is None:
+                self._lights_seen = seen
+            elif seen != self._lights_seen:
+                self._lights_changed = True
         records = self._records_of(render_pass, drawables, gpus, any_spot, len(frame.lights))
         cull_back, mirrored = frame.cull_back.tolist(), frame.mirrored.tolist()
         blended = getattr(frame, "blended", None) if materials else None
@@ -314,13 +331,14 @@ class SceneDrawer:
         """:func:`draw_batches` and :meth:`_pooled_layout` of the frame, the same as
         the last frame's where its records (by identity), culling and winding are
         (a scene drawn again: 1000 objects cost a few milliseconds to batch)."""
-        key = (tuple(map(id, records)), tuple(cull_back), tuple(mirrored), instancing, self.multi_draw)
+        multi_draw = self.multi_draw and self.indirect
+        key = (tuple(map(id, records)), tuple(cull_back), tuple(mirrored), instancing, multi_draw, self.indirect)
         memo = self._batch_memo.get(key)
         generations = self.pools.generations()
         if memo is None or memo[2] != generations:
             if len(self._batch_memo) >= 16:
                 self._batch_memo.clear()
-            batches = draw_batches(records, cull_back, mirrored, instancing, self.multi_draw)
+            batches = draw_batches(records, cull_back, mirrored, instancing, multi_draw)
             layout = self._pooled_layout(records, batches)
             memo = self._batch_memo[key] = (batches, layout, self.pools.generations())
         return memo[0], memo[1]
@@ -335,6 +353,8 @@ class SceneDrawer:
         in the pool). Returns ({first drawable index: (the pool or the mesh, first
         command, commands)}, the drawables of those calls in order, each one's row
         in its call's material block, the commands), or None where there are none."""
+        if not self.indirect:  # each instanced call writes its own rows (and no call has two meshes)
+            return None
         instanced = [(record, members, any(records[i].gpu is not record.gpu for i in members))
                      for record, members in batches if record.variant is not None and len(members) > 1
                      and pool_signature(record.gpu) is not None]
