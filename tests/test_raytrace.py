@@ -1067,3 +1067,30 @@ def test_trace_features_name_what_the_scene_has():
     f = trace_features(scene_buffers(setup_frame(scene, None, 1.0).drawables))
     assert f == {"TRACE_TRIANGLES": 1, "TRACE_ELLIPSOIDS": 0, "TRACE_ALPHA": 0, "TRACE_COLORS": 0,
                  "TRACE_TEXTURES": 0, "TRACE_COURSE": 1, "TRACE_UNLIT": 0, "TRACE_PBR": 0, "TRACE_MODEL": 1}
+
+
+@pytest.mark.parametrize("n", [2, 7, 32, 33, 200])
+def test_a_nodes_split_is_the_cheapest_by_the_surface_area_heuristic(n):
+    """renderer/scene/bvh.py's _best_split against a brute force over the same
+    candidates: every position between sorted primitives up to SPLIT_BINS of them,
+    the bounds of SPLIT_BINS equal-count bins beyond."""
+    from renderer.scene import bvh
+
+    rng = np.random.default_rng(n)
+    lo = rng.uniform(-1, 1, (n, 3))
+    hi = lo + rng.uniform(0, 0.5, (n, 3))
+    lo, hi = lo[np.argsort(lo[:, 0])], hi[np.argsort(lo[:, 0])]
+    boxes = np.hstack([lo, -hi]).astype(np.float32)
+    split, cost = bvh._best_split(boxes, np.array([10]), np.array([n]))
+
+    def area(a, b):
+        e = b.max(axis=0) - a.min(axis=0)
+        return e[0] * e[1] + e[1] * e[2] + e[2] * e[0]
+
+    f_lo, f_hi = boxes[:, :3].astype(np.float64), -boxes[:, 3:].astype(np.float64)
+    bins = min(n, bvh.SPLIT_BINS)
+    candidates = sorted({n * i // bins for i in range(1, bins)})
+    costs = {k: area(f_lo[:k], f_hi[:k]) * k + area(f_lo[k:], f_hi[k:]) * (n - k) for k in candidates}
+    best = min(costs, key=lambda k: (costs[k], k))
+    assert split[0] == 10 + best
+    assert cost[0] == pytest.approx(costs[best], rel=1e-5)

@@ -133,39 +133,40 @@ def _ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
     return np.arange(total) + offsets
 
 
+#: A node of more primitives than this is split at one of this many quantiles of
+#: its sorted primitives (binned); a smaller one at any position between them.
+SPLIT_BINS = 32
+
+
 def _best_split(boxes: np.ndarray, starts: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per node (its primitives sorted along its axis, consecutive in ``boxes``, rows
     of (lo, -hi)), the split position of lowest surface-area cost (area of each
-    side's bounds times its primitive count) over every position along the sorted
-    primitives: a full sweep, with each side's bounds from one segmented running
-    minimum over the level (forward for the left sides, backward for the right).
-    Returns each node's split (the start of its right side) and its cost; every node
-    has at least two primitives."""
-    n_total = len(boxes)
-    seg = np.repeat(np.arange(len(counts)), counts)
+    side's bounds times its primitive count): between any two of its primitives
+    where it has at most :data:`SPLIT_BINS`, else at the bounds of :data:`SPLIT_BINS`
+    equal-count bins. One ``minimum.reduceat`` gives every bin's bounds, running
+    minimums over each node's bins each side's. (Every split of scene7's 100,000
+    triangles: SAH 52.5 against 53-54 binned, 59.8 at seven quantiles; the build took
+    0.56 s, binned about 0.35 s, seven quantiles 0.31 s.) Returns each node's split
+    (the start of its right side) and its cost; every node has at least two
+    primitives."""
+    k = len(counts)
     base = np.r_[0, np.cumsum(counts)[:-1]]
-    b = boxes.astype(np.float64)
-    # a running minimum that restarts at each node: each node's values are shifted
-    # below all earlier nodes' (a running maximum of -b, shifted up by the node number)
-    span = float(np.abs(b).max()) * 4.0 + 1.0
-    shift = (seg * span)[:, None]
-    prefix = shift - np.maximum.accumulate(shift - b, axis=0)
-    rshift = ((len(counts) - seg) * span)[:, None]
-    suffix = rshift - np.maximum.accumulate((rshift - b)[::-1], axis=0)[::-1]
-    local = np.arange(n_total) - base[seg]  # position within its node
-    n = counts[seg]
-    # a split after position j (left: local + 1 primitives), where j is not a node's last
-    ok = local < n - 1
-    j = np.nonzero(ok)[0]
-    left_area = _half_area(prefix[j, :3], -prefix[j, 3:])
-    right_area = _half_area(suffix[j + 1, :3], -suffix[j + 1, 3:])
-    k = local[j] + 1
-    cost = left_area * k + right_area * (n[j] - k)
-    s = seg[j]
-    # the cheapest per node (the first of equals); j runs through the nodes in order
-    heads = np.r_[0, np.cumsum(counts - 1)[:-1]]  # each node's first position in j
-    low = np.minimum.reduceat(cost, heads)
-    at = np.nonzero(cost == low[s])[0]
-    at = at[np.r_[True, s[at][1:] != s[at][:-1]]]
-    best = starts + k[at]
-    return best, low
+    m = np.minimum(counts, SPLIT_BINS)  # bins per node
+    node = np.repeat(np.arange(k), m)
+    i = np.arange(int(m.sum())) - np.repeat(np.r_[0, np.cumsum(m)[:-1]], m)  # bin number within its node
+    bin_start = counts[node] * i // m[node]  # where bin i starts, counted from the node's first primitive
+    width = int(m.max())  # bins of the level's widest node
+    bins = np.full((k, width, 6), np.inf, np.float32)  # past a node's last bin: empty
+    bins[node, i] = np.minimum.reduceat(boxes, base[node] + bin_start, axis=0)
+    before = np.minimum.accumulate(bins, axis=1)[:, :-1]  # bins 0 .. j-1: the left side of a split at bin j
+    after = np.minimum.accumulate(bins[:, ::-1], axis=1)[:, ::-1][:, 1:]  # bins j ..: the right side
+    left_count = np.zeros((k, width), np.int64)
+    left_count[node, i] = bin_start
+    left_count = left_count[:, 1:]
+    with np.errstate(invalid="ignore", over="ignore"):  # the empty bins' infinite bounds
+        cost = _half_area(before[..., :3], -before[..., 3:]) * left_count \
+            + _half_area(after[..., :3], -after[..., 3:]) * (counts[:, None] - left_count)
+    cost[np.arange(1, width)[None, :] >= m[:, None]] = np.inf  # splits at bins a node does not have
+    j = np.argmin(cost, axis=1)  # the first of equals
+    rows = np.arange(k)
+    return starts + left_count[rows, j], cost[rows, j]
