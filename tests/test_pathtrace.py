@@ -756,3 +756,46 @@ def test_jobs_path_trace_with_the_same_options(gl_available, tmp_path):
     assert main(["render", str(tmp_path / "ball.txt"), "-o", str(tmp_path / "one.png"), "--method", "pathtrace",
                  "--spp", "4", "--seed", "3", "--max-bounces", "2"]) == 0
     assert np.load(tmp_path / "one.radiance.npy").tobytes() == radiance.tobytes(), "a job renders as the CLI does"
+
+
+def test_the_path_tracer_specialised_to_the_scene_traces_what_the_general_program_does(make_renderer, monkeypatch):
+    """gl/pathtrace.py compiles out what a scene lacks (gl/compute.py's trace_features,
+    as the ray tracer does): the radiance of a scene of each kind of material and of
+    each of its objects alone is the general program's, bit for bit."""
+    from renderer import Texture
+    from renderer.gl import pathtrace as gl_pathtrace
+
+    def quad(x0, x1, y0, y1, z, **extra):
+        return Mesh([(x0, y0, z), (x1, y0, z), (x1, y1, z), (x0, y1, z)], indices=[0, 1, 2, 0, 2, 3], **extra)
+
+    image = np.random.default_rng(5).integers(0, 256, (4, 4, 3), dtype=np.uint8)
+    objects = [
+        (shapes.sphere(0.5), Material(diffuse=(0.5, 0.2, 0.1), specular=(0.3, 0.3, 0.3), shininess=30)),
+        (quad(0.2, 1.5, -1.2, 0.0, -0.8, texcoords=[(0, 0), (1, 0), (1, 1), (0, 1)]),
+         Material(diffuse=(0.8, 0.8, 0.8), texture=Texture(image, filter="nearest"), illumination="phong")),
+        (quad(-0.6, 0.6, 0.2, 1.2, 0.6), PbrMaterial(base_color=(0.2, 0.6, 0.9, 0.5), roughness=0.5, alpha_mode="blend")),
+        (quad(-1.5, 1.5, 1.3, 1.6, -0.5), Material(emission=(2.0, 1.5, 1.0), diffuse=(0, 0, 0))),
+    ]
+    camera = Camera.perspective(50).look_at((0.3, 0.4, 3.5), (0, 0, 0), (0, 1, 0))
+
+    def scene_of(chosen):
+        scene = Scene(background=(0.1, 0.1, 0.2))
+        for mesh, material in chosen:
+            scene.add(mesh, material=material)
+        scene.add(PointLight(position=(2, 3, 4), color=(0.8, 0.8, 0.8)))
+        return scene
+
+    scenes = [scene_of(objects)] + [scene_of([o]) for o in objects]
+
+    def trace(r, s):
+        return r.render(s, camera, method="pathtrace", spp=4, seed=3, outputs="radiance").radiance
+
+    r = make_renderer(48, 36)
+    specialised = [trace(r, s) for s in scenes]
+    monkeypatch.setattr(gl_pathtrace, "trace_features", lambda buffers: {})
+    r.close()
+    r = make_renderer(48, 36)
+    general = [trace(r, s) for s in scenes]
+    for a, b in zip(specialised, general):
+        assert (a.max(axis=2) > 0.05).mean() > 0.05  # something is lit
+        np.testing.assert_array_equal(a, b)

@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import GLUnavailableError
 from ..scene.light import MAX_LIGHTS
 from .compute import (LOCAL_SIZE, MAX_TRACED_TEXTURES, REQUIRED_GL, _set, bind_lights, bind_material_textures,
-                      bind_scene, scene_textures, set_view, upload_scene)
+                      bind_scene, scene_textures, set_view, trace_features, upload_scene)
 from .programs import ProgramLibrary
 
 STAGES = {"compute": "pathtrace.comp"}
@@ -49,6 +49,7 @@ class ComputePathTracer:
         self.programs = programs
         self.textures = textures
         self._scene = None
+        self._features: dict = {}  # the uploaded scene's trace_features (compute.py)
         self._gpu: list[moderngl.Buffer] = []
         self._light_key = None
         self._light_gpu: list[moderngl.Buffer] = []
@@ -69,6 +70,7 @@ class ComputePathTracer:
             for b in self._gpu:
                 b.release()
             self._gpu = upload_scene(self.ctx, buffers)
+            self._features = trace_features(buffers)  # the scene's kinds of primitive and material only
             self._scene = buffers
         key = (id(lights), id(environment))
         if self._light_key != key:
@@ -109,9 +111,9 @@ class ComputePathTracer:
               environment_tables, tile: int, lens) -> None:
         ctx = self.ctx
         textures = scene_textures(buffers, environment, self.textures, "path tracer")
-        prog = self.programs.program(STAGES, {"MAX_LIGHTS": MAX_LIGHTS, "HAS_ENVIRONMENT": int(environment is not None),
-                                              "MAX_TRACED_TEXTURES": MAX_TRACED_TEXTURES})
         self._upload(buffers, lights, environment_tables)
+        prog = self.programs.program(STAGES, {"MAX_LIGHTS": MAX_LIGHTS, "HAS_ENVIRONMENT": int(environment is not None),
+                                              "MAX_TRACED_TEXTURES": MAX_TRACED_TEXTURES, **self._features})
         bind_scene(self._gpu)
         for binding, b in zip((EMITTERS_BINDING, PRIMITIVE_LIGHTS_BINDING, ENVIRONMENT_BINDING), self._light_gpu):
             b.bind_to_storage_buffer(binding)
