@@ -52,9 +52,11 @@ class GpuMesh:
                 self.buffers.append(ctx.buffer(values.tobytes()))
                 self.content.append((self.buffers[-1], layout, attribute))
         self.index_buffer = ctx.buffer(mesh.indices.tobytes()) if mesh.indices is not None else None
-        self.vertices = mesh.element_count
+        self.vertices = mesh.element_count  # what a call draws: indices where there are, else vertices
+        self.vertex_count = len(mesh.positions)
         self._vaos: dict = {}  # program (and instance layout) -> vertex array object
         self.instance_buffer: moderngl.Buffer | None = None  # per-instance data of instanced draws
+        self.on_release: list = []  # functions of this mesh called when it is released (a pool's slot freed)
 
     def vao(self, program: moderngl.Program) -> moderngl.VertexArray:
         vao = self._vaos.get(program.glo)
@@ -86,6 +88,23 @@ class GpuMesh:
                 index_element_size=4, skip_errors=True, mode=self.mode)
         vao.render(self.mode, vertices=self.vertices, instances=count)
 
+    def vao_with(self, program: moderngl.Program, instances: moderngl.Buffer, generation: int,
+                 layout: tuple) -> moderngl.VertexArray:
+        """The mesh's vertex array for ``program`` with per-instance attributes from
+        a drawer's frame-wide ``instances`` buffer of ``generation`` (see
+        renderer/gl/mesh_pool.py's PooledDraws; ``layout`` as :meth:`draw_instanced`'s),
+        for calls with a base instance into it; those over an older buffer are released."""
+        key = ("frame", program.glo, layout, generation)
+        vao = self._vaos.get(key)
+        if vao is None:
+            for old in [k for k in self._vaos if isinstance(k, tuple) and k[0] == "frame" and k[3] != generation]:
+                self._vaos.pop(old).release()
+            fmt, names = layout
+            vao = self._vaos[key] = self.ctx.vertex_array(
+                program, [*self.content, (instances, fmt, *names)], index_buffer=self.index_buffer,
+                index_element_size=4, skip_errors=True, mode=self.mode)
+        return vao
+
     def _drop_instanced(self) -> None:
         for key in [k for k in self._vaos if isinstance(k, tuple)]:
             self._vaos.pop(key).release()
@@ -94,6 +113,9 @@ class GpuMesh:
             self.instance_buffer = None
 
     def release(self) -> None:
+        for forget in self.on_release:
+            forget(self)
+        self.on_release = []
         self._drop_instanced()
         for vao in self._vaos.values():
             vao.release()
