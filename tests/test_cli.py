@@ -97,10 +97,10 @@ def test_impossible_size_is_refused(gl_available, tmp_path):
 
 
 def test_python_dash_m_and_help():
-    res = run_process("--help")
+    res = run_process("--help")  # python -m renderer: its process
     assert res.returncode == 0 and "render" in res.stdout and "info" in res.stdout
-    res = run_process("render", "--help")
-    assert "--samples" in res.stdout and "--depth" in res.stdout
+    res = run("render", "--help")  # a subcommand's help: what the command prints, in process
+    assert res.returncode == 0 and "--samples" in res.stdout and "--depth" in res.stdout
 
 
 def test_post_edges_and_normals_flags_render_what_python_does(make_renderer, tmp_path):
