@@ -64,4 +64,4 @@ def test_a_scheduler_that_is_not_there_is_a_renderer_error():
     from renderer.render.batch import connect_scheduler
 
     with pytest.raises(RendererError, match="cannot connect to the Dask scheduler at tcp://127.0.0.1:9"):
-        connect_scheduler("tcp://127.0.0.1:9", timeout=1)
+        connect_scheduler("tcp://127.0.0.1:9", timeout=0.25)  # nothing listens: refused at once, retried until then
