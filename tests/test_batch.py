@@ -370,11 +370,10 @@ def test_turntable_projected_centre_follows_the_orbit(gl_available, tmp_path):
     assert max(xs) > 10 and min(xs) < -10
 
 
-def test_scheduler_without_dask_says_what_to_install(tmp_path):
+def test_scheduler_without_dask_says_what_to_install(tmp_path, monkeypatch):
     jobs = write_jobs(tmp_path / "jobs.jsonl", [{"scene": str(SCENES / "spheres.txt"), "output": "a.png"}])
-    code = ("import sys; sys.modules['distributed'] = None; from renderer.cli import main; "
-            f"sys.exit(main(['batch', {str(jobs)!r}, '--scheduler', 'tcp://127.0.0.1:8786']))")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=cli_env())
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if not installed: its import fails, loaded or not
+    res = run("batch", jobs, "--scheduler", "tcp://127.0.0.1:8786")
     assert res.returncode == 2
     assert "pip install 'cse167-renderer[dask]'" in res.stderr and "Traceback" not in res.stderr
 
