@@ -10,6 +10,7 @@ import copy
 import json
 import os
 import pickle
+import select
 import signal
 import struct
 import subprocess
@@ -216,14 +217,17 @@ sys.exit(main(sys.argv[1:]))
 
 
 def render_process(*args, **kwargs) -> subprocess.Popen:
-    """``renderer render ARGS`` in a child, returned once it has said it is drawing."""
+    """``renderer render ARGS`` in a child, returned once it has said it is drawing
+    (a child that says nothing for 60 s is killed and the test fails)."""
     proc = subprocess.Popen([sys.executable, "-c", _SAYS_WHEN_DRAWING, "render", *map(str, args)], env=ENV,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
-    line = proc.stdout.readline()
+    ready, _, _ = select.select([proc.stdout], [], [], 60)
+    line = proc.stdout.readline() if ready else ""
     if line.strip() != "drawing":
         proc.kill()
         _, err = proc.communicate()
-        raise AssertionError(f"the render never drew: {line!r} {err}")
+        raise AssertionError(f"the render never waited for a piece of its GL work (ctx.finish: no pacing?), "
+                             f"or did not start: {line!r} exit {proc.returncode} {err}")
     return proc
 
 
