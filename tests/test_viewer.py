@@ -98,8 +98,19 @@ def make_viewer(xvfb_display, gl_available):
     made = []
 
     def make(scene, width=160, height=120, **kwargs):
+        from renderer.errors import GLUnavailableError
+
         kwargs.setdefault("vsync", False)
-        v = Viewer(scene, width, height, **kwargs)
+        for attempt in range(4):
+            try:
+                v = Viewer(scene, width, height, **kwargs)
+                break
+            except GLUnavailableError as exc:
+                # Now and then (about one run in ten here) Xvfb, alive and listening, refuses
+                # one connection ("X11: Failed to open display"): the next one is accepted.
+                if "Failed to open display" not in str(exc) or attempt == 3:
+                    raise
+                time.sleep(0.2)
         made.append(v)
         _note_window_implementation(v)
         return v
