@@ -534,7 +534,7 @@ def triangle(state: State, line: Line, idx):
     (:data:`~.state.TRIANGLES`), added to the current batch."""
     pile_name, _normals, uv_columns = TRIANGLES[line.cmd]
     n = len(state.piles[pile_name])
-    if not all(0 <= i < n for i in idx):
+    if min(idx) < 0 or max(idx) >= n:
         bad = next(i for i in idx if not 0 <= i < n)
         noun = pile_name if n == 1 else _PLURALS[pile_name]
         valid = f"valid indices are 0..{n - 1}" if n else f"no {pile_name} has been defined yet"

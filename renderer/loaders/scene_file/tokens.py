@@ -233,9 +233,12 @@ def index_list(n: int):
     """``n`` whole numbers (vertex indices; their range is the command's to check)."""
 
     def check(line: Line) -> tuple[int, ...]:
-        if len(line.args) != n:
+        args = line.args
+        if len(args) != n:
             raise line.expect_error()
-        return tuple(line.integer(t, "a vertex index") for t in line.args)  # "1.0" is an index too
+        if all(t.isascii() and t.isdigit() for t in args):  # the usual case: plain digits (parse_integer's)
+            return tuple(map(int, args))
+        return tuple(line.integer(t, "a vertex index") for t in args)  # "1.0" is an index too
 
     return check
 
