@@ -357,7 +357,7 @@ class SceneDrawer:
             return None
         instanced = [(record, members, any(records[i].gpu is not record.gpu for i in members))
                      for record, members in batches if record.variant is not None and len(members) > 1
-                     and pool_signature(record.gpu) is not None]
+                     and record.pool_key is not None]  # an indexed mesh (a batch of two is instanceable)
         if not instanced:
             return None
         while True:  # every mesh in its pool first: a pool compacted on the way moves the slots before

@@ -82,11 +82,14 @@ class GpuMesh:
         key = (program.glo, layout)
         vao = self._vaos.get(key)
         if vao is None:
-            fmt, names = layout
-            vao = self._vaos[key] = self.ctx.vertex_array(
-                program, [*self.content, (self.instance_buffer, fmt, *names)], index_buffer=self.index_buffer,
-                index_element_size=4, skip_errors=True, mode=self.mode)
+            vao = self._vaos[key] = self._instanced_vao(program, self.instance_buffer, layout)
         vao.render(self.mode, vertices=self.vertices, instances=count)
+
+    def _instanced_vao(self, program: moderngl.Program, instances: moderngl.Buffer, layout: tuple):
+        fmt, names = layout
+        return self.ctx.vertex_array(program, [*self.content, (instances, fmt, *names)],
+                                     index_buffer=self.index_buffer, index_element_size=4, skip_errors=True,
+                                     mode=self.mode)
 
     def vao_with(self, program: moderngl.Program, instances: moderngl.Buffer, generation: int,
                  layout: tuple) -> moderngl.VertexArray:
@@ -99,10 +102,7 @@ class GpuMesh:
         if vao is None:
             for old in [k for k in self._vaos if isinstance(k, tuple) and k[0] == "frame" and k[3] != generation]:
                 self._vaos.pop(old).release()
-            fmt, names = layout
-            vao = self._vaos[key] = self.ctx.vertex_array(
-                program, [*self.content, (instances, fmt, *names)], index_buffer=self.index_buffer,
-                index_element_size=4, skip_errors=True, mode=self.mode)
+            vao = self._vaos[key] = self._instanced_vao(program, instances, layout)
         return vao
 
     def _drop_instanced(self) -> None:

@@ -67,12 +67,17 @@ class MeshPool:
         vertices, indices = gpu.vertex_count, gpu.vertices
         if self._vertices + vertices > self.capacity_vertices or self._indices + indices > self.capacity_indices:
             self._grow(vertices, indices)
+        gpu.on_release.append(self.release_mesh)  # its slot is freed when it is released
+        return self._place(gpu, indices)
+
+    def _place(self, gpu, indices: int) -> tuple[int, int, int]:
+        """Copy ``gpu`` in after what the pool holds (there is room) and note its slot;
+        the mesh only weakly (its identity: an id is reused once the object is gone)."""
         slot = (self._indices, indices, self._vertices)
         self._copy_in(gpu, slot)
-        self._vertices += vertices
+        self._vertices += gpu.vertex_count
         self._indices += indices
-        self._slots[id(gpu)] = (weakref.ref(gpu, self._forget(id(gpu), indices)), slot)
-        gpu.on_release.append(self.release_mesh)
+        self._slots[id(gpu)] = (weakref.ref(gpu), slot)
         return slot
 
     def _copy_in(self, gpu, slot) -> None:
@@ -82,14 +87,6 @@ class MeshPool:
             self.ctx.copy_buffer(pooled, own[name], size=gpu.vertex_count * size, write_offset=base_vertex * size)
         self.ctx.copy_buffer(self.index_buffer, gpu.index_buffer, size=indices * INDEX_SIZE,
                              write_offset=first_index * INDEX_SIZE)
-
-    def _forget(self, key: int, indices: int):
-        def forget(_ref, pool=weakref.ref(self)):
-            pool = pool()
-            if pool is not None and key in pool._slots and pool._slots[key][0] is _ref:
-                del pool._slots[key]
-                pool._dead_indices += indices
-        return forget
 
     def release_mesh(self, gpu) -> None:
         """``gpu`` is being released: its slot is free (the space is reclaimed when
@@ -102,8 +99,7 @@ class MeshPool:
     def _grow(self, vertices: int, indices: int) -> None:
         """Room for ``vertices`` and ``indices`` more: compacted to the live meshes
         when at least half of what is held is dead, else doubled."""
-        live = [(gpu, slot) for ref, slot in self._slots.values()
-                if (gpu := ref()) is not None and gpu.index_buffer is not None]  # not released
+        live = [(gpu, slot) for ref, slot in self._slots.values() if (gpu := ref()) is not None]
         compact = self._dead_indices * 2 >= max(self._indices, 1)
         need_v = (sum(g.vertex_count for g, _ in live) if compact else self._vertices) + vertices
         need_i = (sum(s[1] for _, s in live) if compact else self._indices) + indices
@@ -118,11 +114,7 @@ class MeshPool:
             self._slots.clear()
             self._vertices = self._indices = self._dead_indices = 0
             for gpu, (_, count, _) in live:
-                slot = (self._indices, count, self._vertices)
-                self._copy_in(gpu, slot)
-                self._vertices += gpu.vertex_count
-                self._indices += count
-                self._slots[id(gpu)] = (weakref.ref(gpu, self._forget(id(gpu), count)), slot)
+                self._place(gpu, count)
         else:  # the old contents as they were: slots keep their places
             for (_, _, size), old, new in zip(self.formats, old_buffers, self.buffers):
                 if self._vertices:
