@@ -17,13 +17,22 @@ import numpy as np
 
 from ..errors import GLUnavailableError
 from ..scene.light import MAX_LIGHTS
+from .context import GL_43
 from .draw import light_block
 from .programs import ProgramLibrary
 
 STAGES = {"compute": "raytrace.comp"}
 LOCAL_SIZE = 8  # raytrace.comp's local_size_x and _y
 LIGHTS_BINDING = 0
-REQUIRED_GL = 430
+REQUIRED_GL = GL_43
+
+
+def require_compute(ctx: moderngl.Context, what: str) -> None:
+    """GLUnavailableError unless ``ctx`` runs compute shaders (GL 4.3): ``what``
+    ("ray tracing", "path tracing") says who needs them."""
+    if ctx.version_code < REQUIRED_GL:
+        raise GLUnavailableError(f"{what} needs OpenGL 4.3 compute shaders; this context has "
+                                 f"{ctx.version_code // 100}.{ctx.version_code % 100 // 10}")
 BACKGROUND_UNIT, ENVIRONMENT_UNIT = 0, 1  # texture units of the environment's image and prefiltered chain
 FIRST_MATERIAL_UNIT = 2  # then the course materials' textures, MAX_TRACED_TEXTURES at most
 #: Distinct material textures a trace binds at most (raytrace.comp's, defined from here):
@@ -37,9 +46,7 @@ class ComputeRayTracer:
     again) and the pixel buffer."""
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramLibrary, textures=None):
-        if ctx.version_code < REQUIRED_GL:
-            raise GLUnavailableError(f"ray tracing needs OpenGL 4.3 compute shaders; this context has "
-                                     f"{ctx.version_code // 100}.{ctx.version_code % 100 // 10}")
+        require_compute(ctx, "ray tracing")
         self.ctx = ctx
         self.programs = programs
         self.textures = textures  # the drawer's GPU texture cache (gl/resource_cache.py), for the environment

@@ -41,6 +41,7 @@ from .platforms import EGL_PACKAGES, OSMESA_PACKAGE, EGLPlatform, Platform, Wind
 from .programs import library_of, release_library
 
 REQUIRED_GL = 330
+GL_43 = 430  # compute shaders (the ray and path tracers) and multi-draw-indirect (the drawer's pooled calls)
 HEADLESS: dict[str, Platform] = {"egl": EGLPlatform(), "osmesa": OSMesaPlatform()}
 BACKENDS = tuple(HEADLESS)  # tried in this order
 

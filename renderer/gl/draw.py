@@ -16,7 +16,7 @@ from ..math import transforms
 from ..scene.light import MAX_LIGHTS, SpotLight
 from ..scene.mesh import MAX_INSTANCES, MAX_TESSELLATION
 from ..scene.pbr_material import PbrMaterial
-from .context import collect_garbage, gl_info
+from .context import GL_43, collect_garbage, gl_info
 from .gpu_mesh import GpuMesh
 from .gpu_texture import GpuTexture, gpu_texture
 from .mesh_pool import COMMAND, MeshPools, PooledDraws, pool_signature
@@ -113,7 +113,7 @@ class SceneDrawer:
         # Indirect draws (a base instance: GL 4.2; multi-draw-indirect: GL 4.3; EGL and OSMesa on Mesa
         # give 4.5, a window may give less, macOS 4.1): instanced calls draw from rows written once a
         # frame, and objects on different meshes of one layout share a call (with instancing only).
-        self.indirect = ctx.version_code >= 430
+        self.indirect = ctx.version_code >= GL_43
         self.multi_draw = self.indirect
         self.count_primitives = False  # count the primitives generated (a GL query) in each draw()
         self.primitives: int | None = None  # in the last draw(), where counted

@@ -16,10 +16,10 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from ..errors import GLUnavailableError
 from ..scene.light import MAX_LIGHTS
-from .compute import (LOCAL_SIZE, MAX_TRACED_TEXTURES, REQUIRED_GL, _set, bind_lights, bind_material_textures,
-                      bind_scene, scene_textures, set_view, trace_features, upload_scene)
+from .compute import (LOCAL_SIZE, MAX_TRACED_TEXTURES, _set, bind_lights, bind_material_textures,
+                      bind_scene, require_compute, scene_textures, set_view, trace_features,
+                      upload_scene)
 from .programs import ProgramLibrary
 
 STAGES = {"compute": "pathtrace.comp"}
@@ -42,9 +42,7 @@ class ComputePathTracer:
     steps has the same bytes as one traced at once."""
 
     def __init__(self, ctx: moderngl.Context, programs: ProgramLibrary, textures=None):
-        if ctx.version_code < REQUIRED_GL:
-            raise GLUnavailableError(f"path tracing needs OpenGL 4.3 compute shaders; this context has "
-                                     f"{ctx.version_code // 100}.{ctx.version_code % 100 // 10}")
+        require_compute(ctx, "path tracing")
         self.ctx = ctx
         self.programs = programs
         self.textures = textures
