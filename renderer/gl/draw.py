@@ -334,8 +334,7 @@ class SceneDrawer:
         multi_draw = self.multi_draw and self.indirect
         key = (tuple(map(id, records)), tuple(cull_back), tuple(mirrored), instancing, multi_draw, self.indirect)
         memo = self._batch_memo.get(key)
-        generations = self.pools.generations()
-        if memo is None or memo[2] != generations:
+        if memo is None or memo[2] != self.pools.generations():  # a pool grown since: its slots moved
             if len(self._batch_memo) >= 16:
                 self._batch_memo.clear()
             batches = draw_batches(records, cull_back, mirrored, instancing, multi_draw)
