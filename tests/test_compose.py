@@ -609,3 +609,47 @@ def test_the_background_is_encoded_as_every_colour_is(gl_available, method, post
     with OffscreenRenderer(SIZE, SIZE, samples=1, srgb=True) as r:
         image = r.render(scene, CAMERA, method=method, **kwargs)
     assert np.abs(image[0, 0, :3].astype(int) - round(_srgb(0.2) * 255)).max() <= 1, image[0, 0]
+
+
+# ------------------------------------------------------------- many objects, each on a mesh of its own
+def _own_meshes_scene() -> Scene:
+    """Nine balls, each on a mesh of its own (drawn by the rasterizer as one
+    multi-draw call from pooled buffers, renderer/gl/mesh_pool.py), over a floor that
+    catches their shadows, under one directional light."""
+    scene = Scene(background=CLEAR, dialect="hw3")
+    for i in range(9):
+        x, y = i % 3 - 1, i // 3 - 1
+        scene.add(shapes.sphere(0.28, 12 + i, 8), matrix=np.array([[1, 0, 0, 0.7 * x], [0, 1, 0, 0.7 * y],
+                                                                   [0, 0, 1, 0.3], [0, 0, 0, 1.0]]),
+                  material=Material(diffuse=(0.3 + 0.07 * i, 0.5, 0.3), ambient=(0.1, 0.1, 0.1)), id=10 + i)
+    scene.add(shapes.plane(4.0, 4.0), material=Material(**PLAIN), id=99)
+    scene.add(DirectionalLight((0.4, 0.5, 1.0), (1, 1, 1)))
+    return scene
+
+
+def test_objects_on_meshes_of_their_own_reach_every_output_and_method(renderer_):
+    """Pooled into one call, they are every output the rasterizer gives one call an
+    object (colour with its shadow maps and a pass over the image, depth, distance,
+    normals, ids, segmentation), bit for bit; the ray tracer and the path tracer,
+    which draw from the scene's buffers whatever the meshes, cover the same pixels."""
+    scene = _own_meshes_scene()
+    kwargs = dict(outputs=("color",) + GEOMETRY, classes={}, shadows=True, post=[ToneMap(curve="clamp")])
+    pooled = renderer_.render(scene, CAMERA, method="raster", **kwargs)
+    drawer = renderer_._frames.drawer
+    assert drawer.pools.generations()  # the balls went through a pool
+    drawer.multi_draw = False
+    try:
+        alone = renderer_.render(scene, CAMERA, method="raster", **kwargs)
+    finally:
+        drawer.multi_draw = True
+    for name in ("color",) + GEOMETRY:
+        assert np.array_equal(getattr(pooled, name), getattr(alone, name), equal_nan=True), name
+    covered = pooled.color[:, :, 3] > 0
+    assert set(np.unique(pooled.instance[covered])) == {99, *range(10, 19)}
+    balls = np.isin(pooled.instance, list(range(10, 19)))
+    lit_floor = (pooled.instance == 99) & ~balls
+    floor = pooled.color[lit_floor, :3].astype(int).sum(axis=1)
+    assert floor.min() < floor.max()  # a directional light on a plane: one colour but where the balls shadow it
+    for method, extra in (("raytrace", {}), ("pathtrace", dict(spp=2))):
+        traced = renderer_.render(scene, CAMERA, method=method, **extra)
+        assert (interior(covered) & ~(traced[:, :, 3] > 0)).sum() == 0, method
